@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(hydtune VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(HYDTUNE_BUILD_TESTS "Build tests and benchmarks" ON)
+
+# Everything comes from Debian 12's packages; nothing is vendored or downloaded.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(NLopt 2.7 REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+if(HYDTUNE_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+endif()
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# models -> core -> (identify, tune) -> hydtune
+add_subdirectory(models)
+add_subdirectory(src)
+
+if(HYDTUNE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

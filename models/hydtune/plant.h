@@ -1,0 +1,295 @@
+// The plant of Sirouspour & Salcudean, eqs. (1)-(6): a single-rod cylinder in a three-way valve
+// configuration (rod side at supply pressure), a second-order servo valve, and a mass load.
+//
+// Written once, templated on the scalar type T, as stateless free functions over a parameter
+// struct. The same code runs in double (simulate), in ceres::Jet (identify) and in nested
+// hydtune::Dual (the backstepping law's exact derivatives). Write `using std::sqrt;` and call
+// unqualified so that argument-dependent lookup finds the Jet and Dual overloads.
+//
+// All quantities are SI. Pressures are gauge pressures [Pa].
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+namespace hydtune {
+
+// Friction, eq. (5)'s f_f(x2):
+//   f_f(v) = b v + (F_c + F_s exp(-(v/v_s)^2)) tanh(v / v_eps).
+// Linear in b, F_c and F_s, which the equation-error stage of identification relies on.
+template <class T>
+struct FrictionParams {
+  T viscous{0.0};              // b     [N s/m]
+  T coulomb{0.0};              // F_c   [N]
+  T stribeck{0.0};             // F_s   [N], breakaway force in excess of F_c
+  T stribeck_velocity{0.01};   // v_s   [m/s]
+  T smoothing_velocity{1e-3};  // v_eps [m/s], tanh width that replaces sgn(v) (smooth for Ceres)
+};
+
+// Servo valve, eq. (4): x_v'' = -w_e^2 x_v - 2 z_e w_e x_v' + w_e^2 sat(u).
+template <class T>
+struct ValveParams {
+  T natural_frequency{255.0};  // w_e [rad/s]
+  T damping{0.6};              // z_e [-]
+  T spool_limit{5e-3};         // |u| limit [m]; the one place the command saturation lives
+  T delay{0.0};                // pure command delay (computation + transport) [s]
+};
+
+// End stops. The control-side chamber keeps `cushion` of length at full retraction, so the
+// retracted stop sits at x - L = cushion and the extended stop at x - L = stroke.
+// Not modelled: reaching a stop ends a simulation with a named error (exit 3).
+// Modelled: a stiff one-sided spring-damper acts past each stop.
+template <class T>
+struct EndStopParams {
+  bool modelled{false};
+  T stiffness{1e9};  // [N/m]
+  T damping{1e5};    // [N s/m]
+  T cushion{5e-3};   // [m]
+};
+
+template <class T>
+struct PlantParams {
+  T piston_area{1.14e-3};         // A     [m^2]
+  T annulus_area{6.33e-4};        // a     [m^2]
+  T retracted_length{1.37};       // L     [m]  (eq. 2: V = A (x - L))
+  T stroke{0.3};                  // [m], usable x - L range
+  T dead_volume{0.0};             // V0    [m^3], hoses and valve block: V = V0 + A (x - L)
+  T supply_pressure{10.342e6};    // p_s   [Pa], nominal (a run may drive p_s(t) instead)
+  T tank_pressure{0.0};           // p_t   [Pa]
+  T bulk_modulus{700e6};          // beta  [Pa]
+  T flow_coefficient{1.5e-4};     // c = c_d w sqrt(2/rho) [m^2 / (s sqrt(Pa))], eq. (3)
+  T underlap{55.4e-6};            // d     [m]
+  T leakage{0.0};                 // c_l   [m^3 / (s Pa)], eq. (1)
+  T mass{30.0};                   // m     [kg]
+  T gravity{9.81};                // g     [m/s^2], enters eq. (6) as +g (x along gravity)
+  // Regularisation, documented in README "Plant model":
+  T laminar_pressure{1e4};        // p_lam [Pa]: sgn(dp) sqrt|dp| -> dp (dp^2 + p_lam^2)^(-1/4)
+  T cavitation_pressure{-1e5};    // p_cav [Pa] gauge: effective beta falls to 0 below p_cav
+  T cavitation_width{5e4};        // [Pa]: beta_eff = beta (1 + tanh((p_c - p_cav) / width)) / 2
+  ValveParams<T> valve;
+  FrictionParams<T> friction;
+  EndStopParams<T> end_stops;
+
+  template <class U>
+  PlantParams<U> Cast() const {
+    PlantParams<U> o;
+    o.piston_area = U(piston_area);
+    o.annulus_area = U(annulus_area);
+    o.retracted_length = U(retracted_length);
+    o.stroke = U(stroke);
+    o.dead_volume = U(dead_volume);
+    o.supply_pressure = U(supply_pressure);
+    o.tank_pressure = U(tank_pressure);
+    o.bulk_modulus = U(bulk_modulus);
+    o.flow_coefficient = U(flow_coefficient);
+    o.underlap = U(underlap);
+    o.leakage = U(leakage);
+    o.mass = U(mass);
+    o.gravity = U(gravity);
+    o.laminar_pressure = U(laminar_pressure);
+    o.cavitation_pressure = U(cavitation_pressure);
+    o.cavitation_width = U(cavitation_width);
+    o.valve = {U(valve.natural_frequency), U(valve.damping), U(valve.spool_limit),
+               U(valve.delay)};
+    o.friction = {U(friction.viscous), U(friction.coulomb), U(friction.stribeck),
+                  U(friction.stribeck_velocity), U(friction.smoothing_velocity)};
+    o.end_stops = {end_stops.modelled, U(end_stops.stiffness), U(end_stops.damping),
+                   U(end_stops.cushion)};
+    return o;
+  }
+};
+
+// State of eq. (6): x1 = x [m], x2 = x' [m/s], x3 = p_c [Pa], x4 = x_v [m], x5 = x_v' [m/s].
+inline constexpr std::size_t kStateSize = 5;
+enum StateIndex : std::size_t { kX = 0, kV = 1, kPc = 2, kXv = 3, kXvDot = 4 };
+template <class T>
+using State = std::array<T, kStateSize>;
+
+// sgn(dp) sqrt(|dp|) with a laminar zone of width p_lam around dp = 0: smooth (C-infinity), with
+// slope 1/sqrt(p_lam) at 0, so Jets, duals and CVODE's Newton iteration stay finite. The relative
+// deviation from the turbulent root is (p_lam/dp)^2 / 4 for |dp| >> p_lam (2.5e-5 at 1 MPa).
+template <class T, class P>
+T SignedRoot(const T& dp, const P& p_lam) {
+  using std::sqrt;
+  return dp / sqrt(sqrt(dp * dp + p_lam * p_lam));
+}
+
+template <class T>
+T PositivePart(const T& z) {
+  return z > T(0.0) ? z : T(0.0);
+}
+
+// Load flow into the control chamber, eq. (3) in all three regions [m^3/s]:
+//   q_l = c max(x_v + d, 0) R(p_s - p_c) - c max(d - x_v, 0) R(p_c - p_t),  R = SignedRoot.
+// For 0 <= p_c <= p_s and p_t = 0 this is exactly eq. (3); outside that range the signed root
+// lets p_c rise above p_s when a motion is braked (back-flow into supply).
+template <class T>
+T Flow(const PlantParams<T>& p, const T& pc, const T& xv, const T& ps) {
+  const T& c = p.flow_coefficient;
+  const T& d = p.underlap;
+  return c * PositivePart(xv + d) * SignedRoot(T(ps - pc), p.laminar_pressure) -
+         c * PositivePart(d - xv) * SignedRoot(T(pc - p.tank_pressure), p.laminar_pressure);
+}
+
+// Inverse of eq. (3) in x_v for a required flow q [m^3/s] at given pressures. Eq. (3) is
+// continuous and monotone in x_v when p_t < p_c < p_s; the caller guarantees that range (the
+// controller clamps its pressure arguments, see backstepping.h).
+template <class T>
+T SpoolForFlow(const PlantParams<T>& p, const T& pc, const T& ps, const T& q) {
+  const T& c = p.flow_coefficient;
+  const T& d = p.underlap;
+  const T rs = SignedRoot(T(ps - pc), p.laminar_pressure);
+  const T rc = SignedRoot(T(pc - p.tank_pressure), p.laminar_pressure);
+  if (q >= T(2.0) * c * d * rs) return q / (c * rs) - d;   // x_v > d
+  if (q <= T(-2.0) * c * d * rc) return q / (c * rc) + d;  // x_v < -d
+  return (q / c - d * (rs - rc)) / (rs + rc);              // underlap
+}
+
+// Control-side volume, eq. (2) with a dead volume: V = V0 + A (x - L) [m^3].
+template <class T>
+T ControlVolume(const PlantParams<T>& p, const T& x) {
+  return p.dead_volume + p.piston_area * (x - p.retracted_length);
+}
+
+// Effective bulk modulus [Pa]: beta away from cavitation, beta/2 at p_cav, and exponentially
+// small below it, so that a chamber being emptied holds its pressure near the cavitation floor
+// (the fluid outgasses instead of carrying tension). It stays positive, so an inflow always
+// raises p_c. Deviation from beta: 1e-10 relative at 12 widths above p_cav (0.5 MPa).
+template <class T>
+T EffectiveBulkModulus(const PlantParams<T>& p, const T& pc) {
+  using std::tanh;
+  return p.bulk_modulus * (0.5 + 0.5 * tanh((pc - p.cavitation_pressure) / p.cavitation_width));
+}
+
+// Friction force f_f(v) [N], opposing motion (eq. 5).
+template <class T>
+T FrictionForce(const PlantParams<T>& p, const T& v) {
+  using std::exp;
+  using std::tanh;
+  const auto& f = p.friction;
+  const T r = v / f.stribeck_velocity;
+  return f.viscous * v + (f.coulomb + f.stribeck * exp(-r * r)) * tanh(v / f.smoothing_velocity);
+}
+
+// End-stop contact force [N] along +x; zero unless the stops are modelled.
+template <class T>
+T EndStopForce(const PlantParams<T>& p, const T& x, const T& v) {
+  const auto& s = p.end_stops;
+  if (!s.modelled) return T(0.0);
+  const T ext = x - p.retracted_length;
+  if (ext < s.cushion) {
+    const T pen = s.cushion - ext;
+    return PositivePart(T(s.stiffness * pen - s.damping * v));
+  }
+  if (ext > p.stroke) {
+    const T pen = ext - p.stroke;
+    return -PositivePart(T(s.stiffness * pen + s.damping * v));
+  }
+  return T(0.0);
+}
+
+// Net hydraulic force on the load, eq. (5) left side: p_c A - p_s a [N].
+template <class T>
+T HydraulicForce(const PlantParams<T>& p, const T& pc, const T& ps) {
+  return pc * p.piston_area - ps * p.annulus_area;
+}
+
+template <class T>
+T SaturateCommand(const PlantParams<T>& p, const T& u) {
+  if (u > p.valve.spool_limit) return p.valve.spool_limit;
+  if (u < -p.valve.spool_limit) return -p.valve.spool_limit;
+  return u;
+}
+
+// Load acceleration, eq. (6) second line: x2' = (A p_c - a p_s - f_f(x2) + m g + F_stop) / m.
+template <class T>
+T Acceleration(const PlantParams<T>& p, const T& x, const T& v, const T& pc, const T& ps) {
+  return (HydraulicForce(p, pc, ps) - FrictionForce(p, v) + p.mass * p.gravity +
+          EndStopForce(p, x, v)) /
+         p.mass;
+}
+
+// Control pressure rate, eqs. (1)-(3):
+//   p_c' = beta_eff / V (q_l + c_l (p_s - p_c) - A x').
+template <class T>
+T PressureRate(const PlantParams<T>& p, const T& x, const T& v, const T& pc, const T& xv,
+               const T& ps) {
+  return EffectiveBulkModulus(p, pc) / ControlVolume(p, x) *
+         (Flow(p, pc, xv, ps) + p.leakage * (ps - pc) - p.piston_area * v);
+}
+
+// Valve acceleration, eq. (4), with the command saturated here.
+template <class T>
+T SpoolAcceleration(const PlantParams<T>& p, const T& xv, const T& xv_dot, const T& u) {
+  const T& w = p.valve.natural_frequency;
+  return w * w * (SaturateCommand(p, u) - xv) - T(2.0) * p.valve.damping * w * xv_dot;
+}
+
+// The fifth-order vector field of eq. (6) (with c_l, V0, friction and end stops) for command u
+// [m] and supply pressure p_s [Pa].
+template <class T>
+State<T> Derivatives(const PlantParams<T>& p, const State<T>& s, const T& u, const T& ps) {
+  return {s[kV], Acceleration(p, s[kX], s[kV], s[kPc], ps),
+          PressureRate(p, s[kX], s[kV], s[kPc], s[kXv], ps), s[kXvDot],
+          SpoolAcceleration(p, s[kXv], s[kXvDot], u)};
+}
+
+enum class DomainStatus { kOk, kNotFinite, kRetracted, kRetractedStop, kExtendedStop };
+
+// Where a state sits with respect to the model's domain. x <= L (V <= V0) is outside eq. (6);
+// with unmodelled end stops, passing a stop is too.
+template <class T>
+DomainStatus CheckDomain(const PlantParams<T>& p, const State<T>& s) {
+  using std::isfinite;
+  for (const auto& v : s)
+    if (!isfinite(v)) return DomainStatus::kNotFinite;
+  const T ext = s[kX] - p.retracted_length;
+  if (!(ext > T(0.0))) return DomainStatus::kRetracted;
+  if (!p.end_stops.modelled) {
+    if (ext < p.end_stops.cushion) return DomainStatus::kRetractedStop;
+    if (ext > p.stroke) return DomainStatus::kExtendedStop;
+  }
+  return DomainStatus::kOk;
+}
+
+inline const char* DomainStatusName(DomainStatus d) {
+  switch (d) {
+    case DomainStatus::kOk: return "ok";
+    case DomainStatus::kNotFinite: return "state is not finite";
+    case DomainStatus::kRetracted: return "x <= L (control volume vanished, outside eq. (6))";
+    case DomainStatus::kRetractedStop: return "retracted end stop reached (end stops not modelled)";
+    case DomainStatus::kExtendedStop: return "extended end stop reached (end stops not modelled)";
+  }
+  return "?";
+}
+
+// Static balance of eq. (5) at rest: p_c = (a p_s - m g) / A [Pa] (NOTES: about 0.53 p_s).
+template <class T>
+T StaticPressure(const PlantParams<T>& p, const T& ps) {
+  return (ps * p.annulus_area - p.mass * p.gravity) / p.piston_area;
+}
+
+// Spool position that holds p_c constant at rest: q_l = -c_l (p_s - p_c). Without leakage this is
+// the null spool x_v0 = d (sqrt(p_c) - sqrt(p_s - p_c)) / (sqrt(p_c) + sqrt(p_s - p_c)).
+template <class T>
+T NullSpool(const PlantParams<T>& p, const T& pc, const T& ps) {
+  return SpoolForFlow(p, pc, ps, T(-p.leakage * (ps - pc)));
+}
+
+// The equilibrium at rest at position x: p_c from static balance, x_v at the null spool.
+template <class T>
+State<T> Equilibrium(const PlantParams<T>& p, const T& x, const T& ps) {
+  const T pc = StaticPressure(p, ps);
+  const T xv = NullSpool(p, pc, ps);
+  return {x, T(0.0), pc, xv, T(0.0)};
+}
+
+// Undamped hydraulic natural frequency sqrt(beta A^2 / (m V)) [rad/s] at position x.
+template <class T>
+T HydraulicNaturalFrequency(const PlantParams<T>& p, const T& x) {
+  using std::sqrt;
+  return sqrt(p.bulk_modulus * p.piston_area * p.piston_area / (p.mass * ControlVolume(p, x)));
+}
+
+}  // namespace hydtune

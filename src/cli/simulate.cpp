@@ -1,0 +1,72 @@
+// hydtune simulate EXPERIMENT.json|DIR [--out DIR]
+// hydtune simulate --replay LOG.csv --model PLANT.json [--out DIR]
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "core/experiment.h"
+#include "core/replay.h"
+
+namespace hydtune::cli {
+namespace {
+
+struct SimulateArgs {
+  std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode";
+  bool no_plots = false;
+};
+
+void PrintSummary(const ExperimentOutcome& o) {
+  std::printf("\n%-22s %-22s %12s %12s %8s %10s %10s\n", "run", "controller", "rms err [m]",
+              "max err [m]", "sat [%]", "lag [deg]", "wall [s]");
+  for (const auto& r : o.runs) {
+    const auto& m = r.metrics;
+    std::printf("%-22s %-22s %12.4g %12.4g %8.1f %10s %10.3f\n", m.name.c_str(),
+                m.controller.c_str(), m.rms_error_m, m.max_error_m,
+                100.0 * m.saturation_fraction,
+                m.phase_lag_deg ? std::to_string(*m.phase_lag_deg).substr(0, 8).c_str() : "-",
+                r.wall_seconds);
+  }
+}
+
+int Run(const SimulateArgs& a) {
+  std::vector<std::string> warnings;
+  if (!a.replay.empty()) {
+    if (a.model.empty()) throw InputError("simulate --replay needs --model PLANT.json");
+    IntegratorConfig ic;
+    ic.type = a.integrator;
+    const ReplayFit f = ReplayFiles(a.replay, a.model, ic, a.out, !a.no_plots, &warnings);
+    for (const auto& w : warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
+    std::printf("replay of %s through %s\n  x : rms %.4g m, NRMSE %.3g %%\n"
+                "  pc: rms %.4g Pa, NRMSE %.3g %%\nwritten: %s/replay.csv, %s/replay_metrics.json\n",
+                a.replay.c_str(), a.model.c_str(), f.x_rms_m, f.x_nrmse_percent, f.pc_rms_Pa,
+                f.pc_nrmse_percent, a.out.c_str(), a.out.c_str());
+    return 0;
+  }
+  if (a.experiment.empty()) throw InputError("simulate needs EXPERIMENT.json (or --replay LOG)");
+  const ExperimentConfig e = LoadExperiment(a.experiment);
+  const ExperimentOutcome o = SimulateExperiment(e, a.out, {!a.no_plots});
+  for (const auto& w : o.warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
+  PrintSummary(o);
+  std::printf("\nwritten to %s: %zu files\n", a.out.c_str(), o.written.size());
+  return 0;
+}
+
+}  // namespace
+
+Action AddSimulate(CLI::App& app) {
+  auto args = std::make_shared<SimulateArgs>();
+  CLI::App* s = app.add_subcommand("simulate", "Simulate an experiment, or replay a log");
+  s->add_option("experiment", args->experiment, "experiment file (hydtune.experiment/1)");
+  s->add_option("--out", args->out, "output folder")->capture_default_str();
+  s->add_option("--replay", args->replay, "replay this log (CSV) through --model");
+  s->add_option("--model", args->model, "plant file for --replay");
+  s->add_option("--integrator", args->integrator, "integrator for --replay")
+      ->check(CLI::IsMember({"cvode", "arkode", "rk"}))
+      ->capture_default_str();
+  s->add_flag("--no-plots", args->no_plots, "do not render SVG plots");
+  return [args] { return Run(*args); };
+}
+
+}  // namespace hydtune::cli

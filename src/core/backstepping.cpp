@@ -1,0 +1,235 @@
+#include "core/backstepping.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/plant_config.h"
+
+namespace hydtune {
+namespace {
+
+// Rate of a sampled signal: alpha-beta filter or backward difference.
+class RateEstimator {
+ public:
+  RateEstimator(bool alpha_beta, double a, double b) : ab_(alpha_beta), a_(a), b_(b) {}
+  void Reset() { first_ = true; }
+  double Update(double z, double dt) {
+    if (first_) {
+      first_ = false;
+      x_ = z;
+      v_ = 0.0;
+      return 0.0;
+    }
+    if (!ab_) {
+      v_ = (z - x_) / dt;
+      x_ = z;
+      return v_;
+    }
+    x_ += v_ * dt;
+    const double r = z - x_;
+    x_ += a_ * r;
+    v_ += b_ / dt * r;
+    return v_;
+  }
+
+ private:
+  bool ab_;
+  double a_, b_, x_ = 0.0, v_ = 0.0;
+  bool first_ = true;
+};
+
+class Backstepping : public Controller {
+ public:
+  explicit Backstepping(const BacksteppingConfig& c)
+      : c_(c),
+        r3_(c.filter == "alpha_beta", c.alpha, c.beta),
+        r4_(r3_), r5_(r3_) {
+    m_.SetPlant(c.model);
+    m_.g = c.gains;
+    m_.flow = c.flow;
+    m_.guard = c.guard;
+  }
+  std::string type() const override { return "backstepping"; }
+  void Reset() override {
+    r3_.Reset();
+    r4_.Reset();
+    r5_.Reset();
+  }
+  double Step(double, const Measurement& me, const SignalSample& ref, double dt) override {
+    LawInput<double> in;
+    in.x = {me.x, me.v, me.pc, me.xv, me.xv_dot};
+    for (int k = 0; k < 6; ++k) in.r[k] = ref[k];
+    in.ps = me.ps;
+    if (c_.derivatives == DerivativeMode::kAnalytic) {
+      out_ = AnalyticLaw(m_, in);
+    } else {
+      const double x3d = DesiredPressure(m_, in);
+      const Stage4<double> s4 = SpoolDemand(m_, in, x3d, r3_.Update(x3d, dt));
+      const Stage5<double> s5 = SpoolRateDemand(m_, in, s4, r4_.Update(s4.x4d, dt));
+      out_ = ControlFrom(m_, in, s5, r5_.Update(s5.x5d, dt));
+    }
+    last_in_ = in;
+    return out_.u;
+  }
+  std::unique_ptr<Controller> Clone() const override {
+    return std::make_unique<Backstepping>(*this);
+  }
+  std::vector<std::string> LogColumns() const override {
+    return {"force_desired", "pc_desired", "xv_desired", "xv_dot_desired"};
+  }
+  void LogValues(double* o) const override {
+    const auto& p = m_.P<double>();
+    o[0] = p.piston_area * out_.x3d - p.annulus_area * last_in_.ps;
+    o[1] = out_.x3d;
+    o[2] = out_.x4d;
+    o[3] = out_.x5d;
+  }
+
+ protected:
+  BacksteppingConfig c_;
+  LawModel m_;
+  RateEstimator r3_, r4_, r5_;
+  LawOutput out_{};
+  LawInput<double> last_in_{};
+};
+
+class AdaptiveBackstepping final : public Backstepping {
+ public:
+  AdaptiveBackstepping(const BacksteppingConfig& c, const AdaptiveConfig& a)
+      : Backstepping(c), a_(a) {
+    const double t1 = c.model.bulk_modulus, t2 = c.model.bulk_modulus * c.model.flow_coefficient;
+    if (a_.theta1_initial <= 0.0) a_.theta1_initial = t1;
+    if (a_.theta2_initial <= 0.0) a_.theta2_initial = t2;
+    if (a_.theta1_min <= 0.0) a_.theta1_min = 0.1 * t1;
+    if (a_.theta1_max <= 0.0) a_.theta1_max = 10.0 * t1;
+    if (a_.theta2_min <= 0.0) a_.theta2_min = 0.1 * t2;
+    if (a_.theta2_max <= 0.0) a_.theta2_max = 10.0 * t2;
+    Reset();
+  }
+  std::string type() const override { return "adaptive_backstepping"; }
+  void Reset() override {
+    Backstepping::Reset();
+    th1_ = std::clamp(a_.theta1_initial, a_.theta1_min, a_.theta1_max);
+    th2_ = std::clamp(a_.theta2_initial, a_.theta2_min, a_.theta2_max);
+    m_.SetHydraulics(th1_, th2_);
+  }
+  double Step(double t, const Measurement& me, const SignalSample& ref, double dt) override {
+    th1_used_ = th1_;
+    th2_used_ = th2_;
+    const double u = Backstepping::Step(t, me, ref, dt);
+    // Regressors of eq. (24): p_c' = theta1 Y1 + theta2 Y2 (exact eq. (3) flow when the law uses
+    // it, else the paper's approximation, matching the law's own model).
+    const auto& p = m_.P<double>();
+    const double V = ControlVolume(p, me.x);
+    const double y1 = (p.leakage * (me.ps - me.pc) - p.piston_area * me.v) / V;
+    double q_per_c;
+    if (c_.flow == FlowVariant::kExact) {
+      q_per_c = Flow(p, me.pc, me.xv, me.ps) / p.flow_coefficient;
+    } else {
+      const double span = me.ps - p.tank_pressure;
+      const double pcg = std::clamp(me.pc, p.tank_pressure + c_.guard * span, me.ps - c_.guard * span);
+      q_per_c = SpoolGainPerC(p, SignedRoot(me.ps - pcg, p.laminar_pressure),
+                              SignedRoot(pcg - p.tank_pressure, p.laminar_pressure), me.xv) *
+                me.xv;
+    }
+    const double y2 = q_per_c / V;
+    const double e3 = me.pc - out_.x3d;
+    const double g3 = c_.gains.gamma3;
+    if (a_.adapt_theta1) th1_ = std::clamp(th1_ + dt * g3 / a_.gamma_theta1 * e3 * y1, a_.theta1_min, a_.theta1_max);
+    if (a_.adapt_theta2) th2_ = std::clamp(th2_ + dt * g3 / a_.gamma_theta2 * e3 * y2, a_.theta2_min, a_.theta2_max);
+    m_.SetHydraulics(th1_, th2_);
+    return u;
+  }
+  std::unique_ptr<Controller> Clone() const override {
+    return std::make_unique<AdaptiveBackstepping>(*this);
+  }
+  std::vector<std::string> LogColumns() const override {
+    auto c = Backstepping::LogColumns();
+    c.push_back("theta1_hat");
+    c.push_back("theta2_hat");
+    return c;
+  }
+  void LogValues(double* o) const override {
+    Backstepping::LogValues(o);
+    // Estimates used for this sample's command (before this sample's update).
+    o[4] = th1_used_;
+    o[5] = th2_used_;
+  }
+
+ private:
+  AdaptiveConfig a_;
+  double th1_ = 0.0, th2_ = 0.0, th1_used_ = 0.0, th2_used_ = 0.0;
+};
+
+}  // namespace
+
+std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c) {
+  return std::make_unique<Backstepping>(c);
+}
+std::unique_ptr<Controller> MakeAdaptiveBackstepping(const BacksteppingConfig& c,
+                                                     const AdaptiveConfig& a) {
+  return std::make_unique<AdaptiveBackstepping>(c, a);
+}
+
+std::unique_ptr<Controller> BacksteppingFromJson(ObjectReader& r, const std::string& type,
+                                                 const PlantParams<double>& plant,
+                                                 const std::string& base_dir) {
+  BacksteppingConfig c;
+  c.model = plant;
+  if (const Json* mj = r.OptionalRaw("model")) {
+    if (mj->is_string()) {
+      std::string f = mj->get<std::string>();
+      if (!f.empty() && f[0] != '/') f = base_dir + "/" + f;
+      c.model = LoadPlantFile(f).params;
+    } else if (mj->is_object()) {
+      c.model = PlantFromJson(*mj, r.file(), r.KeyPath("model")).params;
+    } else {
+      r.Fail("model", "expected a plant file path or an inline plant object");
+    }
+  }
+  auto& g = c.gains;
+  g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
+  g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);
+  g.k3 = r.Positive("k3", Dimension::kDimensionless, g.k3);
+  g.k4 = r.Positive("k4", Dimension::kDimensionless, g.k4);
+  g.k5 = r.Positive("k5", Dimension::kDimensionless, g.k5);
+  g.gamma3 = r.Positive("gamma3", Dimension::kDimensionless, g.gamma3);
+  g.gamma4 = r.Positive("gamma4", Dimension::kDimensionless, g.gamma4);
+  g.gamma5 = r.Positive("gamma5", Dimension::kDimensionless, g.gamma5);
+  c.derivatives = r.Choice("derivatives", {"analytic", "numerical"}, "analytic") == "analytic"
+                      ? DerivativeMode::kAnalytic
+                      : DerivativeMode::kNumerical;
+  c.flow = r.Choice("flow", {"exact", "paper"}, "exact") == "exact" ? FlowVariant::kExact
+                                                                     : FlowVariant::kPaper;
+  c.guard = r.Number("guard", Dimension::kDimensionless, c.guard);
+  if (!(c.guard > 0.0 && c.guard < 0.5)) r.Fail("guard", "expected 0 < guard < 0.5");
+  if (auto f = r.OptionalObject("filter")) {
+    c.filter = f->Choice("method", {"alpha_beta", "difference"}, c.filter);
+    c.alpha = f->Number("alpha", Dimension::kDimensionless, c.alpha);
+    c.beta = f->Number("beta", Dimension::kDimensionless, c.beta);
+    if (!(c.alpha > 0.0 && c.alpha < 1.0)) f->Fail("alpha", "expected 0 < alpha < 1");
+    if (!(c.beta > 0.0 && c.beta < 4.0 - 2.0 * c.alpha))
+      f->Fail("beta", "expected 0 < beta < 4 - 2 alpha (stable alpha-beta filter)");
+    f->Finish();
+  }
+  if (type == "backstepping") return MakeBackstepping(c);
+  AdaptiveConfig a;
+  a.gamma_theta1 = r.Positive("gamma_theta1", Dimension::kDimensionless, a.gamma_theta1);
+  a.gamma_theta2 = r.Positive("gamma_theta2", Dimension::kDimensionless, a.gamma_theta2);
+  a.adapt_theta1 = r.Bool("adapt_theta1", true);
+  a.adapt_theta2 = r.Bool("adapt_theta2", true);
+  a.theta1_initial = r.Positive("theta1_initial", Dimension::kPressure, c.model.bulk_modulus);
+  a.theta2_initial = r.Positive("theta2_initial", Dimension::kDimensionless,
+                                c.model.bulk_modulus * c.model.flow_coefficient);
+  a.theta1_min = r.Positive("theta1_min", Dimension::kPressure, 0.1 * c.model.bulk_modulus);
+  a.theta1_max = r.Positive("theta1_max", Dimension::kPressure, 10.0 * c.model.bulk_modulus);
+  a.theta2_min = r.Positive("theta2_min", Dimension::kDimensionless,
+                            0.1 * c.model.bulk_modulus * c.model.flow_coefficient);
+  a.theta2_max = r.Positive("theta2_max", Dimension::kDimensionless,
+                            10.0 * c.model.bulk_modulus * c.model.flow_coefficient);
+  if (!(a.theta1_min < a.theta1_max)) r.Fail("theta1_max", "expected theta1_min < theta1_max");
+  if (!(a.theta2_min < a.theta2_max)) r.Fail("theta2_max", "expected theta2_min < theta2_max");
+  return MakeAdaptiveBackstepping(c, a);
+}
+
+}  // namespace hydtune

@@ -1,0 +1,205 @@
+// The backstepping law of Sirouspour & Salcudean, eqs. (9), (13), (17), (21), templated on the
+// scalar type, with the typo corrections of paper/NOTES.md.
+//
+// Its virtual-control derivatives x3d', x4d', x5d' in "analytic" mode are exact time derivatives
+// along the model's vector field (and through the reference's derivatives): the same functions
+// evaluated on nested forward-mode duals. Lift() seeds each state's derivative with the model's
+// vector field computed at the (possibly already dual) state itself, so nesting composes: the
+// chain x5d' -> x4d' -> x3d' runs on Dual<Dual<Dual<double>>> at its deepest.
+//
+// The model vector field is the plant's own (models/hydtune/plant.h), with the controller's
+// parameter copy: for the adaptive law, beta = theta1 and c = theta2 / theta1 (certainty
+// equivalence).
+#pragma once
+
+#include <array>
+#include <tuple>
+
+#include "hydtune/dual.h"
+#include "hydtune/plant.h"
+
+namespace hydtune {
+
+// Paper Section 4 simulation gains as defaults.
+struct BacksteppingGains {
+  double k1 = 400000.0;  // [N/m]
+  double k2 = 4000.0;    // [N s/m]
+  double k3 = 400.0;     // [1/s]
+  double k4 = 800.0;     // [1/s]
+  double k5 = 800.0;     // [1/s]
+  double gamma3 = 1e-10; // [m^2/(N s)... weights of the Lyapunov function (23)]
+  double gamma4 = 15e7;
+  double gamma5 = 15e4;
+};
+
+// "paper": eq. (6)'s approximation q ~ c x_v (sqrt(p_s - p_c) + sqrt(p_c)) with the region taken
+//          from the measured x_v; x4d jumps where x_v crosses +-d.
+// "exact": eq. (3) with its underlap offset terms; x4d inverts eq. (3) for the required flow
+//          (continuous and monotone in x_v), so the region comes from the required flow.
+enum class FlowVariant { kPaper, kExact };
+
+using D1 = Dual<double>;
+using D2 = Dual<D1>;
+using D3 = Dual<D2>;
+
+// The controller's model, cast once to every scalar level the nested derivatives use.
+struct LawModel {
+  std::tuple<PlantParams<double>, PlantParams<D1>, PlantParams<D2>, PlantParams<D3>,
+             PlantParams<long double>>
+      params;
+  BacksteppingGains g;
+  FlowVariant flow = FlowVariant::kExact;
+  // g3 guard: inside the flow model the pressures are clamped to
+  // [p_t + guard (p_s - p_t), p_s - guard (p_s - p_t)], so g3 > 0 stays bounded away from 0 as
+  // p_c -> p_t or p_s (a vanishing g3 would divide by zero in eq. (13)).
+  double guard = 0.02;
+
+  void SetPlant(const PlantParams<double>& p) {
+    params = {p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(), p.Cast<long double>()};
+  }
+  // Adaptive estimates: theta1 = beta, theta2 = beta c.
+  void SetHydraulics(double theta1, double theta2) {
+    std::apply([&](auto&... p) { ((p.bulk_modulus = theta1, p.flow_coefficient = theta2 / theta1), ...); },
+               params);
+  }
+  template <class T>
+  const PlantParams<T>& P() const {
+    return std::get<PlantParams<T>>(params);
+  }
+};
+
+// State, reference x^d with derivatives 0..5, supply pressure.
+template <class T>
+struct LawInput {
+  State<T> x;
+  std::array<T, 6> r;
+  T ps;
+};
+
+// d/dt seeded along the model's vector field; p_s is taken as constant over the derivative.
+// x5' (the only rate that needs u) is never needed: the virtual controls x3d..x5d depend on
+// x1..x4 only (strict-feedback form), so its seed is zero.
+template <class T>
+LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
+  const auto& p = m.P<T>();
+  const State<T>& x = in.x;
+  LawInput<Dual<T>> o;
+  o.x = {Dual<T>(x[kX], x[kV]), Dual<T>(x[kV], Acceleration(p, x[kX], x[kV], x[kPc], in.ps)),
+         Dual<T>(x[kPc], PressureRate(p, x[kX], x[kV], x[kPc], x[kXv], in.ps)),
+         Dual<T>(x[kXv], x[kXvDot]), Dual<T>(x[kXvDot], T(0.0))};
+  for (int k = 0; k < 6; ++k) o.r[k] = Dual<T>(in.r[k], k < 5 ? in.r[k + 1] : T(0.0));
+  o.ps = Dual<T>(in.ps, T(0.0));
+  return o;
+}
+
+// Eq. (9), corrected (NOTES: m x2d' for m x1d'):
+//   x3d = (1/A) [a p_s - m g + f_f(x2) + k1 (x1d - x1) + k2 (x2d - x2) + m x2d'].
+template <class T>
+T DesiredPressure(const LawModel& m, const LawInput<T>& in) {
+  const auto& p = m.P<T>();
+  const T e1 = in.x[kX] - in.r[0], e2 = in.x[kV] - in.r[1];
+  return (p.annulus_area * in.ps - p.mass * p.gravity + FrictionForce(p, in.x[kV]) -
+          m.g.k1 * e1 - m.g.k2 * e2 + p.mass * in.r[2]) /
+         p.piston_area;
+}
+
+template <class T>
+T Clamp(const T& v, const T& lo, const T& hi) {
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+// Spool gain dq/dx_v / c in the region of `xv_region` (eq. 3, or eq. 26 times A (x1 - L)).
+template <class T>
+T SpoolGainPerC(const PlantParams<T>& p, const T& rs, const T& rc, const T& xv_region) {
+  if (xv_region > p.underlap) return rs;
+  if (xv_region < -p.underlap) return rc;
+  return rs + rc;
+}
+
+template <class T>
+struct Stage4 {
+  T x3d, dx3d, x4d, g3;  // g3 = d(p_c')/d(x_v) at x4d [Pa/(s m)]
+};
+
+// Eq. (13): x4d = (1/g3) (-f3 + x3d' - A e2 / gamma3 - k3 e3), given x3d and x3d'.
+template <class T>
+Stage4<T> SpoolDemand(const LawModel& m, const LawInput<T>& in, const T& x3d, const T& dx3d) {
+  using std::sqrt;
+  const auto& p = m.P<T>();
+  const T e2 = in.x[kV] - in.r[1], e3 = in.x[kPc] - x3d;
+  const T target = dx3d - p.piston_area * e2 / m.g.gamma3 - m.g.k3 * e3;  // wanted p_c'
+  const T V = ControlVolume(p, in.x[kX]);
+  const T beta = EffectiveBulkModulus(p, in.x[kPc]);
+  const T span = in.ps - p.tank_pressure;
+  const T pcg = Clamp(in.x[kPc], T(p.tank_pressure + m.guard * span), T(in.ps - m.guard * span));
+  const T rs = SignedRoot(T(in.ps - pcg), p.laminar_pressure);
+  const T rc = SignedRoot(T(pcg - p.tank_pressure), p.laminar_pressure);
+  // f3: the pressure rate with the spool at 0 flow gain (piston motion and leakage), eq. (6).
+  const T f3 = beta / V * (p.leakage * (in.ps - in.x[kPc]) - p.piston_area * in.x[kV]);
+  Stage4<T> s{x3d, dx3d, T(0.0), T(0.0)};
+  if (m.flow == FlowVariant::kExact) {
+    const T q_req = (target - f3) * V / beta;
+    s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);
+    s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, s.x4d);
+  } else {
+    s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, in.x[kXv]);
+    s.x4d = (target - f3) / s.g3;
+  }
+  return s;
+}
+
+template <class T>
+Stage4<T> Stage4Analytic(const LawModel& m, const LawInput<T>& in) {
+  const Dual<T> x3d = DesiredPressure(m, Lift(m, in));
+  return SpoolDemand(m, in, x3d.v, x3d.d);
+}
+
+template <class T>
+struct Stage5 {
+  Stage4<T> s4;
+  T dx4d, x5d;
+};
+
+// Eq. (17): x5d = x4d' - (gamma3/gamma4) g3 e3 - k4 e4, given x4d'.
+template <class T>
+Stage5<T> SpoolRateDemand(const LawModel& m, const LawInput<T>& in, const Stage4<T>& s4,
+                          const T& dx4d) {
+  const T e3 = in.x[kPc] - s4.x3d, e4 = in.x[kXv] - s4.x4d;
+  return {s4, dx4d, dx4d - (m.g.gamma3 / m.g.gamma4) * s4.g3 * e3 - m.g.k4 * e4};
+}
+
+template <class T>
+Stage5<T> Stage5Analytic(const LawModel& m, const LawInput<T>& in) {
+  const Stage4<Dual<T>> lifted = Stage4Analytic(m, Lift(m, in));
+  const Stage4<T> s4{lifted.x3d.v, lifted.dx3d.v, lifted.x4d.v, lifted.g3.v};
+  return SpoolRateDemand(m, in, s4, lifted.x4d.d);
+}
+
+struct LawOutput {
+  double u;                         // eq. (21) [m]
+  double x3d, x4d, x5d;             // virtual controls
+  double dx3d, dx4d, dx5d;          // their time derivatives
+  double g3;
+};
+
+// Eq. (21): u = (1/g5) [-f5 + x5d' - (gamma4/gamma5) e4 - k5 e5], g5 = w^2,
+// f5 = -w^2 x4 - 2 z w x5, given x5d'.
+inline LawOutput ControlFrom(const LawModel& m, const LawInput<double>& in, const Stage5<double>& s5,
+                             double dx5d) {
+  const auto& p = m.P<double>();
+  const double w = p.valve.natural_frequency, z = p.valve.damping;
+  const double e4 = in.x[kXv] - s5.s4.x4d, e5 = in.x[kXvDot] - s5.x5d;
+  const double f5 = -w * w * in.x[kXv] - 2.0 * z * w * in.x[kXvDot];
+  const double u = (-f5 + dx5d - (m.g.gamma4 / m.g.gamma5) * e4 - m.g.k5 * e5) / (w * w);
+  return {u, s5.s4.x3d, s5.s4.x4d, s5.x5d, s5.s4.dx3d, s5.dx4d, dx5d, s5.s4.g3};
+}
+
+// The whole law with exact derivatives (analytic mode).
+inline LawOutput AnalyticLaw(const LawModel& m, const LawInput<double>& in) {
+  const Stage5<D1> lifted = Stage5Analytic(m, Lift(m, in));
+  const Stage5<double> s5{{lifted.s4.x3d.v, lifted.s4.dx3d.v, lifted.s4.x4d.v, lifted.s4.g3.v},
+                          lifted.dx4d.v, lifted.x5d.v};
+  return ControlFrom(m, in, s5, lifted.x5d.d);
+}
+
+}  // namespace hydtune

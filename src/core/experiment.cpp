@@ -1,0 +1,265 @@
+#include "core/experiment.h"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+
+#include "core/errors.h"
+#include "core/log.h"
+#include "core/plot.h"
+
+namespace hydtune {
+namespace {
+
+struct InitialSpec {
+  std::optional<double> extension, v, pc, xv, xv_dot;
+};
+
+// Settings as they accumulate: experiment level first, then a run's overrides.
+struct PendingSettings {
+  RunSettings s;
+  InitialSpec initial;
+  std::shared_ptr<const Signal> reference_ext;  // in extension x - L
+  std::optional<StepSpec> step_ext;
+};
+
+IntegratorConfig IntegratorFromJson(ObjectReader r) {
+  IntegratorConfig c;
+  c.type = r.Choice("type", {"rk", "cvode", "arkode"}, c.type);
+  c.substeps = static_cast<int>(r.Integer("substeps", c.substeps, 1, 10000));
+  c.rtol = r.Positive("rtol", Dimension::kDimensionless, c.rtol);
+  c.max_steps = static_cast<long>(r.Integer("max_steps", c.max_steps, 10, 100000000));
+  if (auto a = r.OptionalObject("atol")) {
+    c.atol[kX] = a->Positive("x", Dimension::kLength, c.atol[kX]);
+    c.atol[kV] = a->Positive("v", Dimension::kVelocity, c.atol[kV]);
+    c.atol[kPc] = a->Positive("pc", Dimension::kPressure, c.atol[kPc]);
+    c.atol[kXv] = a->Positive("xv", Dimension::kLength, c.atol[kXv]);
+    c.atol[kXvDot] = a->Positive("xv_dot", Dimension::kVelocity, c.atol[kXvDot]);
+    a->Finish();
+    if (c.atol[kX] > 1e-9) a->Fail("x", "expected a position tolerance of 1e-9 m or tighter");
+  }
+  r.Finish();
+  return c;
+}
+
+void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings& p) {
+  RunSettings& s = p.s;
+  if (r.Has("duration")) s.duration = r.Positive("duration", Dimension::kTime);
+  if (r.Has("sample_rate"))
+    s.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency);
+  if (r.Has("seed"))
+    s.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 62)));
+  if (auto o = r.OptionalObject("integrator")) s.integrator = IntegratorFromJson(*o);
+  if (auto o = r.OptionalObject("sensors")) s.sensors = SensorsFromJson(*o);
+  if (auto o = r.OptionalObject("supply"))
+    s.supply = SignalFromJson(*o, Dimension::kPressure, base_dir);
+  if (auto o = r.OptionalObject("initial")) {
+    InitialSpec& i = p.initial;
+    i = {};
+    i.extension = o->OptionalNumber("extension", Dimension::kLength);
+    i.v = o->OptionalNumber("v", Dimension::kVelocity);
+    i.pc = o->OptionalNumber("pc", Dimension::kPressure);
+    i.xv = o->OptionalNumber("xv", Dimension::kLength);
+    i.xv_dot = o->OptionalNumber("xv_dot", Dimension::kVelocity);
+    o->Finish();
+  }
+  if (auto o = r.OptionalObject("reference")) {
+    const Json& j = o->json();
+    p.step_ext.reset();
+    if (j.contains("type") && j["type"] == "step") {
+      StepSpec st{0.0, 0.0, 0.0};
+      ObjectReader peek(j, o->file(), o->path());
+      st.time = peek.NonNegative("time", Dimension::kTime, 0.0);
+      st.initial = peek.Number("offset", Dimension::kLength, 0.0);
+      st.final_value = st.initial + peek.Number("amplitude", Dimension::kLength);
+      p.step_ext = st;
+    }
+    p.reference_ext = SignalFromJson(*o, Dimension::kLength, base_dir);
+  }
+  if (const Json* w = r.OptionalRaw("metrics_window")) {
+    if (!w->is_array() || w->size() != 2)
+      r.Fail("metrics_window", "expected [start, end] in seconds");
+    double v[2];
+    for (int k = 0; k < 2; ++k) {
+      const Json& e = (*w)[k];
+      if (e.is_number()) {
+        v[k] = e.get<double>();
+      } else if (e.is_string()) {
+        try {
+          v[k] = ParseQuantity(e.get<std::string>(), Dimension::kTime);
+        } catch (const std::invalid_argument& ex) {
+          r.Fail("metrics_window", ex.what());
+        }
+      } else {
+        r.Fail("metrics_window", "expected [start, end] in seconds");
+      }
+    }
+    if (!(std::isfinite(v[0]) && std::isfinite(v[1]) && v[0] >= 0.0 && v[1] > v[0]))
+      r.Fail("metrics_window", "expected 0 <= start < end");
+    s.metrics_window = std::make_pair(v[0], v[1]);
+  }
+}
+
+RunSettings Resolve(const PendingSettings& p, const PlantParams<double>& plant, ObjectReader& r,
+                    std::optional<StepSpec>& step) {
+  RunSettings s = p.s;
+  const double L = plant.retracted_length;
+  if (!s.supply) s.supply = MakeConstant(plant.supply_pressure);
+  std::optional<double> ext = p.initial.extension;
+  if (!ext && p.reference_ext) ext = p.reference_ext->Value(0.0);
+  if (!ext) r.Fail("initial", "missing: give initial.extension or a reference");
+  if (!(*ext > 0.0 && *ext < plant.stroke))
+    r.Fail("initial", "initial extension " + std::to_string(*ext) +
+                          " m is outside the stroke (0, " + std::to_string(plant.stroke) + ") m");
+  const double ps0 = s.supply->Value(0.0);
+  if (!(ps0 > 0.0)) r.Fail("supply", "supply pressure at t = 0 must be positive");
+  State<double> y = Equilibrium(plant, L + *ext, ps0);
+  if (p.initial.v) y[kV] = *p.initial.v;
+  if (p.initial.pc) y[kPc] = *p.initial.pc;
+  if (p.initial.xv) y[kXv] = *p.initial.xv;
+  if (p.initial.xv_dot) y[kXvDot] = *p.initial.xv_dot;
+  s.initial = y;
+  std::vector<std::unique_ptr<Signal>> terms;
+  terms.push_back(p.reference_ext ? p.reference_ext->Clone() : MakeConstant(*ext));
+  terms.push_back(MakeConstant(L));
+  s.reference = MakeSum(std::move(terms));
+  if (p.step_ext)
+    step = StepSpec{p.step_ext->time, L + p.step_ext->initial, L + p.step_ext->final_value};
+  if (s.metrics_window && s.metrics_window->second > s.duration + 1e-12)
+    r.Fail("metrics_window", "window ends after the run's duration");
+  if (s.duration * s.sample_rate < 2.0) r.Fail("duration", "a run needs at least two samples");
+  if (s.duration * s.sample_rate > 1e8) r.Fail("duration", "more than 1e8 samples: refused");
+  return s;
+}
+
+}  // namespace
+
+std::string DirName(const std::string& path) {
+  const auto pos = path.find_last_of('/');
+  if (pos == std::string::npos) return ".";
+  if (pos == 0) return "/";
+  return path.substr(0, pos);
+}
+
+void EnsureDirectory(const std::string& dir) {
+  if (dir.empty()) return;
+  struct stat st {};
+  if (stat(dir.c_str(), &st) == 0) {
+    if (!S_ISDIR(st.st_mode)) throw InputError(dir + ": exists and is not a directory");
+    return;
+  }
+  EnsureDirectory(DirName(dir));
+  if (mkdir(dir.c_str(), 0777) != 0 && errno != EEXIST)
+    throw InputError(dir + ": cannot create directory (" + std::strerror(errno) + ")");
+}
+
+ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
+  if (!j.is_object()) throw InputError(file + ": expected a JSON object at the top level");
+  ObjectReader r(j, file, "");
+  ExperimentConfig e;
+  e.source = file;
+  const std::string schema = r.String("schema");
+  if (schema != "hydtune.experiment/1")
+    r.Fail("schema", "expected \"hydtune.experiment/1\", got \"" + schema + "\"");
+  e.name = r.String("name");
+  e.description = r.String("description", "");
+  const std::string base = DirName(file);
+  const Json& pj = r.Raw("plant");
+  if (pj.is_string()) {
+    std::string pf = pj.get<std::string>();
+    if (!pf.empty() && pf[0] != '/') pf = base + "/" + pf;
+    e.plant = LoadPlantFile(pf);
+  } else if (pj.is_object()) {
+    e.plant = PlantFromJson(pj, file, "plant");
+  } else {
+    r.Fail("plant", "expected a plant file path or an inline plant object");
+  }
+  PendingSettings root;
+  ReadSettings(r, base, root);
+  if (const Json* c = r.OptionalRaw("claims")) e.claims = *c;
+  const Json& runs = r.Raw("runs");
+  if (!runs.is_array() || runs.empty()) r.Fail("runs", "expected a non-empty array of runs");
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    ObjectReader rr = r.Element("runs", i);
+    RunConfig rc;
+    rc.name = rr.String("name");
+    if (rc.name.empty() || rc.name.find_first_of("/\\") != std::string::npos ||
+        rc.name[0] == '.')
+      rr.Fail("name", "expected a plain file-name-safe run name");
+    for (const auto& prev : e.runs)
+      if (prev.name == rc.name) rr.Fail("name", "duplicate run name '" + rc.name + "'");
+    PendingSettings ps = root;
+    ReadSettings(rr, base, ps);
+    rc.settings = Resolve(ps, e.plant.params, rr, rc.step);
+    rc.controller = ControllerFromJson(rr.Object("controller"), e.plant.params, base);
+    rr.Finish();
+    e.runs.push_back(std::move(rc));
+  }
+  r.Finish();
+  return e;
+}
+
+ExperimentConfig LoadExperiment(const std::string& path) {
+  return ExperimentFromJson(LoadJsonFile(path), path);
+}
+
+std::string TraceCsv(const RunTrace& tr) {
+  CsvWriter w(tr.columns);
+  for (std::size_t i = 0; i < tr.rows(); ++i) w.Row(&tr.data[i * tr.columns.size()], tr.columns.size());
+  return w.text();
+}
+
+std::string MeasuredCsv(const RunTrace& tr) {
+  CsvWriter w(kMeasuredColumns);
+  const std::size_t n = kMeasuredColumns.size();
+  for (std::size_t i = 0; i * n < tr.measured.size(); ++i) w.Row(&tr.measured[i * n], n);
+  return w.text();
+}
+
+ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::string& out_dir,
+                                     const SimulateOptions& options) {
+  EnsureDirectory(out_dir);
+  ExperimentOutcome out;
+  out.name = e.name;
+  Json runs = Json::array();
+  for (const RunConfig& rc : e.runs) {
+    RunOutcome ro;
+    auto controller = rc.controller->Clone();
+    const auto t0 = std::chrono::steady_clock::now();
+    ro.trace = SimulateRun(e.plant.params, *controller, rc.settings);
+    ro.wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ro.metrics = ComputeMetrics(rc.name, ro.trace, e.plant.params.valve.spool_limit, rc.settings,
+                                rc.step);
+    ro.metrics.controller = controller->type();
+    const std::string csv = out_dir + "/" + rc.name + ".csv";
+    WriteFileAtomic(csv, TraceCsv(ro.trace));
+    out.written.push_back(csv);
+    if (!ro.trace.measured.empty()) {
+      const std::string mcsv = out_dir + "/" + rc.name + "_measured.csv";
+      WriteFileAtomic(mcsv, MeasuredCsv(ro.trace));
+      out.written.push_back(mcsv);
+    }
+    if (options.plots) {
+      const std::string svg = out_dir + "/" + rc.name + ".svg";
+      if (auto warn = PlotRun(ro.trace, e.plant.params, csv, svg, rc.name))
+        out.warnings.push_back(*warn);
+      else
+        out.written.push_back(svg);
+    }
+    runs.push_back(MetricsToJson(ro.metrics));
+    out.runs.push_back(std::move(ro));
+  }
+  Json m;
+  m["schema"] = "hydtune.metrics/1";
+  m["experiment"] = e.name;
+  m["runs"] = runs;
+  const std::string mpath = out_dir + "/metrics.json";
+  WriteFileAtomic(mpath, DumpJson(m));
+  out.written.push_back(mpath);
+  return out;
+}
+
+}  // namespace hydtune

@@ -1,0 +1,66 @@
+// The experiment file, "schema": "hydtune.experiment/1": a plant, run settings shared by its
+// runs (each run may override them), and one or more named runs with their controller.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/controller.h"
+#include "core/json_reader.h"
+#include "core/metrics.h"
+#include "core/plant_config.h"
+#include "core/simulate.h"
+
+namespace hydtune {
+
+struct RunConfig {
+  std::string name;
+  std::unique_ptr<Controller> controller;
+  RunSettings settings;
+  std::optional<StepSpec> step;  // set when the reference is a step
+};
+
+struct ExperimentConfig {
+  std::string name, description, source;  // source: the experiment file
+  PlantConfig plant;
+  std::vector<RunConfig> runs;
+  Json claims;  // optional "claims" array, checked by the claims module
+};
+
+// Parses and validates; InputError naming file and key on any problem.
+ExperimentConfig LoadExperiment(const std::string& path);
+ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file);
+
+struct RunOutcome {
+  RunTrace trace;
+  RunMetrics metrics;
+  double wall_seconds = 0.0;  // for the terminal only; never written to files
+};
+
+struct ExperimentOutcome {
+  std::string name;
+  std::vector<RunOutcome> runs;
+  std::vector<std::string> written;   // files written
+  std::vector<std::string> warnings;  // e.g. gnuplot missing
+};
+
+struct SimulateOptions {
+  bool plots = true;
+};
+
+// Runs every run of the experiment and writes DIR/<run>.csv, DIR/<run>_measured.csv (when
+// sensors are configured), DIR/<run>.svg and DIR/metrics.json. NumericalError on failure.
+ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::string& out_dir,
+                                     const SimulateOptions& options);
+
+// Writes a trace as CSV (round-trip precision).
+std::string TraceCsv(const RunTrace& tr);
+std::string MeasuredCsv(const RunTrace& tr);
+
+// Directory helpers shared by subcommands.
+std::string DirName(const std::string& path);
+void EnsureDirectory(const std::string& dir);
+
+}  // namespace hydtune

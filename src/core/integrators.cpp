@@ -1,0 +1,285 @@
+#include "core/integrators.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <string>
+
+#include <arkode/arkode_erkstep.h>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "core/errors.h"
+#include "hydtune/dual.h"
+#include "hydtune/rk.h"
+
+namespace hydtune {
+namespace {
+
+void ThrowIfDomain(const PlantParams<double>& p, const State<double>& y, double t) {
+  const DomainStatus d = CheckDomain(p, y);
+  if (d != DomainStatus::kOk)
+    throw NumericalError(std::string("plant left its domain: ") + DomainStatusName(d), t);
+}
+
+class RkIntegrator final : public PlantIntegrator {
+ public:
+  RkIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
+      : n_(c.substeps), p_(p), supply_(supply) {}
+  void Advance(double t0, double t1, double u, State<double>& y) override {
+    const auto f = [&](double t, const State<double>& s) {
+      return Derivatives(p_, s, u, supply_.Value(t));
+    };
+    const double h = (t1 - t0) / n_;
+    for (int i = 0; i < n_; ++i) {
+      y = Rk4Step(f, t0 + i * h, y, h);
+      ThrowIfDomain(p_, y, t0 + (i + 1) * h);
+    }
+    evals_ += 4L * n_;
+  }
+  long rhs_evaluations() const override { return evals_; }
+
+ private:
+  int n_;
+  PlantParams<double> p_;
+  const Signal& supply_;
+  long evals_ = 0;
+};
+
+// --- SUNDIALS: RAII owners, context declared first so that it is destroyed last. ---
+struct ContextDeleter {
+  void operator()(SUNContext c) const { SUNContext_Free(&c); }
+};
+struct VectorDeleter {
+  void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct MatrixDeleter {
+  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct SolverDeleter {
+  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct CvodeDeleter {
+  void operator()(void* m) const { CVodeFree(&m); }
+};
+struct ErkDeleter {
+  void operator()(void* m) const { ERKStepFree(&m); }
+};
+using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
+using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
+using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
+using SolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, SolverDeleter>;
+
+ContextPtr MakeContext() {
+  SUNContext ctx = nullptr;
+  if (SUNContext_Create(nullptr, &ctx) != 0 || !ctx)
+    throw NumericalError("SUNContext_Create failed", 0.0);
+  return ContextPtr(ctx);
+}
+
+// Shared by both SUNDIALS integrators: the plant right-hand side and the error plumbing. The
+// callbacks are noexcept; they catch, store the message, and return a SUNDIALS error code.
+class SundialsBase : public PlantIntegrator {
+ public:
+  SundialsBase(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
+      : config_(c), p_(p), pd_(p.Cast<Dual<double>>()), supply_(supply), ctx_(MakeContext()) {
+    y_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
+    atol_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
+    if (!y_ || !atol_) throw NumericalError("N_VNew_Serial failed", 0.0);
+    for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(atol_.get(), i) = c.atol[i];
+  }
+  long rhs_evaluations() const override { return evals_; }
+
+ protected:
+  static int Rhs(realtype t, N_Vector y, N_Vector ydot, void* user) noexcept {
+    auto* self = static_cast<SundialsBase*>(user);
+    try {
+      State<double> s;
+      for (std::size_t i = 0; i < kStateSize; ++i) s[i] = NV_Ith_S(y, i);
+      ++self->evals_;
+      // Outside the domain the model is undefined: a recoverable error makes the solver retry
+      // with a smaller step.
+      if (CheckDomain(self->p_, s) == DomainStatus::kNotFinite ||
+          CheckDomain(self->p_, s) == DomainStatus::kRetracted)
+        return 1;
+      const State<double> f = Derivatives(self->p_, s, self->u_, self->supply_.Value(t));
+      for (std::size_t i = 0; i < kStateSize; ++i) {
+        if (!std::isfinite(f[i])) return 1;
+        NV_Ith_S(ydot, i) = f[i];
+      }
+      return 0;
+    } catch (const std::exception& e) {
+      self->callback_error_ = e.what();
+      return -1;
+    } catch (...) {
+      self->callback_error_ = "unknown exception in right-hand side";
+      return -1;
+    }
+  }
+
+  // Jacobian of eq. (6) by forward-mode duals, one column per pass: exact, no second copy.
+  static int Jac(realtype t, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector,
+                 N_Vector) noexcept {
+    auto* self = static_cast<SundialsBase*>(user);
+    try {
+      const Dual<double> u(self->u_), ps(self->supply_.Value(t));
+      for (std::size_t j = 0; j < kStateSize; ++j) {
+        State<Dual<double>> s;
+        for (std::size_t i = 0; i < kStateSize; ++i) s[i] = Dual<double>(NV_Ith_S(y, i), i == j);
+        const State<Dual<double>> f = Derivatives(self->pd_, s, u, ps);
+        for (std::size_t i = 0; i < kStateSize; ++i) {
+          if (!std::isfinite(f[i].d)) return 1;
+          SM_ELEMENT_D(J, i, j) = f[i].d;
+        }
+      }
+      return 0;
+    } catch (...) {
+      self->callback_error_ = "exception in Jacobian";
+      return -1;
+    }
+  }
+
+  static void ErrHandler(int, const char* module, const char* function, char* msg,
+                         void* user) noexcept {
+    auto* self = static_cast<SundialsBase*>(user);
+    try {
+      self->solver_message_ = std::string(module) + "::" + function + ": " + msg;
+    } catch (...) {
+    }
+  }
+
+  [[noreturn]] void Fail(const char* flag_name, double t) {
+    std::string msg = std::string("integrator '") + config_.type + "' failed with " + flag_name;
+    if (!solver_message_.empty()) msg += ": " + solver_message_;
+    if (!callback_error_.empty()) msg += " (" + callback_error_ + ")";
+    solver_message_.clear();
+    callback_error_.clear();
+    throw NumericalError(msg, t);
+  }
+
+  void Load(const State<double>& y) {
+    for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(y_.get(), i) = y[i];
+  }
+  void Store(State<double>& y) const {
+    for (std::size_t i = 0; i < kStateSize; ++i) y[i] = NV_Ith_S(y_.get(), i);
+  }
+
+  IntegratorConfig config_;
+  PlantParams<double> p_;
+  PlantParams<Dual<double>> pd_;
+  const Signal& supply_;
+  double u_ = 0.0;
+  long evals_ = 0;
+  std::string solver_message_, callback_error_;
+  ContextPtr ctx_;  // first of the SUNDIALS members: destroyed last
+  VectorPtr y_, atol_;
+};
+
+class CvodeIntegrator final : public SundialsBase {
+ public:
+  CvodeIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
+      : SundialsBase(c, p, supply) {
+    Load(Equilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure));
+    A_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
+    mem_.reset(CVodeCreate(CV_BDF, ctx_.get()));
+    if (!A_ || !mem_) throw NumericalError("CVODE allocation failed", 0.0);
+    ls_.reset(SUNLinSol_Dense(y_.get(), A_.get(), ctx_.get()));
+    if (!ls_) throw NumericalError("SUNLinSol_Dense failed", 0.0);
+    Check(CVodeInit(mem_.get(), Rhs, 0.0, y_.get()), "CVodeInit");
+    Check(CVodeSetUserData(mem_.get(), this), "CVodeSetUserData");
+    Check(CVodeSetErrHandlerFn(mem_.get(), ErrHandler, this), "CVodeSetErrHandlerFn");
+    Check(CVodeSVtolerances(mem_.get(), c.rtol, atol_.get()), "CVodeSVtolerances");
+    Check(CVodeSetLinearSolver(mem_.get(), ls_.get(), A_.get()), "CVodeSetLinearSolver");
+    Check(CVodeSetJacFn(mem_.get(), Jac), "CVodeSetJacFn");
+    Check(CVodeSetMaxNumSteps(mem_.get(), c.max_steps), "CVodeSetMaxNumSteps");
+  }
+  void Advance(double t0, double t1, double u, State<double>& y) override {
+    u_ = u;
+    Load(y);
+    Check(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit", t0);
+    Check(CVodeSetStopTime(mem_.get(), t1), "CVodeSetStopTime", t0);
+    realtype tret = t0;
+    const int flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
+    if (flag < 0) {
+      realtype tcur = tret;
+      CVodeGetCurrentTime(mem_.get(), &tcur);
+      FailFlag(flag, tcur);
+    }
+    Store(y);
+    ThrowIfDomain(p_, y, t1);
+  }
+
+ private:
+  void Check(int flag, const char* what, double t = 0.0) {
+    if (flag < 0) FailFlag(flag, t, what);
+  }
+  [[noreturn]] void FailFlag(int flag, double t, const char* call = nullptr) {
+    char* name = CVodeGetReturnFlagName(flag);
+    std::string n = name ? name : "unknown flag";
+    std::free(name);
+    if (call) n = std::string(call) + " -> " + n;
+    Fail(n.c_str(), t);
+  }
+  MatrixPtr A_;
+  SolverPtr ls_;
+  std::unique_ptr<void, CvodeDeleter> mem_;
+};
+
+class ArkodeIntegrator final : public SundialsBase {
+ public:
+  ArkodeIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
+      : SundialsBase(c, p, supply) {
+    Load(Equilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure));
+    mem_.reset(ERKStepCreate(Rhs, 0.0, y_.get(), ctx_.get()));
+    if (!mem_) throw NumericalError("ERKStepCreate failed", 0.0);
+    Check(ERKStepSetUserData(mem_.get(), this), "ERKStepSetUserData");
+    Check(ERKStepSetErrHandlerFn(mem_.get(), ErrHandler, this), "ERKStepSetErrHandlerFn");
+    Check(ERKStepSVtolerances(mem_.get(), c.rtol, atol_.get()), "ERKStepSVtolerances");
+    Check(ERKStepSetTableNum(mem_.get(), ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
+    Check(ERKStepSetMaxNumSteps(mem_.get(), c.max_steps), "ERKStepSetMaxNumSteps");
+  }
+  void Advance(double t0, double t1, double u, State<double>& y) override {
+    u_ = u;
+    Load(y);
+    Check(ERKStepReInit(mem_.get(), Rhs, t0, y_.get()), "ERKStepReInit", t0);
+    Check(ERKStepSetStopTime(mem_.get(), t1), "ERKStepSetStopTime", t0);
+    realtype tret = t0;
+    const int flag = ERKStepEvolve(mem_.get(), t1, y_.get(), &tret, ARK_NORMAL);
+    if (flag < 0) {
+      realtype tcur = tret;
+      ERKStepGetCurrentTime(mem_.get(), &tcur);
+      FailFlag(flag, tcur);
+    }
+    Store(y);
+    ThrowIfDomain(p_, y, t1);
+  }
+
+ private:
+  void Check(int flag, const char* what, double t = 0.0) {
+    if (flag < 0) FailFlag(flag, t, what);
+  }
+  [[noreturn]] void FailFlag(int flag, double t, const char* call = nullptr) {
+    char* name = ERKStepGetReturnFlagName(flag);
+    std::string n = name ? name : "unknown flag";
+    std::free(name);
+    if (call) n = std::string(call) + " -> " + n;
+    Fail(n.c_str(), t);
+  }
+  std::unique_ptr<void, ErkDeleter> mem_;
+};
+
+}  // namespace
+
+std::unique_ptr<PlantIntegrator> MakeIntegrator(const IntegratorConfig& config,
+                                                const PlantParams<double>& params,
+                                                const Signal& supply) {
+  if (config.type == "rk") return std::make_unique<RkIntegrator>(config, params, supply);
+  if (config.type == "cvode") return std::make_unique<CvodeIntegrator>(config, params, supply);
+  if (config.type == "arkode") return std::make_unique<ArkodeIntegrator>(config, params, supply);
+  throw std::logic_error("unknown integrator type " + config.type);
+}
+
+}  // namespace hydtune

@@ -1,0 +1,43 @@
+// Integrators over the plant of models/hydtune/plant.h between two controller samples, with the
+// command held (zero-order hold). All three restart at every sample, where the held command
+// makes the vector field discontinuous.
+//   cvode  : SUNDIALS CVODE, BDF, dense direct solver, exact Jacobian from the templated plant.
+//   arkode : SUNDIALS ARKODE ERKStep, Dormand-Prince 5(4), embedded error control.
+//   rk     : fixed-step RK4 with `substeps` steps per sample (the fast path; identification
+//            shoots with the same template on Ceres Jets).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/signals.h"
+#include "hydtune/plant.h"
+
+namespace hydtune {
+
+struct IntegratorConfig {
+  std::string type = "rk";  // "cvode" | "arkode" | "rk"
+  int substeps = 10;        // rk: RK4 steps per sample
+  double rtol = 1e-8;       // cvode, arkode
+  // Per-component absolute tolerances: x [m], v [m/s], p_c [Pa], x_v [m], x_v' [m/s].
+  State<double> atol{1e-10, 1e-8, 1e-1, 1e-10, 1e-8};
+  long max_steps = 50000;   // per sample interval: a budget, so a stiff failure cannot hang
+};
+
+class PlantIntegrator {
+ public:
+  virtual ~PlantIntegrator() = default;
+  // Advances y from t0 to t1 with command u [m] held and p_s(t) from the supply signal.
+  // Throws NumericalError (solver flag name and message, or the domain violation, with the
+  // simulated time) on failure.
+  virtual void Advance(double t0, double t1, double u, State<double>& y) = 0;
+  // Right-hand-side evaluations so far (for benchmarks).
+  virtual long rhs_evaluations() const = 0;
+};
+
+// `supply` must outlive the integrator.
+std::unique_ptr<PlantIntegrator> MakeIntegrator(const IntegratorConfig& config,
+                                                const PlantParams<double>& params,
+                                                const Signal& supply);
+
+}  // namespace hydtune

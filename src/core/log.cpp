@@ -1,0 +1,435 @@
+#include "core/log.h"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <system_error>
+
+#include "core/errors.h"
+#include "core/units.h"
+
+namespace hydtune {
+namespace {
+
+struct Signal {
+  const char* key;
+  Dimension dim;
+  bool required;
+  std::vector<double> LogData::*member;
+};
+
+constexpr Signal kSignals[] = {
+    {"t", Dimension::kTime, true, &LogData::t},
+    {"x", Dimension::kLength, true, &LogData::x},
+    {"xv", Dimension::kLength, true, &LogData::xv},
+    {"pc", Dimension::kPressure, true, &LogData::pc},
+    {"ps", Dimension::kPressure, false, &LogData::ps},
+    {"u", Dimension::kLength, true, &LogData::u},
+    {"v", Dimension::kVelocity, false, &LogData::v},
+    {"xv_dot", Dimension::kVelocity, false, &LogData::xv_dot},
+};
+
+std::vector<std::string> SignalKeys() {
+  std::vector<std::string> keys;
+  for (const auto& s : kSignals) keys.emplace_back(s.key);
+  return keys;
+}
+
+const Signal* FindSignal(const std::string& key) {
+  for (const auto& s : kSignals)
+    if (key == s.key) return &s;
+  return nullptr;
+}
+
+std::string Num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
+  return s;
+}
+
+void Split(std::string_view line, std::vector<std::string_view>& fields) {
+  fields.clear();
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    if (comma == std::string_view::npos) {
+      fields.push_back(line.substr(start));
+      return;
+    }
+    fields.push_back(line.substr(start, comma - start));
+    start = comma + 1;
+  }
+}
+
+// SI factor of `unit` for `dim` ("" = SI). All units in the table are linear without offset.
+double UnitFactor(const std::string& unit, Dimension dim) {
+  if (unit.empty()) return 1.0;
+  return ParseQuantity("1 " + unit, dim);
+}
+
+// Reads lines in fixed chunks so that an overlong line is refused after at most
+// max_line + chunk bytes, never held whole.
+class LineReader {
+ public:
+  LineReader(std::FILE* f, const std::string& path, const LogLimits& limits)
+      : f_(f), path_(path), limits_(limits), buf_(1 << 16) {}
+
+  // false at end of file. `line` excludes the line end ("\n" or "\r\n").
+  bool Next(std::string& line) {
+    line.clear();
+    bool any = false;
+    while (true) {
+      if (pos_ == end_) {
+        if (eof_ || !Fill()) break;
+      }
+      any = true;
+      const char* start = buf_.data() + pos_;
+      const auto* nl = static_cast<const char*>(std::memchr(start, '\n', end_ - pos_));
+      const std::size_t n = nl ? static_cast<std::size_t>(nl - start) : end_ - pos_;
+      // +1 leaves room for the '\r' of a CRLF line end.
+      if (line.size() + n > limits_.max_line_bytes + 1) TooLong();
+      line.append(start, n);
+      pos_ += n;
+      if (nl) {
+        ++pos_;
+        break;
+      }
+    }
+    if (!any) return false;
+    ++line_number_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.size() > limits_.max_line_bytes) TooLong();
+    return true;
+  }
+
+  std::size_t line_number() const { return line_number_; }
+
+ private:
+  bool Fill() {
+    pos_ = 0;
+    end_ = std::fread(buf_.data(), 1, buf_.size(), f_);
+    if (end_ == 0) {
+      if (std::ferror(f_)) throw InputError(path_ + ": read error (" + std::strerror(errno) + ")");
+      eof_ = true;
+      return false;
+    }
+    total_ += end_;
+    if (total_ > limits_.max_file_bytes) {
+      throw InputError(path_ + ": file is over the limit of " +
+                       std::to_string(limits_.max_file_bytes) + " bytes");
+    }
+    return true;
+  }
+
+  [[noreturn]] void TooLong() const {
+    throw InputError(path_ + ":" + std::to_string(line_number_ + 1) + ": line longer than " +
+                     std::to_string(limits_.max_line_bytes) + " bytes");
+  }
+
+  std::FILE* f_;
+  const std::string& path_;
+  const LogLimits& limits_;
+  std::vector<char> buf_;
+  std::size_t pos_ = 0;
+  std::size_t end_ = 0;
+  std::size_t total_ = 0;
+  std::size_t line_number_ = 0;
+  bool eof_ = false;
+};
+
+// An open CSV file with its header read: rows are read one at a time with their fields split
+// (views into the current line) and numbers parsed with the checks every log gets.
+class CsvReader {
+ public:
+  CsvReader(const std::string& path, const LogLimits& limits)
+      : path_(path), limits_(limits), file_{Open(path, limits)}, reader_(file_.f, path_, limits_) {
+    if (!reader_.Next(line_)) throw InputError(path_ + ": empty file; expected a CSV header line");
+    if (line_.rfind("\xEF\xBB\xBF", 0) == 0) line_.erase(0, 3);
+    Split(line_, fields_);
+    for (std::size_t i = 0; i < fields_.size(); ++i) {
+      std::string_view name = Trim(fields_[i]);
+      if (name.size() >= 2 && name.front() == '"' && name.back() == '"')
+        name = name.substr(1, name.size() - 2);
+      names_.emplace_back(name);
+      if (!header_.emplace(std::string(name), i).second) duplicated_.emplace_back(name);
+    }
+  }
+
+  // Index of a header column, or nullopt; a duplicated name is ambiguous and refused.
+  std::optional<std::size_t> Find(const std::string& name) const {
+    const auto it = header_.find(name);
+    if (it == header_.end()) return std::nullopt;
+    for (const auto& d : duplicated_)
+      if (d == name) throw InputError(path_ + ":1: column '" + name + "' appears more than once");
+    return it->second;
+  }
+
+  std::string HeaderList() const {
+    std::string out;
+    for (const auto& n : names_) out += (out.empty() ? "'" : ", '") + n + "'";
+    return out;
+  }
+
+  // Next data row; false at the end. Blank lines are allowed only at the end.
+  bool NextRow() {
+    while (reader_.Next(line_)) {
+      if (Trim(line_).empty()) {
+        if (blank_line_ == 0) blank_line_ = reader_.line_number();
+        continue;
+      }
+      if (blank_line_ != 0) {
+        throw InputError(path_ + ":" + std::to_string(blank_line_) +
+                         ": blank line inside the data");
+      }
+      Split(line_, fields_);
+      if (fields_.size() != names_.size()) {
+        Fail(std::to_string(fields_.size()) + " fields, expected " + std::to_string(names_.size()) +
+             " as in the header");
+      }
+      return true;
+    }
+    return false;
+  }
+
+  // Field `i` of the current row as a finite double; `label` ("column 'pc'") names it.
+  double Number(std::size_t i, const std::string& label) const {
+    const std::string_view text = Trim(fields_[i]);
+    if (text.empty()) Fail(label + ": empty field");
+    const char* begin = text.data();
+    const char* end = text.data() + text.size();
+    if (*begin == '+') ++begin;  // from_chars takes no '+'
+    double raw = 0.0;
+    const auto [ptr, ec] = std::from_chars(begin, end, raw);
+    if (ec == std::errc::invalid_argument || ptr != end)
+      Fail(label + ": '" + std::string(text) + "' is not a number");
+    if (ec == std::errc::result_out_of_range)
+      Fail(label + ": '" + std::string(text) + "' is outside the range of a double");
+    if (!std::isfinite(raw)) Fail(label + ": '" + std::string(text) + "' is not a finite number");
+    return raw;
+  }
+
+  std::string_view Field(std::size_t i) const { return Trim(fields_[i]); }
+
+  // "path:line: message" for the current line.
+  [[noreturn]] void Fail(const std::string& message) const {
+    throw InputError(path_ + ":" + std::to_string(reader_.line_number()) + ": " + message);
+  }
+
+  std::size_t line_number() const { return reader_.line_number(); }
+
+ private:
+  static std::FILE* Open(const std::string& path, const LogLimits& limits) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (f == nullptr) throw InputError(path + ": cannot open (" + std::strerror(errno) + ")");
+    struct stat st {};
+    if (::fstat(::fileno(f), &st) == 0) {
+      std::string error;
+      if (S_ISDIR(st.st_mode)) {
+        error = path + ": cannot open (" + std::strerror(EISDIR) + ")";
+      } else if (S_ISREG(st.st_mode) &&
+                 static_cast<unsigned long long>(st.st_size) > limits.max_file_bytes) {
+        error = path + ": file is " + std::to_string(st.st_size) + " bytes, over the limit of " +
+                std::to_string(limits.max_file_bytes) + " bytes";
+      }
+      if (!error.empty()) {
+        std::fclose(f);
+        throw InputError(error);
+      }
+    }
+    return f;
+  }
+
+  // A member, not a destructor: it must also close when the constructor throws.
+  struct File {
+    explicit File(std::FILE* file) : f(file) {}
+    ~File() { std::fclose(f); }
+    File(const File&) = delete;
+    File& operator=(const File&) = delete;
+    std::FILE* f;
+  };
+
+  const std::string path_;
+  const LogLimits limits_;
+  File file_;
+  LineReader reader_;
+  std::string line_;
+  std::vector<std::string_view> fields_;
+  std::vector<std::string> names_;
+  std::map<std::string, std::size_t> header_;
+  std::vector<std::string> duplicated_;
+  std::size_t blank_line_ = 0;
+};
+
+// One signal's source column and scaling.
+struct Binding {
+  std::size_t index;
+  std::string label;  // for messages: "column 'pc'", or "column 'P_A' (pc)" when mapped
+  double factor;
+  double gain;
+  double offset;
+  std::vector<double>* out;
+};
+
+}  // namespace
+
+LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantParams<double>* plant,
+                const LogLimits& limits) {
+  const std::vector<std::string> keys = SignalKeys();
+  for (const auto& [key, spec] : columns) {
+    if (FindSignal(key) == nullptr) {
+      const std::string near = NearestName(key, keys);
+      throw InputError(path + ": column map: unknown signal '" + key + "'" +
+                       (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+    }
+  }
+
+  CsvReader csv(path, limits);
+  LogData log;
+  log.path = path;
+  std::vector<Binding> bindings;
+  for (const auto& s : kSignals) {
+    const auto it = columns.find(s.key);
+    const ColumnSpec* spec = it == columns.end() ? nullptr : &it->second;
+    const std::string name = spec && !spec->column.empty() ? spec->column : s.key;
+    const std::optional<std::size_t> col = csv.Find(name);
+    if (!col) {
+      if (!s.required && spec == nullptr) continue;
+      std::string msg = path + ":1: missing column '" + name + "'";
+      if (name != s.key) msg += " (mapped to '" + std::string(s.key) + "' by the column map)";
+      msg += s.required ? "; required columns: t, x, xv, pc, u" : "";
+      throw InputError(msg);
+    }
+    double factor = 1.0;
+    if (spec != nullptr) {
+      try {
+        factor = UnitFactor(spec->unit, s.dim);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(path + ": column map '" + s.key + "': " + e.what());
+      }
+    }
+    const std::string label =
+        "column '" + name + "'" + (name == s.key ? "" : " (" + std::string(s.key) + ")");
+    bindings.push_back({*col, label, factor, spec ? spec->gain : 1.0, spec ? spec->offset : 0.0,
+                        &(log.*s.member)});
+  }
+
+  while (csv.NextRow()) {
+    for (const Binding& b : bindings) {
+      const double value = b.factor * (csv.Number(b.index, b.label) * b.gain + b.offset);
+      if (!std::isfinite(value))
+        csv.Fail(b.label + ": '" + std::string(csv.Field(b.index)) +
+                 "' is not finite after scaling");
+      b.out->push_back(value);
+    }
+    const std::vector<double>& t = log.t;
+    if (t.size() >= 2 && !(t.back() > t[t.size() - 2])) {
+      csv.Fail("time " + Num(t.back()) + " is not after the previous row's " +
+               Num(t[t.size() - 2]) + " (time must be strictly increasing)");
+    }
+    if (plant != nullptr && !(log.x.back() > plant->retracted_length)) {
+      csv.Fail("x = " + Num(log.x.back()) + " m is at or below the retracted length L = " +
+               Num(plant->retracted_length) + " m: outside the model's domain (x > L)");
+    }
+    log.line.push_back(csv.line_number());
+  }
+  if (log.rows() < 2) {
+    throw InputError(path + ": " + std::to_string(log.rows()) +
+                     " data rows; a log needs at least 2");
+  }
+  return log;
+}
+
+std::vector<std::vector<double>> ReadCsvColumns(const std::string& path,
+                                                const std::vector<std::string>& names,
+                                                const LogLimits& limits) {
+  CsvReader csv(path, limits);
+  std::vector<std::size_t> index;
+  std::vector<std::string> labels;
+  for (const auto& name : names) {
+    labels.push_back("column '" + name + "'");
+    const std::optional<std::size_t> col = csv.Find(name);
+    if (!col) {
+      throw InputError(path + ":1: missing column '" + name + "'; the header has " +
+                       csv.HeaderList());
+    }
+    index.push_back(*col);
+  }
+  std::vector<std::vector<double>> out(names.size());
+  while (csv.NextRow()) {
+    for (std::size_t k = 0; k < names.size(); ++k)
+      out[k].push_back(csv.Number(index[k], labels[k]));
+  }
+  if (!names.empty() && out[0].empty()) throw InputError(path + ": no data rows");
+  return out;
+}
+
+ColumnMap LoadColumnMap(const std::string& path) {
+  const Json root_json = LoadJsonFile(path);
+  ObjectReader root(root_json, path, "");
+  ColumnMap map;
+  for (const auto& s : kSignals) {
+    auto r = root.OptionalObject(s.key);
+    if (!r) continue;
+    ColumnSpec spec;
+    spec.column = r->String("column");
+    if (spec.column.empty()) r->Fail("column", "expected a column name, got an empty string");
+    spec.unit = r->String("unit", "");
+    try {
+      UnitFactor(spec.unit, s.dim);
+    } catch (const std::invalid_argument& e) {
+      r->Fail("unit", e.what());
+    }
+    spec.gain = r->Number("gain", Dimension::kDimensionless, 1.0);
+    if (spec.gain == 0.0) r->Fail("gain", "expected a non-zero number, got 0");
+    spec.offset = r->Number("offset", Dimension::kDimensionless, 0.0);
+    r->Finish();
+    map.emplace(s.key, std::move(spec));
+  }
+  root.Finish();
+  return map;
+}
+
+CsvWriter::CsvWriter(const std::vector<std::string>& header) : columns_(header.size()) {
+  if (header.empty()) throw std::logic_error("CsvWriter: empty header");
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (header[i].find_first_of(",\r\n\"") != std::string::npos)
+      throw std::logic_error("CsvWriter: column name '" + header[i] + "' needs quoting");
+    if (i > 0) text_ += ',';
+    text_ += header[i];
+  }
+  text_ += '\n';
+}
+
+void CsvWriter::Row(const std::vector<double>& values) { Row(values.data(), values.size()); }
+
+void CsvWriter::Row(const double* values, std::size_t n) {
+  if (n != columns_) {
+    throw std::logic_error("CsvWriter::Row: " + std::to_string(n) + " values for " +
+                           std::to_string(columns_) + " columns");
+  }
+  char buf[64];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) text_ += ',';
+    // Shortest text that reads back to the same double.
+    const auto r = std::to_chars(buf, buf + sizeof buf, values[i]);
+    text_.append(buf, r.ptr);
+  }
+  text_ += '\n';
+}
+
+}  // namespace hydtune

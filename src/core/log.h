@@ -1,0 +1,68 @@
+// Rig and simulation logs: CSV with a header. Canonical SI columns t,x,xv,pc,ps,u (any order);
+// optional v and xv_dot; extra columns are ignored, so a run CSV is also a valid log.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/json_reader.h"
+#include "hydtune/plant.h"
+
+namespace hydtune {
+
+// How a canonical signal is found in a rig's CSV: its column name, its unit (same table as the
+// plant file; "" = SI), then an optional linear scale for signals logged in V or mA:
+// SI value = (raw * gain + offset) converted from `unit`.
+struct ColumnSpec {
+  std::string column;
+  std::string unit;
+  double gain = 1.0;
+  double offset = 0.0;
+};
+// Keys: t, x, xv, pc, ps, u, v, xv_dot. Missing keys map to the canonical name in SI.
+using ColumnMap = std::map<std::string, ColumnSpec>;
+ColumnMap LoadColumnMap(const std::string& path);
+
+struct LogLimits {
+  std::size_t max_line_bytes = 1u << 20;   // a longer line is refused without reading it whole
+  std::size_t max_file_bytes = 1u << 30;   // configurable
+};
+
+struct LogData {
+  std::string path;
+  std::vector<double> t, x, xv, pc, u;      // required [s, m, m, Pa, m]
+  std::vector<double> ps;                   // empty if the log has no ps column
+  std::vector<double> v, xv_dot;            // empty if absent
+  std::vector<std::size_t> line;            // 1-based source line of each row
+  std::size_t rows() const { return t.size(); }
+};
+
+// Reads a log. InputError naming file and line for: a missing file or column, a non-numeric
+// field, NaN or inf, time not strictly increasing, a line over the limit, and (when `plant` is
+// given) a row with x <= L, which is outside the model's domain.
+LogData ReadLog(const std::string& path, const ColumnMap& columns = {},
+                const PlantParams<double>* plant = nullptr, const LogLimits& limits = {});
+
+// Reads the named columns of any CSV with a header (same line limits and number checks as
+// ReadLog); returns one vector per name, in order. InputError naming file and line.
+std::vector<std::vector<double>> ReadCsvColumns(const std::string& path,
+                                                const std::vector<std::string>& names,
+                                                const LogLimits& limits = {});
+
+// CSV text builder with round-trip precision (%.17g).
+class CsvWriter {
+ public:
+  explicit CsvWriter(const std::vector<std::string>& header);
+  void Row(const std::vector<double>& values);
+  void Row(const double* values, std::size_t n);
+  const std::string& text() const { return text_; }
+
+ private:
+  std::size_t columns_;
+  std::string text_;
+};
+
+}  // namespace hydtune

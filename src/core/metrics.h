@@ -1,0 +1,40 @@
+// Run metrics, computed from a trace over a time window (default: the second half of the run).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "core/json_reader.h"
+#include "core/simulate.h"
+
+namespace hydtune {
+
+struct StepMetrics {
+  double rise_time_s;        // 10 % -> 90 % of the raw step's final value
+  double overshoot_percent;  // beyond the final value, % of the step size
+  double settling_time_s;    // after the step time: last exit from the 2 % band
+  bool settled;
+};
+
+struct RunMetrics {
+  std::string name, controller;
+  std::pair<double, double> window;  // [s]
+  double rms_error_m = 0.0, max_error_m = 0.0;
+  double saturation_fraction = 0.0;  // samples in the window with |u_raw| >= spool limit
+  std::optional<double> force_rms_error_N;  // if the controller logs force_desired
+  std::optional<double> phase_lag_deg;      // single-sine reference: lag of x behind x^d
+  std::optional<double> amplitude_ratio;    // single-sine reference: |x| / |x^d|
+  std::optional<StepMetrics> step;
+  double residual_motion_m = 0.0;           // peak-to-peak / 2 of x in the window
+};
+
+struct StepSpec {
+  double time, initial, final_value;  // raw step (absolute lengths)
+};
+
+RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr, double spool_limit,
+                          const RunSettings& settings, std::optional<StepSpec> step);
+Json MetricsToJson(const RunMetrics& m);
+
+}  // namespace hydtune

@@ -1,0 +1,90 @@
+#include "core/plot.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+extern char** environ;
+
+namespace hydtune {
+
+int RunProgram(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid;
+  const int rc = posix_spawnp(&pid, args[0], &fa, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+namespace {
+std::string Quote(const std::string& s) {  // gnuplot single-quoted string
+  std::string o = "'";
+  for (char c : s) {
+    if (c == '\'') o += "''";
+    else o += c;
+  }
+  return o + "'";
+}
+}  // namespace
+
+std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>& plant,
+                                   const std::string& csv, const std::string& svg,
+                                   const std::string& title) {
+  auto col = [&](const char* n) { return std::to_string(tr.Column(n) + 1); };
+  const std::string L = std::to_string(plant.retracted_length);
+  const std::string tmp_svg = svg + ".tmp." + std::to_string(getpid()) + ".svg";
+  std::ostringstream g;
+  g << "set terminal svg size 900,900 dynamic enhanced font 'sans,11'\n"
+    << "set output " << Quote(tmp_svg) << "\n"
+    << "set datafile separator ','\n"
+    << "set multiplot layout 3,1 title " << Quote(title) << "\n"
+    << "set grid\nset key top right\n"
+    << "set ylabel 'extension x - L [mm]'\n"
+    << "plot " << Quote(csv) << " every ::1 using 1:(($" << col("ref") << "-" << L
+    << ")*1e3) with lines lw 2 title 'reference', '' every ::1 using 1:(($" << col("x") << "-"
+    << L << ")*1e3) with lines title 'x'\n"
+    << "set ylabel 'error x - x^d [mm]'\n"
+    << "plot " << Quote(csv) << " every ::1 using 1:(($" << col("x") << "-$" << col("ref")
+    << ")*1e3) with lines title 'error'\n"
+    << "set ylabel 'p_c [MPa]'\nset y2label 'spool [mm]'\nset y2tics\nset ytics nomirror\n"
+    << "set xlabel 't [s]'\n"
+    << "plot " << Quote(csv) << " every ::1 using 1:($" << col("pc")
+    << "*1e-6) with lines title 'p_c', '' every ::1 using 1:($" << col("xv")
+    << "*1e3) axes x1y2 with lines title 'x_v', '' every ::1 using 1:($" << col("u")
+    << "*1e3) axes x1y2 with lines dt 2 title 'u (saturated)'\n"
+    << "unset multiplot\nset output\n";
+  const std::string script = svg + ".tmp." + std::to_string(getpid()) + ".gp";
+  {
+    std::ofstream f(script);
+    f << g.str();
+    if (!f) return "plot skipped: cannot write " + script;
+  }
+  const int rc = RunProgram({"gnuplot", script});
+  std::remove(script.c_str());
+  if (rc != 0) {
+    std::remove(tmp_svg.c_str());
+    return rc < 0 ? "plot skipped: gnuplot is not installed (apt-get install gnuplot-nox)"
+                  : "plot skipped: gnuplot failed on " + svg;
+  }
+  if (std::rename(tmp_svg.c_str(), svg.c_str()) != 0) {
+    std::remove(tmp_svg.c_str());
+    return "plot skipped: cannot rename to " + svg;
+  }
+  return std::nullopt;
+}
+
+}  // namespace hydtune

@@ -1,0 +1,34 @@
+// Model validation against a log: the plant driven by the log's command (held row to row) and
+// its supply pressure, from the log's first measured state.
+#pragma once
+
+#include <string>
+
+#include "core/integrators.h"
+#include "core/log.h"
+#include "core/plant_config.h"
+#include "core/simulate.h"
+
+namespace hydtune {
+
+struct ReplayFit {
+  double x_rms_m, x_nrmse_percent;    // NRMSE = 100 ||x_sim - x|| / ||x - mean(x)||
+  double pc_rms_Pa, pc_nrmse_percent;
+};
+
+struct ReplayResult {
+  RunTrace trace;  // run columns; "ref" holds the measured x
+  ReplayFit fit;
+};
+
+// NumericalError with the simulated time if the model leaves its domain.
+ReplayResult Replay(const LogData& log, const PlantParams<double>& plant,
+                    const IntegratorConfig& integrator);
+
+// The CLI's `simulate --replay`: reads both files, replays, writes DIR/replay.csv and
+// DIR/replay_metrics.json (and DIR/replay.svg). Returns the fit.
+ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path,
+                      const IntegratorConfig& integrator, const std::string& out_dir,
+                      bool plots, std::vector<std::string>* warnings);
+
+}  // namespace hydtune

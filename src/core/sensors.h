@@ -1,0 +1,53 @@
+// Sensors: each channel adds seeded Gaussian noise and rounds to a quantisation step. Velocities
+// are either sensed (true value + noise) or estimated from the sensed position by an alpha-beta
+// filter or a backward difference at the sample rate.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "core/controller.h"
+#include "core/json_reader.h"
+#include "hydtune/plant.h"
+
+namespace hydtune {
+
+struct ChannelConfig {
+  double noise = 0.0;         // standard deviation, channel units (SI)
+  double quantization = 0.0;  // step, channel units (SI); 0 = none
+};
+
+struct VelocityConfig {
+  std::string source = "true";  // "true" | "alpha_beta" | "difference"
+  ChannelConfig channel;         // for "true"
+  double alpha = 0.5;            // alpha-beta filter gains (0 < alpha < 1, 0 < beta < 4 - 2 alpha)
+  double beta = 0.1;
+};
+
+struct SensorsConfig {
+  ChannelConfig x, pc, ps, xv;
+  VelocityConfig v, xv_dot;
+  bool any() const;  // any noise, quantisation or estimation: write <run>_measured.csv
+};
+SensorsConfig SensorsFromJson(ObjectReader r);
+
+class Sensors {
+ public:
+  Sensors(const SensorsConfig& c, std::uint64_t seed);
+  // Samples the true state at a sample instant; dt is the sample period.
+  Measurement Measure(const State<double>& s, double ps, double dt);
+
+ private:
+  double Channel(const ChannelConfig& c, double v);
+  double Velocity(VelocityConfig& c, double true_value, double measured_pos, double dt,
+                  double& est_pos, double& est_vel, double& last_pos);
+  SensorsConfig c_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  bool first_ = true;
+  double x_hat_ = 0, v_hat_ = 0, x_last_ = 0;
+  double xv_hat_ = 0, xvd_hat_ = 0, xv_last_ = 0;
+};
+
+}  // namespace hydtune

@@ -1,0 +1,317 @@
+#include "core/signals.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+#include "core/errors.h"
+#include "core/log.h"
+#include "hydtune/dual.h"
+
+namespace hydtune {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+class Constant final : public Signal {
+ public:
+  explicit Constant(double v) : v_(v) {}
+  SignalSample Eval(double) const override { return {v_, 0, 0, 0, 0, 0}; }
+  double Value(double) const override { return v_; }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Constant>(*this); }
+
+ private:
+  double v_;
+};
+
+class Sine final : public Signal {
+ public:
+  Sine(double a, double f, double ph, double off) : a_(a), f_(f), ph_(ph), off_(off) {}
+  SignalSample Eval(double t) const override {
+    const double w = kTwoPi * f_;
+    const double s = std::sin(w * t + ph_), c = std::cos(w * t + ph_);
+    // d^k/dt^k sin = w^k sin(. + k pi/2): the cycle s, c, -s, -c.
+    const double cyc[4] = {s, c, -s, -c};
+    SignalSample out{};
+    double wk = 1.0;
+    for (int k = 0; k < kSignalOrder; ++k, wk *= w) out[k] = a_ * wk * cyc[k % 4];
+    out[0] += off_;
+    return out;
+  }
+  double Value(double t) const override { return off_ + a_ * std::sin(kTwoPi * f_ * t + ph_); }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Sine>(*this); }
+  std::optional<double> SineFrequency() const override {
+    return a_ != 0.0 ? std::optional<double>(f_) : std::nullopt;
+  }
+
+ private:
+  double a_, f_, ph_, off_;
+};
+
+// Step response of (w/(s+w))^n: y = A (1 - e^{-w tau} sum_{k<n} (w tau)^k / k!), tau = t - t0.
+// Its derivative is A times the Erlang density w^n tau^{n-1} e^{-w tau}/(n-1)!; higher derivatives
+// follow from d/dt [e^{-w tau} P(tau)] = e^{-w tau} (P' - w P) on the polynomial P.
+class SmoothStep final : public Signal {
+ public:
+  SmoothStep(double t0, double a, double w, int n) : t0_(t0), a_(a), w_(w), n_(n) {
+    std::vector<double> p(n, 0.0);  // P(tau) coefficients, ascending powers
+    double fact = 1.0;
+    for (int k = 1; k < n; ++k) fact *= k;
+    p[n - 1] = std::pow(w, n) / fact;
+    for (int j = 1; j < kSignalOrder; ++j) {
+      polys_.push_back(p);
+      std::vector<double> q(p.size(), 0.0);
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        q[i] -= w * p[i];
+        if (i > 0) q[i - 1] += i * p[i];
+      }
+      p = std::move(q);
+    }
+  }
+  SignalSample Eval(double t) const override {
+    SignalSample out{};
+    const double tau = t - t0_;
+    if (tau <= 0.0) return out;
+    const double x = w_ * tau, e = std::exp(-x);
+    double sum = 0.0, term = 1.0;
+    for (int k = 0; k < n_; ++k) {
+      sum += term;
+      term *= x / (k + 1);
+    }
+    out[0] = a_ * (1.0 - e * sum);
+    for (int j = 1; j < kSignalOrder; ++j) {
+      const auto& p = polys_[j - 1];
+      double v = 0.0;
+      for (std::size_t i = p.size(); i-- > 0;) v = v * tau + p[i];
+      out[j] = a_ * e * v;
+    }
+    return out;
+  }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<SmoothStep>(*this); }
+
+ private:
+  double t0_, a_, w_;
+  int n_;
+  std::vector<std::vector<double>> polys_;  // P for derivatives 1..5
+};
+
+class Held final : public Signal {
+ public:
+  Held(std::vector<double> t, std::vector<double> v) : t_(std::move(t)), v_(std::move(v)) {}
+  double Value(double t) const override {
+    auto it = std::upper_bound(t_.begin(), t_.end(), t);
+    const std::size_t i = it == t_.begin() ? 0 : static_cast<std::size_t>(it - t_.begin()) - 1;
+    return v_[i];
+  }
+  SignalSample Eval(double t) const override { return {Value(t), 0, 0, 0, 0, 0}; }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Held>(*this); }
+
+ private:
+  std::vector<double> t_, v_;
+};
+
+// Linear interpolation of a sampled column; first derivative from the segment slope.
+class Interpolated final : public Signal {
+ public:
+  Interpolated(std::vector<double> t, std::vector<double> v) : t_(std::move(t)), v_(std::move(v)) {}
+  SignalSample Eval(double t) const override {
+    if (t <= t_.front()) return {v_.front(), 0, 0, 0, 0, 0};
+    if (t >= t_.back()) return {v_.back(), 0, 0, 0, 0, 0};
+    const std::size_t i =
+        static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin()) - 1;
+    const double slope = (v_[i + 1] - v_[i]) / (t_[i + 1] - t_[i]);
+    return {v_[i] + slope * (t - t_[i]), slope, 0, 0, 0, 0};
+  }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Interpolated>(*this); }
+
+ private:
+  std::vector<double> t_, v_;
+};
+
+// Derivatives 0..5 of a templated scalar function of time through five nested duals.
+template <int N>
+struct Nest {
+  using type = Dual<typename Nest<N - 1>::type>;
+};
+template <>
+struct Nest<0> {
+  using type = double;
+};
+template <int N>
+typename Nest<N>::type SeedTime(double t) {
+  if constexpr (N == 0) {
+    return t;
+  } else {
+    return typename Nest<N>::type(SeedTime<N - 1>(t), typename Nest<N - 1>::type(1.0));
+  }
+}
+// The k-th derivative is the coefficient of any k distinct epsilons: take .d at the k outer
+// levels and .v below them.
+template <int N>
+double Coefficient(const typename Nest<N>::type& x, int k) {
+  if constexpr (N == 0) {
+    return x;
+  } else {
+    return k > 0 ? Coefficient<N - 1>(x.d, k - 1) : Coefficient<N - 1>(x.v, 0);
+  }
+}
+
+// Linear chirp from f0 to f1 over [0, T], continuing at f1 afterwards.
+class Chirp final : public Signal {
+ public:
+  Chirp(double a, double f0, double f1, double T, double off) : a_(a), f0_(f0), f1_(f1), T_(T), off_(off) {}
+  SignalSample Eval(double t) const override {
+    if (t > T_) {
+      const double ph = kTwoPi * (f0_ * T_ + 0.5 * (f1_ - f0_) * T_);
+      return Sine(a_, f1_, ph - kTwoPi * f1_ * T_, off_).Eval(t);
+    }
+    using std::sin;
+    const auto tt = SeedTime<5>(t);
+    const auto y = sin(kTwoPi * (f0_ * tt + (0.5 * (f1_ - f0_) / T_) * tt * tt));
+    SignalSample out;
+    for (int k = 0; k < kSignalOrder; ++k) out[k] = a_ * Coefficient<5>(y, k);
+    out[0] += off_;
+    return out;
+  }
+  double Value(double t) const override {
+    if (t > T_) return Eval(t)[0];
+    return off_ + a_ * std::sin(kTwoPi * (f0_ * t + 0.5 * (f1_ - f0_) / T_ * t * t));
+  }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Chirp>(*this); }
+
+ private:
+  double a_, f0_, f1_, T_, off_;
+};
+
+class Sum final : public Signal {
+ public:
+  explicit Sum(std::vector<std::unique_ptr<Signal>> terms) : terms_(std::move(terms)) {}
+  SignalSample Eval(double t) const override {
+    SignalSample out{};
+    for (const auto& s : terms_) {
+      const SignalSample v = s->Eval(t);
+      for (int k = 0; k < kSignalOrder; ++k) out[k] += v[k];
+    }
+    return out;
+  }
+  double Value(double t) const override {
+    double v = 0.0;
+    for (const auto& s : terms_) v += s->Value(t);
+    return v;
+  }
+  std::unique_ptr<Signal> Clone() const override {
+    std::vector<std::unique_ptr<Signal>> c;
+    for (const auto& s : terms_) c.push_back(s->Clone());
+    return std::make_unique<Sum>(std::move(c));
+  }
+  std::optional<double> SineFrequency() const override {
+    // A sine plus constants is still a single sinusoid.
+    std::optional<double> f;
+    for (const auto& s : terms_) {
+      if (auto g = s->SineFrequency()) {
+        if (f) return std::nullopt;
+        f = g;
+      } else if (s->Eval(0.0)[1] != 0.0 || s->Eval(0.123)[1] != 0.0) {
+        return std::nullopt;
+      }
+    }
+    return f;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Signal>> terms_;
+};
+
+}  // namespace
+
+std::unique_ptr<Signal> MakeConstant(double value) { return std::make_unique<Constant>(value); }
+std::unique_ptr<Signal> MakeSine(double a, double f, double ph, double off) {
+  return std::make_unique<Sine>(a, f, ph, off);
+}
+std::unique_ptr<Signal> MakeSmoothStep(double t0, double a, double w, int order) {
+  return std::make_unique<SmoothStep>(t0, a, w, order);
+}
+std::unique_ptr<Signal> MakeHeld(std::vector<double> t, std::vector<double> v) {
+  return std::make_unique<Held>(std::move(t), std::move(v));
+}
+std::unique_ptr<Signal> MakeSum(std::vector<std::unique_ptr<Signal>> terms) {
+  return std::make_unique<Sum>(std::move(terms));
+}
+
+std::unique_ptr<Signal> SignalFromJson(ObjectReader r, Dimension dim, const std::string& base_dir) {
+  if (!r.Has("type"))
+    r.Fail("type", "missing: expected one of constant, sine, multisine, step, chirp, sum, csv");
+  const std::string type =
+      r.Choice("type", {"constant", "sine", "multisine", "step", "chirp", "sum", "csv"}, "sine");
+  std::unique_ptr<Signal> out;
+  if (type == "constant") {
+    out = MakeConstant(r.Number("value", dim));
+  } else if (type == "sine") {
+    const double a = r.Number("amplitude", dim);
+    const double f = r.Positive("frequency", Dimension::kCyclicFrequency);
+    const double ph = r.Number("phase_deg", Dimension::kDimensionless, 0.0) * std::numbers::pi / 180;
+    out = MakeSine(a, f, ph, r.Number("offset", dim, 0.0));
+  } else if (type == "multisine") {
+    std::vector<std::unique_ptr<Signal>> terms;
+    const Json& comps = r.Raw("components");
+    if (!comps.is_array() || comps.empty())
+      r.Fail("components", "expected a non-empty array of {amplitude, frequency, phase_deg}");
+    for (std::size_t i = 0; i < comps.size(); ++i) {
+      ObjectReader c = r.Element("components", i);
+      const double a = c.Number("amplitude", dim);
+      const double f = c.Positive("frequency", Dimension::kCyclicFrequency);
+      const double ph =
+          c.Number("phase_deg", Dimension::kDimensionless, 0.0) * std::numbers::pi / 180;
+      c.Finish();
+      terms.push_back(MakeSine(a, f, ph, 0.0));
+    }
+    terms.push_back(MakeConstant(r.Number("offset", dim, 0.0)));
+    out = MakeSum(std::move(terms));
+  } else if (type == "step") {
+    const double t0 = r.NonNegative("time", Dimension::kTime, 0.0);
+    const double a = r.Number("amplitude", dim);
+    const double w = r.Positive("bandwidth", Dimension::kFrequency, 50.0);
+    const long long n = r.Integer("order", 7, 6, 12);
+    const double off = r.Number("offset", dim, 0.0);
+    std::vector<std::unique_ptr<Signal>> terms;
+    terms.push_back(MakeSmoothStep(t0, a, w, static_cast<int>(n)));
+    terms.push_back(MakeConstant(off));
+    out = MakeSum(std::move(terms));
+  } else if (type == "chirp") {
+    const double a = r.Number("amplitude", dim);
+    const double f0 = r.Positive("f0", Dimension::kCyclicFrequency);
+    const double f1 = r.Positive("f1", Dimension::kCyclicFrequency);
+    const double T = r.Positive("duration", Dimension::kTime);
+    out = std::make_unique<Chirp>(a, f0, f1, T, r.Number("offset", dim, 0.0));
+  } else if (type == "sum") {
+    const Json& terms_json = r.Raw("terms");
+    if (!terms_json.is_array() || terms_json.empty())
+      r.Fail("terms", "expected a non-empty array of signal objects");
+    std::vector<std::unique_ptr<Signal>> terms;
+    for (std::size_t i = 0; i < terms_json.size(); ++i)
+      terms.push_back(SignalFromJson(r.Element("terms", i), dim, base_dir));
+    out = MakeSum(std::move(terms));
+  } else if (type == "csv") {
+    std::string file = r.String("file");
+    if (!file.empty() && file[0] != '/' && !base_dir.empty()) file = base_dir + "/" + file;
+    const std::string column = r.String("column");
+    const std::string time_column = r.String("time_column", "t");
+    const std::string unit = r.String("unit", "");
+    auto cols = ReadCsvColumns(file, {time_column, column});
+    double factor = 1.0;
+    if (!unit.empty()) {
+      try {
+        factor = ParseQuantity("1 " + unit, dim);
+      } catch (const std::invalid_argument& e) {
+        r.Fail("unit", e.what());
+      }
+    }
+    for (double& v : cols[1]) v *= factor;
+    out = std::make_unique<Interpolated>(std::move(cols[0]), std::move(cols[1]));
+  }
+  r.Finish();
+  return out;
+}
+
+}  // namespace hydtune

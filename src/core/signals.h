@@ -1,0 +1,46 @@
+// Time signals with analytic derivatives: references (position), open-loop commands (spool) and
+// supply pressure. The backstepping law needs the reference and its first five derivatives, so a
+// step passes through a prefilter of order >= 6 (C^5).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/json_reader.h"
+#include "core/units.h"
+
+namespace hydtune {
+
+inline constexpr int kSignalOrder = 6;                // value and derivatives 1..5
+using SignalSample = std::array<double, kSignalOrder>;  // [s(t), s'(t), ..., s^(5)(t)]
+
+class Signal {
+ public:
+  virtual ~Signal() = default;
+  virtual SignalSample Eval(double t) const = 0;
+  virtual double Value(double t) const { return Eval(t)[0]; }
+  virtual std::unique_ptr<Signal> Clone() const = 0;
+  // Frequency [Hz] if the signal is a single sinusoid (used for the phase-lag metric).
+  virtual std::optional<double> SineFrequency() const { return std::nullopt; }
+};
+
+std::unique_ptr<Signal> MakeConstant(double value);
+// offset + amplitude sin(2 pi f t + phase)
+std::unique_ptr<Signal> MakeSine(double amplitude, double frequency_hz, double phase_rad,
+                                 double offset);
+// A step of `amplitude` at t0 through the prefilter (w/(s+w))^order: C^(order-1) at t0.
+std::unique_ptr<Signal> MakeSmoothStep(double t0, double amplitude, double bandwidth_rad_s,
+                                       int order);
+// Values held from each t[i] to t[i+1] (zero-order hold, as a logged p_s); derivatives are 0.
+std::unique_ptr<Signal> MakeHeld(std::vector<double> t, std::vector<double> values);
+std::unique_ptr<Signal> MakeSum(std::vector<std::unique_ptr<Signal>> terms);
+
+// Parses a signal object: {"type": "constant"|"sine"|"multisine"|"step"|"chirp"|"sum"|"csv", ...}
+// `dim` is the dimension of the signal's values (length for a reference, pressure for p_s).
+// A CSV path is resolved relative to `base_dir`.
+std::unique_ptr<Signal> SignalFromJson(ObjectReader r, Dimension dim, const std::string& base_dir);
+
+}  // namespace hydtune

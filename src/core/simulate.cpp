@@ -1,0 +1,86 @@
+#include "core/simulate.h"
+
+#include <cmath>
+#include <deque>
+#include <stdexcept>
+
+#include "core/errors.h"
+
+namespace hydtune {
+
+std::size_t RunTrace::Column(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return i;
+  throw std::out_of_range("no column " + name);
+}
+
+RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
+                     const RunSettings& s) {
+  const double dt = 1.0 / s.sample_rate;
+  const long n = std::lround(s.duration * s.sample_rate);
+  const Signal& supply = *s.supply;
+  auto integrator = MakeIntegrator(s.integrator, plant, supply);
+  Sensors sensors(s.sensors, s.seed);
+  controller.Reset();
+
+  RunTrace tr;
+  tr.columns = {"t", "ref", "x", "v", "pc", "ps", "xv", "u", "force", "xv_dot"};
+  const std::size_t base = tr.columns.size();
+  for (const auto& c : controller.LogColumns()) tr.columns.push_back(c);
+  const std::size_t ncol = tr.columns.size();
+  tr.data.reserve(static_cast<std::size_t>(n) * ncol);
+  tr.u_raw.reserve(n);
+  const bool measured = s.sensors.any();
+  if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * kMeasuredColumns.size());
+
+  // The valve sees the held command `delay` later: a queue of (time it takes effect, u).
+  const double delay = plant.valve.delay;
+  std::deque<std::pair<double, double>> pending;
+  double applied = 0.0;  // before the first delayed command arrives, the spool is commanded to 0
+
+  State<double> y = s.initial;
+  std::vector<double> extra(ncol - base, 0.0);
+  for (long i = 0; i < n; ++i) {
+    const double t = i * dt;
+    const double ps = supply.Value(t);
+    const Measurement m = sensors.Measure(y, ps, dt);
+    const SignalSample ref = s.reference->Eval(t);
+    const double u_raw = controller.Step(t, m, ref, dt);
+    if (!std::isfinite(u_raw))
+      throw NumericalError("controller '" + controller.type() + "' returned a non-finite command",
+                           t);
+    const double u = SaturateCommand(plant, u_raw);
+    controller.LogValues(extra.data());
+
+    const double row[] = {t, ref[0], y[kX], y[kV], y[kPc], ps, y[kXv], u,
+                          HydraulicForce(plant, y[kPc], ps), y[kXvDot]};
+    tr.data.insert(tr.data.end(), row, row + base);
+    tr.data.insert(tr.data.end(), extra.begin(), extra.end());
+    tr.u_raw.push_back(u_raw);
+    if (measured) {
+      const double mrow[] = {t, m.x, m.xv, m.pc, m.ps, u};
+      tr.measured.insert(tr.measured.end(), mrow, mrow + 6);
+    }
+
+    const double t1 = (i + 1) * dt;
+    if (delay <= 0.0) {
+      integrator->Advance(t, t1, u, y);
+      continue;
+    }
+    pending.emplace_back(t + delay, u);
+    double ta = t;
+    while (!pending.empty() && pending.front().first < t1 - 1e-12 * dt) {
+      const double ts = std::max(pending.front().first, t);
+      if (ts > ta + 1e-12 * dt) {
+        integrator->Advance(ta, ts, applied, y);
+        ta = ts;
+      }
+      applied = pending.front().second;
+      pending.pop_front();
+    }
+    integrator->Advance(ta, t1, applied, y);
+  }
+  return tr;
+}
+
+}  // namespace hydtune

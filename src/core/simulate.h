@@ -1,0 +1,49 @@
+// Closed-loop simulation: the controller at the sample rate, its command held (zero-order hold)
+// through the valve's optional delay, the plant integrated between samples.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/controller.h"
+#include "core/integrators.h"
+#include "core/sensors.h"
+#include "core/signals.h"
+#include "hydtune/plant.h"
+
+namespace hydtune {
+
+struct RunSettings {
+  double duration = 1.0;        // [s]
+  double sample_rate = 1000.0;  // [Hz]
+  IntegratorConfig integrator;
+  SensorsConfig sensors;
+  std::uint64_t seed = 1;
+  State<double> initial{};                 // plant state at t = 0
+  std::shared_ptr<const Signal> reference;  // absolute length x^d(t) [m] and derivatives
+  std::shared_ptr<const Signal> supply;     // p_s(t) [Pa]
+  std::optional<std::pair<double, double>> metrics_window;  // [s]; default: second half
+};
+
+// A run's time series, one row per sample i at t_i = i / sample_rate: the true state at t_i and
+// the saturated command held over [t_i, t_i+1].
+struct RunTrace {
+  std::vector<std::string> columns;  // t,ref,x,v,pc,ps,xv,u,force,xv_dot, then controller columns
+  std::vector<double> data;          // row-major
+  std::vector<double> u_raw;         // the controller's unsaturated command per row
+  std::vector<double> measured;      // t,x,xv,pc,ps,u rows as the sensors saw them
+  std::size_t rows() const { return columns.empty() ? 0 : data.size() / columns.size(); }
+  double at(std::size_t row, std::size_t col) const { return data[row * columns.size() + col]; }
+  std::size_t Column(const std::string& name) const;  // throws std::out_of_range
+};
+inline const std::vector<std::string> kMeasuredColumns = {"t", "x", "xv", "pc", "ps", "u"};
+
+// Throws NumericalError with the simulated time if the plant leaves its domain, a solver fails,
+// or the controller returns a non-finite command.
+RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
+                     const RunSettings& settings);
+
+}  // namespace hydtune

@@ -1,0 +1,34 @@
+include(GoogleTest)
+
+# GoogleTest units: one executable, each test its own CTest entry, each run in its own folder.
+file(GLOB HYDTUNE_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+add_executable(hydtune_unit_tests ${HYDTUNE_UNIT_SOURCES})
+target_link_libraries(hydtune_unit_tests PRIVATE hydtune_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(hydtune_unit_tests PRIVATE
+  HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HYDTUNE_BINARY="$<TARGET_FILE:hydtune>")
+add_dependencies(hydtune_unit_tests hydtune)
+gtest_discover_tests(hydtune_unit_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "HYDTUNE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# JSON-driven cases: every tests/cases/*.json is its own CTest test (adding a case is adding a
+# file; CONFIGURE_DEPENDS re-globs on the next build).
+add_executable(hydtune_case_runner runner/case_runner.cpp)
+target_link_libraries(hydtune_case_runner PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(hydtune_case_runner PRIVATE
+  HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HYDTUNE_BINARY="$<TARGET_FILE:hydtune>")
+add_dependencies(hydtune_case_runner hydtune)
+file(GLOB HYDTUNE_CASES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.json)
+foreach(case_file ${HYDTUNE_CASES})
+  get_filename_component(case_name ${case_file} NAME_WE)
+  add_test(NAME case.${case_name} COMMAND hydtune_case_runner ${case_file})
+  set_tests_properties(case.${case_name} PROPERTIES TIMEOUT 600)
+endforeach()
+
+# Benchmarks: built, not run by CTest.
+file(GLOB HYDTUNE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+foreach(bench_src ${HYDTUNE_BENCH_SOURCES})
+  get_filename_component(bench_name ${bench_src} NAME_WE)
+  add_executable(${bench_name} ${bench_src})
+  target_link_libraries(${bench_name} PRIVATE hydtune_core benchmark::benchmark)
+  target_compile_definitions(${bench_name} PRIVATE HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()

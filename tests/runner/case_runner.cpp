@@ -1,0 +1,240 @@
+// Runs one JSON-driven case (tests/cases/*.json): writes its inline files into a fresh temporary
+// folder, runs the hydtune binary with the case's command, and checks the exit code, stderr, and
+// bounds on numbers in the JSON or CSV files it wrote. Exit 0 = pass.
+//
+// Case keys:
+//   "description": text
+//   "files": {"name": <JSON value written as JSON> | "<text written verbatim>"}
+//   "command": ["simulate", "{source}/experiments/x.json", "--out", "{tmp}/out"]  (or a list of
+//              such lists, run in order; each must exit 0 except the last)
+//   "exit_code": expected status of the (last) command (default 0)
+//   "stderr_contains": ["substring", ...]
+//   "checks": [{"file": "...", "path": "runs/name=pd/rms_error_m", "min": a, "max": b,
+//               "equals": v}, {"file": "...", "exists": false},
+//              {"csv_a": "...", "csv_b": "...", "column": "x", "abs": 1e-6, "rel": 1e-4}]
+// Placeholders: {tmp} (the case's folder), {source} (the source tree).
+#include <spawn.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+extern char** environ;
+using Json = nlohmann::json;
+
+namespace {
+
+std::string g_tmp, g_source;
+int g_failures = 0;
+
+std::string Expand(std::string s) {
+  for (const auto& [k, v] : {std::pair<std::string, std::string>{"{tmp}", g_tmp},
+                             std::pair<std::string, std::string>{"{source}", g_source}}) {
+    for (std::size_t pos; (pos = s.find(k)) != std::string::npos;) s.replace(pos, k.size(), v);
+  }
+  return s;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+void Fail(const std::string& msg) {
+  std::cerr << "FAIL: " << msg << "\n";
+  ++g_failures;
+}
+
+int Run(const std::vector<std::string>& args, std::string& err_text) {
+  std::vector<std::string> argv = {HYDTUNE_BINARY};
+  for (const auto& a : args) argv.push_back(Expand(a));
+  std::vector<char*> cargs;
+  for (auto& a : argv) cargs.push_back(a.data());
+  cargs.push_back(nullptr);
+  const std::string out = g_tmp + "/stdout.txt", err = g_tmp + "/stderr.txt";
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid;
+  std::cout << "$";
+  for (const auto& a : argv) std::cout << " " << a;
+  std::cout << std::endl;
+  if (posix_spawn(&pid, cargs[0], &fa, nullptr, cargs.data(), environ) != 0) {
+    Fail("cannot start " + argv[0]);
+    return -1;
+  }
+  posix_spawn_file_actions_destroy(&fa);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  err_text = ReadFile(err);
+  std::cout << ReadFile(out) << err_text;
+  if (WIFSIGNALED(status)) {
+    Fail("hydtune was killed by signal " + std::to_string(WTERMSIG(status)) + " (a crash)");
+    return -1;
+  }
+  return WEXITSTATUS(status);
+}
+
+// "runs/name=pd/rms_error_m": object keys, array indices, or name=value selectors.
+const Json* Select(const Json& root, const std::string& path) {
+  const Json* cur = &root;
+  std::stringstream ss(path);
+  for (std::string seg; std::getline(ss, seg, '/');) {
+    if (seg.empty()) continue;
+    if (cur->is_array()) {
+      const auto eq = seg.find('=');
+      if (eq != std::string::npos) {
+        const std::string k = seg.substr(0, eq), v = seg.substr(eq + 1);
+        const Json* found = nullptr;
+        for (const auto& e : *cur)
+          if (e.is_object() && e.contains(k) && e[k].is_string() && e[k] == v) found = &e;
+        if (!found) return nullptr;
+        cur = found;
+      } else {
+        const std::size_t i = std::stoul(seg);
+        if (i >= cur->size()) return nullptr;
+        cur = &(*cur)[i];
+      }
+    } else if (cur->is_object() && cur->contains(seg)) {
+      cur = &(*cur)[seg];
+    } else {
+      return nullptr;
+    }
+  }
+  return cur;
+}
+
+std::vector<double> CsvColumn(const std::string& path, const std::string& name) {
+  std::ifstream f(path);
+  std::string line;
+  std::vector<double> out;
+  if (!std::getline(f, line)) return out;
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
+  std::size_t col = header.size();
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name) col = i;
+  if (col == header.size()) return out;
+  while (std::getline(f, line)) {
+    std::stringstream ls(line);
+    std::string field;
+    for (std::size_t i = 0; i <= col && std::getline(ls, field, ','); ++i) {
+    }
+    out.push_back(std::strtod(field.c_str(), nullptr));
+  }
+  return out;
+}
+
+void Check(const Json& c) {
+  if (c.contains("csv_a")) {
+    const std::string a = Expand(c["csv_a"]), b = Expand(c["csv_b"]), col = c["column"];
+    const auto va = CsvColumn(a, col), vb = CsvColumn(b, col);
+    if (va.empty() || va.size() != vb.size()) {
+      Fail("column " + col + ": " + std::to_string(va.size()) + " vs " +
+           std::to_string(vb.size()) + " rows");
+      return;
+    }
+    double worst_abs = 0.0, worst_rel = 0.0;
+    for (std::size_t i = 0; i < va.size(); ++i) {
+      const double d = std::abs(va[i] - vb[i]);
+      worst_abs = std::max(worst_abs, d);
+      worst_rel = std::max(worst_rel, d / std::max(std::abs(va[i]), 1e-300));
+    }
+    std::cout << "column " << col << ": max |a-b| = " << worst_abs << ", max rel = " << worst_rel
+              << "\n";
+    if (c.contains("abs") && !(worst_abs <= c["abs"].get<double>()))
+      Fail("column " + col + " differs by " + std::to_string(worst_abs));
+    if (c.contains("rel") && !(worst_rel <= c["rel"].get<double>()))
+      Fail("column " + col + " differs by relative " + std::to_string(worst_rel));
+    return;
+  }
+  const std::string file = Expand(c["file"]);
+  struct stat st {};
+  const bool exists = stat(file.c_str(), &st) == 0;
+  if (c.contains("exists")) {
+    if (exists != c["exists"].get<bool>())
+      Fail(file + (exists ? " exists" : " does not exist"));
+    return;
+  }
+  if (!exists) return Fail(file + " was not written");
+  Json j;
+  try {
+    j = Json::parse(ReadFile(file));
+  } catch (const std::exception& e) {
+    return Fail(file + ": " + e.what());
+  }
+  const std::string path = c["path"];
+  const Json* v = Select(j, path);
+  if (!v) return Fail(file + ": no value at " + path);
+  std::cout << path << " = " << v->dump() << "\n";
+  if (c.contains("equals") && *v != c["equals"]) Fail(path + " != " + c["equals"].dump());
+  if (c.contains("min") || c.contains("max")) {
+    if (!v->is_number()) return Fail(path + " is not a number: " + v->dump());
+    const double x = v->get<double>();
+    if (c.contains("min") && !(x >= c["min"].get<double>()))
+      Fail(path + " = " + std::to_string(x) + " < min " + c["min"].dump());
+    if (c.contains("max") && !(x <= c["max"].get<double>()))
+      Fail(path + " = " + std::to_string(x) + " > max " + c["max"].dump());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: hydtune_case_runner CASE.json\n";
+    return 2;
+  }
+  g_source = HYDTUNE_SOURCE_DIR;
+  char tmpl[] = "/tmp/hydtune_case_XXXXXX";
+  if (!mkdtemp(tmpl)) return 2;
+  g_tmp = tmpl;
+  const Json c = Json::parse(ReadFile(argv[1]));
+  if (c.contains("files")) {
+    for (const auto& [name, content] : c["files"].items()) {
+      std::ofstream f(g_tmp + "/" + name, std::ios::binary);
+      f << (content.is_string() ? Expand(content.get<std::string>()) : content.dump(2));
+    }
+  }
+  std::vector<std::vector<std::string>> commands;
+  if (c["command"][0].is_array()) {
+    for (const auto& cmd : c["command"]) commands.push_back(cmd.get<std::vector<std::string>>());
+  } else {
+    commands.push_back(c["command"].get<std::vector<std::string>>());
+  }
+  std::string err;
+  int code = 0;
+  for (std::size_t i = 0; i < commands.size(); ++i) {
+    code = Run(commands[i], err);
+    if (i + 1 < commands.size() && code != 0) {
+      Fail("setup command exited " + std::to_string(code));
+      break;
+    }
+  }
+  const int want = c.value("exit_code", 0);
+  if (code != want) Fail("exit code " + std::to_string(code) + ", expected " + std::to_string(want));
+  for (const auto& s : c.value("stderr_contains", std::vector<std::string>{}))
+    if (err.find(Expand(s)) == std::string::npos) Fail("stderr lacks \"" + s + "\"");
+  if (c.contains("checks"))
+    for (const auto& chk : c["checks"]) Check(chk);
+  if (g_failures == 0) std::system(("rm -rf '" + g_tmp + "'").c_str());
+  else std::cerr << "case folder kept: " << g_tmp << "\n";
+  std::cout << (g_failures == 0 ? "PASS" : "FAIL") << "\n";
+  return g_failures == 0 ? 0 : 1;
+}
