@@ -10,6 +10,8 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(HYDTUNE_BUILD_TESTS "Build tests and benchmarks" ON)
+# libFuzzer targets (tests/fuzz, needs clang and HYDTUNE_BUILD_TESTS): use the "fuzz" preset.
+option(HYDTUNE_FUZZ "Build the libFuzzer targets" OFF)
 
 # Everything comes from Debian 12's packages; nothing is vendored or downloaded.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

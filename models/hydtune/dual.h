@@ -8,6 +8,8 @@
 #include <cmath>
 #include <type_traits>
 
+#include "hydtune/scalar.h"
+
 namespace hydtune {
 
 template <class T>
@@ -86,6 +88,11 @@ template <class T>
 bool isfinite(const Dual<T>& a) {
   using std::isfinite;
   return isfinite(a.v) && isfinite(a.d);
+}
+
+template <class T>
+bool IsStructurallyZero(const Dual<T>& a) {
+  return IsStructurallyZero(a.v) && IsStructurallyZero(a.d);
 }
 
 // Primal value through any nesting depth.

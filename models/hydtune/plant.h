@@ -12,6 +12,9 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
+
+#include "hydtune/scalar.h"
 
 namespace hydtune {
 
@@ -159,7 +162,9 @@ T ControlVolume(const PlantParams<T>& p, const T& x) {
 template <class T>
 T EffectiveBulkModulus(const PlantParams<T>& p, const T& pc) {
   using std::tanh;
-  return p.bulk_modulus * (0.5 + 0.5 * tanh((pc - p.cavitation_pressure) / p.cavitation_width));
+  const T z = (pc - p.cavitation_pressure) / p.cavitation_width;
+  if (z > T(20.0)) return p.bulk_modulus;  // 1 - tanh(20) < 1e-17: exact in double (fast path)
+  return p.bulk_modulus * (0.5 + 0.5 * tanh(z));
 }
 
 // Friction force f_f(v) [N], opposing motion (eq. 5).
@@ -168,6 +173,7 @@ T FrictionForce(const PlantParams<T>& p, const T& v) {
   using std::exp;
   using std::tanh;
   const auto& f = p.friction;
+  if (IsStructurallyZero(f.coulomb) && IsStructurallyZero(f.stribeck)) return f.viscous * v;
   const T r = v / f.stribeck_velocity;
   return f.viscous * v + (f.coulomb + f.stribeck * exp(-r * r)) * tanh(v / f.smoothing_velocity);
 }

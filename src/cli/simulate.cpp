@@ -30,6 +30,26 @@ void PrintSummary(const ExperimentOutcome& o) {
   }
 }
 
+void PrintClaims(const std::vector<std::pair<std::string, const ExperimentOutcome*>>& all) {
+  int n = 0, ok = 0;
+  for (const auto& [file, o] : all) {
+    for (const auto& c : o->claims) {
+      if (n++ == 0)
+        std::printf("\n%-8s %-52s %-8s %-24s %-5s %s\n", "figure", "claim", "expected",
+                    "measured (op threshold)", "holds", "as expected");
+      const bool as_exp = c.holds == c.claim.expected_holds;
+      ok += as_exp;
+      char m[64];
+      std::snprintf(m, sizeof m, "%.4g (%s %.4g)", c.measured, c.claim.op.c_str(),
+                    c.claim.threshold);
+      std::printf("%-8s %-52.52s %-8s %-24s %-5s %s%s\n", c.claim.figure.c_str(),
+                  c.claim.text.c_str(), c.claim.expected_holds ? "holds" : "fails", m,
+                  c.holds ? "yes" : "no", as_exp ? "yes" : "NO", c.robust ? "" : " (within margin)");
+    }
+  }
+  if (n) std::printf("\n%d of %d claims have their expected status\n", ok, n);
+}
+
 int Run(const SimulateArgs& a) {
   std::vector<std::string> warnings;
   if (!a.replay.empty()) {
@@ -45,10 +65,26 @@ int Run(const SimulateArgs& a) {
     return 0;
   }
   if (a.experiment.empty()) throw InputError("simulate needs EXPERIMENT.json (or --replay LOG)");
+  std::vector<std::pair<std::string, const ExperimentOutcome*>> all;
+  if (IsDirectory(a.experiment)) {
+    const FolderOutcome f = SimulateFolder(a.experiment, a.out, {!a.no_plots});
+    for (const auto& s : f.skipped) std::printf("skipped (not an experiment): %s\n", s.c_str());
+    for (const auto& [file, o] : f.experiments) {
+      for (const auto& w : o.warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
+      std::printf("\n== %s", file.c_str());
+      PrintSummary(o);
+      all.emplace_back(file, &o);
+    }
+    PrintClaims(all);
+    std::printf("\nwritten to %s\n", a.out.c_str());
+    return 0;
+  }
   const ExperimentConfig e = LoadExperiment(a.experiment);
   const ExperimentOutcome o = SimulateExperiment(e, a.out, {!a.no_plots});
   for (const auto& w : o.warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
   PrintSummary(o);
+  all.emplace_back(a.experiment, &o);
+  PrintClaims(all);
   std::printf("\nwritten to %s: %zu files\n", a.out.c_str(), o.written.size());
   return 0;
 }

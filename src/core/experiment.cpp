@@ -1,6 +1,9 @@
 #include "core/experiment.h"
 
+#include <dirent.h>
 #include <sys/stat.h>
+
+#include <algorithm>
 
 #include <cerrno>
 #include <chrono>
@@ -178,7 +181,7 @@ ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
   }
   PendingSettings root;
   ReadSettings(r, base, root);
-  if (const Json* c = r.OptionalRaw("claims")) e.claims = *c;
+  if (const Json* c = r.OptionalRaw("claims")) e.claims = ClaimsFromJson(*c, file);
   const Json& runs = r.Raw("runs");
   if (!runs.is_array() || runs.empty()) r.Fail("runs", "expected a non-empty array of runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -231,8 +234,7 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
     ro.trace = SimulateRun(e.plant.params, *controller, rc.settings);
     ro.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ro.metrics = ComputeMetrics(rc.name, ro.trace, e.plant.params.valve.spool_limit, rc.settings,
-                                rc.step);
+    ro.metrics = ComputeMetrics(rc.name, ro.trace, e.plant.params, rc.settings, rc.step);
     ro.metrics.controller = controller->type();
     const std::string csv = out_dir + "/" + rc.name + ".csv";
     WriteFileAtomic(csv, TraceCsv(ro.trace));
@@ -256,9 +258,45 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
   m["schema"] = "hydtune.metrics/1";
   m["experiment"] = e.name;
   m["runs"] = runs;
+  if (!e.claims.empty()) {
+    out.claims = EvaluateClaims(e.claims, runs, e.source);
+    m["claims"] = ClaimResultsToJson(out.claims);
+  }
   const std::string mpath = out_dir + "/metrics.json";
   WriteFileAtomic(mpath, DumpJson(m));
   out.written.push_back(mpath);
+  return out;
+}
+
+bool IsDirectory(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+FolderOutcome SimulateFolder(const std::string& dir, const std::string& out_dir,
+                             const SimulateOptions& options) {
+  DIR* d = opendir(dir.c_str());
+  if (!d) throw InputError(dir + ": cannot open folder (" + std::strerror(errno) + ")");
+  std::vector<std::string> files;
+  while (const dirent* ent = readdir(d)) {
+    const std::string n = ent->d_name;
+    if (n.size() > 5 && n.substr(n.size() - 5) == ".json") files.push_back(n);
+  }
+  closedir(d);
+  std::sort(files.begin(), files.end());
+  FolderOutcome out;
+  for (const auto& f : files) {
+    const std::string path = dir + "/" + f;
+    const Json j = LoadJsonFile(path);
+    if (!j.is_object() || j.value("schema", "") != "hydtune.experiment/1") {
+      out.skipped.push_back(path);
+      continue;
+    }
+    const ExperimentConfig e = ExperimentFromJson(j, path);
+    out.experiments.emplace_back(
+        path, SimulateExperiment(e, out_dir + "/" + f.substr(0, f.size() - 5), options));
+  }
+  if (out.experiments.empty()) throw InputError(dir + ": no hydtune.experiment/1 files in it");
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/claims.h"
 #include "core/controller.h"
 #include "core/json_reader.h"
 #include "core/metrics.h"
@@ -26,7 +27,7 @@ struct ExperimentConfig {
   std::string name, description, source;  // source: the experiment file
   PlantConfig plant;
   std::vector<RunConfig> runs;
-  Json claims;  // optional "claims" array, checked by the claims module
+  std::vector<Claim> claims;  // optional "claims" array
 };
 
 // Parses and validates; InputError naming file and key on any problem.
@@ -42,6 +43,7 @@ struct RunOutcome {
 struct ExperimentOutcome {
   std::string name;
   std::vector<RunOutcome> runs;
+  std::vector<ClaimResult> claims;
   std::vector<std::string> written;   // files written
   std::vector<std::string> warnings;  // e.g. gnuplot missing
 };
@@ -54,6 +56,16 @@ struct SimulateOptions {
 // sensors are configured), DIR/<run>.svg and DIR/metrics.json. NumericalError on failure.
 ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::string& out_dir,
                                      const SimulateOptions& options);
+
+// `hydtune simulate DIR`: every hydtune.experiment/1 file directly in `dir` (sorted), each to
+// out_dir/<file stem>/. Files of other schemas (tune files) are skipped and listed.
+struct FolderOutcome {
+  std::vector<std::pair<std::string, ExperimentOutcome>> experiments;  // (file, outcome)
+  std::vector<std::string> skipped;
+};
+FolderOutcome SimulateFolder(const std::string& dir, const std::string& out_dir,
+                             const SimulateOptions& options);
+bool IsDirectory(const std::string& path);
 
 // Writes a trace as CSV (round-trip precision).
 std::string TraceCsv(const RunTrace& tr);

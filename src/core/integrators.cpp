@@ -1,5 +1,6 @@
 #include "core/integrators.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
@@ -201,8 +202,13 @@ class CvodeIntegrator final : public SundialsBase {
     Load(y);
     Check(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit", t0);
     Check(CVodeSetStopTime(mem_.get(), t1), "CVodeSetStopTime", t0);
+    // Restarting at order 1 from CVODE's tiny default first step dominates the cost; the last
+    // interval's step is a good first guess (the error test still rejects it if too large).
+    Check(CVodeSetInitStep(mem_.get(), std::min(h_last_, t1 - t0)), "CVodeSetInitStep", t0);
     realtype tret = t0;
     const int flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
+    realtype h = 0.0;
+    if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_last_ = h;
     if (flag < 0) {
       realtype tcur = tret;
       CVodeGetCurrentTime(mem_.get(), &tcur);
@@ -226,6 +232,7 @@ class CvodeIntegrator final : public SundialsBase {
   MatrixPtr A_;
   SolverPtr ls_;
   std::unique_ptr<void, CvodeDeleter> mem_;
+  double h_last_ = 1e-6;
 };
 
 class ArkodeIntegrator final : public SundialsBase {
@@ -246,8 +253,11 @@ class ArkodeIntegrator final : public SundialsBase {
     Load(y);
     Check(ERKStepReInit(mem_.get(), Rhs, t0, y_.get()), "ERKStepReInit", t0);
     Check(ERKStepSetStopTime(mem_.get(), t1), "ERKStepSetStopTime", t0);
+    Check(ERKStepSetInitStep(mem_.get(), std::min(h_last_, t1 - t0)), "ERKStepSetInitStep", t0);
     realtype tret = t0;
     const int flag = ERKStepEvolve(mem_.get(), t1, y_.get(), &tret, ARK_NORMAL);
+    realtype h = 0.0;
+    if (flag >= 0 && ERKStepGetLastStep(mem_.get(), &h) == ARK_SUCCESS && h > 0.0) h_last_ = h;
     if (flag < 0) {
       realtype tcur = tret;
       ERKStepGetCurrentTime(mem_.get(), &tcur);
@@ -269,6 +279,7 @@ class ArkodeIntegrator final : public SundialsBase {
     Fail(n.c_str(), t);
   }
   std::unique_ptr<void, ErkDeleter> mem_;
+  double h_last_ = 1e-6;
 };
 
 }  // namespace

@@ -39,8 +39,10 @@ std::pair<double, double> FitSine(const RunTrace& tr, std::size_t col, double w,
 
 }  // namespace
 
-RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr, double spool_limit,
-                          const RunSettings& s, std::optional<StepSpec> step) {
+RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr,
+                          const PlantParams<double>& plant, const RunSettings& s,
+                          std::optional<StepSpec> step) {
+  const double spool_limit = plant.valve.spool_limit;
   RunMetrics m;
   m.name = name;
   m.window = s.metrics_window.value_or(std::make_pair(0.5 * s.duration, s.duration));
@@ -72,6 +74,26 @@ RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr, double sp
     if (cf) m.force_rms_error_N = std::sqrt(sf / count);
     m.residual_motion_m = 0.5 * (xmax - xmin);
   }
+  {
+    double se0 = 0.0;
+    std::size_t n0 = 0;
+    for (std::size_t i = 0; i < tr.rows() && tr.at(i, 0) <= 0.25 * s.duration; ++i, ++n0)
+      se0 += std::pow(tr.at(i, cx) - tr.at(i, cr), 2);
+    if (n0) m.early_rms_error_m = std::sqrt(se0 / n0);
+  }
+  for (std::size_t c = 0; c < tr.columns.size(); ++c) {
+    const double last = tr.at(tr.rows() - 1, c);
+    if (tr.columns[c] == "theta1_hat") {
+      m.theta1_final = last;
+      m.theta1_error_percent = 100.0 * (last / plant.bulk_modulus - 1.0);
+    } else if (tr.columns[c] == "theta2_hat") {
+      m.theta2_final = last;
+      m.theta2_error_percent =
+          100.0 * (last / (plant.bulk_modulus * plant.flow_coefficient) - 1.0);
+    }
+  }
+  if (m.theta1_final && m.theta2_final)
+    m.c_error_percent = 100.0 * (*m.theta2_final / *m.theta1_final / plant.flow_coefficient - 1.0);
   if (auto f = s.reference->SineFrequency(); f && count > 10) {
     const double w = 2.0 * std::numbers::pi * *f;
     const auto [phr, ar] = FitSine(tr, cr, w, m.window.first, m.window.second);
@@ -83,7 +105,7 @@ RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr, double sp
     m.amplitude_ratio = ax / ar;
   }
   if (step) {
-    StepMetrics sm{NAN, 0.0, NAN, false};
+    StepMetrics sm{NAN, 0.0, NAN, false, false};
     const double size = step->final_value - step->initial;
     const double band = 0.02 * std::abs(size);
     double t10 = NAN, t90 = NAN, peak = 0.0, last_out = step->time;
@@ -94,6 +116,7 @@ RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr, double sp
       const double prog = (tr.at(i, cx) - step->initial) / size;  // 0 -> 1
       if (std::isnan(t10) && prog >= 0.1) t10 = t;
       if (std::isnan(t90) && prog >= 0.9) t90 = t;
+      if (std::isnan(t90) && std::abs(tr.u_raw[i]) >= spool_limit) sm.first_rise_saturated = true;
       peak = std::max(peak, prog - 1.0);
       if (std::abs(tr.at(i, cx) - step->final_value) > band) {
         last_out = t;
@@ -121,6 +144,17 @@ Json MetricsToJson(const RunMetrics& m) {
   j["saturation_fraction"] = m.saturation_fraction;
   j["residual_motion_m"] = m.residual_motion_m;
   j["force_rms_error_N"] = m.force_rms_error_N ? Json(*m.force_rms_error_N) : Json(nullptr);
+  j["early_rms_error_m"] = m.early_rms_error_m;
+  if (m.theta1_final) {
+    j["theta1_final"] = *m.theta1_final;
+    j["theta2_final"] = *m.theta2_final;
+    j["theta1_error_percent"] = *m.theta1_error_percent;
+    j["theta2_error_percent"] = *m.theta2_error_percent;
+    j["c_error_percent"] = *m.c_error_percent;
+    j["abs_c_error_percent"] = std::abs(*m.c_error_percent);
+    j["abs_theta1_error_percent"] = std::abs(*m.theta1_error_percent);
+    j["abs_theta2_error_percent"] = std::abs(*m.theta2_error_percent);
+  }
   if (m.phase_lag_deg) j["phase_lag_deg"] = *m.phase_lag_deg;
   if (m.amplitude_ratio) j["amplitude_ratio"] = *m.amplitude_ratio;
   if (m.step) {
@@ -128,7 +162,8 @@ Json MetricsToJson(const RunMetrics& m) {
     j["step"] = {{"rise_time_s", num(m.step->rise_time_s)},
                  {"overshoot_percent", num(m.step->overshoot_percent)},
                  {"settling_time_s", num(m.step->settling_time_s)},
-                 {"settled", m.step->settled}};
+                 {"settled", m.step->settled},
+                 {"first_rise_saturated", m.step->first_rise_saturated}};
   }
   return j;
 }

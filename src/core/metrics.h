@@ -15,6 +15,7 @@ struct StepMetrics {
   double overshoot_percent;  // beyond the final value, % of the step size
   double settling_time_s;    // after the step time: last exit from the 2 % band
   bool settled;
+  bool first_rise_saturated;  // |u| reached the spool limit before 90 % of the step
 };
 
 struct RunMetrics {
@@ -27,14 +28,19 @@ struct RunMetrics {
   std::optional<double> amplitude_ratio;    // single-sine reference: |x| / |x^d|
   std::optional<StepMetrics> step;
   double residual_motion_m = 0.0;           // peak-to-peak / 2 of x in the window
+  double early_rms_error_m = 0.0;           // over the first quarter of the run
+  // Adaptive runs: final estimates and their errors against the true plant [%].
+  std::optional<double> theta1_final, theta2_final, theta1_error_percent, theta2_error_percent,
+      c_error_percent;
 };
 
 struct StepSpec {
   double time, initial, final_value;  // raw step (absolute lengths)
 };
 
-RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr, double spool_limit,
-                          const RunSettings& settings, std::optional<StepSpec> step);
+RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr,
+                          const PlantParams<double>& plant, const RunSettings& settings,
+                          std::optional<StepSpec> step);
 Json MetricsToJson(const RunMetrics& m);
 
 }  // namespace hydtune

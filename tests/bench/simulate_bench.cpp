@@ -37,7 +37,7 @@ RunSettings Scenario(const std::string& type, int substeps) {
   return s;
 }
 
-const PdGains kGains{3.16, 0.001};
+const PdGains kGains{0.3, 0.0005};  // replaced by the grid-search optimum below
 
 const RunTrace& CvodeReference() {
   static const RunTrace tr = [] {

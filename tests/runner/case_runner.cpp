@@ -11,10 +11,13 @@
 //   "stderr_contains": ["substring", ...]
 //   "checks": [{"file": "...", "path": "runs/name=pd/rms_error_m", "min": a, "max": b,
 //               "equals": v}, {"file": "...", "exists": false},
-//              {"csv_a": "...", "csv_b": "...", "column": "x", "abs": 1e-6, "rel": 1e-4}]
+//              {"csv_a": "...", "csv_b": "...", "column": "x", "abs": 1e-6, "rel": 1e-4},
+//              {"same_bytes": ["{tmp}/a/metrics.json", "{tmp}/b/metrics.json"]},
+//              {"no_files_matching": "{tmp}/out/*.tmp*"}]  (a glob(3) pattern)
 // Placeholders: {tmp} (the case's folder), {source} (the source tree).
 #include <spawn.h>
 #include <fcntl.h>
+#include <glob.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -142,6 +145,38 @@ std::vector<double> CsvColumn(const std::string& path, const std::string& name) 
 }
 
 void Check(const Json& c) {
+  if (c.contains("same_bytes")) {
+    // Determinism: reruns must reproduce files exactly, not just within a tolerance.
+    const std::string a = Expand(c["same_bytes"][0]), b = Expand(c["same_bytes"][1]);
+    struct stat sa {}, sb {};
+    if (stat(a.c_str(), &sa) != 0) return Fail(a + " was not written");
+    if (stat(b.c_str(), &sb) != 0) return Fail(b + " was not written");
+    const std::string ta = ReadFile(a), tb = ReadFile(b);
+    if (ta != tb) {
+      std::size_t i = 0;
+      while (i < ta.size() && i < tb.size() && ta[i] == tb[i]) ++i;
+      return Fail(a + " and " + b + " differ (sizes " + std::to_string(ta.size()) + ", " +
+                  std::to_string(tb.size()) + "; first difference at byte " + std::to_string(i) +
+                  ")");
+    }
+    std::cout << a << " == " << b << " (" << ta.size() << " bytes)\n";
+    return;
+  }
+  if (c.contains("no_files_matching")) {
+    // Leftover temporaries mean a write was not atomic or a failed run did not clean up.
+    const std::string pattern = Expand(c["no_files_matching"]);
+    glob_t g{};
+    const int rc = glob(pattern.c_str(), 0, nullptr, &g);
+    if (rc == 0) {
+      for (std::size_t i = 0; i < g.gl_pathc; ++i) Fail(std::string(g.gl_pathv[i]) + " exists");
+    } else if (rc != GLOB_NOMATCH) {
+      Fail("glob failed on " + pattern);
+    } else {
+      std::cout << "no files match " << pattern << "\n";
+    }
+    globfree(&g);
+    return;
+  }
   if (c.contains("csv_a")) {
     const std::string a = Expand(c["csv_a"]), b = Expand(c["csv_b"]), col = c["column"];
     const auto va = CsvColumn(a, col), vb = CsvColumn(b, col);

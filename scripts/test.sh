@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# The README's second command: install dependencies, build in Release with -j2, and run the
+# whole CTest suite (GoogleTest units and JSON-driven cases) in parallel.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j2
+ctest --test-dir build -j2 --output-on-failure --timeout 900
