@@ -37,7 +37,7 @@ RunSettings Scenario(const std::string& type, int substeps) {
   return s;
 }
 
-const PdGains kGains{0.3, 0.0005};  // replaced by the grid-search optimum below
+const PdGains kGains{0.44034, 0.00177828};  // fig2's grid-search optimum (scripts/pd_grid.sh)
 
 const RunTrace& CvodeReference() {
   static const RunTrace tr = [] {
