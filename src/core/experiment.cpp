@@ -221,9 +221,30 @@ std::string MeasuredCsv(const RunTrace& tr) {
   return w.text();
 }
 
+void RefuseOverwrite(const std::vector<std::string>& outputs,
+                     const std::vector<std::string>& inputs) {
+  for (const auto& in : inputs) {
+    struct stat si {};
+    if (in.empty() || stat(in.c_str(), &si) != 0) continue;
+    for (const auto& out : outputs) {
+      struct stat so {};
+      if (stat(out.c_str(), &so) == 0 && so.st_dev == si.st_dev && so.st_ino == si.st_ino)
+        throw InputError(out + ": refusing to overwrite an input file (" + in +
+                         "); choose another --out");
+    }
+  }
+}
+
 ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::string& out_dir,
                                      const SimulateOptions& options) {
   EnsureDirectory(out_dir);
+  {
+    std::vector<std::string> outs = {out_dir + "/metrics.json"};
+    for (const RunConfig& rc : e.runs)
+      for (const char* suffix : {".csv", "_measured.csv", ".svg"})
+        outs.push_back(out_dir + "/" + rc.name + suffix);
+    RefuseOverwrite(outs, {e.source, e.plant.source});
+  }
   ExperimentOutcome out;
   out.name = e.name;
   Json runs = Json::array();

@@ -71,6 +71,10 @@ bool IsDirectory(const std::string& path);
 std::string TraceCsv(const RunTrace& tr);
 std::string MeasuredCsv(const RunTrace& tr);
 
+// InputError (exit 2) if any output path is the same file as an input (same inode).
+void RefuseOverwrite(const std::vector<std::string>& outputs,
+                     const std::vector<std::string>& inputs);
+
 // Directory helpers shared by subcommands.
 std::string DirName(const std::string& path);
 void EnsureDirectory(const std::string& dir);

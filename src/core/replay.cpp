@@ -60,6 +60,8 @@ ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path
   const ReplayResult r = Replay(log, plant.params, integrator);
   EnsureDirectory(out_dir);
   const std::string csv = out_dir + "/replay.csv";
+  RefuseOverwrite({csv, out_dir + "/replay_metrics.json", out_dir + "/replay.svg"},
+                  {log_path, plant_path});
   WriteFileAtomic(csv, TraceCsv(r.trace));
   Json m;
   m["schema"] = "hydtune.replay/1";
