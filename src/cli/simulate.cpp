@@ -15,6 +15,7 @@ namespace {
 struct SimulateArgs {
   std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode";
   bool no_plots = false;
+  double max_log_mb = 1024.0;
 };
 
 void PrintSummary(const ExperimentOutcome& o) {
@@ -56,7 +57,10 @@ int Run(const SimulateArgs& a) {
     if (a.model.empty()) throw InputError("simulate --replay needs --model PLANT.json");
     IntegratorConfig ic;
     ic.type = a.integrator;
-    const ReplayFit f = ReplayFiles(a.replay, a.model, ic, a.out, !a.no_plots, &warnings);
+    LogLimits limits;
+    limits.max_file_bytes = static_cast<std::size_t>(a.max_log_mb * 1048576.0);
+    const ReplayFit f =
+        ReplayFiles(a.replay, a.model, ic, a.out, !a.no_plots, &warnings, limits);
     for (const auto& w : warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
     std::printf("replay of %s through %s\n  x : rms %.4g m, NRMSE %.3g %%\n"
                 "  pc: rms %.4g Pa, NRMSE %.3g %%\nwritten: %s/replay.csv, %s/replay_metrics.json\n",
@@ -102,6 +106,9 @@ Action AddSimulate(CLI::App& app) {
       ->check(CLI::IsMember({"cvode", "arkode", "rk"}))
       ->capture_default_str();
   s->add_flag("--no-plots", args->no_plots, "do not render SVG plots");
+  s->add_option("--max-log-mb", args->max_log_mb, "refuse logs larger than this [MiB]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   return [args] { return Run(*args); };
 }
 

@@ -58,6 +58,8 @@ void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings&
   if (auto o = r.OptionalObject("sensors")) s.sensors = SensorsFromJson(*o);
   if (auto o = r.OptionalObject("supply"))
     s.supply = SignalFromJson(*o, Dimension::kPressure, base_dir);
+  if (auto o = r.OptionalObject("command_dither"))
+    s.dither = SignalFromJson(*o, Dimension::kLength, base_dir);
   if (auto o = r.OptionalObject("initial")) {
     InitialSpec& i = p.initial;
     i = {};

@@ -54,9 +54,9 @@ ReplayResult Replay(const LogData& log, const PlantParams<double>& plant,
 
 ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path,
                       const IntegratorConfig& integrator, const std::string& out_dir,
-                      bool plots, std::vector<std::string>* warnings) {
+                      bool plots, std::vector<std::string>* warnings, const LogLimits& limits) {
   const PlantConfig plant = LoadPlantFile(plant_path);
-  const LogData log = ReadLog(log_path, {}, &plant.params);
+  const LogData log = ReadLog(log_path, {}, &plant.params, limits);
   const ReplayResult r = Replay(log, plant.params, integrator);
   EnsureDirectory(out_dir);
   const std::string csv = out_dir + "/replay.csv";

@@ -29,6 +29,7 @@ ReplayResult Replay(const LogData& log, const PlantParams<double>& plant,
 // DIR/replay_metrics.json (and DIR/replay.svg). Returns the fit.
 ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path,
                       const IntegratorConfig& integrator, const std::string& out_dir,
-                      bool plots, std::vector<std::string>* warnings);
+                      bool plots, std::vector<std::string>* warnings,
+                      const LogLimits& limits = {});
 
 }  // namespace hydtune

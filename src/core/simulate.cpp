@@ -45,7 +45,8 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
     const double ps = supply.Value(t);
     const Measurement m = sensors.Measure(y, ps, dt);
     const SignalSample ref = s.reference->Eval(t);
-    const double u_raw = controller.Step(t, m, ref, dt);
+    double u_raw = controller.Step(t, m, ref, dt);
+    if (s.dither) u_raw += s.dither->Value(t);
     if (!std::isfinite(u_raw))
       throw NumericalError("controller '" + controller.type() + "' returned a non-finite command",
                            t);

@@ -25,6 +25,8 @@ struct RunSettings {
   State<double> initial{};                 // plant state at t = 0
   std::shared_ptr<const Signal> reference;  // absolute length x^d(t) [m] and derivatives
   std::shared_ptr<const Signal> supply;     // p_s(t) [Pa]
+  std::shared_ptr<const Signal> dither;     // optional spool signal [m] added to the command
+                                            // (identification excitation); null = none
   std::optional<std::pair<double, double>> metrics_window;  // [s]; default: second half
 };
 

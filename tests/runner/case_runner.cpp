@@ -244,7 +244,7 @@ int main(int argc, char** argv) {
   if (c.contains("files")) {
     for (const auto& [name, content] : c["files"].items()) {
       std::ofstream f(g_tmp + "/" + name, std::ios::binary);
-      f << (content.is_string() ? Expand(content.get<std::string>()) : content.dump(2));
+      f << Expand(content.is_string() ? content.get<std::string>() : content.dump(2));
     }
   }
   std::vector<std::vector<std::string>> commands;

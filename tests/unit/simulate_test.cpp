@@ -100,6 +100,33 @@ TEST(Simulate, LeavingTheDomainIsANumericalErrorWithTime) {
   }
 }
 
+// A controller that goes NaN mid-run (e.g. a division by a vanishing estimate).
+class NanAfter final : public Controller {
+ public:
+  explicit NanAfter(double t) : t_(t) {}
+  std::string type() const override { return "nan_after"; }
+  void Reset() override {}
+  double Step(double t, const Measurement&, const SignalSample&, double) override {
+    return t >= t_ ? std::nan("") : 0.0;
+  }
+  std::unique_ptr<Controller> Clone() const override { return std::make_unique<NanAfter>(*this); }
+
+ private:
+  double t_;
+};
+
+TEST(Simulate, NanCommandIsANumericalErrorWithTime) {
+  const auto p = Paper();
+  NanAfter c(0.0505);
+  try {
+    SimulateRun(p, c, PdSine(p, "cvode"));
+    FAIL() << "expected a numerical error";
+  } catch (const NumericalError& e) {
+    EXPECT_NEAR(e.time(), 0.051, 1e-12);  // the first sample at or after 0.0505 s
+    EXPECT_NE(std::string(e.what()).find("non-finite command"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Signals, SmoothStepDerivativesMatchFiniteDifferences) {
   auto s = MakeSmoothStep(0.1, 0.02, 40.0, 7);
   for (double t : {0.12, 0.15, 0.3}) {
