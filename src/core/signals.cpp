@@ -20,6 +20,7 @@ class Constant final : public Signal {
   SignalSample Eval(double) const override { return {v_, 0, 0, 0, 0, 0}; }
   double Value(double) const override { return v_; }
   std::unique_ptr<Signal> Clone() const override { return std::make_unique<Constant>(*this); }
+  bool IsConstant() const override { return true; }
 
  private:
   double v_;
@@ -44,6 +45,7 @@ class Sine final : public Signal {
   std::optional<double> SineFrequency() const override {
     return a_ != 0.0 ? std::optional<double>(f_) : std::nullopt;
   }
+  bool IsConstant() const override { return a_ == 0.0; }
 
  private:
   double a_, f_, ph_, off_;
@@ -205,6 +207,11 @@ class Sum final : public Signal {
     for (const auto& s : terms_) c.push_back(s->Clone());
     return std::make_unique<Sum>(std::move(c));
   }
+  bool IsConstant() const override {
+    for (const auto& s : terms_)
+      if (!s->IsConstant()) return false;
+    return true;
+  }
   std::optional<double> SineFrequency() const override {
     // A sine plus constants is still a single sinusoid.
     std::optional<double> f;
@@ -212,7 +219,7 @@ class Sum final : public Signal {
       if (auto g = s->SineFrequency()) {
         if (f) return std::nullopt;
         f = g;
-      } else if (s->Eval(0.0)[1] != 0.0 || s->Eval(0.123)[1] != 0.0) {
+      } else if (!s->IsConstant()) {
         return std::nullopt;
       }
     }

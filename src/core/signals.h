@@ -25,6 +25,7 @@ class Signal {
   virtual std::unique_ptr<Signal> Clone() const = 0;
   // Frequency [Hz] if the signal is a single sinusoid (used for the phase-lag metric).
   virtual std::optional<double> SineFrequency() const { return std::nullopt; }
+  virtual bool IsConstant() const { return false; }
 };
 
 std::unique_ptr<Signal> MakeConstant(double value);
