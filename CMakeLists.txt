@@ -30,6 +30,9 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # models -> core -> (identify, tune) -> hydtune
 add_subdirectory(models)
 add_subdirectory(src)
+add_subdirectory(identify)
+add_subdirectory(tune)
+add_subdirectory(src/deploy)
 
 if(HYDTUNE_BUILD_TESTS)
   enable_testing()

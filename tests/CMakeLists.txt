@@ -4,6 +4,8 @@ include(GoogleTest)
 file(GLOB HYDTUNE_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 add_executable(hydtune_unit_tests ${HYDTUNE_UNIT_SOURCES})
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_core GTest::gtest GTest::gtest_main)
+target_link_libraries(hydtune_unit_tests PRIVATE hydtune_identify)
+target_link_libraries(hydtune_unit_tests PRIVATE hydtune_tune hydtune_deploy)
 target_compile_definitions(hydtune_unit_tests PRIVATE
   HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HYDTUNE_BINARY="$<TARGET_FILE:hydtune>")
 add_dependencies(hydtune_unit_tests hydtune)
@@ -30,8 +32,14 @@ foreach(bench_src ${HYDTUNE_BENCH_SOURCES})
   get_filename_component(bench_name ${bench_src} NAME_WE)
   add_executable(${bench_name} ${bench_src})
   target_link_libraries(${bench_name} PRIVATE hydtune_core benchmark::benchmark)
+  if(bench_name STREQUAL "tune_bench")
+    target_link_libraries(${bench_name} PRIVATE hydtune_tune)
+  endif()
   target_compile_definitions(${bench_name} PRIVATE HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+if(TARGET identify_bench)
+  target_link_libraries(identify_bench PRIVATE hydtune_identify)
+endif()
 
 # libFuzzer targets, one per parser (scripts/fuzz.sh; the "fuzz" preset compiles everything with
 # -fsanitize=fuzzer-no-link,address,undefined so hydtune_core is coverage-instrumented).

@@ -9,5 +9,7 @@ namespace hydtune::cli {
 
 using Action = std::function<int()>;
 Action AddSimulate(CLI::App& app);
+Action AddOptimize(CLI::App& app);
+Action AddIdentify(CLI::App& app);
 
 }  // namespace hydtune::cli

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("hydtune ") + HYDTUNE_VERSION);
   app.require_subcommand(1);
   hydtune::cli::Action simulate = hydtune::cli::AddSimulate(app);
+  hydtune::cli::Action optimize = hydtune::cli::AddOptimize(app);
+  hydtune::cli::Action identify = hydtune::cli::AddIdentify(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -24,6 +26,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("simulate")) return simulate();
+    if (app.got_subcommand("optimize")) return optimize();
+    if (app.got_subcommand("identify")) return identify();
     return hydtune::kExitInputError;
   } catch (const hydtune::InputError& e) {
     std::fprintf(stderr, "hydtune: error: %s\n", e.what());

@@ -31,6 +31,13 @@ class RateEstimator {
     v_ += b_ / dt * r;
     return v_;
   }
+  double x() const { return x_; }
+  double v() const { return v_; }
+  void Set(double x, double v) {
+    x_ = x;
+    v_ = v;
+    first_ = false;
+  }
 
  private:
   bool ab_;
@@ -76,6 +83,17 @@ class Backstepping : public Controller {
   }
   std::vector<std::string> LogColumns() const override {
     return {"force_desired", "pc_desired", "xv_desired", "xv_dot_desired"};
+  }
+  // Analytic mode is static; numerical mode carries the three rate estimators.
+  std::vector<double> InternalState() const override {
+    if (c_.derivatives == DerivativeMode::kAnalytic) return {};
+    return {r3_.x(), r3_.v(), r4_.x(), r4_.v(), r5_.x(), r5_.v()};
+  }
+  void SetInternalState(const std::vector<double>& s) override {
+    if (c_.derivatives == DerivativeMode::kAnalytic) return;
+    r3_.Set(s.at(0), s.at(1));
+    r4_.Set(s.at(2), s.at(3));
+    r5_.Set(s.at(4), s.at(5));
   }
   void LogValues(double* o) const override {
     const auto& p = m_.P<double>();

@@ -329,21 +329,30 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
   }
 
   while (csv.NextRow()) {
-    for (const Binding& b : bindings) {
-      const double value = b.factor * (csv.Number(b.index, b.label) * b.gain + b.offset);
-      if (!std::isfinite(value))
-        csv.Fail(b.label + ": '" + std::string(csv.Field(b.index)) +
-                 "' is not finite after scaling");
-      b.out->push_back(value);
-    }
-    const std::vector<double>& t = log.t;
-    if (t.size() >= 2 && !(t.back() > t[t.size() - 2])) {
-      csv.Fail("time " + Num(t.back()) + " is not after the previous row's " +
-               Num(t[t.size() - 2]) + " (time must be strictly increasing)");
-    }
-    if (plant != nullptr && !(log.x.back() > plant->retracted_length)) {
-      csv.Fail("x = " + Num(log.x.back()) + " m is at or below the retracted length L = " +
-               Num(plant->retracted_length) + " m: outside the model's domain (x > L)");
+    const std::size_t kept = log.t.size();  // every bound column holds `kept` rows
+    try {
+      for (const Binding& b : bindings) {
+        const double value = b.factor * (csv.Number(b.index, b.label) * b.gain + b.offset);
+        if (!std::isfinite(value))
+          csv.Fail(b.label + ": '" + std::string(csv.Field(b.index)) +
+                   "' is not finite after scaling");
+        b.out->push_back(value);
+      }
+      const std::vector<double>& t = log.t;
+      if (t.size() >= 2 && !(t.back() > t[t.size() - 2])) {
+        csv.Fail("time " + Num(t.back()) + " is not after the previous row's " +
+                 Num(t[t.size() - 2]) + " (time must be strictly increasing)");
+      }
+      if (plant != nullptr && !(log.x.back() > plant->retracted_length)) {
+        csv.Fail("x = " + Num(log.x.back()) + " m is at or below the retracted length L = " +
+                 Num(plant->retracted_length) + " m: outside the model's domain (x > L)");
+      }
+    } catch (const InputError& e) {
+      if (!limits.skip_bad_rows) throw;
+      for (const Binding& b : bindings) b.out->resize(kept);
+      if (log.skipped_lines.empty()) log.first_skip_reason = e.what();
+      log.skipped_lines.push_back(csv.line_number());
+      continue;
     }
     log.line.push_back(csv.line_number());
   }

@@ -29,6 +29,10 @@ ColumnMap LoadColumnMap(const std::string& path);
 struct LogLimits {
   std::size_t max_line_bytes = 1u << 20;   // a longer line is refused without reading it whole
   std::size_t max_file_bytes = 1u << 30;   // configurable
+  // identify --skip-bad-rows: a row with a bad value (not a number, NaN/inf, time not after the
+  // previous kept row, x <= L) is dropped and its line recorded instead of being an error.
+  // Structural errors (field count, blank lines inside the data, over-long lines) still throw.
+  bool skip_bad_rows = false;
 };
 
 struct LogData {
@@ -37,6 +41,8 @@ struct LogData {
   std::vector<double> ps;                   // empty if the log has no ps column
   std::vector<double> v, xv_dot;            // empty if absent
   std::vector<std::size_t> line;            // 1-based source line of each row
+  std::vector<std::size_t> skipped_lines;   // with LogLimits::skip_bad_rows: dropped rows' lines
+  std::string first_skip_reason;            // the first dropped row's error message
   std::size_t rows() const { return t.size(); }
 };
 

@@ -14,6 +14,15 @@
 //              {"csv_a": "...", "csv_b": "...", "column": "x", "abs": 1e-6, "rel": 1e-4},
 //              {"same_bytes": ["{tmp}/a/metrics.json", "{tmp}/b/metrics.json"]},
 //              {"no_files_matching": "{tmp}/out/*.tmp*"}]  (a glob(3) pattern)
+//              {"json_a": "...", "path_a": "...", "json_b": "...", "path_b": "...", "rel": r}
+//              (two numbers in two JSON files agree to a relative tolerance)
+//              {"file": "...", "path": "...", "target": v, "max_rel_error": r}
+//              (|value - v| <= r |v|: an estimate against the true value)
+//              {"sigma_honesty": ["{tmp}/a.json", ...], "path": "identification/parameters/x",
+//               "target": v, "min_within_2": 3, "min_within_4": 5}  (an object with value and
+//               std: how many of the files have the true value within 2 and 4 sigma)
+//              {"estimates_a": "...", "estimates_b": "...", "path": "...", "sigmas": k}
+//              (two {value, std} estimates agree within k combined sigmas)
 // Placeholders: {tmp} (the case's folder), {source} (the source tree).
 #include <spawn.h>
 #include <fcntl.h>
@@ -177,6 +186,79 @@ void Check(const Json& c) {
     globfree(&g);
     return;
   }
+  if (c.contains("sigma_honesty")) {
+    // A standard deviation is honest if the true value falls inside k sigma as often as a
+    // Gaussian says: over several noise seeds, most within 2 sigma, all within 4.
+    const std::string path = c["path"];
+    const double target = c["target"].get<double>();
+    int n2 = 0, n4 = 0, n = 0;
+    for (const auto& f : c["sigma_honesty"]) {
+      const std::string file = Expand(f);
+      Json j;
+      try {
+        j = Json::parse(ReadFile(file));
+      } catch (const std::exception& e) {
+        return Fail(file + ": " + e.what());
+      }
+      const Json* v = Select(j, path);
+      if (!v || !v->contains("value") || !v->contains("std") || !(*v)["std"].is_number())
+        return Fail(file + ": no value and std at " + path);
+      const double x = (*v)["value"].get<double>(), sd = (*v)["std"].get<double>();
+      const double z = std::abs(x - target) / sd;
+      std::cout << file << ": " << path << " = " << x << " +- " << sd << " (|z| = " << z
+                << ")\n";
+      ++n;
+      n2 += z <= 2.0;
+      n4 += z <= 4.0;
+    }
+    std::cout << path << ": " << n2 << " of " << n << " within 2 sigma, " << n4 << " within 4\n";
+    if (n2 < c.value("min_within_2", n)) Fail(path + ": only " + std::to_string(n2) + " within 2 sigma");
+    if (n4 < c.value("min_within_4", n)) Fail(path + ": only " + std::to_string(n4) + " within 4 sigma");
+    return;
+  }
+  if (c.contains("estimates_a")) {
+    // Two fits of the same quantity agree within k combined sigmas.
+    const std::string a = Expand(c["estimates_a"]), b = Expand(c["estimates_b"]);
+    Json ja, jb;
+    try {
+      ja = Json::parse(ReadFile(a));
+      jb = Json::parse(ReadFile(b));
+    } catch (const std::exception& e) {
+      return Fail(a + " / " + b + ": " + e.what());
+    }
+    const std::string path = c["path"];
+    const Json* va = Select(ja, path);
+    const Json* vb = Select(jb, path);
+    if (!va || !va->contains("value") || !va->contains("std")) return Fail(a + ": no estimate at " + path);
+    if (!vb || !vb->contains("value") || !vb->contains("std")) return Fail(b + ": no estimate at " + path);
+    const double xa = (*va)["value"], sa = (*va)["std"], xb = (*vb)["value"], sb = (*vb)["std"];
+    const double z = std::abs(xa - xb) / std::sqrt(sa * sa + sb * sb);
+    std::cout << path << ": " << xa << " +- " << sa << " vs " << xb << " +- " << sb
+              << " (" << z << " combined sigma)\n";
+    if (!(z <= c["sigmas"].get<double>())) Fail(path + " differs by " + std::to_string(z) + " sigma");
+    return;
+  }
+  if (c.contains("json_a")) {
+    // Cross-file agreement, e.g. a re-simulated cost against the cost optimize reported.
+    const std::string a = Expand(c["json_a"]), b = Expand(c["json_b"]);
+    Json ja, jb;
+    try {
+      ja = Json::parse(ReadFile(a));
+      jb = Json::parse(ReadFile(b));
+    } catch (const std::exception& e) {
+      return Fail(a + " / " + b + ": " + e.what());
+    }
+    const Json* va = Select(ja, c["path_a"]);
+    const Json* vb = Select(jb, c["path_b"]);
+    if (!va || !va->is_number()) return Fail(a + ": no number at " + c["path_a"].dump());
+    if (!vb || !vb->is_number()) return Fail(b + ": no number at " + c["path_b"].dump());
+    const double x = va->get<double>(), y = vb->get<double>();
+    const double rel = std::abs(x - y) / std::max(std::abs(y), 1e-300);
+    std::cout << c["path_a"].get<std::string>() << " = " << x << " vs " << y << " (rel " << rel
+              << ")\n";
+    if (!(rel <= c.value("rel", 0.0))) Fail("values differ by relative " + std::to_string(rel));
+    return;
+  }
   if (c.contains("csv_a")) {
     const std::string a = Expand(c["csv_a"]), b = Expand(c["csv_b"]), col = c["column"];
     const auto va = CsvColumn(a, col), vb = CsvColumn(b, col);
@@ -226,6 +308,15 @@ void Check(const Json& c) {
       Fail(path + " = " + std::to_string(x) + " < min " + c["min"].dump());
     if (c.contains("max") && !(x <= c["max"].get<double>()))
       Fail(path + " = " + std::to_string(x) + " > max " + c["max"].dump());
+  }
+  if (c.contains("target")) {
+    if (!v->is_number()) return Fail(path + " is not a number: " + v->dump());
+    const double x = v->get<double>(), t = c["target"].get<double>();
+    const double rel = std::abs(x - t) / std::abs(t);
+    std::cout << path << ": relative error " << rel << " against " << t << "\n";
+    if (!(rel <= c["max_rel_error"].get<double>()))
+      Fail(path + " = " + std::to_string(x) + " is " + std::to_string(100 * rel) +
+           " % from " + c["target"].dump());
   }
 }
 

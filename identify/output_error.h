@@ -1,0 +1,84 @@
+// Stage 2 of identification: the output-error fit by multiple shooting (Ceres).
+//
+// Each record is cut into segments of `segment_s`. Every segment has its own shooting state
+// (x, x', p_c), estimated with the parameters, so the velocity is never differentiated from the
+// data (beta enters eq. (1) only through -A x', so its estimate is as good as x' is). A segment
+// is integrated by the templated RK4 (models/hydtune/rk.h) on ceres::Jet over the plant's
+// eqs. (1)-(3), (5)-(6), driven by the measured x_v and p_s (linear between samples), and
+// matched to the measured x and p_c; its end state must meet the next segment's shooting state
+// (weighted continuity residuals).
+#pragma once
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "hydtune/plant.h"
+#include "identify/fit_record.h"
+#include "identify/parameters.h"
+
+namespace hydtune {
+
+struct FitProgress {
+  std::string stage;
+  int iteration = 0;
+  double cost = 0.0;
+  double elapsed_s = 0.0;
+};
+using ProgressFn = std::function<void(const FitProgress&)>;
+
+struct OutputErrorOptions {
+  double segment_s = 0.1;         // shooting segment length [s]
+  int substeps = 2;               // RK4 steps per sample interval (1 biased beta by 0.05 %)
+  double huber_scale = 3.0;       // Huber loss per sample, in units of the channel's noise sigma
+  double continuity_sigma = 0.1;  // continuity residual scale, as a fraction of the noise sigma
+  double cluster_s = 0.5;         // sandwich-covariance cluster length [s]
+  int max_iterations = 100;
+  ProgressFn progress;            // may be empty
+};
+
+struct ChannelStats {
+  double noise_sigma = 0.0;  // SG estimate, used to weight the channel [SI]
+  double rms = 0.0;          // output-error residual RMS at the solution [SI]
+  double rho1 = 0.0;         // lag-1 autocorrelation of the residuals
+  double acf_sum = 0.0;      // sum of positive-run autocorrelations (Geyer), lags >= 1
+  std::size_t samples = 0;
+};
+
+struct OutputErrorResult {
+  PlantParams<double> plant;
+  std::vector<ParamId> free;
+  // Of the free parameters [SI]: the segment-cluster sandwich (robust to correlated residuals
+  // within a segment), and ceres::Covariance x residual variance (white-residual assumption).
+  Eigen::MatrixXd covariance, covariance_white;
+  bool covariance_ok = false;
+  double initial_cost = 0.0, final_cost = 0.0;
+  int iterations = 0;
+  std::string termination;
+  bool converged = false;
+  ChannelStats x, pc;
+  double residual_variance = 1.0;   // sum r^2 / (N - n_parameters), r in noise units
+  double correlation_factor = 1.0;  // N / N_eff = 1 + 2 sum rho_k (worst channel)
+  std::size_t segments = 0, residuals = 0, shooting_parameters = 0, clusters = 0;
+  std::vector<std::array<double, 3>> first_states;  // (x, v, p_c) at each record's start
+};
+
+// The u -> x_v channel alone: eq. (4) (natural frequency, damping) by the same multiple
+// shooting, shooting states (x_v, x_v') per segment, the measured command held over each sample
+// as the simulator holds it, delayed by the plant's valve.delay. Residuals on the measured x_v;
+// the result's `x` channel statistics describe x_v. `free` holds only valve parameters.
+OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
+                           const PlantParams<double>& start, const std::vector<ParamId>& free,
+                           const OutputErrorOptions& options);
+
+// NumericalError if the fit cannot start (the start leaves the model's domain) or fails.
+// `free` must not hold valve parameters (see ValveFit).
+OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
+                                 const PlantParams<double>& start,
+                                 const std::vector<ParamId>& free,
+                                 const OutputErrorOptions& options);
+
+}  // namespace hydtune

@@ -1,0 +1,140 @@
+// hydtune identify --model GUESS.json --log A.csv [--log B.csv ...] [--columns MAP.json]
+//                  [--free a,b,...] [--validate C.csv] [--skip-bad-rows] --out IDENTIFIED.json
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <glog/logging.h>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "core/experiment.h"
+#include "core/plot.h"
+#include "identify/identify.h"
+
+namespace hydtune::cli {
+namespace {
+
+struct IdentifyArgs {
+  std::string model, columns, validate, out;
+  std::vector<std::string> logs, free;
+  double segment_s = 0.1;
+  int substeps = 2;
+  bool no_plots = false, skip_bad_rows = false;
+};
+
+std::string StripJson(const std::string& path) {
+  const std::string ext = ".json";
+  if (path.size() > ext.size() && path.compare(path.size() - ext.size(), ext.size(), ext) == 0)
+    return path.substr(0, path.size() - ext.size());
+  return path;
+}
+
+void PrintTable(const IdentifyReport& r) {
+  std::printf("\n%-23s %13s %13s %13s %11s %8s %11s\n", "parameter", "guess", "eq. error",
+              "identified", "1 sigma", "sigma %", "white sigma");
+  for (const ParamEstimate& p : r.params) {
+    if (!p.free) continue;
+    std::printf("%-23s %13.6g %13.6g %13.6g %11.4g %8.3f %11.4g\n", p.key.c_str(), p.guess,
+                p.equation_error, p.value, p.std,
+                p.value != 0.0 ? 100.0 * p.std / std::fabs(p.value) : NAN, p.std_white);
+  }
+  const std::size_t n = r.correlation.rows();
+  if (n > 1) {
+    std::printf("\ncorrelation\n");
+    for (std::size_t i = 0; i < n; ++i) {
+      std::printf("  %-23s", r.free_keys[i].c_str());
+      for (std::size_t j = 0; j < n; ++j) std::printf(" %7.3f", r.correlation(i, j));
+      std::printf("\n");
+    }
+  }
+  if (r.valve_fitted)
+    std::printf("\nvalve fit (u -> xv): %zu segments, %d iterations, xv residual RMS %.4g m (%s)\n",
+                r.valve_fit.segments, r.valve_fit.iterations, r.valve_fit.x.rms,
+                r.valve_fit.converged ? "converged" : "not converged");
+  const auto& f = r.fit;
+  std::printf("\noutput error: %zu segments, %d iterations, cost %.6g -> %.6g (%s)\n",
+              f.segments, f.iterations, f.initial_cost, f.final_cost,
+              f.converged ? "converged" : "not converged");
+  std::printf("residual RMS: x %.4g m, pc %.4g Pa; residual variance %.3f; "
+              "autocorrelation factor %.3f\n",
+              f.x.rms, f.pc.rms, f.residual_variance, f.correlation_factor);
+  if (r.validation_ok)
+    std::printf("validation (%s): x NRMSE %.3g %%, pc NRMSE %.3g %%\n",
+                r.validation_source.c_str(), r.validation.fit.x_nrmse_percent,
+                r.validation.fit.pc_nrmse_percent);
+  else
+    std::printf("validation (%s): failed: %s\n", r.validation_source.c_str(),
+                r.validation_error.c_str());
+  for (const auto& n2 : r.notes) std::printf("note: %s\n", n2.c_str());
+}
+
+int Run(const IdentifyArgs& a) {
+  FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings: we report rank problems
+  const PlantConfig guess = LoadPlantFile(a.model);
+  std::vector<std::string> inputs = a.logs;
+  inputs.push_back(a.model);
+  if (!a.columns.empty()) inputs.push_back(a.columns);
+  if (!a.validate.empty()) inputs.push_back(a.validate);
+  const std::string stem = StripJson(a.out);
+  const std::string val_csv = stem + "_validation.csv", val_svg = stem + "_validation.svg";
+  RefuseOverwrite({a.out, val_csv, val_svg}, inputs);
+
+  IdentifyOptions o;
+  o.logs = a.logs;
+  o.columns = a.columns;
+  o.free = a.free;
+  o.validate = a.validate;
+  o.skip_bad_rows = a.skip_bad_rows;
+  o.output_error.segment_s = a.segment_s;
+  o.output_error.substeps = a.substeps;
+  o.progress = [](const FitProgress& p) {
+    std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %.6g\n", p.elapsed_s, p.stage.c_str(),
+                 p.iteration, p.cost);
+  };
+  const IdentifyReport r = Identify(guess, o);
+  PrintTable(r);
+  EnsureDirectory(DirName(a.out));
+  WriteFileAtomic(a.out, DumpJson(PlantToJson(r.identified)));
+  std::printf("written: %s\n", a.out.c_str());
+  if (r.validation_ok) {
+    WriteFileAtomic(val_csv, TraceCsv(r.validation.trace));
+    std::printf("written: %s\n", val_csv.c_str());
+    if (!a.no_plots) {
+      if (auto w = PlotRun(r.validation.trace, r.fit.plant, val_csv, val_svg, "validation"))
+        std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
+      else
+        std::printf("written: %s\n", val_svg.c_str());
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action AddIdentify(CLI::App& app) {
+  auto args = std::make_shared<IdentifyArgs>();
+  CLI::App* s = app.add_subcommand("identify", "Fit plant parameters to rig logs (Ceres)");
+  s->add_option("--model", args->model, "starting guess, a plant file (hydtune.plant/1)")
+      ->required();
+  s->add_option("--log", args->logs, "log CSV (repeat for several logs)")->required();
+  s->add_option("--columns", args->columns, "column/unit map (JSON) for the logs");
+  s->add_option("--free", args->free, "free parameters (comma separated)")->delimiter(',');
+  s->add_option("--validate", args->validate,
+                "validation log (default: the last 25 % of the last log, held out)");
+  s->add_option("--segment", args->segment_s, "shooting segment length [s]")
+      ->check(CLI::Range(0.005, 10.0))
+      ->capture_default_str();
+  s->add_option("--substeps", args->substeps, "RK4 steps per sample interval in the fit")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  s->add_option("--out", args->out, "identified plant file (JSON)")->required();
+  s->add_flag("--no-plots", args->no_plots, "do not render the validation SVG");
+  s->add_flag("--skip-bad-rows", args->skip_bad_rows,
+              "drop rows with bad values (NaN/inf, non-increasing time, x <= L) and split the "
+              "log there, instead of failing");
+  return [args] { return Run(*args); };
+}
+
+}  // namespace hydtune::cli

@@ -1,0 +1,91 @@
+// hydtune optimize TUNE.json --out CONTROLLER.json [--threads N] [--quiet]
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "core/experiment.h"
+#include "tune/optimize.h"
+
+namespace hydtune::cli {
+namespace {
+
+struct OptimizeArgs {
+  std::string tune, out;
+  int threads = 0;
+  bool quiet = false;
+};
+
+void PrintBlock(const char* title, const Json& b) {
+  std::printf("\n%s: %s\n", title, b["controller"]["type"].get<std::string>().c_str());
+  std::printf("  feasible %s, cost %.6g, evaluations %ld (%ld infeasible)%s\n",
+              b["feasible"].get<bool>() ? "yes" : "NO", b["cost"]["total"].get<double>(),
+              b["optimizer"]["evaluations"].get<long>(), b["optimizer"]["infeasible"].get<long>(),
+              b["optimizer"]["stopped_by_maxtime"].get<bool>() ? ", STOPPED BY maxtime" : "");
+  for (const char* k : {"k1", "k2", "k3", "k4", "k5", "gamma3", "gamma4", "gamma5",
+                        "gamma_theta1", "gamma_theta2", "kp", "kd"})
+    if (b["controller"].contains(k) && b["controller"][k].is_number())
+      std::printf("  %-13s %.6g\n", k, b["controller"][k].get<double>());
+  std::printf("  %-26s %10s %12s %8s %12s\n", "scenario", "cost", "rms err [m]", "sat [%]",
+              "residual [m]");
+  for (const auto& s : b["cost"]["scenarios"])
+    std::printf("  %-26s %10.4g %12.4g %8.2f %12.4g\n", s["name"].get<std::string>().c_str(),
+                s["cost"].get<double>(), s["rms_error_m"].get<double>(),
+                100.0 * s["saturation_fraction"].get<double>(), s["residual_motion_m"].get<double>());
+  std::printf("  %-38s %10s %10s %6s\n", "stability point", "radius", "min zeta", "pass");
+  for (const auto& p : b["margin"]["points"])
+    std::printf("  %-38s %10.6f %10.4f %6s\n", p["name"].get<std::string>().c_str(),
+                p["spectral_radius"].get<double>(), p["min_damping"].get<double>(),
+                p["pass"].get<bool>() ? "yes" : "NO");
+}
+
+int Run(const OptimizeArgs& a) {
+  const tune::TuneConfig c = tune::LoadTune(a.tune);
+  RefuseOverwrite({a.out}, {a.tune, c.plant_file});
+  tune::TuneOptions o;
+  o.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  const bool tty = isatty(fileno(stderr));
+  double last = -1.0;
+  if (!a.quiet) {
+    o.progress = [&](const tune::Progress& p) {
+      // Throttled: a line per second on a terminal (rewritten in place), every 10 s in a log.
+      if (p.elapsed_s - last < (tty ? 0.5 : 10.0) && p.evaluations < p.budget) return;
+      last = p.elapsed_s;
+      char best[32] = "-";
+      if (p.best_feasible_cost) std::snprintf(best, sizeof best, "%.5g", *p.best_feasible_cost);
+      std::fprintf(stderr, "%s%-28s eval %5ld/%ld  best feasible %-10s infeasible %5ld  "
+                   "elapsed %6.1f s  eta %6.1f s%s", tty ? "\r" : "", p.stage.c_str(),
+                   p.evaluations, p.budget, best, p.infeasible, p.elapsed_s, p.eta_s,
+                   tty ? "" : "\n");
+      std::fflush(stderr);
+    };
+  }
+  const tune::TuneResult r = tune::RunTune(c, o);
+  if (!a.quiet && tty) std::fprintf(stderr, "\n");
+  const Json j = tune::ControllerFileJson(c, r);
+  EnsureDirectory(DirName(a.out));
+  WriteFileAtomic(a.out, DumpJson(j));
+  PrintBlock("tuned", j);
+  PrintBlock("pd baseline", j["pd_baseline"]);
+  std::printf("\nwritten: %s\n", a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+Action AddOptimize(CLI::App& app) {
+  auto args = std::make_shared<OptimizeArgs>();
+  CLI::App* s = app.add_subcommand("optimize", "Tune controller gains under a stability check");
+  s->add_option("tune", args->tune, "tune file (hydtune.tune/1)")->required();
+  s->add_option("--out", args->out, "controller file to write (hydtune.controller/1)")->required();
+  s->add_option("--threads", args->threads, "scenario threads (default: all cores)")
+      ->check(CLI::Range(1, 256));
+  s->add_flag("--quiet", args->quiet, "no progress on the terminal");
+  return [args] { return Run(*args); };
+}
+
+}  // namespace hydtune::cli

@@ -1,0 +1,173 @@
+// The sampled-data stability check agrees with simulation (NOTES.md's holding-still facts, PD
+// past its stability limit) and its mode summary is right on a known matrix.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/backstepping.h"
+#include "core/controller.h"
+#include "core/errors.h"
+#include "core/metrics.h"
+#include "core/plant_config.h"
+#include "core/signals.h"
+#include "core/simulate.h"
+#include "tune/stability.h"
+
+namespace hydtune::tune {
+namespace {
+
+PlantParams<double> Paper() {
+  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+}
+
+std::unique_ptr<Controller> PaperBackstepping(const PlantParams<double>& p,
+                                              DerivativeMode mode = DerivativeMode::kAnalytic) {
+  BacksteppingConfig c;
+  c.model = p;
+  c.derivatives = mode;
+  return MakeBackstepping(c);
+}
+
+std::unique_ptr<Signal> Sine(const PlantParams<double>& p, double hz) {
+  std::vector<std::unique_ptr<Signal>> t;
+  t.push_back(MakeSine(0.01, hz, 0.0, 0.0));
+  t.push_back(MakeConstant(p.retracted_length + 0.15));
+  return MakeSum(std::move(t));
+}
+
+// Holding still from 1 mm away, 2 s, metrics over the second half.
+RunMetrics HoldStill(const PlantParams<double>& p, Controller& c, double ext, double rate) {
+  RunSettings s;
+  s.duration = 2.0;
+  s.sample_rate = rate;
+  s.integrator.substeps = 4;
+  s.supply = MakeConstant(p.supply_pressure);
+  s.reference = MakeConstant(p.retracted_length + ext);
+  s.initial = Equilibrium(p, p.retracted_length + ext + 1e-3, p.supply_pressure);
+  const RunTrace tr = SimulateRun(p, c, s);
+  return ComputeMetrics("hold", tr, p, s, std::nullopt);
+}
+
+void Print(const PointReport& r) {
+  std::printf("%-28s radius %.6f  min zeta %.4f  pass %d %s\n", r.name.c_str(),
+              r.spectral_radius, r.min_damping, r.pass, r.error.c_str());
+}
+
+TEST(Stability, ModeSummaryOfAKnownMatrix) {
+  const double r = 0.9, w = 0.3;
+  const std::vector<double> J = {r * std::cos(w), -r * std::sin(w), r * std::sin(w),
+                                 r * std::cos(w)};
+  const ModeSummary m = SummarizeModes(J, 2, 1e-3);
+  EXPECT_NEAR(m.radius, r, 1e-12);
+  EXPECT_NEAR(m.min_damping, -std::log(r) / std::hypot(std::log(r), w), 1e-12);
+  // A real negative eigenvalue (Nyquist oscillation) is poorly damped even inside the circle.
+  const ModeSummary n = SummarizeModes({-0.95}, 1, 1e-3);
+  EXPECT_LT(n.min_damping, 0.02);
+}
+
+// NOTES.md: paper simulation gains, exact derivatives, holding still in the underlap: a limit
+// cycle at 1 kHz, settles at 5 kHz (experiments/hold_still.json reproduces both).
+TEST(Stability, HoldingStillFailsAt1kHzAndPassesAt5kHz) {
+  const auto p = Paper();
+  auto c = PaperBackstepping(p);
+  StabilityOptions o;
+  const PointReport r1 = CheckEquilibrium(p, *c, 0.15, 1000.0, o, "hold 1 kHz");
+  const PointReport r2 = CheckEquilibrium(p, *c, 0.15, 2000.0, o, "hold 2 kHz");
+  const PointReport r5 = CheckEquilibrium(p, *c, 0.15, 5000.0, o, "hold 5 kHz");
+  Print(r1);
+  Print(r2);
+  Print(r5);
+  EXPECT_TRUE(r1.error.empty()) << r1.error;
+  EXPECT_FALSE(r1.pass);
+  EXPECT_GT(r1.violation(), 0.0);
+  EXPECT_FALSE(r2.pass);
+  EXPECT_TRUE(r5.pass) << r5.error;
+  EXPECT_LT(r5.violation(), 0.0);
+  // Across the stroke at 5 kHz: near full retraction (small volume, stiffer oil column) the
+  // check fails, and the simulation agrees (the spool saturates); far out it passes.
+  EXPECT_TRUE(CheckEquilibrium(p, *c, 0.25, 5000.0, o, "").pass);
+  EXPECT_FALSE(CheckEquilibrium(p, *c, 0.03, 5000.0, o, "").pass);
+  EXPECT_GT(HoldStill(p, *c, 0.03, 5000.0).saturation_fraction, 0.5);
+  EXPECT_LT(HoldStill(p, *c, 0.15, 5000.0).residual_motion_m, 1e-5);
+  EXPECT_GT(HoldStill(p, *c, 0.15, 1000.0).residual_motion_m, 1e-4);
+}
+
+TEST(Stability, AdaptiveEstimatesAreFrozen) {
+  const auto p = Paper();
+  BacksteppingConfig bc;
+  bc.model = p;
+  auto a = MakeAdaptiveBackstepping(bc, AdaptiveConfig{});
+  auto b = MakeBackstepping(bc);
+  StabilityOptions o;
+  const PointReport ra = CheckEquilibrium(p, *a, 0.15, 5000.0, o, "adaptive 5 kHz");
+  const PointReport rb = CheckEquilibrium(p, *b, 0.15, 5000.0, o, "backstepping 5 kHz");
+  Print(ra);
+  EXPECT_TRUE(ra.pass);
+  EXPECT_NEAR(ra.spectral_radius, rb.spectral_radius, 1e-9);
+}
+
+// A parameter corner moves the equilibrium (the law's model is nominal); Newton still finds it.
+TEST(Stability, ParameterCornerEquilibrium) {
+  const auto p = Paper();
+  auto c = PaperBackstepping(p);
+  auto corner = p;
+  corner.mass *= 1.5;
+  corner.bulk_modulus *= 0.7;
+  const PointReport r = CheckEquilibrium(corner, *c, 0.15, 5000.0, StabilityOptions{}, "corner");
+  Print(r);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.pass);
+}
+
+// PD at 1 kHz holding still: a slow pure-P PD passes and settles; README's grid optimum (tuned
+// on the sine only) and a gain past the stability limit fail, and the simulation agrees.
+TEST(Stability, PdPastItsLimitIsInfeasible) {
+  const auto p = Paper();
+  StabilityOptions o;
+  auto slow = MakePd({0.2, 0.0});
+  auto grid = MakePd({0.44, 1.78e-3});
+  auto bad = MakePd({40.0, 0.0});
+  const PointReport rs = CheckEquilibrium(p, *slow, 0.15, 1000.0, o, "pd kp 0.2");
+  const PointReport rg = CheckEquilibrium(p, *grid, 0.15, 1000.0, o, "pd grid optimum");
+  const PointReport rb = CheckEquilibrium(p, *bad, 0.15, 1000.0, o, "pd kp 40");
+  Print(rs);
+  Print(rg);
+  Print(rb);
+  EXPECT_TRUE(rs.pass);
+  EXPECT_LT(HoldStill(p, *slow, 0.15, 1000.0).residual_motion_m, 1e-5);
+  EXPECT_FALSE(rg.pass);
+  EXPECT_GT(HoldStill(p, *grid, 0.15, 1000.0).residual_motion_m, 1e-4);
+  EXPECT_FALSE(rb.pass);
+  EXPECT_TRUE(rb.error.empty()) << rb.error;
+  EXPECT_GT(rb.spectral_radius, 1.0);
+  // The simulation diverges: it runs into the end stop.
+  EXPECT_THROW(HoldStill(p, *bad, 0.15, 1000.0), NumericalError);
+}
+
+// Moving: NOTES' 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail.
+TEST(Stability, AlongASineReference) {
+  const auto p = Paper();
+  auto c = PaperBackstepping(p);
+  StabilityOptions o;
+  auto check = [&](const Controller& k, double hz, double rate) {
+    auto ref = Sine(p, hz);
+    const State<double> y0 = Equilibrium(p, ref->Value(0.0), p.supply_pressure);
+    const PointReport r = CheckAlongReference(p, k, *ref, y0, 1.0, rate, o,
+                                              std::to_string(hz) + " Hz at " +
+                                                  std::to_string(rate));
+    Print(r);
+    return r;
+  };
+  EXPECT_TRUE(check(*c, 6.0, 5000.0).pass);
+  EXPECT_TRUE(check(*c, 2.0, 5000.0).pass);
+  const PointReport r2 = check(*c, 2.0, 1000.0);
+  EXPECT_FALSE(r2.pass);
+  EXPECT_GT(r2.spectral_radius, 1.0);
+  auto num = PaperBackstepping(p, DerivativeMode::kNumerical);
+  EXPECT_EQ(num->InternalState().size(), 6u);
+  EXPECT_FALSE(check(*num, 6.0, 1000.0).pass);
+}
+
+}  // namespace
+}  // namespace hydtune::tune

@@ -1,0 +1,8 @@
+# Tuning: the sampled-data stability check, the NLopt optimizer, the controller file.
+# Sits between core and the CLI; must not depend on identify/.
+find_package(Threads REQUIRED)
+file(GLOB HYDTUNE_TUNE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(hydtune_tune STATIC ${HYDTUNE_TUNE_SOURCES})
+target_include_directories(hydtune_tune PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hydtune_tune PUBLIC hydtune_core NLopt::nlopt Threads::Threads)
+target_link_libraries(hydtune PRIVATE hydtune_tune)

@@ -1,0 +1,181 @@
+// TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iterator>
+
+#include "core/errors.h"
+#include "core/experiment.h"
+#include "tune/optimize.h"
+
+namespace hydtune::tune {
+
+namespace {
+
+// Keys a scenario passes through to the experiment reader (run-level settings).
+const char* kRunKeys[] = {"duration", "sample_rate", "seed", "integrator", "sensors", "supply",
+                          "initial", "reference", "metrics_window"};
+
+std::string RewriteRuns(std::string what) {
+  for (std::size_t pos; (pos = what.find("'runs[")) != std::string::npos;)
+    what.replace(pos, 6, "'scenarios[");
+  return what;
+}
+
+StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::string& def,
+                        long def_evals, const std::vector<std::string>& allowed) {
+  StageSpec s;
+  s.algorithm = r.Choice(key, allowed, def);
+  if (s.algorithm == "none") s.algorithm.clear();
+  s.maxeval = r.Integer(key + "_maxeval", def_evals, 0, 10000000);
+  return s;
+}
+
+}  // namespace
+
+TuneConfig LoadTune(const std::string& path) {
+  const Json j = LoadJsonFile(path);
+  if (!j.is_object()) throw InputError(path + ": expected a JSON object at the top level");
+  ObjectReader r(j, path, "");
+  TuneConfig c;
+  c.file = path;
+  const std::string schema = r.String("schema");
+  if (schema != "hydtune.tune/1")
+    r.Fail("schema", "expected \"hydtune.tune/1\", got \"" + schema + "\"");
+  c.name = r.String("name");
+  r.String("description", "");
+  const std::string base = DirName(path);
+  const Json& pj = r.Raw("plant");
+  if (pj.is_string()) {
+    std::string pf = pj.get<std::string>();
+    if (!pf.empty() && pf[0] != '/') pf = base + "/" + pf;
+    c.plant = LoadPlantFile(pf);
+    c.plant_file = pf;
+  } else if (pj.is_object()) {
+    c.plant = PlantFromJson(pj, path, "plant");
+  } else {
+    r.Fail("plant", "expected a plant file path or an inline plant object");
+  }
+  c.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency, 1000.0);
+  c.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 31)));
+
+  c.controller = ControllerSpecFromJson(r.Object("controller"), "backstepping", c.plant.params, base);
+  if (auto o = r.OptionalObject("pd_baseline")) {
+    c.pd = ControllerSpecFromJson(*o, "pd", c.plant.params, base);
+  } else {
+    Json d = {{"type", "pd"}, {"free", {{"kp", {0.01, 10.0}}, {"kd", {1e-6, 0.1}}}}};
+    c.pd = ControllerSpecFromJson(ObjectReader(d, path, "pd_baseline"), "pd", c.plant.params, base);
+  }
+  if (c.pd.type != "pd") r.Fail("pd_baseline", "the baseline must be of type pd");
+
+  // Scenarios go through the experiment reader, so references, initial states, sensors and
+  // integrators mean exactly what they mean in `simulate`.
+  const Json& sj = r.Raw("scenarios");
+  if (!sj.is_array() || sj.empty()) r.Fail("scenarios", "expected a non-empty array");
+  Json ex = {{"schema", "hydtune.experiment/1"}, {"name", c.name}, {"plant", pj},
+             {"sample_rate", c.sample_rate}, {"runs", Json::array()}};
+  if (const Json* d = r.OptionalRaw("defaults")) {
+    if (!d->is_object()) r.Fail("defaults", "expected an object of run settings");
+    for (const auto& [k, v] : d->items()) {
+      if (std::find(std::begin(kRunKeys), std::end(kRunKeys), k) == std::end(kRunKeys))
+        r.Fail("defaults", "unknown run setting '" + k + "'");
+      ex[k] = v;
+    }
+  }
+  std::vector<Scenario> sc;
+  for (std::size_t i = 0; i < sj.size(); ++i) {
+    ObjectReader s = r.Element("scenarios", i);
+    Scenario x;
+    x.name = s.String("name");
+    x.weight = s.Positive("weight", Dimension::kDimensionless, 1.0);
+    x.max_saturation = s.Positive("max_saturation", Dimension::kDimensionless, x.max_saturation);
+    x.max_rms_error = s.Positive("max_rms_error", Dimension::kLength, x.max_rms_error);
+    if (s.Has("max_residual_motion"))
+      x.max_residual_motion = s.Positive("max_residual_motion", Dimension::kLength);
+    x.plant = c.plant.params;
+    if (auto v = s.OptionalObject("plant_scale")) x.plant = VaryPlant(c.plant.params, *v);
+    Json run = {{"name", x.name}, {"controller", {{"type", "pd"}}}};
+    for (const char* k : kRunKeys)
+      if (s.Has(k)) run[k] = s.json()[k];
+    s.Finish();
+    ex["runs"].push_back(run);
+    sc.push_back(x);
+  }
+  try {
+    ExperimentConfig e = ExperimentFromJson(ex, path);
+    for (std::size_t i = 0; i < sc.size(); ++i) {
+      sc[i].settings = e.runs[i].settings;
+      sc[i].step = e.runs[i].step;
+      if (sc[i].settings.sample_rate != c.sample_rate)
+        r.Element("scenarios", i).Fail("sample_rate", "must equal the controller's sample_rate");
+    }
+  } catch (const InputError& err) {
+    throw InputError(RewriteRuns(err.what()));
+  }
+  c.scenarios = std::move(sc);
+
+  if (auto o = r.OptionalObject("cost")) {
+    c.cost.effort = o->NonNegative("effort", Dimension::kDimensionless, 0.0);
+    c.cost.saturation = o->NonNegative("saturation", Dimension::kDimensionless, 0.0);
+    c.cost.force = o->NonNegative("force", Dimension::kDimensionless, 0.0);
+    o->Finish();
+  }
+  c.extensions = {0.15};
+  c.corners = {{"nominal", c.plant.params}};
+  if (auto o = r.OptionalObject("stability")) {
+    c.stability.margin = o->Positive("margin", Dimension::kDimensionless, c.stability.margin);
+    c.stability.min_damping =
+        o->NonNegative("min_damping", Dimension::kDimensionless, c.stability.min_damping);
+    c.stability.substeps = static_cast<int>(o->Integer("substeps", c.stability.substeps, 1, 1000));
+    if (!(c.stability.margin < 1.0)) o->Fail("margin", "expected 0 < margin < 1");
+    if (!(c.stability.min_damping < 1.0)) o->Fail("min_damping", "expected 0 <= min_damping < 1");
+    if (o->Has("extensions")) {
+      c.extensions = o->NumberArray("extensions", Dimension::kLength);
+      if (c.extensions.empty()) o->Fail("extensions", "expected at least one stroke point");
+      for (double e : c.extensions)
+        if (!(e > 0.0 && e < c.plant.params.stroke))
+          o->Fail("extensions", "a stroke point lies outside (0, stroke)");
+    }
+    if (const Json* cj = o->OptionalRaw("corners")) {
+      // {"bulk_modulus": [0.8, 1.2], ...}: every combination of low/high scale factors.
+      if (!cj->is_object()) o->Fail("corners", "expected {parameter: [low, high] scale factors}");
+      std::vector<std::pair<std::string, std::pair<double, double>>> axes;
+      for (const auto& [k, v] : cj->items()) {
+        if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+          o->Fail("corners", "'" + k + "': expected [low, high] scale factors");
+        axes.push_back({k, {v[0].get<double>(), v[1].get<double>()}});
+      }
+      if (axes.size() > 6) o->Fail("corners", "at most 6 parameters (2^6 corners)");
+      for (unsigned mask = 0; mask < (1u << axes.size()); ++mask) {
+        Json scale = Json::object();
+        std::string name;
+        for (std::size_t a = 0; a < axes.size(); ++a) {
+          const double f = (mask >> a) & 1u ? axes[a].second.second : axes[a].second.first;
+          scale[axes[a].first] = f;
+          char buf[64];
+          std::snprintf(buf, sizeof buf, "%s%s x%g", name.empty() ? "" : ", ",
+                        axes[a].first.c_str(), f);
+          name += buf;
+        }
+        c.corners.emplace_back(name, VaryPlant(c.plant.params,
+                                               ObjectReader(scale, path, o->KeyPath("corners"))));
+      }
+    }
+    o->Finish();
+  }
+  if (auto o = r.OptionalObject("algorithm")) {
+    c.global = StageFromJson(*o, "global", "GN_ISRES", 200,
+                             {"GN_ISRES", "AUGLAG:GN_CRS2_LM", "none"});
+    c.local = StageFromJson(*o, "local", "LN_COBYLA", 100,
+                            {"LN_COBYLA", "AUGLAG:LN_BOBYQA", "AUGLAG:LN_SBPLX", "none"});
+    c.maxtime = o->Positive("maxtime", Dimension::kTime, c.maxtime);
+    o->Finish();
+  } else {
+    c.global = {"GN_ISRES", 200};
+    c.local = {"LN_COBYLA", 100};
+  }
+  r.Finish();
+  return c;
+}
+
+}  // namespace hydtune::tune
