@@ -137,14 +137,16 @@ class SegmentFunctor {
 class ProgressCallback : public ceres::IterationCallback {
  public:
   ProgressCallback(const ProgressFn& fn, std::string stage,
-                   std::chrono::steady_clock::time_point t0)
-      : fn_(fn), stage_(std::move(stage)), t0_(t0) {}
+                   std::chrono::steady_clock::time_point t0,
+                   const std::atomic<bool>* interrupt = nullptr)
+      : fn_(fn), stage_(std::move(stage)), t0_(t0), interrupt_(interrupt) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (fn_) {
       const double el =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
       fn_({stage_, s.iteration, s.cost, el});
     }
+    if (interrupt_ && interrupt_->load()) return ceres::SOLVER_ABORT;
     return ceres::SOLVER_CONTINUE;
   }
 
@@ -152,6 +154,7 @@ class ProgressCallback : public ceres::IterationCallback {
   const ProgressFn& fn_;
   std::string stage_;
   std::chrono::steady_clock::time_point t0_;
+  const std::atomic<bool>* interrupt_;
 };
 
 // 1 + 2 sum of the autocorrelations over the initial positive run (Geyer), lags 1..max_lag,
@@ -358,9 +361,11 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
     sh->cont = {options.continuity_sigma * sh->sx, options.continuity_sigma * sh->sx * wh,
                 options.continuity_sigma * sh->spc};
     ProgressCallback cb(options.progress, pass == 0 ? "output error" : "output error (reweighted)",
-                        t_start);
+                        t_start, options.interrupt);
     so.callbacks = {&cb};
     ceres::Solve(so, &problem, &summary);
+    if (options.interrupt && options.interrupt->load())
+      throw Interrupted("identify interrupted (SIGINT); no output written");
     if (pass == 0) out.initial_cost = summary.initial_cost;
     out.iterations += summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
     if (summary.termination_type == ceres::FAILURE ||
@@ -616,9 +621,11 @@ OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
   for (int pass = 0; pass < 2; ++pass) {
     sh->cont = {options.continuity_sigma * sh->sxv, options.continuity_sigma * sh->sxv * wn};
     ProgressCallback cb(options.progress, pass == 0 ? "valve fit" : "valve fit (reweighted)",
-                        t_start);
+                        t_start, options.interrupt);
     so.callbacks = {&cb};
     ceres::Solve(so, &problem, &summary);
+    if (options.interrupt && options.interrupt->load())
+      throw Interrupted("identify interrupted (SIGINT); no output written");
     if (pass == 0) out.initial_cost = summary.initial_cost;
     out.iterations += summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
     if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost))

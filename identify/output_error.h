@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -38,6 +39,9 @@ struct OutputErrorOptions {
   double cluster_s = 0.5;         // sandwich-covariance cluster length [s]
   int max_iterations = 100;
   ProgressFn progress;            // may be empty
+  // Set asynchronously (SIGINT): the solver aborts at its next iteration and the fit throws
+  // Interrupted, so no result is written.
+  const std::atomic<bool>* interrupt = nullptr;
 };
 
 struct ChannelStats {

@@ -229,12 +229,18 @@ class Evaluator {
 struct Trampoline {
   Evaluator* e;
   nlopt_opt opt;
+  const std::atomic<bool>* interrupt;
+  bool Interrupted() const { return interrupt && interrupt->load(); }
 };
 
 // C trampolines: NLopt has no std::function overload. Exceptions never cross into C: they stop
 // the run and are rethrown after nlopt_optimize returns.
 double ObjectiveFn(unsigned, const double* x, double*, void* data) {
   auto* t = static_cast<Trampoline*>(data);
+  if (t->Interrupted()) {
+    nlopt_force_stop(t->opt);
+    return kPenalty;
+  }
   try {
     return t->e->At(x).cost;
   } catch (...) {
@@ -245,6 +251,10 @@ double ObjectiveFn(unsigned, const double* x, double*, void* data) {
 }
 double ConstraintFn(unsigned, const double* x, double*, void* data) {
   auto* t = static_cast<Trampoline*>(data);
+  if (t->Interrupted()) {
+    nlopt_force_stop(t->opt);
+    return kMaxViolation;
+  }
   try {
     return t->e->At(x).violation;
   } catch (...) {
@@ -286,7 +296,7 @@ void MakeOpt(const std::string& name, unsigned n, OptHandle& h) {
 // Runs one stage from x (log10 gains) and leaves x at the stage's best.
 StageResult RunStage(const StageSpec& st, const ControllerSpec& spec, Evaluator& ev,
                      const TuneConfig& c, std::vector<double>& x, double time_left,
-                     bool& maxtime_hit) {
+                     bool& maxtime_hit, const std::atomic<bool>* interrupt) {
   StageResult r;
   r.algorithm = st.algorithm;
   const unsigned n = static_cast<unsigned>(spec.free.size());
@@ -298,7 +308,7 @@ StageResult RunStage(const StageSpec& st, const ControllerSpec& spec, Evaluator&
     ub.push_back(std::log10(g.hi));
     dx.push_back(0.1 * (ub.back() - lb.back()));
   }
-  Trampoline t{&ev, h.opt};
+  Trampoline t{&ev, h.opt, interrupt};
   nlopt_set_lower_bounds(h.opt, lb.data());
   nlopt_set_upper_bounds(h.opt, ub.data());
   nlopt_set_min_objective(h.opt, ObjectiveFn, &t);
@@ -334,6 +344,10 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
   for (const auto& g : spec.free) g0.push_back(g.initial);
   std::vector<double> x = Log10(g0);
   for (const StageSpec* st : {&c.global, &c.local}) {
+    if (o.interrupt && o.interrupt->load()) {
+      out.interrupted = true;
+      break;
+    }
     if (st->algorithm.empty() || st->maxeval <= 0) continue;
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -344,9 +358,11 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
     ev.SetStage(spec.type + " " + st->algorithm, done);
     // The local stage starts from the best feasible point so far (or the least violating).
     if (st == &c.local) x = Log10(out.best ? out.best->gains : out.least_violating.gains);
-    out.stages.push_back(RunStage(*st, spec, ev, c, x, c.maxtime - elapsed, out.stopped_by_maxtime));
+    out.stages.push_back(RunStage(*st, spec, ev, c, x, c.maxtime - elapsed,
+                                  out.stopped_by_maxtime, o.interrupt));
     done += ev.stage_evals();
   }
+  if (o.interrupt && o.interrupt->load()) out.interrupted = true;
   return out;
 }
 
@@ -405,6 +421,7 @@ Json OptimizerJson(const TunedController& t) {
   j["evaluations"] = t.evaluations;
   j["infeasible"] = t.infeasible;
   j["stopped_by_maxtime"] = t.stopped_by_maxtime;
+  j["interrupted"] = t.interrupted;
   Json st = Json::array();
   for (const auto& s : t.stages)
     st.push_back({{"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"result", s.result}});
@@ -475,6 +492,13 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
   TuneResult r;
   r.controller = Tune(c, c.controller, o, start, 2 * per, done);
   r.pd = Tune(c, c.pd, o, start, 2 * per, done);
+  if (r.pd.evaluations == 0) {
+    // Interrupted before the baseline was tuned: report it at its starting gains.
+    r.pd.spec = c.pd;
+    std::vector<double> g0;
+    for (const auto& g : c.pd.free) g0.push_back(g.initial);
+    r.pd.least_violating = EvaluateCandidate(c, c.pd, g0, o.threads, true);
+  }
   return r;
 }
 
@@ -532,6 +556,12 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   j["cost"] = main["cost"];
   j["margin"] = main["margin"];
   j["optimizer"] = main["optimizer"];
+  const bool interrupted = r.controller.interrupted || r.pd.interrupted;
+  j["complete"] = !interrupted;
+  if (interrupted)
+    j["incomplete_reason"] = "interrupted (SIGINT) after " +
+                             std::to_string(r.controller.evaluations + r.pd.evaluations) +
+                             " evaluations: best feasible gains so far";
   j["sample_rate"] = c.sample_rate;
   j["saturation"] = {{"spool_limit", c.plant.params.valve.spool_limit}};
   j["pd_baseline"] = block(r.pd);

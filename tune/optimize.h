@@ -3,6 +3,7 @@
 // one nonlinear inequality constraint. Library code never prints: progress goes to a callback.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -106,6 +107,8 @@ struct Progress {
 struct TuneOptions {
   int threads = 1;
   std::function<void(const Progress&)> progress;  // main thread only
+  // Set asynchronously (SIGINT): the run stops at the next evaluation and returns what it has.
+  const std::atomic<bool>* interrupt = nullptr;
 };
 
 struct StageResult {
@@ -120,6 +123,7 @@ struct TunedController {
   std::vector<StageResult> stages;
   long evaluations = 0, infeasible = 0;
   bool stopped_by_maxtime = false;
+  bool interrupted = false;
 };
 
 struct TuneResult {
@@ -135,6 +139,7 @@ Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,
                              bool simulate = false);
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o);
 // CONTROLLER.json ("schema": "hydtune.controller/1"); NumericalError if nothing was feasible.
+// "complete" is false (with "incomplete_reason") when the run was interrupted.
 Json ControllerFileJson(const TuneConfig& c, const TuneResult& r);
 
 }  // namespace hydtune::tune

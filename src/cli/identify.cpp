@@ -1,6 +1,8 @@
 // hydtune identify --model GUESS.json --log A.csv [--log B.csv ...] [--columns MAP.json]
 //                  [--free a,b,...] [--validate C.csv] [--skip-bad-rows] --out IDENTIFIED.json
 #include <cmath>
+
+#include <atomic>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -8,6 +10,7 @@
 #include <glog/logging.h>
 
 #include "cli/commands.h"
+#include "cli/interrupt.h"
 #include "core/errors.h"
 #include "core/experiment.h"
 #include "core/plot.h"
@@ -15,6 +18,7 @@
 
 namespace hydtune::cli {
 namespace {
+
 
 struct IdentifyArgs {
   std::string model, columns, validate, out;
@@ -93,7 +97,11 @@ int Run(const IdentifyArgs& a) {
     std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %.6g\n", p.elapsed_s, p.stage.c_str(),
                  p.iteration, p.cost);
   };
+  // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
+  o.output_error.interrupt = InstallSigintFlag();
   const IdentifyReport r = Identify(guess, o);
+  RestoreSigint();
+  if (SigintReceived()) throw Interrupted("identify interrupted (SIGINT); no output written");
   PrintTable(r);
   EnsureDirectory(DirName(a.out));
   WriteFileAtomic(a.out, DumpJson(PlantToJson(r.identified)));

@@ -32,6 +32,9 @@ int main(int argc, char** argv) {
   } catch (const hydtune::InputError& e) {
     std::fprintf(stderr, "hydtune: error: %s\n", e.what());
     return hydtune::kExitInputError;
+  } catch (const hydtune::Interrupted& e) {
+    std::fprintf(stderr, "hydtune: %s\n", e.what());
+    return hydtune::kExitInterrupted;
   } catch (const hydtune::NumericalError& e) {
     std::fprintf(stderr, "hydtune: numerical failure: %s\n", e.what());
     return hydtune::kExitNumericalError;

@@ -1,18 +1,23 @@
 // hydtune optimize TUNE.json --out CONTROLLER.json [--threads N] [--quiet]
 #include <unistd.h>
 
+#include <atomic>
+
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/interrupt.h"
 #include "core/errors.h"
 #include "core/experiment.h"
 #include "tune/optimize.h"
 
 namespace hydtune::cli {
 namespace {
+
+
 
 struct OptimizeArgs {
   std::string tune, out;
@@ -64,15 +69,26 @@ int Run(const OptimizeArgs& a) {
       std::fflush(stderr);
     };
   }
+  // SIGINT stops the search at the next evaluation; the best feasible gains so far are written
+  // with "complete": false and the exit status is 130. A second SIGINT kills (SA_RESETHAND).
+  o.interrupt = InstallSigintFlag();
   const tune::TuneResult r = tune::RunTune(c, o);
+  RestoreSigint();
   if (!a.quiet && tty) std::fprintf(stderr, "\n");
+  const bool interrupted = SigintReceived();
+  if (interrupted && !r.controller.best) {
+    std::fprintf(stderr, "hydtune: interrupted before any feasible controller was found; "
+                         "nothing written\n");
+    return 130;
+  }
   const Json j = tune::ControllerFileJson(c, r);
   EnsureDirectory(DirName(a.out));
   WriteFileAtomic(a.out, DumpJson(j));
   PrintBlock("tuned", j);
   PrintBlock("pd baseline", j["pd_baseline"]);
-  std::printf("\nwritten: %s\n", a.out.c_str());
-  return 0;
+  std::printf("\nwritten: %s%s\n", a.out.c_str(),
+              interrupted ? " (incomplete: interrupted by SIGINT)" : "");
+  return interrupted ? 130 : 0;
 }
 
 }  // namespace

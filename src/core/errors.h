@@ -31,7 +31,14 @@ class NumericalError : public std::runtime_error {
   double t_;
 };
 
+// The user interrupted a long run (SIGINT): exit 130, as a shell reports 128 + SIGINT.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 inline constexpr int kExitInputError = 2;
 inline constexpr int kExitNumericalError = 3;
+inline constexpr int kExitInterrupted = 130;
 
 }  // namespace hydtune

@@ -7,6 +7,7 @@
 //   "files": {"name": <JSON value written as JSON> | "<text written verbatim>"}
 //   "command": ["simulate", "{source}/experiments/x.json", "--out", "{tmp}/out"]  (or a list of
 //              such lists, run in order; each must exit 0 except the last)
+//   "interrupt_after_s": send SIGINT to the last command after this many seconds
 //   "exit_code": expected status of the (last) command (default 0)
 //   "stderr_contains": ["substring", ...]
 //   "checks": [{"file": "...", "path": "runs/name=pd/rms_error_m", "min": a, "max": b,
@@ -32,6 +33,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -48,6 +50,7 @@ using Json = nlohmann::json;
 namespace {
 
 std::string g_tmp, g_source;
+double g_interrupt_after_s = 0.0;  // > 0: send SIGINT to the last command after this long
 int g_failures = 0;
 
 std::string Expand(std::string s) {
@@ -91,6 +94,10 @@ int Run(const std::vector<std::string>& args, std::string& err_text) {
     return -1;
   }
   posix_spawn_file_actions_destroy(&fa);
+  if (g_interrupt_after_s > 0.0) {
+    usleep(static_cast<useconds_t>(g_interrupt_after_s * 1e6));
+    kill(pid, SIGINT);
+  }
   int status = 0;
   waitpid(pid, &status, 0);
   err_text = ReadFile(err);
@@ -347,6 +354,7 @@ int main(int argc, char** argv) {
   std::string err;
   int code = 0;
   for (std::size_t i = 0; i < commands.size(); ++i) {
+    if (i + 1 == commands.size()) g_interrupt_after_s = c.value("interrupt_after_s", 0.0);
     code = Run(commands[i], err);
     if (i + 1 < commands.size() && code != 0) {
       Fail("setup command exited " + std::to_string(code));
