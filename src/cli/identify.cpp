@@ -75,6 +75,8 @@ void PrintTable(const IdentifyReport& r) {
 }
 
 int Run(const IdentifyArgs& a) {
+  // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
+  const std::atomic<bool>* sigint = InstallSigintFlag();
   FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings: we report rank problems
   const PlantConfig guess = LoadPlantFile(a.model);
   std::vector<std::string> inputs = a.logs;
@@ -97,8 +99,7 @@ int Run(const IdentifyArgs& a) {
     std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %.6g\n", p.elapsed_s, p.stage.c_str(),
                  p.iteration, p.cost);
   };
-  // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
-  o.output_error.interrupt = InstallSigintFlag();
+  o.output_error.interrupt = sigint;
   const IdentifyReport r = Identify(guess, o);
   RestoreSigint();
   if (SigintReceived()) throw Interrupted("identify interrupted (SIGINT); no output written");
