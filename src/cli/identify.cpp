@@ -79,6 +79,7 @@ int Run(const IdentifyArgs& a) {
   const std::atomic<bool>* sigint = InstallSigintFlag();
   FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings: we report rank problems
   const PlantConfig guess = LoadPlantFile(a.model);
+  for (const auto& n : guess.notes) std::printf("%s: %s\n", a.model.c_str(), n.c_str());
   std::vector<std::string> inputs = a.logs;
   inputs.push_back(a.model);
   if (!a.columns.empty()) inputs.push_back(a.columns);

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "core/errors.h"
@@ -87,8 +88,26 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   p.supply_pressure = r.Positive("supply_pressure", Dimension::kPressure);
   p.tank_pressure = r.Number("tank_pressure", Dimension::kPressure, def.tank_pressure);
   p.bulk_modulus = r.Positive("bulk_modulus", Dimension::kPressure);
-  // m^2/(s sqrt(Pa)) and m^3/(s Pa) have no unit strings: plain SI numbers.
-  p.flow_coefficient = r.Positive("flow_coefficient", Dimension::kDimensionless);
+  // m^2/(s sqrt(Pa)) and m^3/(s Pa) have no unit strings: plain SI numbers. Or c from a valve
+  // datasheet: rated flow Q_N through one metering edge opened by x_N at a drop of dp_N across
+  // that edge, so Q_N = c x_N sqrt(dp_N) by eq. (3) outside the underlap.
+  if (const Json* fc = r.OptionalRaw("flow_coefficient"); fc && fc->is_object()) {
+    ObjectReader d = r.Object("flow_coefficient");
+    const double qn = d.Positive("rated_flow", Dimension::kFlow);
+    const double dpn = d.Positive("rated_pressure_drop", Dimension::kPressure);
+    const double xn = d.Positive("rated_opening", Dimension::kLength);
+    d.Finish();
+    p.flow_coefficient = qn / (xn * std::sqrt(dpn));
+    char note[256];
+    std::snprintf(note, sizeof note,
+                  "flow_coefficient from the valve datasheet: c = Q_N / (x_N sqrt(dp_N)) = "
+                  "%.6g m^3/s / (%.6g m x sqrt(%.6g Pa)) = %.6g m^2/(s sqrt(Pa)); dp_N is the "
+                  "drop across one metering edge (half a 4-way valve's total rated drop)",
+                  qn, xn, dpn, p.flow_coefficient);
+    out.notes.push_back(note);
+  } else {
+    p.flow_coefficient = r.Positive("flow_coefficient", Dimension::kDimensionless);
+  }
   p.underlap = RequiredNonNegative(r, "underlap", Dimension::kLength);
   p.leakage = r.NonNegative("leakage", Dimension::kDimensionless, def.leakage);
   p.mass = r.Positive("mass", Dimension::kMass);

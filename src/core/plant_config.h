@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/json_reader.h"
 #include "hydtune/plant.h"
@@ -13,6 +14,7 @@ struct PlantConfig {
   PlantParams<double> params;
   Json identification;  // optional "identification" block written by `hydtune identify`; kept as is
   std::string source;   // file it was read from ("" if inline)
+  std::vector<std::string> notes;  // conversions made while reading (e.g. a valve datasheet)
 };
 
 // Parses a plant object (the whole file, or an inline "plant" object of an experiment at `path`).

@@ -280,5 +280,19 @@ TEST(PlantConfigTest, MissingPlantFile) {
                        "/nonexistent/plant.json: cannot open"));
 }
 
+
+TEST(PlantConfigTest, FlowCoefficientFromValveDatasheet) {
+  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  // 40 L/min at 35 bar per edge, 1 mm rated opening.
+  j["flow_coefficient"] = {{"rated_flow", "40 L/min"}, {"rated_pressure_drop", "35 bar"},
+                           {"rated_opening", "1 mm"}};
+  const PlantConfig c = PlantFromJson(j, "datasheet.json", "");
+  EXPECT_NEAR(c.params.flow_coefficient, (40e-3 / 60.0) / (1e-3 * std::sqrt(35e5)), 1e-12);
+  ASSERT_EQ(c.notes.size(), 1u);
+  EXPECT_NE(c.notes[0].find("Q_N / (x_N sqrt(dp_N))"), std::string::npos);
+  j["flow_coefficient"]["rated_opening"] = "1 bar";
+  EXPECT_THROW(PlantFromJson(j, "datasheet.json", ""), InputError);
+}
+
 }  // namespace
 }  // namespace hydtune
