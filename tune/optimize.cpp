@@ -60,7 +60,13 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
   s.type = r.Choice("type", {"backstepping", "adaptive_backstepping", "pd"}, default_type);
   s.base = r.json();
   s.base.erase("free");
+  s.base.erase("stability");
   s.base["type"] = s.type;
+  if (auto st = r.OptionalObject("stability")) {
+    s.stability_override = st->json();
+    ReadStabilityOptions(*st, StabilityOptions{});  // validated now; applied by LoadTune
+    st->Finish();
+  }
   const auto& keys = GainKeys(s.type);
   if (auto f = r.OptionalObject("free")) {
     for (const auto& [key, val] : f->json().items()) {
@@ -314,6 +320,8 @@ StageResult RunStage(const StageSpec& st, const ControllerSpec& spec, Evaluator&
   nlopt_set_min_objective(h.opt, ObjectiveFn, &t);
   nlopt_add_inequality_constraint(h.opt, ConstraintFn, &t, 0.0);
   nlopt_set_maxeval(h.opt, static_cast<int>(st.maxeval));
+  if (st.population > 0)
+    nlopt_set_population(h.inner ? h.inner : h.opt, static_cast<unsigned>(st.population));
   nlopt_set_maxtime(h.opt, std::max(1e-3, time_left));
   nlopt_set_xtol_abs1(h.opt, 1e-5);
   if (st.algorithm[1] == 'N') nlopt_set_initial_step(h.opt, dx.data());
@@ -325,6 +333,62 @@ StageResult RunStage(const StageSpec& st, const ControllerSpec& spec, Evaluator&
   r.result = nlopt_result_to_string(res);
   r.evaluations = ev.stage_evals();
   if (res == NLOPT_MAXTIME_REACHED) maxtime_hit = true;
+  return r;
+}
+
+// The log-grid baseline ("GRID"): per-axis counts as equal as possible with a product within
+// maxeval (all floor(N^(1/d)), then axes raised one at a time in order while it fits); points
+// at the cell centres in log10, so no point sits on a bound. Deterministic, no NLopt.
+StageResult RunGrid(const StageSpec& st, const ControllerSpec& spec, Evaluator& ev,
+                    const TuneConfig& c, std::chrono::steady_clock::time_point start,
+                    bool& maxtime_hit, const std::atomic<bool>* interrupt) {
+  StageResult r;
+  r.algorithm = st.algorithm;
+  const std::size_t d = spec.free.size();
+  std::vector<long> m(d, std::max(1L, static_cast<long>(std::floor(
+                                          std::pow(static_cast<double>(st.maxeval), 1.0 / d) + 1e-9))));
+  auto product = [&] {
+    long p = 1;
+    for (long v : m) p *= v;
+    return p;
+  };
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (std::size_t a = 0; a < d; ++a) {
+      ++m[a];
+      if (product() <= st.maxeval) {
+        grew = true;
+      } else {
+        --m[a];
+      }
+    }
+  }
+  const long total = product();
+  std::vector<double> x(d);
+  r.result = "grid";
+  for (long k = 0; k < total; ++k) {
+    if (interrupt && interrupt->load()) {
+      r.result = "interrupted";
+      break;
+    }
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >=
+        c.maxtime) {
+      maxtime_hit = true;
+      r.result = "maxtime";
+      break;
+    }
+    long rest = k;
+    for (std::size_t a = 0; a < d; ++a) {
+      const double lo = std::log10(spec.free[a].lo), hi = std::log10(spec.free[a].hi);
+      x[a] = lo + (static_cast<double>(rest % m[a]) + 0.5) / m[a] * (hi - lo);
+      rest /= m[a];
+    }
+    ev.At(x.data());
+  }
+  std::string shape;
+  for (std::size_t a = 0; a < d; ++a) shape += (a ? "x" : "") + std::to_string(m[a]);
+  r.result += " " + shape;
+  r.evaluations = ev.stage_evals();
   return r;
 }
 
@@ -357,16 +421,25 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
     }
     ev.SetStage(spec.type + " " + st->algorithm, done);
     // The local stage starts from the best feasible point so far (or the least violating).
-    if (st == &c.local) x = Log10(out.best ? out.best->gains : out.least_violating.gains);
-    out.stages.push_back(RunStage(*st, spec, ev, c, x, c.maxtime - elapsed,
-                                  out.stopped_by_maxtime, o.interrupt));
+    // (Without a global stage, from the start gains.)
+    if (st == &c.local && out.evaluations > 0)
+      x = Log10(out.best ? out.best->gains : out.least_violating.gains);
+    if (st->algorithm == "GRID")
+      out.stages.push_back(RunGrid(*st, spec, ev, c, start, out.stopped_by_maxtime, o.interrupt));
+    else
+      out.stages.push_back(RunStage(*st, spec, ev, c, x, c.maxtime - elapsed,
+                                    out.stopped_by_maxtime, o.interrupt));
     done += ev.stage_evals();
   }
   if (o.interrupt && o.interrupt->load()) out.interrupted = true;
   return out;
 }
 
-Json StabilityJson(const TuneConfig& c, const std::vector<PointReport>& pts) {
+// A margin with no crossing is infinite; JSON has no infinity, so it is written as null.
+Json Finite(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
+                   const std::vector<PointReport>& pts) {
   Json j;
   bool pass = true;
   double worst = -std::numeric_limits<double>::infinity();
@@ -378,6 +451,13 @@ Json StabilityJson(const TuneConfig& c, const std::vector<PointReport>& pts) {
     e["min_damping"] = p.min_damping;
     e["radius_margin"] = p.radius_margin;
     e["damping_margin"] = p.damping_margin;
+    if (p.has_loop) {
+      e["gain_margin"] = Finite(p.gain_margin);
+      e["phase_margin_deg"] = Finite(p.phase_margin_deg);
+      e["delay_margin_s"] = Finite(p.delay_margin_s);
+      e["crossover_rad_s"] = p.crossover_rad_s;
+      e["modulus_margin"] = p.modulus_margin;
+    }
     e["pass"] = p.pass;
     if (!p.error.empty()) e["error"] = p.error;
     arr.push_back(e);
@@ -385,8 +465,13 @@ Json StabilityJson(const TuneConfig& c, const std::vector<PointReport>& pts) {
     worst = std::max(worst, p.violation());
   }
   j["pass"] = pass;
-  j["radius_limit"] = 1.0 - c.stability.margin;
-  j["damping_floor"] = c.stability.min_damping;
+  j["criterion"] = CriterionName(o.criterion);
+  j["radius_limit"] = 1.0 - o.margin;
+  if (o.criterion != Criterion::kMargins) j["damping_floor"] = o.min_damping;
+  if (o.criterion != Criterion::kDamping) {
+    j["gain_margin_floor"] = o.min_gain_margin;
+    j["delay_margin_floor_s"] = o.min_delay_margin > 0.0 ? o.min_delay_margin : 1.0 / c.sample_rate;
+  }
   j["worst_violation"] = worst;
   j["points"] = arr;
   return j;
@@ -454,12 +539,12 @@ Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,
       const double ext = c.extensions[i % c.extensions.size()];
       char buf[96];
       std::snprintf(buf, sizeof buf, "rest %.4g m, %s", ext, cname.c_str());
-      e.stability[i] = CheckEquilibrium(plant, *proto, ext, c.sample_rate, c.stability, buf);
+      e.stability[i] = CheckEquilibrium(plant, *proto, ext, c.sample_rate, spec.stability, buf);
     } else {
       const Scenario& s = c.scenarios[i - neq];
       e.stability[i] = CheckAlongReference(s.plant, *proto, *s.settings.reference,
                                            s.settings.initial, s.settings.duration,
-                                           s.settings.sample_rate, c.stability,
+                                           s.settings.sample_rate, spec.stability,
                                            "along " + s.name);
     }
   });
@@ -543,7 +628,7 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
     b["controller"] = ctl;
     b["feasible"] = e.feasible;
     b["cost"] = CostJson(e);
-    b["margin"] = StabilityJson(c, e.stability);
+    b["margin"] = StabilityJson(c, t.spec.stability, e.stability);
     b["optimizer"] = OptimizerJson(t);
     return b;
   };

@@ -28,6 +28,8 @@ struct ControllerSpec {
   Json base;  // the controller object without "free": fixed options and fixed gains
   std::vector<FreeGain> free;
   std::string path;  // key path in the tune file ("controller", "pd_baseline")
+  Json stability_override = Json::object();  // the spec's own "stability" options
+  StabilityOptions stability;  // the tune's "stability" block with the override applied
 };
 
 struct Scenario {
@@ -50,6 +52,7 @@ struct CostWeights {
 struct StageSpec {
   std::string algorithm;  // "" = stage skipped
   long maxeval = 0;
+  long population = 0;    // GN_ISRES / GN_CRS2_LM; 0 = NLopt's default (ISRES: 20 (n + 1))
 };
 
 struct TuneConfig {
@@ -70,11 +73,15 @@ struct TuneConfig {
 
 // Multiplicative variation {"bulk_modulus": 0.8, "mass": 1.2, ...} of a plant, validated.
 PlantParams<double> VaryPlant(const PlantParams<double>& p, ObjectReader r);
-// {"type": ..., fixed options..., "free": {"k3": [min, max], ...}}; a fixed value of a free
-// gain is its start (default: the geometric mean of the bounds).
+// {"type": ..., fixed options..., "free": {"k3": [min, max], ...}, "stability": {...}}; a fixed
+// value of a free gain is its start (default: the geometric mean of the bounds).
 ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default_type,
                                       const PlantParams<double>& plant,
                                       const std::string& base_dir);
+
+// The check's options in a "stability" object (margin, criterion, min_damping, min_gain_margin,
+// min_delay_margin, substeps) over `base`; other keys are left to the caller.
+StabilityOptions ReadStabilityOptions(ObjectReader& r, StabilityOptions base);
 
 // Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
 TuneConfig LoadTune(const std::string& path);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <memory>
+#include <numbers>
 
 #include <Eigen/Dense>
 
@@ -22,22 +23,73 @@ class SampledMap {
   SampledMap(const PlantParams<double>& p, double dt, int substeps)
       : p_(p), dt_(dt), substeps_(substeps) {}
 
-  // One sample from z = [plant state, controller internal state] with a clone of `c`.
-  std::vector<double> Apply(const Controller& c, const std::vector<double>& z, double t,
-                            const SignalSample& ref) const {
+  // The law's command (unsaturated) and its internal state after one Step from z.
+  double ControllerStep(const Controller& c, const std::vector<double>& z, double t,
+                        const SignalSample& ref, std::vector<double>* internal) const {
     auto k = c.Clone();
     const std::size_t nc = z.size() - kStateSize;
     if (nc > 0) k->SetInternalState(std::vector<double>(z.begin() + kStateSize, z.end()));
+    const Measurement m{z[kX], z[kV], z[kPc], p_.supply_pressure, z[kXv], z[kXvDot]};
+    const double u = k->Step(t, m, ref, dt_);
+    if (internal) *internal = k->InternalState();
+    return u;
+  }
+  // The plant over one period with u held (and saturated at the valve).
+  State<double> PlantStep(const State<double>& y0, double t, double u_raw) const {
+    const double u = SaturateCommand(p_, u_raw);
     const double ps = p_.supply_pressure;
-    const Measurement m{z[kX], z[kV], z[kPc], ps, z[kXv], z[kXvDot]};
-    const double u = SaturateCommand(p_, k->Step(t, m, ref, dt_));
-    State<double> y{z[0], z[1], z[2], z[3], z[4]};
     auto f = [&](double, const State<double>& s) { return Derivatives(p_, s, u, ps); };
-    y = Rk4Integrate(f, t, t + dt_, y, substeps_);
+    return Rk4Integrate(f, t, t + dt_, y0, substeps_);
+  }
+
+  // One sample from z = [plant state, controller internal state] with a clone of `c`.
+  std::vector<double> Apply(const Controller& c, const std::vector<double>& z, double t,
+                            const SignalSample& ref) const {
+    std::vector<double> internal;
+    const double u = ControllerStep(c, z, t, ref, &internal);
+    const State<double> y = PlantStep(State<double>{z[0], z[1], z[2], z[3], z[4]}, t, u);
     std::vector<double> out(y.begin(), y.end());
-    const auto internal = k->InternalState();
     out.insert(out.end(), internal.begin(), internal.end());
     return out;
+  }
+
+  // The loop broken at the valve command, in the scaled coordinates of `scale` (as filled by
+  // Jacobian): w+ = Aw w + Bw u_valve, u_law = Kw w. Plant and law are differenced separately.
+  bool Loop(const Controller& c, const std::vector<double>& z, double t, const SignalSample& ref,
+            double h, const std::vector<double>& scale, std::vector<double>& Aw,
+            std::vector<double>& Bw, std::vector<double>& Kw) const {
+    constexpr double kUScale = 1e-6;  // [m] spool
+    const std::size_t n = z.size();
+    Aw.assign(n * n, 0.0);
+    Bw.assign(n, 0.0);
+    Kw.assign(n, 0.0);
+    const double u0 = ControllerStep(c, z, t, ref, nullptr);
+    const State<double> y0{z[0], z[1], z[2], z[3], z[4]};
+    for (std::size_t j = 0; j < n; ++j) {
+      std::vector<double> zp = z, zm = z, ip, im;
+      zp[j] += h * scale[j];
+      zm[j] -= h * scale[j];
+      const double up = ControllerStep(c, zp, t, ref, &ip), um = ControllerStep(c, zm, t, ref, &im);
+      Kw[j] = (up - um) / (2.0 * h) / kUScale;
+      for (std::size_t i = kStateSize; i < n; ++i)
+        Aw[i * n + j] = (ip[i - kStateSize] - im[i - kStateSize]) / (2.0 * h) / scale[i];
+      if (j < kStateSize) {
+        State<double> yp = y0, ym = y0;
+        yp[j] += h * scale[j];
+        ym[j] -= h * scale[j];
+        const State<double> fp = PlantStep(yp, t, u0), fm = PlantStep(ym, t, u0);
+        for (std::size_t i = 0; i < kStateSize; ++i)
+          Aw[i * n + j] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
+      }
+    }
+    const State<double> fp = PlantStep(y0, t, u0 + h * kUScale),
+                        fm = PlantStep(y0, t, u0 - h * kUScale);
+    for (std::size_t i = 0; i < kStateSize; ++i) Bw[i] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
+    for (double v : Aw)
+      if (!std::isfinite(v)) return false;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!std::isfinite(Bw[i]) || !std::isfinite(Kw[i])) return false;
+    return true;
   }
 
   // Scaled Jacobian S^-1 J S (row-major n x n) by central differences. `scale` is filled on
@@ -91,17 +143,50 @@ std::vector<double> Concat(const State<double>& y, const std::vector<double>& in
   return z;
 }
 
-void Judge(PointReport& r, const StabilityOptions& o, bool damping_checked) {
+bool UsesDamping(const StabilityOptions& o) { return o.criterion != Criterion::kMargins; }
+bool UsesMargins(const StabilityOptions& o) { return o.criterion != Criterion::kDamping; }
+
+double DelayFloor(const StabilityOptions& o, double dt) {
+  return o.min_delay_margin > 0.0 ? o.min_delay_margin : dt;
+}
+
+// Folds one linearisation's loop margins into the point's worst.
+void AddLoop(PointReport& r, const LoopMargins& m) {
+  r.has_loop = true;
+  r.gain_margin = std::min(r.gain_margin, m.gain_margin);
+  r.phase_margin_deg = std::min(r.phase_margin_deg, m.phase_margin_deg);
+  if (m.delay_margin_s < r.delay_margin_s) {
+    r.delay_margin_s = m.delay_margin_s;
+    r.crossover_rad_s = m.crossover_rad_s;
+  }
+  r.modulus_margin = std::min(r.modulus_margin, m.modulus_margin);
+}
+
+void Judge(PointReport& r, const StabilityOptions& o, bool damping_checked, double dt) {
+  r.criterion = o.criterion;
   r.radius_margin = (1.0 - o.margin) - r.spectral_radius;
   r.damping_margin = damping_checked ? r.min_damping - o.min_damping : 0.0;
-  r.pass = r.error.empty() && r.radius_margin >= 0.0 && r.damping_margin >= 0.0;
+  r.gain_margin_margin = 0.0;
+  r.delay_margin_margin = 0.0;
+  bool loop_ok = true;
+  if (UsesMargins(o)) {
+    if (!r.has_loop && r.error.empty()) r.error = "loop margins not computed";
+    // Relative, so that both sit on the radius' scale; capped where there is no crossing.
+    r.gain_margin_margin = std::min(1.0, r.gain_margin / o.min_gain_margin - 1.0);
+    r.delay_margin_margin = std::min(1.0, r.delay_margin_s / DelayFloor(o, dt) - 1.0);
+    loop_ok = r.gain_margin_margin >= 0.0 && r.delay_margin_margin >= 0.0;
+  }
+  const bool damping_ok = !UsesDamping(o) || r.damping_margin >= 0.0;
+  r.pass = r.error.empty() && r.radius_margin >= 0.0 && damping_ok && loop_ok;
 }
 
 }  // namespace
 
 double PointReport::violation() const {
   if (!error.empty()) return kFailViolation;
-  const double v = std::max(-radius_margin, -damping_margin);
+  double v = -radius_margin;
+  if (criterion != Criterion::kMargins) v = std::max(v, -damping_margin);
+  if (criterion != Criterion::kDamping) v = std::max({v, -gain_margin_margin, -delay_margin_margin});
   if (!std::isfinite(v)) return kFailViolation;
   return std::clamp(v, -1.0, kFailViolation);
 }
@@ -127,6 +212,97 @@ ModeSummary SummarizeModes(const std::vector<double>& jacobian, int n, double dt
   return m;
 }
 
+const char* CriterionName(Criterion c) {
+  switch (c) {
+    case Criterion::kDamping: return "damping";
+    case Criterion::kMargins: return "margins";
+    case Criterion::kBoth: return "both";
+  }
+  return "?";
+}
+
+LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<double>& B,
+                               const std::vector<double>& K, int n, double dt) {
+  using C = std::complex<double>;
+  Eigen::MatrixXd Am(n, n);
+  Eigen::VectorXd Bm(n), Km(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) Am(i, j) = A[i * n + j];
+    Bm[i] = B[i];
+    Km[i] = K[i];
+  }
+  // Modal form: L(z) = -sum_i r_i / (z - lambda_i), O(n) per frequency. A defective or badly
+  // conditioned basis falls back to an LU solve at each frequency.
+  Eigen::EigenSolver<Eigen::MatrixXd> es(Am, true);
+  Eigen::VectorXcd lam, res;
+  bool modal = false;
+  if (es.info() == Eigen::Success) {
+    const Eigen::MatrixXcd V = es.eigenvectors();
+    Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
+    const Eigen::MatrixXcd Vi = lu.inverse();
+    const double cond = V.cwiseAbs().colwise().sum().maxCoeff() *
+                        Vi.cwiseAbs().colwise().sum().maxCoeff();
+    if (std::isfinite(cond) && cond < 1e8) {
+      lam = es.eigenvalues();
+      const Eigen::VectorXcd kv = (Km.transpose().cast<C>() * V).transpose();
+      const Eigen::VectorXcd vb = Vi * Bm.cast<C>();
+      res = kv.cwiseProduct(vb);
+      modal = true;
+    }
+  }
+  auto loop = [&](double theta) {
+    const C z = std::polar(1.0, theta);
+    if (modal) {
+      C g = 0.0;
+      for (int i = 0; i < n; ++i) g += res[i] / (z - lam[i]);
+      return -g;
+    }
+    Eigen::MatrixXcd M = -Am.cast<C>();
+    M.diagonal().array() += z;
+    return C(-(Km.transpose().cast<C>() * M.partialPivLu().solve(Bm.cast<C>()))(0));
+  };
+  constexpr int kPoints = 800;  // log-spaced over 1e-4 pi .. pi: 1.2 % per step
+  LoopMargins m;
+  double th0 = 0.0;
+  C l0 = 0.0;
+  double ln_gm = INFINITY;
+  for (int i = 0; i < kPoints; ++i) {
+    const double th = std::numbers::pi * std::pow(10.0, -4.0 + 4.0 * i / (kPoints - 1));
+    const C l = loop(th);
+    if (!std::isfinite(l.real()) || !std::isfinite(l.imag())) continue;
+    m.modulus_margin = std::min(m.modulus_margin, std::abs(1.0 + l));
+    if (i > 0) {
+      // Phase crossing (L real negative): the gain change that puts L on -1, either way.
+      // At theta = pi L is real (a real system), so the Nyquist point is a crossing too.
+      if (i == kPoints - 1) {
+        if (l.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-l.real())));
+      } else if ((l0.imag() <= 0.0) != (l.imag() <= 0.0)) {
+        const double s = l0.imag() / (l0.imag() - l.imag());
+        const C lx = l0 + s * (l - l0);
+        if (lx.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-lx.real())));
+      }
+      // Gain crossing |L| = 1: phase margin and the delay that rotates L onto -1.
+      const double a0 = std::log(std::abs(l0)), a1 = std::log(std::abs(l));
+      if ((a0 <= 0.0) != (a1 <= 0.0) && std::isfinite(a0) && std::isfinite(a1)) {
+        const double s = a0 / (a0 - a1);
+        const double thc = th0 + s * (th - th0);
+        const double phi = std::arg(l0 + s * (l - l0));  // (-pi, pi]
+        const double w = thc / dt;
+        m.phase_margin_deg = std::min(m.phase_margin_deg, 180.0 + phi * 180.0 / std::numbers::pi);
+        const double tau = (phi + std::numbers::pi) / w;
+        if (tau < m.delay_margin_s) {
+          m.delay_margin_s = tau;
+          m.crossover_rad_s = w;
+        }
+      }
+    }
+    th0 = th;
+    l0 = l;
+  }
+  m.gain_margin = std::exp(ln_gm);
+  return m;
+}
+
 PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller& controller,
                              double extension, double sample_rate, const StabilityOptions& o,
                              const std::string& name) {
@@ -135,7 +311,7 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
   const double dt = 1.0 / sample_rate;
   if (plant.valve.delay > 0.0) {
     r.error = "valve delay is not modelled by the sampled map";
-    Judge(r, o, true);
+    Judge(r, o, true, dt);
     return r;
   }
   const SampledMap f(plant, dt, o.substeps);
@@ -181,8 +357,15 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
     const ModeSummary s = SummarizeModes(J, static_cast<int>(n), dt);
     r.spectral_radius = s.radius;
     r.min_damping = s.min_damping;
+    if (UsesMargins(o)) {
+      std::vector<double> Aw, Bw, Kw;
+      if (f.Loop(*c, z, 0.0, ref, o.fd_step, scale, Aw, Bw, Kw))
+        AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, static_cast<int>(n), dt));
+      else
+        r.error = "non-finite loop linearisation at the valve command";
+    }
   }
-  Judge(r, o, true);
+  Judge(r, o, true, dt);
   return r;
 }
 
@@ -196,7 +379,7 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
   const long N = std::lround(duration * sample_rate);
   if (plant.valve.delay > 0.0) {
     r.error = "valve delay is not modelled by the sampled map";
-    Judge(r, o, true);
+    Judge(r, o, true, dt);
     return r;
   }
   const SampledMap f(plant, dt, o.substeps);
@@ -249,6 +432,14 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
         const ModeSummary s = SummarizeModes(J, n, dt);
         worst_radius = std::max(worst_radius, s.radius);
         worst_damping = std::min(worst_damping, s.min_damping);
+        if (UsesMargins(o)) {
+          std::vector<double> Aw, Bw, Kw;
+          if (!f.Loop(*c, z, t, ref, o.fd_step, scale, Aw, Bw, Kw)) {
+            r.error = "non-finite loop linearisation at t = " + std::to_string(t) + " s";
+            break;
+          }
+          AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
+        }
       }
       if (in_mono) {
         Eigen::MatrixXd Jk(n, n);
@@ -281,7 +472,7 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
       r.error = "monodromy eigenvalues failed";
     }
   }
-  Judge(r, o, true);
+  Judge(r, o, true, dt);
   return r;
 }
 

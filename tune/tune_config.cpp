@@ -33,6 +33,23 @@ StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::stri
 
 }  // namespace
 
+StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
+  s.margin = o.Positive("margin", Dimension::kDimensionless, s.margin);
+  if (!(s.margin < 1.0)) o.Fail("margin", "expected 0 < margin < 1");
+  if (o.Has("criterion")) {
+    const std::string k = o.Choice("criterion", {"damping", "margins", "both"}, "damping");
+    s.criterion = k == "damping" ? Criterion::kDamping
+                                 : (k == "margins" ? Criterion::kMargins : Criterion::kBoth);
+  }
+  s.min_damping = o.NonNegative("min_damping", Dimension::kDimensionless, s.min_damping);
+  if (!(s.min_damping < 1.0)) o.Fail("min_damping", "expected 0 <= min_damping < 1");
+  s.min_gain_margin = o.Positive("min_gain_margin", Dimension::kDimensionless, s.min_gain_margin);
+  if (!(s.min_gain_margin > 1.0)) o.Fail("min_gain_margin", "expected a factor > 1 (2 = 6 dB)");
+  s.min_delay_margin = o.NonNegative("min_delay_margin", Dimension::kTime, s.min_delay_margin);
+  s.substeps = static_cast<int>(o.Integer("substeps", s.substeps, 1, 1000));
+  return s;
+}
+
 TuneConfig LoadTune(const std::string& path) {
   const Json j = LoadJsonFile(path);
   if (!j.is_object()) throw InputError(path + ": expected a JSON object at the top level");
@@ -74,13 +91,21 @@ TuneConfig LoadTune(const std::string& path) {
   if (!sj.is_array() || sj.empty()) r.Fail("scenarios", "expected a non-empty array");
   Json ex = {{"schema", "hydtune.experiment/1"}, {"name", c.name}, {"plant", pj},
              {"sample_rate", c.sample_rate}, {"runs", Json::array()}};
+  // Scenario checks may have defaults too; the scenario's own value wins.
+  Scenario check_defaults;
   if (const Json* d = r.OptionalRaw("defaults")) {
     if (!d->is_object()) r.Fail("defaults", "expected an object of run settings");
     for (const auto& [k, v] : d->items()) {
+      if (k == "max_saturation" || k == "max_rms_error") continue;
       if (std::find(std::begin(kRunKeys), std::end(kRunKeys), k) == std::end(kRunKeys))
         r.Fail("defaults", "unknown run setting '" + k + "'");
       ex[k] = v;
     }
+    ObjectReader dr(*d, path, "defaults");
+    check_defaults.max_saturation =
+        dr.Positive("max_saturation", Dimension::kDimensionless, check_defaults.max_saturation);
+    check_defaults.max_rms_error =
+        dr.Positive("max_rms_error", Dimension::kLength, check_defaults.max_rms_error);
   }
   std::vector<Scenario> sc;
   for (std::size_t i = 0; i < sj.size(); ++i) {
@@ -88,8 +113,9 @@ TuneConfig LoadTune(const std::string& path) {
     Scenario x;
     x.name = s.String("name");
     x.weight = s.Positive("weight", Dimension::kDimensionless, 1.0);
-    x.max_saturation = s.Positive("max_saturation", Dimension::kDimensionless, x.max_saturation);
-    x.max_rms_error = s.Positive("max_rms_error", Dimension::kLength, x.max_rms_error);
+    x.max_saturation =
+        s.Positive("max_saturation", Dimension::kDimensionless, check_defaults.max_saturation);
+    x.max_rms_error = s.Positive("max_rms_error", Dimension::kLength, check_defaults.max_rms_error);
     if (s.Has("max_residual_motion"))
       x.max_residual_motion = s.Positive("max_residual_motion", Dimension::kLength);
     x.plant = c.plant.params;
@@ -123,12 +149,7 @@ TuneConfig LoadTune(const std::string& path) {
   c.extensions = {0.15};
   c.corners = {{"nominal", c.plant.params}};
   if (auto o = r.OptionalObject("stability")) {
-    c.stability.margin = o->Positive("margin", Dimension::kDimensionless, c.stability.margin);
-    c.stability.min_damping =
-        o->NonNegative("min_damping", Dimension::kDimensionless, c.stability.min_damping);
-    c.stability.substeps = static_cast<int>(o->Integer("substeps", c.stability.substeps, 1, 1000));
-    if (!(c.stability.margin < 1.0)) o->Fail("margin", "expected 0 < margin < 1");
-    if (!(c.stability.min_damping < 1.0)) o->Fail("min_damping", "expected 0 <= min_damping < 1");
+    c.stability = ReadStabilityOptions(*o, c.stability);
     if (o->Has("extensions")) {
       c.extensions = o->NumberArray("extensions", Dimension::kLength);
       if (c.extensions.empty()) o->Fail("extensions", "expected at least one stroke point");
@@ -163,9 +184,14 @@ TuneConfig LoadTune(const std::string& path) {
     }
     o->Finish();
   }
+  for (ControllerSpec* spec : {&c.controller, &c.pd}) {
+    ObjectReader o(spec->stability_override, path, spec->path + ".stability");
+    spec->stability = ReadStabilityOptions(o, c.stability);
+  }
   if (auto o = r.OptionalObject("algorithm")) {
     c.global = StageFromJson(*o, "global", "GN_ISRES", 200,
-                             {"GN_ISRES", "AUGLAG:GN_CRS2_LM", "none"});
+                             {"GN_ISRES", "AUGLAG:GN_CRS2_LM", "GRID", "none"});
+    c.global.population = o->Integer("global_population", 0, 0, 100000);
     c.local = StageFromJson(*o, "local", "LN_COBYLA", 100,
                             {"LN_COBYLA", "AUGLAG:LN_BOBYQA", "AUGLAG:LN_SBPLX", "none"});
     c.maxtime = o->Positive("maxtime", Dimension::kTime, c.maxtime);

@@ -41,11 +41,28 @@ void PrintBlock(const char* title, const Json& b) {
     std::printf("  %-26s %10.4g %12.4g %8.2f %12.4g\n", s["name"].get<std::string>().c_str(),
                 s["cost"].get<double>(), s["rms_error_m"].get<double>(),
                 100.0 * s["saturation_fraction"].get<double>(), s["residual_motion_m"].get<double>());
-  std::printf("  %-38s %10s %10s %6s\n", "stability point", "radius", "min zeta", "pass");
-  for (const auto& p : b["margin"]["points"])
-    std::printf("  %-38s %10.6f %10.4f %6s\n", p["name"].get<std::string>().c_str(),
+  const Json& mg = b["margin"];
+  std::printf("  stability (%s): radius <= %.4g", mg["criterion"].get<std::string>().c_str(),
+              mg["radius_limit"].get<double>());
+  if (mg.contains("damping_floor")) std::printf(", zeta >= %.3g", mg["damping_floor"].get<double>());
+  if (mg.contains("gain_margin_floor"))
+    std::printf(", gain margin >= %.3g, delay margin >= %.3g s",
+                mg["gain_margin_floor"].get<double>(), mg["delay_margin_floor_s"].get<double>());
+  std::printf("\n  %-38s %10s %9s %8s %10s %6s\n", "point", "radius", "min zeta", "GM",
+              "DM [s]", "pass");
+  auto num = [](const Json& p, const char* k, const char* fmt, char* buf, std::size_t n) {
+    if (!p.contains(k)) std::snprintf(buf, n, "-");
+    else if (p[k].is_null()) std::snprintf(buf, n, "inf");
+    else std::snprintf(buf, n, fmt, p[k].get<double>());
+    return buf;
+  };
+  for (const auto& p : mg["points"]) {
+    char gm[32], dm[32];
+    std::printf("  %-38s %10.6f %9.4f %8s %10s %6s\n", p["name"].get<std::string>().c_str(),
                 p["spectral_radius"].get<double>(), p["min_damping"].get<double>(),
-                p["pass"].get<bool>() ? "yes" : "NO");
+                num(p, "gain_margin", "%.3g", gm, sizeof gm),
+                num(p, "delay_margin_s", "%.3g", dm, sizeof dm), p["pass"].get<bool>() ? "yes" : "NO");
+  }
 }
 
 int Run(const OptimizeArgs& a) {

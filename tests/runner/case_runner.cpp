@@ -16,7 +16,8 @@
 //              {"same_bytes": ["{tmp}/a/metrics.json", "{tmp}/b/metrics.json"]},
 //              {"no_files_matching": "{tmp}/out/*.tmp*"}]  (a glob(3) pattern)
 //              {"json_a": "...", "path_a": "...", "json_b": "...", "path_b": "...", "rel": r}
-//              (two numbers in two JSON files agree to a relative tolerance)
+//              (two numbers in two JSON files agree to a relative tolerance; with
+//              "max_ratio": q instead of "rel", a / b <= q)
 //              {"file": "...", "path": "...", "target": v, "max_rel_error": r}
 //              (|value - v| <= r |v|: an estimate against the true value)
 //              {"sigma_honesty": ["{tmp}/a.json", ...], "path": "identification/parameters/x",
@@ -260,6 +261,15 @@ void Check(const Json& c) {
     if (!va || !va->is_number()) return Fail(a + ": no number at " + c["path_a"].dump());
     if (!vb || !vb->is_number()) return Fail(b + ": no number at " + c["path_b"].dump());
     const double x = va->get<double>(), y = vb->get<double>();
+    if (c.contains("max_ratio")) {
+      // One result beats another: a / b <= max_ratio (e.g. tuned cost against a grid's).
+      const double r = x / y;
+      std::cout << c["path_a"].get<std::string>() << " = " << x << " vs " << y << " (ratio " << r
+                << ")\n";
+      if (!(r <= c["max_ratio"].get<double>()))
+        Fail("ratio " + std::to_string(r) + " above " + c["max_ratio"].dump());
+      return;
+    }
     const double rel = std::abs(x - y) / std::max(std::abs(y), 1e-300);
     std::cout << c["path_a"].get<std::string>() << " = " << x << " vs " << y << " (rel " << rel
               << ")\n";

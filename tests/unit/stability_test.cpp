@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "core/backstepping.h"
 #include "core/controller.h"
@@ -64,6 +65,23 @@ TEST(Stability, ModeSummaryOfAKnownMatrix) {
   // A real negative eigenvalue (Nyquist oscillation) is poorly damped even inside the circle.
   const ModeSummary n = SummarizeModes({-0.95}, 1, 1e-3);
   EXPECT_LT(n.min_damping, 0.02);
+}
+
+// Integrator loop x+ = x + T u, u = -k x: L(z) = kT / (z - 1). Closed-loop pole 1 - kT, so
+// GM = 2 / (kT); |L| = 1 at theta_c = 2 asin(kT / 2) with phase -(pi/2 + theta_c/2).
+TEST(Stability, LoopMarginsOfAnIntegratorLoop) {
+  const double T = 1e-3, k = 100.0, kT = k * T;
+  const LoopMargins m = ComputeLoopMargins({1.0}, {T}, {-k}, 1, T);
+  const double thc = 2.0 * std::asin(kT / 2.0);
+  const double pm = 90.0 - thc / 2.0 * 180.0 / std::numbers::pi;
+  EXPECT_NEAR(m.gain_margin, 2.0 / kT, 1e-3 * 2.0 / kT);
+  EXPECT_NEAR(m.phase_margin_deg, pm, 1e-3 * pm);
+  EXPECT_NEAR(m.crossover_rad_s, thc / T, 1e-3 * thc / T);
+  EXPECT_NEAR(m.delay_margin_s, (pm * std::numbers::pi / 180.0) / (thc / T), 1e-3 * T);
+  // |1 + L| is smallest at theta = pi: 1 - kT/2.
+  EXPECT_NEAR(m.modulus_margin, 1.0 - kT / 2.0, 1e-4);
+  // Past the limit (kT = 2.5): |L(-1)| = 1.25, a factor 1.25 from -1.
+  EXPECT_NEAR(ComputeLoopMargins({1.0}, {T}, {-2.5 / T}, 1, T).gain_margin, 1.25, 1e-9);
 }
 
 // NOTES.md: paper simulation gains, exact derivatives, holding still in the underlap: a limit
@@ -143,6 +161,41 @@ TEST(Stability, PdPastItsLimitIsInfeasible) {
   EXPECT_GT(rb.spectral_radius, 1.0);
   // The simulation diverges: it runs into the end stop.
   EXPECT_THROW(HoldStill(p, *bad, 0.15, 1000.0), NumericalError);
+}
+
+// Margins at the valve command, the criterion for PD: the plant's own hydraulic mode is under-
+// damped, and output feedback without pressure cannot lift it over a damping floor.
+TEST(Stability, PdMarginsAtTheValveCommand) {
+  const auto p = Paper();
+  StabilityOptions o;
+  o.criterion = Criterion::kMargins;
+  auto slow = MakePd({0.08, 0.0});
+  auto fast = MakePd({0.2, 0.0});
+  auto grid = MakePd({0.44, 1.78e-3});
+  auto bad = MakePd({40.0, 0.0});
+  auto margins = [&](const Controller& k, double ext) {
+    const PointReport r = CheckEquilibrium(p, k, ext, 1000.0, o, "pd margins");
+    Print(r);
+    std::printf("  GM %.3f  PM %.2f deg  DM %.4g s  wc %.4g rad/s  MM %.3f\n", r.gain_margin,
+                r.phase_margin_deg, r.delay_margin_s, r.crossover_rad_s, r.modulus_margin);
+    EXPECT_TRUE(r.has_loop);
+    return r;
+  };
+  // A slow P passes across the stroke, though the damping floor fails it near full retraction
+  // (the plant's own hydraulic mode, stiffest there: zeta 0.058).
+  for (double ext : {0.05, 0.15, 0.25}) EXPECT_TRUE(margins(*slow, ext).pass);
+  EXPECT_FALSE(CheckEquilibrium(p, *slow, 0.05, 1000.0, StabilityOptions{}, "").pass);
+  // kp 0.2 passes the damping floor at mid-stroke but has under 6 dB of gain margin there:
+  // closed-loop stable (PdPastItsLimitIsInfeasible), not robust.
+  const PointReport rf = margins(*fast, 0.15);
+  EXPECT_FALSE(rf.pass);
+  EXPECT_GT(rf.gain_margin, 1.0);
+  EXPECT_LT(rf.gain_margin, 2.0);
+  // Unstable gains fail by the radius whatever the margins say.
+  EXPECT_FALSE(margins(*grid, 0.15).pass);
+  const PointReport rb = margins(*bad, 0.15);
+  EXPECT_FALSE(rb.pass);
+  EXPECT_LT(rb.radius_margin, 0.0);
 }
 
 // Moving: NOTES' 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail.
