@@ -278,8 +278,9 @@ std::unique_ptr<Signal> SignalFromJson(ObjectReader r, Dimension dim, const std:
   } else if (type == "step") {
     const double t0 = r.NonNegative("time", Dimension::kTime, 0.0);
     const double a = r.Number("amplitude", dim);
-    const double w = r.Positive("bandwidth", Dimension::kFrequency, 50.0);
-    const long long n = r.Integer("order", 7, 6, 12);
+    const double w = r.Positive("bandwidth", Dimension::kFrequency, kSmoothStepBandwidth);
+    const long long n =
+        r.Integer("order", kSmoothStepOrder, kSmoothStepMinOrder, kSmoothStepMaxOrder);
     const double off = r.Number("offset", dim, 0.0);
     std::vector<std::unique_ptr<Signal>> terms;
     terms.push_back(MakeSmoothStep(t0, a, w, static_cast<int>(n)));

@@ -33,6 +33,10 @@ std::unique_ptr<Signal> MakeConstant(double value);
 std::unique_ptr<Signal> MakeSine(double amplitude, double frequency_hz, double phase_rad,
                                  double offset);
 // A step of `amplitude` at t0 through the prefilter (w/(s+w))^order: C^(order-1) at t0.
+// A "step" signal's defaults and accepted orders (>= 6: C^5, as the backstepping law needs);
+// the deploy runtime's set-point prefilter is the same filter.
+inline constexpr double kSmoothStepBandwidth = 50.0;  // w [rad/s]
+inline constexpr int kSmoothStepOrder = 7, kSmoothStepMinOrder = 6, kSmoothStepMaxOrder = 12;
 std::unique_ptr<Signal> MakeSmoothStep(double t0, double amplitude, double bandwidth_rad_s,
                                        int order);
 // Values held from each t[i] to t[i+1] (zero-order hold, as a logged p_s); derivatives are 0.

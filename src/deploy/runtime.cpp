@@ -1,6 +1,10 @@
 #include "deploy/runtime.h"
 
 #include <cmath>
+#include <string>
+
+#include <Eigen/Dense>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/errors.h"
 #include "core/plant_config.h"
@@ -13,10 +17,43 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
     throw InputError(file + ": key 'schema': expected \"hydtune.controller/1\"");
   ObjectReader root(j, file, "");
+  const double w = options.prefilter_bandwidth;
+  const int n = options.prefilter_order;
+  if (!(std::isfinite(w) && w > 0.0))
+    throw InputError("RuntimeOptions.prefilter_bandwidth: expected a finite value > 0 rad/s, got " +
+                     std::to_string(w));
+  if (n < kSmoothStepMinOrder || n > kSmoothStepMaxOrder)
+    throw InputError("RuntimeOptions.prefilter_order: expected " +
+                     std::to_string(kSmoothStepMinOrder) + ".." +
+                     std::to_string(kSmoothStepMaxOrder) + " (a C^5 reference), got " +
+                     std::to_string(n));
   Runtime r;
   r.o_ = options;
   const double rate = root.Positive("sample_rate", Dimension::kCyclicFrequency);
   r.dt_ = 1.0 / rate;
+  // Prefilter in the gap coordinates (runtime.h), the set-point held over the sample, so
+  // d_1' = -w d_1, d_i' = w (d_{i-1} - d_i), y' = w d_n; exp(A dt) is its exact ZOH step.
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  for (int i = 0; i < n; ++i) {
+    a(i, i) = -w;
+    a(i + 1, i) = w;
+  }
+  const Eigen::MatrixXd phi = (a * r.dt_).exp();
+  if (!phi.allFinite())
+    throw InputError("RuntimeOptions.prefilter_bandwidth: " + std::to_string(w) +
+                     " rad/s is too high for the sample period");
+  r.n_ = n;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) r.phi_[i * (kMaxOrder + 1) + j] = phi(i, j);
+  // y^(k) = w^k (d/dt gaps)^(k-1) d_n = w^k sum_j C(k-1, j) (-1)^j d_{n-k+1+j}: gaps 2..n only
+  // (order >= 6), so the derivatives at a sample do not depend on that sample's set-point.
+  for (int k = 1; k < kSignalOrder; ++k) {
+    double c = std::pow(w, k);
+    for (int j = 0; j < k; ++j) {
+      r.out_[k][n - k + j] = c;
+      c *= -static_cast<double>(k - 1 - j) / (j + 1);
+    }
+  }
   // The law's model: the controller block's own "model" (model-based laws), else the spool
   // limit from "saturation" on the default plant.
   const Json& block = use == "pd_baseline" ? j.at("pd_baseline").at("controller") : j.at("controller");
@@ -39,20 +76,41 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
 void Runtime::Reset() noexcept {
   law_->Reset();
   last_u_ = null_;
+  primed_ = false;
+}
+
+void Runtime::Start(const Measurement& m) noexcept {
+  Reset();
+  if (Check(m, SignalSample{}) != kFaultNone) return;  // nothing trustworthy to start from
+  RestPrefilter(m.x);
+  last_u_ = SaturateCommand(model_, m.xv);
+}
+
+void Runtime::RestPrefilter(double x) noexcept {
+  s_.fill(0.0);
+  s_[n_] = x;
+  held_ = x;
+  primed_ = true;
+}
+
+unsigned Runtime::Check(const Measurement& m, const SignalSample& ref) const noexcept {
+  unsigned faults = kFaultNone;
+  const double vals[] = {m.x, m.v, m.pc, m.ps, m.xv, m.xv_dot};
+  for (double v : vals)
+    if (!std::isfinite(v)) faults |= kFaultNonFinite;
+  for (double v : ref)
+    if (!std::isfinite(v)) faults |= kFaultNonFinite;
+  const double ext = m.x - model_.retracted_length;
+  if (!faults &&
+      (!(ext > 0.0 && ext < model_.stroke) || !(m.ps > 0.0 && m.ps < 2.0 * model_.supply_pressure) ||
+       !(m.pc > model_.cavitation_pressure && m.pc < 2.0 * model_.supply_pressure)))
+    faults |= kFaultOutOfRange;
+  return faults;
 }
 
 Command Runtime::Step(double t, const Measurement& m, const SignalSample& ref) noexcept {
   Command c;
-  const double vals[] = {m.x, m.v, m.pc, m.ps, m.xv, m.xv_dot};
-  for (double v : vals)
-    if (!std::isfinite(v)) c.faults |= kFaultNonFinite;
-  for (double v : ref)
-    if (!std::isfinite(v)) c.faults |= kFaultNonFinite;
-  const double ext = m.x - model_.retracted_length;
-  if (!c.faults &&
-      (!(ext > 0.0 && ext < model_.stroke) || !(m.ps > 0.0 && m.ps < 2.0 * model_.supply_pressure) ||
-       !(m.pc > model_.cavitation_pressure && m.pc < 2.0 * model_.supply_pressure)))
-    c.faults |= kFaultOutOfRange;
+  c.faults = Check(m, ref);
   double u = null_;
   if (!c.faults) {
     u = law_->Step(t, m, ref, dt_);
@@ -62,13 +120,37 @@ Command Runtime::Step(double t, const Measurement& m, const SignalSample& ref) n
     }
   }
   u = SaturateCommand(model_, u);
-  // Rate-limited from the last command; after Reset that is the safe null (a bumpless start).
+  // Rate-limited from the last command: after Reset the safe null, after Start the measured
+  // spool (bumpless either way).
   if (o_.rate_limit > 0.0) {
     const double du = o_.rate_limit * dt_;
     u = std::fmin(std::fmax(u, last_u_ - du), last_u_ + du);
   }
   last_u_ = u;
   c.u = u;
+  return c;
+}
+
+Command Runtime::StepSetpoint(double t, const Measurement& m, double setpoint) noexcept {
+  SignalSample& ref = ref_;
+  ref.fill(0.0);
+  if (std::isfinite(setpoint)) {
+    if (!primed_) RestPrefilter(setpoint);
+    ref[0] = s_[n_];
+    for (int k = 1; k < kSignalOrder; ++k)
+      for (int i = n_ - k; i < n_; ++i) ref[k] += out_[k][i] * s_[i];
+  } else {
+    ref[0] = setpoint;  // a bad set-point is a bad reference: Step's safe null and fault flag
+  }
+  const Command c = Step(t, m, ref);
+  if (c.faults != kFaultNone) return c;
+  // The new set-point enters through the first gap, then one exact sample of the filter.
+  s_[0] += setpoint - held_;
+  held_ = setpoint;
+  std::array<double, kMaxOrder + 1> next{};
+  for (int i = 0; i <= n_; ++i)
+    for (int j = 0; j <= i; ++j) next[i] += phi_[i * (kMaxOrder + 1) + j] * s_[j];
+  s_ = next;
   return c;
 }
 

@@ -1,8 +1,9 @@
 // Deploy runtime: runs a tuned controller (CONTROLLER.json, "hydtune.controller/1") on a rig.
-// JSON is read once, in Load; Step has no heap allocation and throws nothing. It shares the
-// controller code with `simulate` (the same Controller objects).
+// JSON is read once, in Load; Step and StepSetpoint have no heap allocation and throw nothing.
+// It shares the controller code with `simulate` (the same Controller objects).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 
@@ -13,7 +14,7 @@ namespace hydtune::deploy {
 
 enum Fault : unsigned {
   kFaultNone = 0,
-  kFaultNonFinite = 1u << 0,    // a NaN/inf measurement or reference
+  kFaultNonFinite = 1u << 0,    // a NaN/inf measurement, reference or set-point
   kFaultOutOfRange = 1u << 1,   // x outside the stroke, p_c or p_s outside [p_cav, 2 p_s]
   kFaultBadCommand = 1u << 2,   // the law returned a non-finite command
 };
@@ -24,26 +25,62 @@ struct Command {
 };
 
 struct RuntimeOptions {
-  double rate_limit = 0.0;  // |du/dt| bound [m/s], starting from the safe null; 0 = none
+  // |du/dt| bound [m/s] from the last command (after Reset the safe null, after Start the
+  // measured spool); 0 = none.
+  double rate_limit = 0.0;
+  // StepSetpoint's prefilter (w/(s+w))^order: the filter of a "step" reference (MakeSmoothStep).
+  double prefilter_bandwidth = kSmoothStepBandwidth;  // w [rad/s], > 0
+  int prefilter_order = kSmoothStepOrder;             // 6..12 (C^5 reference)
 };
 
 class Runtime {
  public:
-  // InputError (naming the file and key) on a bad file. `use`: "controller" | "pd_baseline".
+  // InputError (naming the file and key, or the option) on a bad file or bad options.
+  // `use`: "controller" | "pd_baseline".
   static Runtime Load(const std::string& controller_file, const std::string& use = "controller",
                       const RuntimeOptions& options = {});
-  // One sample. On a fault the command is the safe spool null (the spool position that holds
-  // the load at rest under the model's static pressure) and the law's state is not advanced.
+  // One sample; reference: x^d [m] (absolute length) and its derivatives 1..5 [m/s^k]. On a
+  // fault the command is the safe spool null (the spool position that holds the load at rest
+  // under the model's static pressure) and the law's state is not advanced.
   Command Step(double t, const Measurement& m, const SignalSample& reference) noexcept;
+  // One sample from a set-point [m] (absolute length, held until the next sample): the
+  // prefilter's state at t gives the reference and its derivatives for Step, then the filter
+  // advances one sample (zero-order hold, exact). A set-point step at a sample instant gives
+  // MakeSmoothStep's reference at the sample times. On any fault (a NaN/inf set-point is
+  // kFaultNonFinite) the command is Step's safe one and the prefilter does not advance.
+  Command StepSetpoint(double t, const Measurement& m, double setpoint) noexcept;
+  // Start from the safe null: the law is reset, the rate limiter starts at the null and the
+  // prefilter at rest at the first finite set-point (so a distant set-point is a reference step).
   void Reset() noexcept;
-  double sample_period() const { return dt_; }
-  double safe_command() const { return null_; }
+  // Bumpless start from the measured state: Reset, then the prefilter at rest at m.x and the
+  // rate limiter's last command at m.xv (saturated). With a NaN/inf or out-of-range m (the
+  // checks of Step) this is Reset.
+  void Start(const Measurement& m) noexcept;
+  // The reference the latest StepSetpoint passed to Step: x^d [m] and derivatives [m/s^k].
+  const SignalSample& last_reference() const { return ref_; }
+  double sample_period() const { return dt_; }  // [s]
+  double safe_command() const { return null_; }  // [m]
 
  private:
+  static constexpr int kMaxOrder = kSmoothStepMaxOrder;
+  // kFaultNonFinite for a NaN/inf value, else kFaultOutOfRange outside the model's domain.
+  unsigned Check(const Measurement& m, const SignalSample& ref) const noexcept;
+  void RestPrefilter(double x) noexcept;
+
   std::unique_ptr<Controller> law_;
   PlantParams<double> model_;
   RuntimeOptions o_;
   double dt_ = 1e-3, null_ = 0.0, last_u_ = 0.0;
+  // Prefilter state: the gaps d_i = z_{i-1} - z_i between the lag stages z_1..z_n (z_0 the
+  // held set-point), then y = z_n. The gaps decay to 0, so late derivatives keep their relative
+  // precision instead of being differences of nearly equal lengths.
+  int n_ = 0;
+  bool primed_ = false;  // false: rest at the first finite set-point
+  double held_ = 0.0;    // set-point over the last sample [m]
+  std::array<double, kMaxOrder + 1> s_{};                          // d_1..d_n [m], y [m]
+  std::array<double, (kMaxOrder + 1) * (kMaxOrder + 1)> phi_{};    // exp(A dt), row-major
+  std::array<std::array<double, kMaxOrder>, kSignalOrder> out_{};  // y^(k) = out_[k] . d
+  SignalSample ref_{};
 };
 
 }  // namespace hydtune::deploy

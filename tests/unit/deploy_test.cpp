@@ -1,14 +1,21 @@
 // Deploy runtime: no heap allocation in Step (counting operator new), the same commands as a
 // simulate run bit for bit, and the safe spool null with a fault flag on a NaN measurement.
+// Set-point streams: the prefilter reproduces MakeSmoothStep at the samples, allocates nothing,
+// and Start continues from the measured state.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <new>
 
 #include "core/controller.h"
+#include "core/errors.h"
+#include "core/integrators.h"
 #include "core/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
@@ -115,6 +122,187 @@ TEST(Deploy, RateLimitBoundsTheCommandStep) {
   const double u1 = rt.Step(1e-3, m, ref).u;
   EXPECT_NEAR(u0 - rt.safe_command(), 1e-4, 1e-12);  // bumpless: from the null
   EXPECT_NEAR(u1 - u0, 1e-4, 1e-12);
+}
+
+PlantParams<double> PaperRig() {
+  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+}
+
+// At rest at x (the static pressure, the null spool), as the sensors would report it.
+Measurement AtRest(const PlantParams<double>& p, double x) {
+  const State<double> y = Equilibrium(p, x, p.supply_pressure);
+  return {y[kX], 0.0, y[kPc], p.supply_pressure, y[kXv], 0.0};
+}
+
+TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
+  const std::string file = WriteControllerFile();
+  const auto p = PaperRig();
+  const double x0 = p.retracted_length + 0.10, amplitude = 0.05, w = 50.0;
+  const int k0 = 100;  // the set-point steps at sample 100 (t0 = 0.1 s)
+  for (int order : {6, 7, 12}) {
+    RuntimeOptions o;
+    o.prefilter_bandwidth = w;
+    o.prefilter_order = order;
+    Runtime rt = Runtime::Load(file, "pd_baseline", o);  // the law is irrelevant to the reference
+    const double dt = rt.sample_period();
+    const auto step = MakeSmoothStep(k0 * dt, amplitude, w, order);
+    const Measurement m = AtRest(p, x0);
+    // Error per component relative to its peak (position: to the step amplitude), and in the
+    // tail (from 0.4 s after the step; by 2 s the derivatives are 1e-26 of their peak or less)
+    // relative to the value itself: the prefilter's gap state keeps decaying derivatives precise.
+    std::array<double, kSignalOrder> peak{}, err{}, tail{};
+    std::vector<SignalSample> got, want;
+    for (int k = 0; k < 2000; ++k) {
+      const double t = k * dt;
+      const Command c = rt.StepSetpoint(t, m, k < k0 ? x0 : x0 + amplitude);
+      ASSERT_EQ(c.faults, kFaultNone) << "order " << order << " sample " << k;
+      got.push_back(rt.last_reference());
+      want.push_back(step->Eval(t));
+      want.back()[0] += x0;
+      for (int j = 0; j < kSignalOrder; ++j)
+        peak[j] = std::max(peak[j], std::fabs(j == 0 ? want[k][0] - x0 : want[k][j]));
+    }
+    for (int k = 0; k < 2000; ++k)
+      for (int j = 0; j < kSignalOrder; ++j) {
+        const double e = std::fabs(got[k][j] - want[k][j]);
+        err[j] = std::max(err[j], e / peak[j]);
+        if (j > 0 && k >= k0 + 400) tail[j] = std::max(tail[j], e / std::fabs(want[k][j]));
+      }
+    for (int j = 0; j < kSignalOrder; ++j) {
+      std::printf("order %2d  d^%d: max |error| / peak %.2e, tail |error| / |value| %.2e\n",
+                  order, j, err[j], tail[j]);
+      EXPECT_LT(err[j], 1e-11) << "order " << order << " derivative " << j;
+      EXPECT_LT(tail[j], 1e-11) << "order " << order << " derivative " << j;
+    }
+    // Before the step the reference rests at the set-point exactly (no derivatives).
+    EXPECT_EQ(got[k0][0], x0);
+    for (int j = 1; j < kSignalOrder; ++j) EXPECT_EQ(got[k0][j], 0.0);
+  }
+}
+
+TEST(Deploy, BadPrefilterOptionsAreRejected) {
+  const std::string file = WriteControllerFile();
+  const auto load = [&](double w, int n) {
+    RuntimeOptions o;
+    o.prefilter_bandwidth = w;
+    o.prefilter_order = n;
+    return Runtime::Load(file, "controller", o);
+  };
+  EXPECT_NO_THROW(load(50.0, 6));
+  EXPECT_NO_THROW(load(50.0, 12));
+  EXPECT_THROW(load(50.0, 5), InputError);
+  EXPECT_THROW(load(50.0, 13), InputError);
+  EXPECT_THROW(load(0.0, 7), InputError);
+  EXPECT_THROW(load(-50.0, 7), InputError);
+  EXPECT_THROW(load(std::nan(""), 7), InputError);
+  EXPECT_THROW(load(std::numeric_limits<double>::infinity(), 7), InputError);
+  try {
+    load(50.0, 5);
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("prefilter_order"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Deploy, StepSetpointDoesNotAllocate) {
+  const auto p = PaperRig();
+  RuntimeOptions o;
+  o.rate_limit = 0.1;
+  o.prefilter_order = 12;
+  Runtime rt = Runtime::Load(WriteControllerFile(), "controller", o);
+  const Measurement m = AtRest(p, p.retracted_length + 0.10);
+  {  // the counter sees allocations (so a zero below means something)
+    const long a0 = g_allocations.load();
+    auto probe = std::make_unique<double>(1.0);
+    EXPECT_GT(g_allocations.load() - a0, 0);
+  }
+  long faults = 0;
+  const long before = g_allocations.load();
+  rt.Start(m);
+  for (int k = 0; k < 500; ++k)
+    faults += rt.StepSetpoint(k * 1e-3, m, p.retracted_length + (k < 10 ? 0.10 : 0.15)).faults !=
+              kFaultNone;
+  faults += rt.StepSetpoint(0.5, m, std::nan("")).faults == kFaultNone;  // the fault path too
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(faults, 0);
+}
+
+TEST(Deploy, StartIsBumplessAndTheLoopReachesTheSetpoint) {
+  const auto p = PaperRig();
+  RuntimeOptions o;
+  o.rate_limit = 1.0;  // 1 mm of spool per 1 ms sample
+  Runtime rt = Runtime::Load(WriteControllerFile(), "controller", o);
+  const double dt = rt.sample_period(), du = o.rate_limit * dt;
+  const double target = p.retracted_length + 0.15;
+  // At rest at 0.10 m extension, the spool measured 2.5 mm off the null (many rate steps away).
+  State<double> y = Equilibrium(p, p.retracted_length + 0.10, p.supply_pressure);
+  y[kXv] = rt.safe_command() + 2.5e-3;
+  const auto measure = [&](const State<double>& s) {
+    return Measurement{s[kX], s[kV], s[kPc], p.supply_pressure, s[kXv], s[kXvDot]};
+  };
+  rt.Start(measure(y));
+  const auto supply = MakeConstant(p.supply_pressure);
+  auto plant = MakeIntegrator(IntegratorConfig{}, p, *supply);
+  int saturated = 0;
+  long faults = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = k * dt;
+    const Command c = rt.StepSetpoint(t, measure(y), target);
+    faults += c.faults != kFaultNone;
+    if (k == 0) {
+      EXPECT_EQ(rt.last_reference()[0], y[kX]);  // the reference starts where the load is
+      for (int j = 1; j < kSignalOrder; ++j) EXPECT_EQ(rt.last_reference()[j], 0.0);
+      EXPECT_LE(std::fabs(c.u - y[kXv]), du * (1 + 1e-12));  // continues from the spool
+    }
+    saturated += std::fabs(c.u) >= p.valve.spool_limit;
+    plant->Advance(t, t + dt, c.u, y);
+  }
+  std::printf("final error %.3e m, saturated samples %d\n", y[kX] - target, saturated);
+  EXPECT_EQ(faults, 0);
+  EXPECT_LT(std::fabs(y[kX] - target), 1e-4);
+  EXPECT_LE(saturated, 20);  // at most 20 ms at the spool limit
+}
+
+TEST(Deploy, NanSetpointGivesTheSafeNullWithAFault) {
+  const auto p = PaperRig();
+  const std::string file = WriteControllerFile();
+  Runtime a = Runtime::Load(file), b = Runtime::Load(file);
+  const Measurement m = AtRest(p, p.retracted_length + 0.10);
+  a.Start(m);
+  b.Start(m);
+  const double sp = p.retracted_length + 0.15;
+  for (int k = 0; k < 20; ++k) {
+    a.StepSetpoint(k * 1e-3, m, sp);
+    b.StepSetpoint(k * 1e-3, m, sp);
+  }
+  for (double bad : {std::nan(""), std::numeric_limits<double>::infinity()}) {
+    const Command c = a.StepSetpoint(0.02, m, bad);
+    EXPECT_TRUE(c.faults & kFaultNonFinite);
+    EXPECT_EQ(c.u, a.safe_command());
+  }
+  // The faulted samples did not advance the prefilter: a's next reference is b's.
+  a.StepSetpoint(0.02, m, sp);
+  b.StepSetpoint(0.02, m, sp);
+  for (int j = 0; j < kSignalOrder; ++j) EXPECT_EQ(a.last_reference()[j], b.last_reference()[j]);
+  EXPECT_GT(a.last_reference()[1], 0.0);  // mid-transient, so the comparison means something
+}
+
+TEST(Deploy, StartWithABadMeasurementIsReset) {
+  const auto p = PaperRig();
+  RuntimeOptions o;
+  o.rate_limit = 0.1;
+  Runtime rt = Runtime::Load(WriteControllerFile(), "controller", o);
+  const Measurement m = AtRest(p, p.retracted_length + 0.10);
+  const double sp = p.retracted_length + 0.15;
+  for (int bad = 0; bad < 2; ++bad) {
+    Measurement start = m;
+    start.xv = rt.safe_command() + 2e-3;
+    if (bad == 0) start.x = std::nan("");
+    if (bad == 1) start.x = p.retracted_length - 0.01;  // out of the stroke
+    rt.Start(start);
+    const Command c = rt.StepSetpoint(0.0, m, sp);
+    EXPECT_EQ(rt.last_reference()[0], sp);  // rests at the first set-point, as after Reset
+    EXPECT_LE(std::fabs(c.u - rt.safe_command()), 1e-4 * (1 + 1e-12));  // from the null
+  }
 }
 
 }  // namespace
