@@ -83,6 +83,16 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
 // min_delay_margin, substeps) over `base`; other keys are left to the caller.
 StabilityOptions ReadStabilityOptions(ObjectReader& r, StabilityOptions base);
 
+// `count` plants drawn from N(theta, sigma_scale^2 Sigma) over the identified parameters of
+// `plant` (its "identification" block: parameters.<key>.std and the correlation matrix, as
+// `hydtune identify` writes them), centred on the plant's own values. Deterministic in `seed`
+// (std::mt19937_64). A draw that leaves the physical domain (ValidatePlant) is redrawn.
+// InputError naming file and key if the plant has no usable covariance.
+std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, int count,
+                                                      std::uint64_t seed, double sigma_scale,
+                                                      const std::string& file,
+                                                      const std::string& key);
+
 // Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
 TuneConfig LoadTune(const std::string& path);
 

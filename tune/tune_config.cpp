@@ -3,6 +3,10 @@
 #include <cmath>
 #include <cstdio>
 #include <iterator>
+#include <random>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
 
 #include "core/errors.h"
 #include "core/experiment.h"
@@ -32,6 +36,86 @@ StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::stri
 }
 
 }  // namespace
+
+std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, int count,
+                                                      std::uint64_t seed, double sigma_scale,
+                                                      const std::string& file,
+                                                      const std::string& key) {
+  const Json& id = plant.identification;
+  auto fail = [&](const std::string& what) {
+    throw InputError(file + ": key '" + key + "': " + what);
+  };
+  if (!id.is_object() || !id.contains("correlation") || !id.contains("parameters"))
+    fail("the plant has no identification covariance (an \"identification\" block with "
+         "\"parameters\" and \"correlation\", as `hydtune identify` writes)");
+  const Json& corr = id["correlation"];
+  if (!corr.contains("parameters") || !corr["parameters"].is_array() || !corr.contains("matrix"))
+    fail("identification.correlation: expected {parameters: [...], matrix: [[...]]}");
+  const std::vector<std::string> keys = corr["parameters"].get<std::vector<std::string>>();
+  const std::size_t n = keys.size();
+  if (n == 0) fail("identification.correlation lists no parameters");
+  const Json& mj = corr["matrix"];
+  Eigen::MatrixXd R(n, n);
+  Eigen::VectorXd sd(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Json* pj = id["parameters"].contains(keys[i]) ? &id["parameters"][keys[i]] : nullptr;
+    if (!pj || !pj->contains("std") || !(*pj)["std"].is_number() ||
+        !((*pj)["std"].get<double>() >= 0.0))
+      fail("identification.parameters." + keys[i] + ".std: expected a number >= 0");
+    sd[i] = (*pj)["std"].get<double>();
+    if (!mj.is_array() || mj.size() != n || !mj[i].is_array() || mj[i].size() != n)
+      fail("identification.correlation.matrix: expected " + std::to_string(n) + " x " +
+           std::to_string(n) + " numbers");
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!mj[i][j].is_number())
+        fail("identification.correlation.matrix: a null entry (the fit's covariance failed)");
+      R(i, j) = mj[i][j].get<double>();
+    }
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(R);
+  if (llt.info() != Eigen::Success)
+    fail("identification.correlation.matrix is not positive definite");
+  const Eigen::MatrixXd L = sd.asDiagonal() * llt.matrixL().toDenseMatrix();
+  // The centre: the plant's own values, reached through the plant file's key paths.
+  const Json centre = PlantToJson(plant);
+  auto at = [](Json& j, const std::string& path) -> Json& {
+    Json* p = &j;
+    for (std::size_t a = 0, b; a <= path.size(); a = b + 1) {
+      b = path.find('.', a);
+      if (b == std::string::npos) b = path.size();
+      p = &(*p)[path.substr(a, b - a)];
+    }
+    return *p;
+  };
+  Eigen::VectorXd mean(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Json c = centre;
+    const Json& v = at(c, keys[i]);
+    if (!v.is_number()) fail("identified parameter '" + keys[i] + "' is not a plain number in the plant");
+    mean[i] = v.get<double>();
+  }
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<PlantParams<double>> out;
+  for (int k = 0; k < count; ++k) {
+    for (int attempt = 0;; ++attempt) {
+      if (attempt == 100) fail("100 draws in a row left the physical domain: sigma too large");
+      Eigen::VectorXd z(n);
+      for (std::size_t i = 0; i < n; ++i) z[i] = gauss(rng);
+      const Eigen::VectorXd theta = mean + sigma_scale * (L * z);
+      Json j = centre;
+      for (std::size_t i = 0; i < n; ++i) at(j, keys[i]) = theta[i];
+      j.erase("identification");
+      try {
+        out.push_back(PlantFromJson(j, file, key).params);
+        break;
+      } catch (const InputError&) {
+        // non-physical draw (e.g. a negative friction): draw again
+      }
+    }
+  }
+  return out;
+}
 
 StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
   s.margin = o.Positive("margin", Dimension::kDimensionless, s.margin);
@@ -108,6 +192,7 @@ TuneConfig LoadTune(const std::string& path) {
         dr.Positive("max_rms_error", Dimension::kLength, check_defaults.max_rms_error);
   }
   std::vector<Scenario> sc;
+  std::vector<bool> on_samples;
   for (std::size_t i = 0; i < sj.size(); ++i) {
     ObjectReader s = r.Element("scenarios", i);
     Scenario x;
@@ -120,6 +205,9 @@ TuneConfig LoadTune(const std::string& path) {
       x.max_residual_motion = s.Positive("max_residual_motion", Dimension::kLength);
     x.plant = c.plant.params;
     if (auto v = s.OptionalObject("plant_scale")) x.plant = VaryPlant(c.plant.params, *v);
+    on_samples.push_back(s.Bool("on_samples", false));
+    if (on_samples.back() && s.Has("plant_scale"))
+      s.Fail("on_samples", "a scenario takes either plant_scale or on_samples");
     Json run = {{"name", x.name}, {"controller", {{"type", "pd"}}}};
     for (const char* k : kRunKeys)
       if (s.Has(k)) run[k] = s.json()[k];
@@ -148,6 +236,37 @@ TuneConfig LoadTune(const std::string& path) {
   }
   c.extensions = {0.15};
   c.corners = {{"nominal", c.plant.params}};
+  // Plants drawn from the identification covariance: stability corners, and the plants of
+  // scenarios marked "on_samples" (parsed above, expanded below).
+  std::vector<PlantParams<double>> samples;
+  if (auto o = r.OptionalObject("parameter_samples")) {
+    const int count = static_cast<int>(o->Integer("count", 8, 1, 1000));
+    const auto seed = static_cast<std::uint64_t>(o->Integer("seed", static_cast<long long>(c.seed), 0, (1LL << 31)));
+    const double scale = o->Positive("sigma_scale", Dimension::kDimensionless, 1.0);
+    o->Finish();
+    samples = DrawParameterSamples(c.plant, count, seed, scale, path, "parameter_samples");
+    for (std::size_t k = 0; k < samples.size(); ++k)
+      c.corners.emplace_back("sample " + std::to_string(k + 1), samples[k]);
+  }
+  {
+    std::vector<Scenario> expanded;
+    for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
+      if (!on_samples[i]) {
+        expanded.push_back(c.scenarios[i]);
+        continue;
+      }
+      if (samples.empty())
+        r.Element("scenarios", i).Fail("on_samples", "needs a top-level \"parameter_samples\" block");
+      for (std::size_t k = 0; k < samples.size(); ++k) {
+        Scenario s = c.scenarios[i];
+        s.name += " sample " + std::to_string(k + 1);
+        s.plant = samples[k];
+        s.weight /= static_cast<double>(samples.size());  // the scenario's weight, shared
+        expanded.push_back(std::move(s));
+      }
+    }
+    c.scenarios = std::move(expanded);
+  }
   if (auto o = r.OptionalObject("stability")) {
     c.stability = ReadStabilityOptions(*o, c.stability);
     if (o->Has("extensions")) {

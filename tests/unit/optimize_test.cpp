@@ -7,6 +7,7 @@
 
 #include "core/errors.h"
 #include "core/json_reader.h"
+#include "core/plant_config.h"
 #include "tune/optimize.h"
 
 namespace hydtune::tune {
@@ -107,6 +108,95 @@ TEST(Optimize, BadBoundsAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("controller.free.kp"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace hydtune::tune
+
+namespace hydtune::tune {
+namespace {
+
+// An identified plant as `hydtune identify` writes it: beta and c with their sigma and a
+// correlation of -0.6 between them.
+PlantConfig IdentifiedPlant(double rho, bool with_correlation = true) {
+  PlantConfig p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json id;
+  id["parameters"] = {{"bulk_modulus", {{"value", 7e8}, {"std", 2e7}, {"free", true}}},
+                      {"flow_coefficient", {{"value", 1.5e-4}, {"std", 3e-6}, {"free", true}}}};
+  if (with_correlation)
+    id["correlation"] = {{"parameters", {"bulk_modulus", "flow_coefficient"}},
+                         {"matrix", {{1.0, rho}, {rho, 1.0}}}};
+  p.identification = id;
+  return p;
+}
+
+// Sample mean, sigma and correlation match the identification's within sampling error; the
+// same seed gives the same draws, another seed others.
+TEST(Optimize, ParameterSamplesFollowTheIdentificationCovariance) {
+  const PlantConfig p = IdentifiedPlant(-0.6);
+  const int n = 4000;
+  const auto s = DrawParameterSamples(p, n, 7, 1.0, "id.json", "parameter_samples");
+  ASSERT_EQ(s.size(), static_cast<std::size_t>(n));
+  double mb = 0, mc = 0;
+  for (const auto& q : s) {
+    mb += q.bulk_modulus / n;
+    mc += q.flow_coefficient / n;
+  }
+  double vb = 0, vc = 0, cbc = 0;
+  for (const auto& q : s) {
+    vb += (q.bulk_modulus - mb) * (q.bulk_modulus - mb) / (n - 1);
+    vc += (q.flow_coefficient - mc) * (q.flow_coefficient - mc) / (n - 1);
+    cbc += (q.bulk_modulus - mb) * (q.flow_coefficient - mc) / (n - 1);
+  }
+  // Standard errors for n = 4000: mean sigma/63, sigma 1.1 %, correlation ~0.01.
+  EXPECT_NEAR(mb, 7e8, 4.0 * 2e7 / std::sqrt(n));
+  EXPECT_NEAR(mc, 1.5e-4, 4.0 * 3e-6 / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(vb), 2e7, 0.05 * 2e7);
+  EXPECT_NEAR(std::sqrt(vc), 3e-6, 0.05 * 3e-6);
+  EXPECT_NEAR(cbc / std::sqrt(vb * vc), -0.6, 0.05);
+  // Other parameters stay at the plant's values.
+  EXPECT_EQ(s[0].mass, p.params.mass);
+  const auto a = DrawParameterSamples(p, 3, 7, 1.0, "id.json", "k");
+  const auto b = DrawParameterSamples(p, 3, 8, 1.0, "id.json", "k");
+  EXPECT_EQ(a[2].bulk_modulus, s[2].bulk_modulus);
+  EXPECT_NE(a[2].bulk_modulus, b[2].bulk_modulus);
+}
+
+TEST(Optimize, ParameterSamplesNeedACovariance) {
+  PlantConfig none = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  EXPECT_THROW(DrawParameterSamples(none, 2, 1, 1.0, "f", "k"), InputError);
+  EXPECT_THROW(DrawParameterSamples(IdentifiedPlant(0.0, false), 2, 1, 1.0, "f", "k"), InputError);
+  try {
+    DrawParameterSamples(IdentifiedPlant(1.5), 2, 1, 1.0, "tune.json", "parameter_samples");
+    FAIL() << "an indefinite correlation matrix was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tune.json"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("positive definite"), std::string::npos);
+  }
+}
+
+// Samples become stability corners and, for scenarios marked on_samples, scenario plants.
+TEST(Optimize, ParameterSamplesEnterTheTune) {
+  const std::string dir = ::testing::TempDir();
+  WriteFileAtomic(dir + "/identified_plant.json", DumpJson(PlantToJson(IdentifiedPlant(-0.6))));
+  const std::string path = dir + "/optimize_test_samples.json";
+  WriteFileAtomic(path, R"({
+    "schema": "hydtune.tune/1", "name": "t", "plant": "identified_plant.json",
+    "defaults": { "duration": "0.4 s" },
+    "controller": { "type": "pd", "kp": 0.1, "free": { "kp": [0.01, 1] } },
+    "scenarios": [
+      { "name": "sine", "on_samples": true, "reference": { "type": "sine", "amplitude": "5 mm", "frequency": "4 Hz", "offset": "0.15 m" } },
+      { "name": "hold", "reference": { "type": "constant", "value": "0.15 m" } } ],
+    "parameter_samples": { "count": 3, "seed": 4 }
+  })");
+  const TuneConfig c = LoadTune(path);
+  ASSERT_EQ(c.corners.size(), 4u);  // nominal + 3 samples
+  ASSERT_EQ(c.scenarios.size(), 4u);
+  EXPECT_EQ(c.scenarios[0].name, "sine sample 1");
+  EXPECT_NEAR(c.scenarios[0].weight, 1.0 / 3.0, 1e-15);
+  EXPECT_EQ(c.scenarios[1].plant.bulk_modulus, c.corners[2].second.bulk_modulus);
+  EXPECT_NE(c.scenarios[0].plant.bulk_modulus, c.scenarios[1].plant.bulk_modulus);
+  EXPECT_EQ(c.scenarios[3].name, "hold");
 }
 
 }  // namespace
