@@ -94,7 +94,9 @@ std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, 
                                                       const std::string& key);
 
 // Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
-TuneConfig LoadTune(const std::string& path);
+// `plant_file` (optional, from the working directory) replaces the tune's "plant": the same
+// tune against a newly identified plant.
+TuneConfig LoadTune(const std::string& path, const std::string& plant_file = "");
 
 struct ScenarioResult {
   std::string name;

@@ -1,7 +1,10 @@
 // TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig.
 #include <algorithm>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <iterator>
 #include <random>
 
@@ -134,7 +137,7 @@ StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
   return s;
 }
 
-TuneConfig LoadTune(const std::string& path) {
+TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   const Json j = LoadJsonFile(path);
   if (!j.is_object()) throw InputError(path + ": expected a JSON object at the top level");
   ObjectReader r(j, path, "");
@@ -146,7 +149,14 @@ TuneConfig LoadTune(const std::string& path) {
   c.name = r.String("name");
   r.String("description", "");
   const std::string base = DirName(path);
-  const Json& pj = r.Raw("plant");
+  Json pj = r.Raw("plant");
+  if (!plant_file.empty()) {
+    char* abs = realpath(plant_file.c_str(), nullptr);
+    if (!abs)
+      throw InputError(plant_file + ": cannot open the plant file (" + std::strerror(errno) + ")");
+    pj = std::string(abs);
+    std::free(abs);
+  }
   if (pj.is_string()) {
     std::string pf = pj.get<std::string>();
     if (!pf.empty() && pf[0] != '/') pf = base + "/" + pf;

@@ -20,7 +20,7 @@ namespace {
 
 
 struct OptimizeArgs {
-  std::string tune, out;
+  std::string tune, out, plant;
   int threads = 0;
   bool quiet = false;
 };
@@ -66,7 +66,7 @@ void PrintBlock(const char* title, const Json& b) {
 }
 
 int Run(const OptimizeArgs& a) {
-  const tune::TuneConfig c = tune::LoadTune(a.tune);
+  const tune::TuneConfig c = tune::LoadTune(a.tune, a.plant);
   RefuseOverwrite({a.out}, {a.tune, c.plant_file});
   tune::TuneOptions o;
   o.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -117,6 +117,7 @@ Action AddOptimize(CLI::App& app) {
   s->add_option("--out", args->out, "controller file to write (hydtune.controller/1)")->required();
   s->add_option("--threads", args->threads, "scenario threads (default: all cores)")
       ->check(CLI::Range(1, 256));
+  s->add_option("--plant", args->plant, "plant file replacing the tune's \"plant\" (e.g. identified)");
   s->add_flag("--quiet", args->quiet, "no progress on the terminal");
   return [args] { return Run(*args); };
 }

@@ -13,7 +13,7 @@ namespace hydtune::cli {
 namespace {
 
 struct SimulateArgs {
-  std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode";
+  std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode", controller;
   bool no_plots = false;
   double max_log_mb = 1024.0;
 };
@@ -71,6 +71,7 @@ int Run(const SimulateArgs& a) {
   if (a.experiment.empty()) throw InputError("simulate needs EXPERIMENT.json (or --replay LOG)");
   std::vector<std::pair<std::string, const ExperimentOutcome*>> all;
   if (IsDirectory(a.experiment)) {
+    if (!a.controller.empty()) throw InputError("--controller takes one experiment file, not a folder");
     const FolderOutcome f = SimulateFolder(a.experiment, a.out, {!a.no_plots});
     for (const auto& s : f.skipped) std::printf("skipped (not an experiment): %s\n", s.c_str());
     for (const auto& [file, o] : f.experiments) {
@@ -83,7 +84,7 @@ int Run(const SimulateArgs& a) {
     std::printf("\nwritten to %s\n", a.out.c_str());
     return 0;
   }
-  const ExperimentConfig e = LoadExperiment(a.experiment);
+  const ExperimentConfig e = LoadExperiment(a.experiment, a.controller);
   const ExperimentOutcome o = SimulateExperiment(e, a.out, {!a.no_plots});
   for (const auto& w : o.warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
   PrintSummary(o);
@@ -102,6 +103,8 @@ Action AddSimulate(CLI::App& app) {
   s->add_option("--out", args->out, "output folder")->capture_default_str();
   s->add_option("--replay", args->replay, "replay this log (CSV) through --model");
   s->add_option("--model", args->model, "plant file for --replay");
+  s->add_option("--controller", args->controller,
+                "controller file (hydtune.controller/1) for every run that takes one");
   s->add_option("--integrator", args->integrator, "integrator for --replay")
       ->check(CLI::IsMember({"cvode", "arkode", "rk"}))
       ->capture_default_str();

@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 
 #include "core/errors.h"
@@ -206,8 +207,29 @@ ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
   return e;
 }
 
-ExperimentConfig LoadExperiment(const std::string& path) {
-  return ExperimentFromJson(LoadJsonFile(path), path);
+ExperimentConfig LoadExperiment(const std::string& path, const std::string& controller_file) {
+  Json j = LoadJsonFile(path);
+  if (!controller_file.empty()) {
+    // Absolute, since a run's controller file is otherwise read relative to the experiment.
+    char* abs = realpath(controller_file.c_str(), nullptr);
+    if (!abs)
+      throw InputError(controller_file + ": cannot open the controller file (" +
+                       std::strerror(errno) + ")");
+    const std::string file = abs;
+    std::free(abs);
+    int n = 0;
+    if (j.is_object() && j.contains("runs") && j["runs"].is_array())
+      for (Json& run : j["runs"])
+        if (run.is_object() && run.contains("controller") && run["controller"].is_object() &&
+            run["controller"].contains("file")) {
+          run["controller"]["file"] = file;
+          ++n;
+        }
+    if (n == 0)
+      throw InputError(path + ": --controller given, but no run's controller is a "
+                       "{\"file\": ...} reference to replace");
+  }
+  return ExperimentFromJson(j, path);
 }
 
 std::string TraceCsv(const RunTrace& tr) {

@@ -31,7 +31,10 @@ struct ExperimentConfig {
 };
 
 // Parses and validates; InputError naming file and key on any problem.
-ExperimentConfig LoadExperiment(const std::string& path);
+// `controller_file` (optional, a path from the working directory) replaces the file of every
+// run whose controller is {"file": ..., "use": ...}: one experiment re-simulates any tuned
+// controller. InputError if no run takes a controller file.
+ExperimentConfig LoadExperiment(const std::string& path, const std::string& controller_file = "");
 ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file);
 
 struct RunOutcome {

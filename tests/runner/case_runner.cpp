@@ -17,7 +17,7 @@
 //              {"no_files_matching": "{tmp}/out/*.tmp*"}]  (a glob(3) pattern)
 //              {"json_a": "...", "path_a": "...", "json_b": "...", "path_b": "...", "rel": r}
 //              (two numbers in two JSON files agree to a relative tolerance; with
-//              "max_ratio": q instead of "rel", a / b <= q)
+//              "max_ratio": q instead of "rel", a / b <= q; two strings must be equal)
 //              {"file": "...", "path": "...", "target": v, "max_rel_error": r}
 //              (|value - v| <= r |v|: an estimate against the true value)
 //              {"sigma_honesty": ["{tmp}/a.json", ...], "path": "identification/parameters/x",
@@ -258,6 +258,12 @@ void Check(const Json& c) {
     }
     const Json* va = Select(ja, c["path_a"]);
     const Json* vb = Select(jb, c["path_b"]);
+    if (va && vb && va->is_string() && vb->is_string()) {
+      // Strings (a hash, a type) must be equal.
+      std::cout << c["path_a"].get<std::string>() << " = " << *va << " vs " << *vb << "\n";
+      if (*va != *vb) Fail("strings differ");
+      return;
+    }
     if (!va || !va->is_number()) return Fail(a + ": no number at " + c["path_a"].dump());
     if (!vb || !vb->is_number()) return Fail(b + ": no number at " + c["path_b"].dump());
     const double x = va->get<double>(), y = vb->get<double>();
