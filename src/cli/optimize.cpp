@@ -3,6 +3,7 @@
 
 #include <atomic>
 
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -89,7 +90,9 @@ int Run(const OptimizeArgs& a) {
   // SIGINT stops the search at the next evaluation; the best feasible gains so far are written
   // with "complete": false and the exit status is 130. A second SIGINT kills (SA_RESETHAND).
   o.interrupt = InstallSigintFlag();
+  const auto t0 = std::chrono::steady_clock::now();
   const tune::TuneResult r = tune::RunTune(c, o);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   RestoreSigint();
   if (!a.quiet && tty) std::fprintf(stderr, "\n");
   const bool interrupted = SigintReceived();
@@ -103,7 +106,11 @@ int Run(const OptimizeArgs& a) {
   WriteFileAtomic(a.out, DumpJson(j));
   PrintBlock("tuned", j);
   PrintBlock("pd baseline", j["pd_baseline"]);
-  std::printf("\nwritten: %s%s\n", a.out.c_str(),
+  const long n = r.controller.evaluations + r.pd.evaluations;
+  std::printf("\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
+              "%d threads\n", n, r.controller.infeasible + r.pd.infeasible, wall,
+              wall > 0.0 ? n / wall : 0.0, o.threads);
+  std::printf("written: %s%s\n", a.out.c_str(),
               interrupted ? " (incomplete: interrupted by SIGINT)" : "");
   return interrupted ? 130 : 0;
 }
