@@ -57,3 +57,12 @@ if(HYDTUNE_FUZZ)
   endforeach()
   add_custom_target(fuzz_targets DEPENDS ${HYDTUNE_FUZZ_TARGETS})
 endif()
+
+# The deploy demo closes the loop through the runtime on the identification example's true
+# plant with the committed tuned controller: it must run fault-free and settle both steps.
+add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
+         ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_identified.controller.json
+         ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
+set_tests_properties(deploy_demo PROPERTIES
+  PASS_REGULAR_EXPRESSION "faults 0,"
+  FAIL_REGULAR_EXPRESSION "never")

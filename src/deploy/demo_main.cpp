@@ -1,0 +1,109 @@
+// hydtune_deploy_demo: the deploy runtime in a closed loop, as a rig would run it. Loads
+// CONTROLLER.json through deploy::Runtime, starts bumplessly from the rig at rest, and feeds a
+// set-point stream (steps) through StepSetpoint; the "rig" is a plant file simulated with RK4
+// under the held command. Prints per-step settling and overshoot, faults, and the median Step
+// time. InputError -> exit 2, a rig leaving its domain -> exit 3 with the time.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/plant_config.h"
+#include "deploy/runtime.h"
+#include "hydtune/rk.h"
+
+namespace {
+
+struct Args {
+  std::string controller, plant, use = "controller";
+  double rate_limit = 0.0, start = 0.10;
+  std::vector<double> steps = {0.15, 0.12};  // set-points [m extension], 1.5 s each
+};
+
+int Run(const Args& a) {
+  using namespace hydtune;
+  deploy::RuntimeOptions o;
+  o.rate_limit = a.rate_limit;
+  deploy::Runtime rt = deploy::Runtime::Load(a.controller, a.use, o);
+  const PlantParams<double> p = LoadPlantFile(a.plant).params;
+  const double L = p.retracted_length, dt = rt.sample_period(), ps = p.supply_pressure;
+  for (double e : a.steps)
+    if (!(e > 0.0 && e < p.stroke))
+      throw InputError("--steps: " + std::to_string(e) + " m lies outside the stroke (0, " +
+                       std::to_string(p.stroke) + ") of " + a.plant);
+  State<double> y = Equilibrium(p, L + a.start, ps);
+  auto measure = [&] { return Measurement{y[kX], y[kV], y[kPc], ps, y[kXv], y[kXvDot]}; };
+  rt.Start(measure());
+  std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m\n",
+              a.controller.c_str(), a.use.c_str(), a.plant.c_str(), 1.0 / dt, a.start,
+              rt.safe_command());
+  std::printf("%10s %10s %14s %14s %12s\n", "set-point", "from [s]", "settle 0.1mm [s]",
+              "overshoot [mm]", "final [um]");
+  const long per = std::lround(1.5 / dt);
+  std::vector<double> step_ns;
+  long faults = 0;
+  double max_du = 0.0, last_u = y[kXv];
+  double from = a.start;
+  for (std::size_t s = 0; s < a.steps.size(); ++s) {
+    const double sp = a.steps[s], t0 = s * per * dt;
+    double settle = -1.0, over = 0.0;
+    for (long k = 0; k < per; ++k) {
+      const double t = t0 + k * dt;
+      const Measurement m = measure();
+      const auto c0 = std::chrono::steady_clock::now();
+      const deploy::Command c = rt.StepSetpoint(t, m, L + sp);
+      step_ns.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - c0).count());
+      if (c.faults) ++faults;
+      max_du = std::max(max_du, std::abs(c.u - last_u));
+      last_u = c.u;
+      const double u = SaturateCommand(p, c.u);
+      auto f = [&](double, const State<double>& x) { return Derivatives(p, x, u, ps); };
+      y = Rk4Integrate(f, t, t + dt, y, 10);
+      if (CheckDomain(p, y) != DomainStatus::kOk)
+        throw NumericalError(std::string("rig left its domain: ") + DomainStatusName(CheckDomain(p, y)), t + dt);
+      const double e = y[kX] - (L + sp);
+      over = std::max(over, (sp > from ? e : -e));
+      if (std::abs(e) > 1e-4) settle = -1.0;
+      else if (settle < 0.0) settle = t + dt - t0;
+    }
+    std::printf("%10.3f %10.2f %14s %14.3f %12.3f\n", sp, t0,
+                settle < 0.0 ? "never" : std::to_string(settle).substr(0, 6).c_str(),
+                1e3 * std::max(over, 0.0), 1e6 * (y[kX] - (L + sp)));
+    from = sp;
+  }
+  std::nth_element(step_ns.begin(), step_ns.begin() + step_ns.size() / 2, step_ns.end());
+  std::printf("faults %ld, largest command change per sample %.3g mm, median StepSetpoint %.0f ns\n",
+              faults, 1e3 * max_du, step_ns[step_ns.size() / 2]);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hydtune_deploy_demo: the deploy runtime in a closed loop on a simulated rig"};
+  Args a;
+  app.add_option("controller", a.controller, "CONTROLLER.json (hydtune.controller/1)")->required();
+  app.add_option("plant", a.plant, "the rig: a plant file (hydtune.plant/1)")->required();
+  app.add_option("--use", a.use, "controller | pd_baseline")->check(CLI::IsMember({"controller", "pd_baseline"}));
+  app.add_option("--rate-limit", a.rate_limit, "command rate limit [m/s] (0: none)")->check(CLI::NonNegativeNumber);
+  app.add_option("--start", a.start, "start at rest at this extension [m]");
+  app.add_option("--steps", a.steps, "set-points [m extension], 1.5 s each");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : hydtune::kExitInputError;
+  }
+  try {
+    return Run(a);
+  } catch (const hydtune::InputError& e) {
+    std::fprintf(stderr, "hydtune_deploy_demo: error: %s\n", e.what());
+    return hydtune::kExitInputError;
+  } catch (const hydtune::NumericalError& e) {
+    std::fprintf(stderr, "hydtune_deploy_demo: numerical failure: %s\n", e.what());
+    return hydtune::kExitNumericalError;
+  }
+}
