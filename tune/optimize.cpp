@@ -386,7 +386,10 @@ StageResult RunGrid(const StageSpec& st, const ControllerSpec& spec, Evaluator& 
     ev.At(x.data());
   }
   std::string shape;
-  for (std::size_t a = 0; a < d; ++a) shape += (a ? "x" : "") + std::to_string(m[a]);
+  for (std::size_t a = 0; a < d; ++a) {
+    if (a) shape += 'x';
+    shape += std::to_string(m[a]);
+  }
   r.result += " " + shape;
   r.evaluations = ev.stage_evals();
   return r;
@@ -613,15 +616,10 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
       if (!ctl.contains("guard")) ctl["guard"] = 0.02;
       if (!ctl.contains("filter"))
         ctl["filter"] = {{"method", "alpha_beta"}, {"alpha", 0.5}, {"beta", 0.1}};
-      PlantConfig model = c.plant;
-      if (ctl.contains("model")) {
-        const Json& mj = ctl["model"];
-        std::string base = DirName(c.file);
-        model = mj.is_string()
-                    ? LoadPlantFile(mj.get<std::string>()[0] == '/' ? mj.get<std::string>()
-                                                                     : base + "/" + mj.get<std::string>())
-                    : PlantFromJson(mj, c.file, t.spec.path + ".model");
-      }
+      const PlantConfig model =
+          ctl.contains("model")
+              ? PlantFromReference(ctl["model"], DirName(c.file), c.file, t.spec.path + ".model")
+              : c.plant;
       ctl["model"] = PlantToJson(model);
     }
     Json b;

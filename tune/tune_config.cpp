@@ -157,16 +157,8 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
     pj = std::string(abs);
     std::free(abs);
   }
-  if (pj.is_string()) {
-    std::string pf = pj.get<std::string>();
-    if (!pf.empty() && pf[0] != '/') pf = base + "/" + pf;
-    c.plant = LoadPlantFile(pf);
-    c.plant_file = pf;
-  } else if (pj.is_object()) {
-    c.plant = PlantFromJson(pj, path, "plant");
-  } else {
-    r.Fail("plant", "expected a plant file path or an inline plant object");
-  }
+  c.plant = PlantFromReference(pj, base, path, "plant");
+  c.plant_file = c.plant.source;
   c.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency, 1000.0);
   c.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 31)));
 

@@ -194,17 +194,8 @@ std::unique_ptr<Controller> BacksteppingFromJson(ObjectReader& r, const std::str
                                                  const std::string& base_dir) {
   BacksteppingConfig c;
   c.model = plant;
-  if (const Json* mj = r.OptionalRaw("model")) {
-    if (mj->is_string()) {
-      std::string f = mj->get<std::string>();
-      if (!f.empty() && f[0] != '/') f = base_dir + "/" + f;
-      c.model = LoadPlantFile(f).params;
-    } else if (mj->is_object()) {
-      c.model = PlantFromJson(*mj, r.file(), r.KeyPath("model")).params;
-    } else {
-      r.Fail("model", "expected a plant file path or an inline plant object");
-    }
-  }
+  if (const Json* mj = r.OptionalRaw("model"))
+    c.model = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
   auto& g = c.gains;
   g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
   g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);

@@ -173,15 +173,7 @@ ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
   e.description = r.String("description", "");
   const std::string base = DirName(file);
   const Json& pj = r.Raw("plant");
-  if (pj.is_string()) {
-    std::string pf = pj.get<std::string>();
-    if (!pf.empty() && pf[0] != '/') pf = base + "/" + pf;
-    e.plant = LoadPlantFile(pf);
-  } else if (pj.is_object()) {
-    e.plant = PlantFromJson(pj, file, "plant");
-  } else {
-    r.Fail("plant", "expected a plant file path or an inline plant object");
-  }
+  e.plant = PlantFromReference(pj, base, file, "plant");
   PendingSettings root;
   ReadSettings(r, base, root);
   if (const Json* c = r.OptionalRaw("claims")) e.claims = ClaimsFromJson(*c, file);

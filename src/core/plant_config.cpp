@@ -255,4 +255,17 @@ PlantConfig LoadPlantFile(const std::string& path) {
   return plant;
 }
 
+PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
+                               const std::string& file, const std::string& key) {
+  if (j.is_string()) {
+    std::string f = j.get<std::string>();
+    if (f.empty()) throw InputError(file + ": key '" + key + "': empty plant file path");
+    if (f[0] != '/') f = base_dir + "/" + f;
+    return LoadPlantFile(f);
+  }
+  if (j.is_object()) return PlantFromJson(j, file, key);
+  throw InputError(file + ": key '" + key + "': expected a plant file path or an inline plant object, got " +
+                   j.type_name());
+}
+
 }  // namespace hydtune

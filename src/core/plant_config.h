@@ -21,6 +21,10 @@ struct PlantConfig {
 // Validates right after parsing; every error is an InputError naming file and key.
 PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path);
 PlantConfig LoadPlantFile(const std::string& path);
+// A config's plant reference `j` at `key` of `file`: a path (relative to base_dir unless
+// absolute; `source` is the resolved path) or an inline plant object (`source` "").
+PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
+                               const std::string& file, const std::string& key);
 // Plain SI numbers, every key, "schema" first.
 Json PlantToJson(const PlantConfig& plant);
 // Non-physical values -> InputError (file, key, expected range).
