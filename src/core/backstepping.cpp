@@ -4,46 +4,10 @@
 #include <cmath>
 
 #include "core/plant_config.h"
+#include "core/rate_estimator.h"
 
 namespace hydtune {
 namespace {
-
-// Rate of a sampled signal: alpha-beta filter or backward difference.
-class RateEstimator {
- public:
-  RateEstimator(bool alpha_beta, double a, double b) : ab_(alpha_beta), a_(a), b_(b) {}
-  void Reset() { first_ = true; }
-  double Update(double z, double dt) {
-    if (first_) {
-      first_ = false;
-      x_ = z;
-      v_ = 0.0;
-      return 0.0;
-    }
-    if (!ab_) {
-      v_ = (z - x_) / dt;
-      x_ = z;
-      return v_;
-    }
-    x_ += v_ * dt;
-    const double r = z - x_;
-    x_ += a_ * r;
-    v_ += b_ / dt * r;
-    return v_;
-  }
-  double x() const { return x_; }
-  double v() const { return v_; }
-  void Set(double x, double v) {
-    x_ = x;
-    v_ = v;
-    first_ = false;
-  }
-
- private:
-  bool ab_;
-  double a_, b_, x_ = 0.0, v_ = 0.0;
-  bool first_ = true;
-};
 
 class Backstepping : public Controller {
  public:
@@ -214,11 +178,7 @@ std::unique_ptr<Controller> BacksteppingFromJson(ObjectReader& r, const std::str
   if (!(c.guard > 0.0 && c.guard < 0.5)) r.Fail("guard", "expected 0 < guard < 0.5");
   if (auto f = r.OptionalObject("filter")) {
     c.filter = f->Choice("method", {"alpha_beta", "difference"}, c.filter);
-    c.alpha = f->Number("alpha", Dimension::kDimensionless, c.alpha);
-    c.beta = f->Number("beta", Dimension::kDimensionless, c.beta);
-    if (!(c.alpha > 0.0 && c.alpha < 1.0)) f->Fail("alpha", "expected 0 < alpha < 1");
-    if (!(c.beta > 0.0 && c.beta < 4.0 - 2.0 * c.alpha))
-      f->Fail("beta", "expected 0 < beta < 4 - 2 alpha (stable alpha-beta filter)");
+    ReadAlphaBeta(*f, c.alpha, c.beta);
     f->Finish();
   }
   if (type == "backstepping") return MakeBackstepping(c);

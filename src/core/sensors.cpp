@@ -18,11 +18,7 @@ VelocityConfig VelocityFromJson(ObjectReader r) {
   c.source = r.Choice("source", {"true", "alpha_beta", "difference"}, "true");
   c.channel.noise = r.NonNegative("noise", Dimension::kVelocity, 0.0);
   c.channel.quantization = r.NonNegative("quantization", Dimension::kVelocity, 0.0);
-  c.alpha = r.Number("alpha", Dimension::kDimensionless, c.alpha);
-  c.beta = r.Number("beta", Dimension::kDimensionless, c.beta);
-  if (!(c.alpha > 0.0 && c.alpha < 1.0)) r.Fail("alpha", "expected 0 < alpha < 1");
-  if (!(c.beta > 0.0 && c.beta < 4.0 - 2.0 * c.alpha))
-    r.Fail("beta", "expected 0 < beta < 4 - 2 alpha (stable alpha-beta filter)");
+  ReadAlphaBeta(r, c.alpha, c.beta);
   r.Finish();
   return c;
 }
@@ -49,7 +45,10 @@ SensorsConfig SensorsFromJson(ObjectReader r) {
   return c;
 }
 
-Sensors::Sensors(const SensorsConfig& c, std::uint64_t seed) : c_(c), rng_(seed) {}
+Sensors::Sensors(const SensorsConfig& c, std::uint64_t seed)
+    : c_(c), rng_(seed),
+      v_est_(c.v.source == "alpha_beta", c.v.alpha, c.v.beta),
+      xvd_est_(c.xv_dot.source == "alpha_beta", c.xv_dot.alpha, c.xv_dot.beta) {}
 
 double Sensors::Channel(const ChannelConfig& c, double v) {
   // Draw even when noise is 0 so that enabling one channel does not shift the others' noise.
@@ -59,20 +58,11 @@ double Sensors::Channel(const ChannelConfig& c, double v) {
   return out;
 }
 
-double Sensors::Velocity(VelocityConfig& c, double true_value, double z, double dt,
-                         double& est_pos, double& est_vel, double& last_pos) {
-  if (c.source == "true") return Channel(c.channel, true_value);
-  if (c.source == "difference") {
-    const double v = (z - last_pos) / dt;
-    last_pos = z;
-    return v;
-  }
-  // alpha-beta: predict, then correct with the residual.
-  est_pos += est_vel * dt;
-  const double r = z - est_pos;
-  est_pos += c.alpha * r;
-  est_vel += c.beta / dt * r;
-  return est_vel;
+double Sensors::Velocity(const VelocityConfig& c, double true_value, double z, double dt,
+                         RateEstimator& est) {
+  // The estimators always see the position, so that they start from the first measurement.
+  const double rate = est.Update(z, dt);
+  return c.source == "true" ? Channel(c.channel, true_value) : rate;
 }
 
 Measurement Sensors::Measure(const State<double>& s, double ps, double dt) {
@@ -81,14 +71,8 @@ Measurement Sensors::Measure(const State<double>& s, double ps, double dt) {
   m.pc = Channel(c_.pc, s[kPc]);
   m.ps = Channel(c_.ps, ps);
   m.xv = Channel(c_.xv, s[kXv]);
-  if (first_) {  // estimators start from the first measurement, at rest
-    x_hat_ = x_last_ = m.x;
-    xv_hat_ = xv_last_ = m.xv;
-    v_hat_ = xvd_hat_ = 0.0;
-    first_ = false;
-  }
-  m.v = Velocity(c_.v, s[kV], m.x, dt, x_hat_, v_hat_, x_last_);
-  m.xv_dot = Velocity(c_.xv_dot, s[kXvDot], m.xv, dt, xv_hat_, xvd_hat_, xv_last_);
+  m.v = Velocity(c_.v, s[kV], m.x, dt, v_est_);
+  m.xv_dot = Velocity(c_.xv_dot, s[kXvDot], m.xv, dt, xvd_est_);
   return m;
 }
 

@@ -9,6 +9,7 @@
 
 #include "core/controller.h"
 #include "core/json_reader.h"
+#include "core/rate_estimator.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -40,14 +41,12 @@ class Sensors {
 
  private:
   double Channel(const ChannelConfig& c, double v);
-  double Velocity(VelocityConfig& c, double true_value, double measured_pos, double dt,
-                  double& est_pos, double& est_vel, double& last_pos);
+  double Velocity(const VelocityConfig& c, double true_value, double measured_pos, double dt,
+                  RateEstimator& est);
   SensorsConfig c_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
-  bool first_ = true;
-  double x_hat_ = 0, v_hat_ = 0, x_last_ = 0;
-  double xv_hat_ = 0, xvd_hat_ = 0, xv_last_ = 0;
+  RateEstimator v_est_, xvd_est_;  // start from the first measurement, at rest
 };
 
 }  // namespace hydtune

@@ -17,7 +17,10 @@ TuneConfig Config(int scenarios) {
       R"({ "name": "sine_2hz", "reference": { "type": "sine", "amplitude": "10 mm", "frequency": "2 Hz", "offset": "0.15 m" } })",
       R"({ "name": "hold", "initial": { "extension": "0.151 m" }, "reference": { "type": "constant", "value": "0.15 m" } })"};
   std::string list;
-  for (int i = 0; i < scenarios; ++i) list += (i ? "," : "") + std::string(refs[i]);
+  for (int i = 0; i < scenarios; ++i) {
+    if (i) list += ',';
+    list += refs[i];
+  }
   const std::string path = "/tmp/hydtune_tune_bench_" + std::to_string(scenarios) + ".json";
   WriteFileAtomic(path, std::string(R"({"schema": "hydtune.tune/1", "name": "bench",
     "plant": ")") + HYDTUNE_SOURCE_DIR + R"(/models/paper_rig.json",
