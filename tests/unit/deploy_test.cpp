@@ -26,6 +26,8 @@ std::atomic<long> g_allocations{0};
 }  // namespace
 
 // Counts every allocation of the test binary; the deploy test looks at the count around Step.
+// new and delete are replaced as a pair over malloc/free; GCC cannot see that once inlined.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;

@@ -46,7 +46,9 @@ TEST(Plant, Eq3FlowIsZeroAtNullSpool) {
     const double scale = p.flow_coefficient * d * std::sqrt(ps);
     EXPECT_NEAR(Flow(p, pc, xv0, ps) / scale, 0.0, 1e-6) << frac;
     EXPECT_NEAR(NullSpool(p, pc, ps), xv0, 1e-6 * d) << frac;
-    if (frac != 0.5) EXPECT_GT(std::abs(xv0), 1e-3 * d);  // zero only at p_c = p_s / 2
+    if (frac != 0.5) {
+      EXPECT_GT(std::abs(xv0), 1e-3 * d);  // zero only at p_c = p_s / 2
+    }
   }
   EXPECT_NEAR(NullSpool(p, 0.5 * ps, ps), 0.0, 1e-12);
 }
