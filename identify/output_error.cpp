@@ -221,6 +221,131 @@ bool SegmentSandwich(ceres::Problem& problem, const std::vector<double*>& order,
   return out->allFinite();
 }
 
+// Cuts of about segment_s over one record's samples (the tail joins the last segment).
+std::vector<std::size_t> SegmentCuts(const std::vector<double>& t, double segment_s) {
+  std::vector<std::size_t> cuts = {0};
+  for (std::size_t k = 1; k < t.size(); ++k)
+    if (t[k] - t[cuts.back()] >= segment_s - 1e-12) cuts.push_back(k);
+  if (cuts.size() > 1 && t.back() - t[cuts.back()] < 0.5 * segment_s) cuts.pop_back();
+  cuts.push_back(t.size());
+  return cuts;
+}
+
+// A multiple-shooting problem's residual blocks: one per segment, over its start state, the
+// next segment's start (continuity) and every free parameter, with autodiff through Functor.
+template <class Functor>
+struct ShootingBlocks {
+  std::vector<Functor*> functors;  // owned by the problem's cost functions
+  std::vector<std::vector<double*>> blocks;
+  std::vector<ceres::ResidualBlockId> ids;
+  std::size_t residuals = 0;
+};
+
+template <class Functor, int kStride, class Shared, std::size_t kDim>
+ShootingBlocks<Functor> AddShootingBlocks(ceres::Problem& problem,
+                                          const std::vector<FitRecord>& records,
+                                          const std::vector<Segment>& segs,
+                                          std::vector<std::array<double, kDim>>& states,
+                                          std::vector<double>& theta, const Shared* sh) {
+  ShootingBlocks<Functor> b;
+  for (const Segment& sg : segs) {
+    auto* f = new Functor(&records[sg.record], sg, sh);
+    b.functors.push_back(f);
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<Functor, kStride>(f);
+    std::vector<double*> pb = {states[sg.state].data()};
+    cost->AddParameterBlock(static_cast<int>(kDim));
+    if (sg.has_next) {
+      cost->AddParameterBlock(static_cast<int>(kDim));
+      pb.push_back(states[sg.state + 1].data());
+    }
+    for (double& th : theta) {
+      cost->AddParameterBlock(1);
+      pb.push_back(&th);
+    }
+    cost->SetNumResiduals(f->num_residuals());
+    b.ids.push_back(problem.AddResidualBlock(cost, nullptr, pb));
+    b.blocks.push_back(pb);
+    b.residuals += f->num_residuals();
+  }
+  return b;
+}
+
+ceres::Solver::Options FitSolverOptions(int max_iterations) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.num_threads = 1;  // byte-identical reruns: no thread-order-dependent sums
+  so.max_num_iterations = max_iterations;
+  so.function_tolerance = 1e-10;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
+  so.logging_type = ceres::SILENT;
+  return so;
+}
+
+// ceres::Covariance x the residual variance (white residuals), in parameter units; false if
+// the Jacobian is rank-deficient. `out` is left as it is then.
+bool WhiteCovariance(ceres::Problem& problem, std::vector<double>& theta, double residual_variance,
+                     const std::vector<double>& scale, Eigen::MatrixXd* out) {
+  ceres::Covariance::Options copt;
+  copt.algorithm_type = ceres::SPARSE_QR;
+  copt.num_threads = 1;
+  ceres::Covariance cov(copt);
+  const std::size_t n = theta.size();
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i; j < n; ++j) pairs.emplace_back(&theta[i], &theta[j]);
+  if (n == 0 || !cov.Compute(pairs, &problem)) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i; j < n; ++j) {
+      double c = 0.0;
+      cov.GetCovarianceBlock(&theta[i], &theta[j], &c);
+      (*out)(i, j) = (*out)(j, i) = residual_variance * c * scale[i] * scale[j];
+    }
+  }
+  return true;
+}
+
+// The cluster-robust covariance (SegmentSandwich) in parameter units, over clusters of
+// consecutive segments spanning about cluster_s; `clusters` is their number.
+bool ClusterCovariance(ceres::Problem& problem, const std::vector<FitRecord>& records,
+                       const std::vector<Segment>& segs,
+                       const std::vector<ceres::ResidualBlockId>& ids,
+                       std::vector<double*> states, std::vector<double>& theta,
+                       std::size_t shooting_parameters, const std::vector<double>& scale,
+                       double cluster_s, std::size_t* clusters, Eigen::MatrixXd* out) {
+  std::vector<double*> order = std::move(states);
+  for (double& th : theta) order.push_back(&th);
+  std::vector<int> cluster;
+  int id = -1;
+  std::size_t rec = SIZE_MAX;
+  double t_cluster = 0.0;
+  for (const Segment& sg : segs) {
+    const double ts = records[sg.record].t[sg.begin];
+    if (sg.record != rec || ts - t_cluster >= cluster_s - 1e-12) {
+      ++id;
+      rec = sg.record;
+      t_cluster = ts;
+    }
+    cluster.push_back(id);
+  }
+  *clusters = id + 1;
+  const std::size_t n = theta.size();
+  Eigen::MatrixXd sandwich;
+  if (n == 0 || !SegmentSandwich(problem, order, ids, cluster, shooting_parameters, n, &sandwich))
+    return false;
+  *out = sandwich;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) (*out)(i, j) *= scale[i] * scale[j];
+  return true;
+}
+
+template <std::size_t kDim>
+std::vector<double*> StatePointers(std::vector<std::array<double, kDim>>& states) {
+  std::vector<double*> p;
+  for (auto& st : states) p.push_back(st.data());
+  return p;
+}
+
 }  // namespace
 
 OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
@@ -261,13 +386,7 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
       xsum += r.x[k];
       ++nx;
     }
-    // Segments of about segment_s; the tail joins the last one.
-    std::vector<std::size_t> cuts = {0};
-    for (std::size_t k = 1; k < r.rows(); ++k)
-      if (r.t[k] - r.t[cuts.back()] >= options.segment_s - 1e-12) cuts.push_back(k);
-    if (cuts.size() > 1 && r.t.back() - r.t[cuts.back()] < 0.5 * options.segment_s)
-      cuts.pop_back();
-    cuts.push_back(r.rows());
+    const std::vector<std::size_t> cuts = SegmentCuts(r.t, options.segment_s);
     for (std::size_t j = 0; j + 1 < cuts.size(); ++j) {
       const std::size_t b0 = cuts[j];
       const bool has_next = j + 2 < cuts.size();
@@ -286,30 +405,12 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
   for (auto& st : states)
     for (int i = 0; i < 3; ++i) st[i] /= sh->state_scale[i];
 
-  ceres::Problem::Options popt;
-  ceres::Problem problem(popt);
-  std::vector<SegmentFunctor*> functors;
-  std::vector<std::vector<double*>> blocks;
-  std::vector<ceres::ResidualBlockId> residual_ids;
-  for (const Segment& s : segs) {
-    auto* f = new SegmentFunctor(&records[s.record], s, sh.get());
-    functors.push_back(f);
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<SegmentFunctor, 10>(f);
-    std::vector<double*> pb = {states[s.state].data()};
-    cost->AddParameterBlock(3);
-    if (s.has_next) {
-      cost->AddParameterBlock(3);
-      pb.push_back(states[s.state + 1].data());
-    }
-    for (double& th : theta) {
-      cost->AddParameterBlock(1);
-      pb.push_back(&th);
-    }
-    cost->SetNumResiduals(f->num_residuals());
-    residual_ids.push_back(problem.AddResidualBlock(cost, nullptr, pb));
-    blocks.push_back(pb);
-    out.residuals += f->num_residuals();
-  }
+  ceres::Problem problem;
+  const auto sb = AddShootingBlocks<SegmentFunctor, 10>(problem, records, segs, states, theta,
+                                                        sh.get());
+  const auto& functors = sb.functors;
+  const auto& blocks = sb.blocks;
+  out.residuals += sb.residuals;
   for (std::size_t i = 0; i < free.size(); ++i) {
     const ParamInfo& info = AllParams()[static_cast<int>(free[i])];
     problem.SetParameterLowerBound(&theta[i], 0, info.strictly_positive ? 1e-3 : 0.0);
@@ -317,14 +418,7 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
   out.segments = segs.size();
   out.shooting_parameters = 3 * states.size();
 
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  so.num_threads = 1;  // byte-identical reruns: no thread-order-dependent sums
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = 1e-10;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-10;
-  so.logging_type = ceres::SILENT;
+  ceres::Solver::Options so = FitSolverOptions(options.max_iterations);
 
   // Pass 1 with the SG noise levels; pass 2 re-weights each channel by its own residual RMS so
   // that both have unit variance and the covariance's single scale factor fits both.
@@ -397,57 +491,15 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
   out.residual_variance = dof > 0.0 ? 2.0 * out.final_cost / dof : 1.0;
   out.correlation_factor = 1.0 + 2.0 * std::max(out.x.acf_sum, out.pc.acf_sum);
 
-  ceres::Covariance::Options copt;
-  copt.algorithm_type = ceres::SPARSE_QR;
-  copt.num_threads = 1;
-  ceres::Covariance cov(copt);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (std::size_t i = 0; i < free.size(); ++i)
-    for (std::size_t j = i; j < free.size(); ++j) pairs.emplace_back(&theta[i], &theta[j]);
   const std::size_t n = free.size();
   out.covariance = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
   out.covariance_white = out.covariance;
-  if (n > 0 && cov.Compute(pairs, &problem)) {
+  if (WhiteCovariance(problem, theta, out.residual_variance, sh->scale, &out.covariance_white))
     out.covariance_ok = true;
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = i; j < n; ++j) {
-        double c = 0.0;
-        cov.GetCovarianceBlock(&theta[i], &theta[j], &c);
-        out.covariance_white(i, j) = out.covariance_white(j, i) =
-            out.residual_variance * c * sh->scale[i] * sh->scale[j];
-      }
-    }
-  }
-  if (n > 0) {
-    std::vector<double*> order;
-    for (auto& st : states) order.push_back(st.data());
-    for (double& th : theta) order.push_back(&th);
-    Eigen::MatrixXd sandwich;
-    // Clusters of consecutive segments spanning about cluster_s.
-    std::vector<int> cluster;
-    int id = -1;
-    std::size_t rec = SIZE_MAX;
-    double t_cluster = 0.0;
-    for (const Segment& sg : segs) {
-      const double ts = records[sg.record].t[sg.begin];
-      if (sg.record != rec || ts - t_cluster >= options.cluster_s - 1e-12) {
-        ++id;
-        rec = sg.record;
-        t_cluster = ts;
-      }
-      cluster.push_back(id);
-    }
-    out.clusters = id + 1;
-    if (SegmentSandwich(problem, order, residual_ids, cluster, 3 * states.size(), n,
-                        &sandwich)) {
-      out.covariance = sandwich;
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t j = 0; j < n; ++j) out.covariance(i, j) *= sh->scale[i] * sh->scale[j];
-      out.covariance_ok = true;
-    } else {
-      out.covariance_ok = false;
-    }
-  }
+  if (n > 0)
+    out.covariance_ok = ClusterCovariance(problem, records, segs, sb.ids, StatePointers(states),
+                                          theta, 3 * states.size(), sh->scale, options.cluster_s,
+                                          &out.clusters, &out.covariance);
   return out;
 }
 
@@ -546,12 +598,7 @@ OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
       e += (r.xv[k] - a.value[k]) * (r.xv[k] - a.value[k]);
       d += 1.0 - a.leverage[k];
     }
-    std::vector<std::size_t> cuts = {0};
-    for (std::size_t k = 1; k < r.rows(); ++k)
-      if (r.t[k] - r.t[cuts.back()] >= options.segment_s - 1e-12) cuts.push_back(k);
-    if (cuts.size() > 1 && r.t.back() - r.t[cuts.back()] < 0.5 * options.segment_s)
-      cuts.pop_back();
-    cuts.push_back(r.rows());
+    const std::vector<std::size_t> cuts = SegmentCuts(r.t, options.segment_s);
     for (std::size_t j = 0; j + 1 < cuts.size(); ++j) {
       segs.push_back({ri, cuts[j], cuts[j + 1], j + 2 < cuts.size(), states.size()});
       states.push_back({a.value[cuts[j]], a.d1[cuts[j]]});
@@ -565,40 +612,16 @@ OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
     for (int i = 0; i < 2; ++i) st[i] /= sh->state_scale[i];
 
   ceres::Problem problem;
-  std::vector<ValveFunctor*> functors;
-  std::vector<std::vector<double*>> blocks;
-  std::vector<ceres::ResidualBlockId> residual_ids;
-  for (const Segment& sg : segs) {
-    auto* f = new ValveFunctor(&records[sg.record], sg, sh.get());
-    functors.push_back(f);
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<ValveFunctor, 8>(f);
-    std::vector<double*> pb = {states[sg.state].data()};
-    cost->AddParameterBlock(2);
-    if (sg.has_next) {
-      cost->AddParameterBlock(2);
-      pb.push_back(states[sg.state + 1].data());
-    }
-    for (double& th : theta) {
-      cost->AddParameterBlock(1);
-      pb.push_back(&th);
-    }
-    cost->SetNumResiduals(f->num_residuals());
-    residual_ids.push_back(problem.AddResidualBlock(cost, nullptr, pb));
-    blocks.push_back(pb);
-    out.residuals += f->num_residuals();
-  }
+  const auto sb = AddShootingBlocks<ValveFunctor, 8>(problem, records, segs, states, theta,
+                                                     sh.get());
+  const auto& functors = sb.functors;
+  const auto& blocks = sb.blocks;
+  out.residuals += sb.residuals;
   for (double& th : theta) problem.SetParameterLowerBound(&th, 0, 1e-3);
   out.segments = segs.size();
   out.shooting_parameters = 2 * states.size();
 
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  so.num_threads = 1;
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = 1e-10;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-10;
-  so.logging_type = ceres::SILENT;
+  ceres::Solver::Options so = FitSolverOptions(options.max_iterations);
   auto stats = [&]() {
     std::vector<std::vector<double>> rs;
     double s2 = 0.0;
@@ -647,48 +670,11 @@ OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
   const std::size_t n = free.size();
   out.covariance = out.covariance_white =
       Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
-  ceres::Covariance::Options copt;
-  copt.algorithm_type = ceres::SPARSE_QR;
-  copt.num_threads = 1;
-  ceres::Covariance cov(copt);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i; j < n; ++j) pairs.emplace_back(&theta[i], &theta[j]);
-  if (n > 0 && cov.Compute(pairs, &problem)) {
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = i; j < n; ++j) {
-        double c = 0.0;
-        cov.GetCovarianceBlock(&theta[i], &theta[j], &c);
-        out.covariance_white(i, j) = out.covariance_white(j, i) =
-            out.residual_variance * c * sh->scale[i] * sh->scale[j];
-      }
-    }
-  }
-  std::vector<double*> order;
-  for (auto& st : states) order.push_back(st.data());
-  for (double& th : theta) order.push_back(&th);
-  std::vector<int> cluster;
-  int id = -1;
-  std::size_t rec = SIZE_MAX;
-  double t_cluster = 0.0;
-  for (const Segment& sg : segs) {
-    const double ts = records[sg.record].t[sg.begin];
-    if (sg.record != rec || ts - t_cluster >= options.cluster_s - 1e-12) {
-      ++id;
-      rec = sg.record;
-      t_cluster = ts;
-    }
-    cluster.push_back(id);
-  }
-  out.clusters = id + 1;
-  Eigen::MatrixXd sandwich;
-  if (n > 0 && SegmentSandwich(problem, order, residual_ids, cluster, 2 * states.size(), n,
-                               &sandwich)) {
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = 0; j < n; ++j)
-        out.covariance(i, j) = sandwich(i, j) * sh->scale[i] * sh->scale[j];
+  WhiteCovariance(problem, theta, out.residual_variance, sh->scale, &out.covariance_white);
+  if (ClusterCovariance(problem, records, segs, sb.ids, StatePointers(states), theta,
+                        2 * states.size(), sh->scale, options.cluster_s, &out.clusters,
+                        &out.covariance))
     out.covariance_ok = true;
-  }
   return out;
 }
 
