@@ -143,9 +143,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   ObjectReader r(j, path, "");
   TuneConfig c;
   c.file = path;
-  const std::string schema = r.String("schema");
-  if (schema != "hydtune.tune/1")
-    r.Fail("schema", "expected \"hydtune.tune/1\", got \"" + schema + "\"");
+  r.RequireSchema("hydtune.tune/1");
   c.name = r.String("name");
   r.String("description", "");
   const std::string base = DirName(path);

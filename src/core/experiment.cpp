@@ -166,9 +166,7 @@ ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
   ObjectReader r(j, file, "");
   ExperimentConfig e;
   e.source = file;
-  const std::string schema = r.String("schema");
-  if (schema != "hydtune.experiment/1")
-    r.Fail("schema", "expected \"hydtune.experiment/1\", got \"" + schema + "\"");
+  r.RequireSchema("hydtune.experiment/1");
   e.name = r.String("name");
   e.description = r.String("description", "");
   const std::string base = DirName(file);

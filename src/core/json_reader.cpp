@@ -354,6 +354,11 @@ void ObjectReader::Fail(const std::string& key, const std::string& message) cons
   throw InputError(out + message);
 }
 
+void ObjectReader::RequireSchema(const std::string& schema) {
+  const std::string got = String("schema");
+  if (got != schema) Fail("schema", "expected \"" + schema + "\", got \"" + got + "\"");
+}
+
 bool ObjectReader::Has(const std::string& key) {
   known_.insert(key);
   return obj_->contains(key);

@@ -61,6 +61,8 @@ class ObjectReader {
   ObjectReader Element(const std::string& key, std::size_t i);
 
   void Finish() const;  // unknown keys -> InputError with suggestion
+  // "schema" must be `schema` ("hydtune.plant/1", ...); InputError naming the key otherwise.
+  void RequireSchema(const std::string& schema);
 
   // "file: key 'path.key': message" as an InputError.
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const;

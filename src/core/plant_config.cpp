@@ -74,9 +74,7 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   PlantParams<double>& p = out.params;
   ObjectReader r(j, file, path);
 
-  const std::string schema = r.String("schema");
-  if (schema != kPlantSchema)
-    r.Fail("schema", std::string("expected \"") + kPlantSchema + "\", got \"" + schema + "\"");
+  r.RequireSchema(kPlantSchema);
   out.name = r.String("name");
   r.String("description", "");
 
