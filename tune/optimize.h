@@ -69,6 +69,7 @@ struct TuneConfig {
   StageSpec global, local;
   std::uint64_t seed = 1;
   double maxtime = 600.0;  // [s] safety stop
+  double scenario_wall_budget = 60.0;  // [s] per scenario simulation; past it: infeasible
 };
 
 // Multiplicative variation {"bulk_modulus": 0.8, "mass": 1.2, ...} of a plant, validated.

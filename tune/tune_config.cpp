@@ -314,11 +314,14 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
     c.local = StageFromJson(*o, "local", "LN_COBYLA", 100,
                             {"LN_COBYLA", "AUGLAG:LN_BOBYQA", "AUGLAG:LN_SBPLX", "none"});
     c.maxtime = o->Positive("maxtime", Dimension::kTime, c.maxtime);
+    c.scenario_wall_budget =
+        o->Positive("scenario_wall_budget", Dimension::kTime, c.scenario_wall_budget);
     o->Finish();
   } else {
     c.global = {"GN_ISRES", 200};
     c.local = {"LN_COBYLA", 100};
   }
+  for (auto& s : c.scenarios) s.settings.wall_budget_s = c.scenario_wall_budget;
   r.Finish();
   return c;
 }

@@ -1,5 +1,6 @@
 #include "core/simulate.h"
 
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <stdexcept>
@@ -40,8 +41,15 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
 
   State<double> y = s.initial;
   std::vector<double> extra(ncol - base, 0.0);
+  const auto wall_start = std::chrono::steady_clock::now();
   for (long i = 0; i < n; ++i) {
     const double t = i * dt;
+    if (s.wall_budget_s > 0.0 && i % 256 == 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count() >
+            s.wall_budget_s)
+      throw NumericalError("run exceeded its wall-time budget of " +
+                               std::to_string(s.wall_budget_s) + " s",
+                           t);
     const double ps = supply.Value(t);
     const Measurement m = sensors.Measure(y, ps, dt);
     const SignalSample ref = s.reference->Eval(t);

@@ -28,6 +28,9 @@ struct RunSettings {
   std::shared_ptr<const Signal> dither;     // optional spool signal [m] added to the command
                                             // (identification excitation); null = none
   std::optional<std::pair<double, double>> metrics_window;  // [s]; default: second half
+  // Wall-clock budget of the whole run [s]; 0 = none. Past it the run stops with a
+  // NumericalError (optimize scores that candidate infeasible instead of waiting on it).
+  double wall_budget_s = 0.0;
 };
 
 // A run's time series, one row per sample i at t_i = i / sample_rate: the true state at t_i and

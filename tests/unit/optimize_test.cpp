@@ -76,6 +76,21 @@ TEST(Optimize, FailingSimulationIsInfeasibleNotAnAbort) {
   EXPECT_TRUE(std::isfinite(e.cost));
 }
 
+// A scenario past its wall-time budget is infeasible, with the reason, and never waited on.
+TEST(Optimize, ScenarioOverItsWallBudgetIsInfeasible) {
+  TuneConfig c = SmallTune();
+  EXPECT_EQ(c.scenarios[0].settings.wall_budget_s, c.scenario_wall_budget);
+  const std::vector<double> gains = {3e10, 100.0};
+  ASSERT_TRUE(EvaluateCandidate(c, c.controller, gains, 1).feasible);
+  c.scenarios[0].settings.wall_budget_s = 1e-7;  // < the time of 256 samples
+  const Evaluation e = EvaluateCandidate(c, c.controller, gains, 1);
+  EXPECT_FALSE(e.feasible);
+  EXPECT_FALSE(e.scenarios[0].simulated);
+  EXPECT_NE(e.scenarios[0].error.find("wall-time budget"), std::string::npos) << e.scenarios[0].error;
+  EXPECT_TRUE(std::isfinite(e.cost));
+  EXPECT_TRUE(e.scenarios[1].simulated);
+}
+
 TEST(Optimize, RunIsDeterministicAndFindsFeasibleGains) {
   const TuneConfig c = SmallTune();
   TuneOptions o;
