@@ -31,6 +31,9 @@ int Run(const Args& a) {
   deploy::Runtime rt = deploy::Runtime::Load(a.controller, a.use, o);
   const PlantParams<double> p = LoadPlantFile(a.plant).params;
   const double L = p.retracted_length, dt = rt.sample_period(), ps = p.supply_pressure;
+  if (!(a.start > 0.0 && a.start < p.stroke))
+    throw InputError("--start: " + std::to_string(a.start) + " m lies outside the stroke (0, " +
+                     std::to_string(p.stroke) + ") of " + a.plant);
   for (double e : a.steps)
     if (!(e > 0.0 && e < p.stroke))
       throw InputError("--steps: " + std::to_string(e) + " m lies outside the stroke (0, " +

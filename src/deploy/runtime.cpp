@@ -56,9 +56,12 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   }
   // The law's model: the controller block's own "model" (model-based laws), else the spool
   // limit from "saturation" on the default plant.
-  const Json& block = use == "pd_baseline" ? j.at("pd_baseline").at("controller") : j.at("controller");
+  if (use != "controller" && use != "pd_baseline")
+    throw InputError(file + ": use '" + use + "': expected \"controller\" or \"pd_baseline\"");
+  // Missing or non-object blocks are InputErrors naming the key (ObjectReader::Object).
+  const Json ctl = root.Object("controller").json();
+  const Json block = use == "pd_baseline" ? root.Object("pd_baseline").Object("controller").json() : ctl;
   PlantParams<double> model;
-  const Json& ctl = j.at("controller");
   if (ctl.contains("model")) model = PlantFromJson(ctl["model"], file, "controller.model").params;
   model.valve.spool_limit = root.Object("saturation").Positive("spool_limit", Dimension::kLength);
   r.model_ = model;

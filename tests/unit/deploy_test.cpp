@@ -309,3 +309,23 @@ TEST(Deploy, StartWithABadMeasurementIsReset) {
 
 }  // namespace
 }  // namespace hydtune::deploy
+
+namespace hydtune::deploy {
+namespace {
+
+// A controller file without the block asked for is an InputError naming the key, not a crash.
+TEST(Deploy, MissingBlocksAreInputErrors) {
+  const std::string path = ::testing::TempDir() + "/deploy_test_missing.json";
+  WriteFileAtomic(path, R"({"schema": "hydtune.controller/1", "sample_rate": 1000,
+                            "saturation": {"spool_limit": 0.005}})");
+  try {
+    Runtime::Load(path);
+    FAIL() << "loaded a file without a controller block";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'controller'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(Runtime::Load(WriteControllerFile(), "baseline"), InputError);
+}
+
+}  // namespace
+}  // namespace hydtune::deploy
