@@ -525,6 +525,29 @@ Json ControllerJson(const ControllerSpec& spec, const std::vector<double>& gains
   return j;
 }
 
+std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& proto,
+                                         const StabilityOptions& o, int threads) {
+  // Equilibria across the stroke at each parameter corner, then along each scenario's
+  // reference on its own plant.
+  const std::size_t neq = c.corners.size() * c.extensions.size();
+  std::vector<PointReport> pts(neq + c.scenarios.size());
+  ParallelFor(pts.size(), threads, [&](std::size_t i) {
+    if (i < neq) {
+      const auto& [cname, plant] = c.corners[i / c.extensions.size()];
+      const double ext = c.extensions[i % c.extensions.size()];
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "rest %.4g m, %s", ext, cname.c_str());
+      pts[i] = CheckEquilibrium(plant, proto, ext, c.sample_rate, o, buf);
+    } else {
+      const Scenario& s = c.scenarios[i - neq];
+      pts[i] = CheckAlongReference(s.plant, proto, *s.settings.reference, s.settings.initial,
+                                   s.settings.duration, s.settings.sample_rate, o,
+                                   "along " + s.name);
+    }
+  });
+  return pts;
+}
+
 Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,
                              const std::vector<double>& gains, int threads, bool simulate) {
   Evaluation e;
@@ -532,25 +555,7 @@ Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,
   const std::string base = DirName(c.file);
   auto proto = ControllerFromJson(ObjectReader(ControllerJson(spec, gains), c.file, spec.path),
                                   c.plant.params, base);
-  // Stability: equilibria across the stroke at each parameter corner, then along each
-  // scenario's reference on its own plant.
-  const std::size_t neq = c.corners.size() * c.extensions.size();
-  e.stability.resize(neq + c.scenarios.size());
-  ParallelFor(e.stability.size(), threads, [&](std::size_t i) {
-    if (i < neq) {
-      const auto& [cname, plant] = c.corners[i / c.extensions.size()];
-      const double ext = c.extensions[i % c.extensions.size()];
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "rest %.4g m, %s", ext, cname.c_str());
-      e.stability[i] = CheckEquilibrium(plant, *proto, ext, c.sample_rate, spec.stability, buf);
-    } else {
-      const Scenario& s = c.scenarios[i - neq];
-      e.stability[i] = CheckAlongReference(s.plant, *proto, *s.settings.reference,
-                                           s.settings.initial, s.settings.duration,
-                                           s.settings.sample_rate, spec.stability,
-                                           "along " + s.name);
-    }
-  });
+  e.stability = StabilityPoints(c, *proto, spec.stability, threads);
   double v = -1.0;
   for (const auto& p : e.stability) v = std::max(v, p.violation());
   e.violation = v;
@@ -626,7 +631,14 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
     b["controller"] = ctl;
     b["feasible"] = e.feasible;
     b["cost"] = CostJson(e);
-    b["margin"] = StabilityJson(c, t.spec.stability, e.stability);
+    // The final gains' check again, with the loop margins at the valve command reported for
+    // every point whatever the criterion (pass/fail is the criterion's, as in the search).
+    StabilityOptions report = t.spec.stability;
+    report.report_loop = true;
+    const auto law = ControllerFromJson(ObjectReader(ControllerJson(t.spec, e.gains), c.file,
+                                                     t.spec.path),
+                                        c.plant.params, DirName(c.file));
+    b["margin"] = StabilityJson(c, t.spec.stability, StabilityPoints(c, *law, report, 1));
     b["optimizer"] = OptimizerJson(t);
     return b;
   };

@@ -152,6 +152,10 @@ struct TuneResult {
 
 // The controller object for gains g (free gains set, others from the spec).
 Json ControllerJson(const ControllerSpec& spec, const std::vector<double>& gains);
+// The stability check of one controller: at rest at every stroke point and corner, then along
+// every scenario's reference (in that order, names "rest ..." and "along ...").
+std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& proto,
+                                         const StabilityOptions& o, int threads);
 // Evaluates one candidate: stability first, simulations only if it passes (or if `simulate`,
 // so that an infeasible baseline still reports its costs).
 Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,

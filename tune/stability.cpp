@@ -357,11 +357,11 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
     const ModeSummary s = SummarizeModes(J, static_cast<int>(n), dt);
     r.spectral_radius = s.radius;
     r.min_damping = s.min_damping;
-    if (UsesMargins(o)) {
+    if (UsesMargins(o) || o.report_loop) {
       std::vector<double> Aw, Bw, Kw;
       if (f.Loop(*c, z, 0.0, ref, o.fd_step, scale, Aw, Bw, Kw))
         AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, static_cast<int>(n), dt));
-      else
+      else if (UsesMargins(o))
         r.error = "non-finite loop linearisation at the valve command";
     }
   }
@@ -432,13 +432,14 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
         const ModeSummary s = SummarizeModes(J, n, dt);
         worst_radius = std::max(worst_radius, s.radius);
         worst_damping = std::min(worst_damping, s.min_damping);
-        if (UsesMargins(o)) {
+        if (UsesMargins(o) || o.report_loop) {
           std::vector<double> Aw, Bw, Kw;
-          if (!f.Loop(*c, z, t, ref, o.fd_step, scale, Aw, Bw, Kw)) {
+          if (f.Loop(*c, z, t, ref, o.fd_step, scale, Aw, Bw, Kw)) {
+            AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
+          } else if (UsesMargins(o)) {
             r.error = "non-finite loop linearisation at t = " + std::to_string(t) + " s";
             break;
           }
-          AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
         }
       }
       if (in_mono) {

@@ -33,6 +33,8 @@ struct StabilityOptions {
   int substeps = 4;          // RK4 steps per sample in the map (the scenarios' RK4/4)
   double fd_step = 1e-4;     // central-difference step, relative to each state's scale
   int frozen_points = 12;    // along a reference: frozen Jacobians over the second half
+  // Compute the loop margins for the report even when the criterion does not judge them.
+  bool report_loop = false;
 };
 
 struct PointReport {
