@@ -74,6 +74,17 @@ void Fail(const std::string& msg) {
   ++g_failures;
 }
 
+// Parses a JSON file the case wrote or names; a parse error is a failure naming the file.
+bool ReadJson(const std::string& file, Json* out) {
+  try {
+    *out = Json::parse(ReadFile(file));
+    return true;
+  } catch (const std::exception& e) {
+    Fail(file + ": " + e.what());
+    return false;
+  }
+}
+
 int Run(const std::vector<std::string>& args, std::string& err_text) {
   std::vector<std::string> argv = {HYDTUNE_BINARY};
   for (const auto& a : args) argv.push_back(Expand(a));
@@ -203,11 +214,7 @@ void Check(const Json& c) {
     for (const auto& f : c["sigma_honesty"]) {
       const std::string file = Expand(f);
       Json j;
-      try {
-        j = Json::parse(ReadFile(file));
-      } catch (const std::exception& e) {
-        return Fail(file + ": " + e.what());
-      }
+      if (!ReadJson(file, &j)) return;
       const Json* v = Select(j, path);
       if (!v || !v->contains("value") || !v->contains("std") || !(*v)["std"].is_number())
         return Fail(file + ": no value and std at " + path);
@@ -228,12 +235,7 @@ void Check(const Json& c) {
     // Two fits of the same quantity agree within k combined sigmas.
     const std::string a = Expand(c["estimates_a"]), b = Expand(c["estimates_b"]);
     Json ja, jb;
-    try {
-      ja = Json::parse(ReadFile(a));
-      jb = Json::parse(ReadFile(b));
-    } catch (const std::exception& e) {
-      return Fail(a + " / " + b + ": " + e.what());
-    }
+    if (!ReadJson(a, &ja) || !ReadJson(b, &jb)) return;
     const std::string path = c["path"];
     const Json* va = Select(ja, path);
     const Json* vb = Select(jb, path);
@@ -250,12 +252,7 @@ void Check(const Json& c) {
     // Cross-file agreement, e.g. a re-simulated cost against the cost optimize reported.
     const std::string a = Expand(c["json_a"]), b = Expand(c["json_b"]);
     Json ja, jb;
-    try {
-      ja = Json::parse(ReadFile(a));
-      jb = Json::parse(ReadFile(b));
-    } catch (const std::exception& e) {
-      return Fail(a + " / " + b + ": " + e.what());
-    }
+    if (!ReadJson(a, &ja) || !ReadJson(b, &jb)) return;
     const Json* va = Select(ja, c["path_a"]);
     const Json* vb = Select(jb, c["path_b"]);
     if (va && vb && va->is_string() && vb->is_string()) {
@@ -314,11 +311,7 @@ void Check(const Json& c) {
   }
   if (!exists) return Fail(file + " was not written");
   Json j;
-  try {
-    j = Json::parse(ReadFile(file));
-  } catch (const std::exception& e) {
-    return Fail(file + ": " + e.what());
-  }
+  if (!ReadJson(file, &j)) return;
   const std::string path = c["path"];
   const Json* v = Select(j, path);
   if (!v) return Fail(file + ": no value at " + path);
