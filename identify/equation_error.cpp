@@ -122,14 +122,16 @@ EquationErrorResult EquationErrorFit(const std::vector<FitRecord>& records,
       }
     }
   }
-  auto to_eigen = [](const std::vector<std::vector<double>>& rows, const std::vector<double>& y,
-                     Eigen::MatrixXd& a, Eigen::VectorXd& b) {
-    a.resize(rows.size(), rows.empty() ? 0 : rows[0].size());
-    b.resize(y.size());
+  // Least squares over the regressor rows (SolveScaled), with the residual RMS.
+  auto fit = [](const std::vector<std::vector<double>>& rows, const std::vector<double>& y,
+                double* rms) {
+    Eigen::MatrixXd a(rows.size(), rows.empty() ? 0 : rows[0].size());
+    Eigen::VectorXd b(y.size());
     for (std::size_t i = 0; i < rows.size(); ++i) {
       for (std::size_t j = 0; j < rows[i].size(); ++j) a(i, j) = rows[i][j];
       b(i) = y[i];
     }
+    return SolveScaled(a, b, rms);
   };
   auto accept = [&](ParamId id, double value) {
     if (std::isfinite(value) && value > 0.0) {
@@ -141,10 +143,7 @@ EquationErrorResult EquationErrorFit(const std::vector<FitRecord>& records,
     }
   };
   if (!py.empty()) {
-    Eigen::MatrixXd a;
-    Eigen::VectorXd b;
-    to_eigen(prow, py, a, b);
-    const Eigen::VectorXd th = SolveScaled(a, b, &out.pressure_residual_rms);
+    const Eigen::VectorXd th = fit(prow, py, &out.pressure_residual_rms);
     int j = 0;
     if (f_beta) {
       const double beta = th(j++);
@@ -158,10 +157,7 @@ EquationErrorResult EquationErrorFit(const std::vector<FitRecord>& records,
     }
   }
   if (!ly.empty()) {
-    Eigen::MatrixXd a;
-    Eigen::VectorXd b;
-    to_eigen(lrow, ly, a, b);
-    const Eigen::VectorXd th = SolveScaled(a, b, &out.load_residual_rms);
+    const Eigen::VectorXd th = fit(lrow, ly, &out.load_residual_rms);
     int j = 0;
     if (f_m) accept(ParamId::kMass, th(j++));
     if (f_b) accept(ParamId::kViscous, th(j++));
