@@ -240,34 +240,27 @@ struct Trampoline {
 };
 
 // C trampolines: NLopt has no std::function overload. Exceptions never cross into C: they stop
-// the run and are rethrown after nlopt_optimize returns.
-double ObjectiveFn(unsigned, const double* x, double*, void* data) {
+// the run and are rethrown after nlopt_optimize returns. On a stop the value is `on_stop`
+// (finite: NLopt never sees inf or NaN).
+double Guarded(void* data, const double* x, double Evaluation::*field, double on_stop) {
   auto* t = static_cast<Trampoline*>(data);
   if (t->Interrupted()) {
     nlopt_force_stop(t->opt);
-    return kPenalty;
+    return on_stop;
   }
   try {
-    return t->e->At(x).cost;
+    return t->e->At(x).*field;
   } catch (...) {
     if (!t->e->error) t->e->error = std::current_exception();
     nlopt_force_stop(t->opt);
-    return kPenalty;
+    return on_stop;
   }
 }
+double ObjectiveFn(unsigned, const double* x, double*, void* data) {
+  return Guarded(data, x, &Evaluation::cost, kPenalty);
+}
 double ConstraintFn(unsigned, const double* x, double*, void* data) {
-  auto* t = static_cast<Trampoline*>(data);
-  if (t->Interrupted()) {
-    nlopt_force_stop(t->opt);
-    return kMaxViolation;
-  }
-  try {
-    return t->e->At(x).violation;
-  } catch (...) {
-    if (!t->e->error) t->e->error = std::current_exception();
-    nlopt_force_stop(t->opt);
-    return kMaxViolation;
-  }
+  return Guarded(data, x, &Evaluation::violation, kMaxViolation);
 }
 
 // "GN_ISRES", "LN_COBYLA" take the constraint directly; "AUGLAG:<inner>" wraps one that does not.
