@@ -1,10 +1,7 @@
 // TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig.
 #include <algorithm>
 #include <cmath>
-#include <cerrno>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <iterator>
 #include <random>
 
@@ -139,7 +136,7 @@ StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
 
 TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   const Json j = LoadJsonFile(path);
-  if (!j.is_object()) throw InputError(path + ": expected a JSON object at the top level");
+  // ObjectReader refuses a non-object top level, naming the file.
   ObjectReader r(j, path, "");
   TuneConfig c;
   c.file = path;
@@ -148,13 +145,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   r.String("description", "");
   const std::string base = DirName(path);
   Json pj = r.Raw("plant");
-  if (!plant_file.empty()) {
-    char* abs = realpath(plant_file.c_str(), nullptr);
-    if (!abs)
-      throw InputError(plant_file + ": cannot open the plant file (" + std::strerror(errno) + ")");
-    pj = std::string(abs);
-    std::free(abs);
-  }
+  if (!plant_file.empty()) pj = AbsolutePath(plant_file, "plant file");
   c.plant = PlantFromReference(pj, base, path, "plant");
   c.plant_file = c.plant.source;
   c.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency, 1000.0);

@@ -149,6 +149,14 @@ std::string DirName(const std::string& path) {
   return path.substr(0, pos);
 }
 
+std::string AbsolutePath(const std::string& path, const std::string& what) {
+  char* abs = realpath(path.c_str(), nullptr);
+  if (!abs) throw InputError(path + ": cannot open the " + what + " (" + std::strerror(errno) + ")");
+  const std::string out = abs;
+  std::free(abs);
+  return out;
+}
+
 void EnsureDirectory(const std::string& dir) {
   if (dir.empty()) return;
   struct stat st {};
@@ -162,7 +170,7 @@ void EnsureDirectory(const std::string& dir) {
 }
 
 ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
-  if (!j.is_object()) throw InputError(file + ": expected a JSON object at the top level");
+  // ObjectReader refuses a non-object top level, naming the file.
   ObjectReader r(j, file, "");
   ExperimentConfig e;
   e.source = file;
@@ -201,12 +209,7 @@ ExperimentConfig LoadExperiment(const std::string& path, const std::string& cont
   Json j = LoadJsonFile(path);
   if (!controller_file.empty()) {
     // Absolute, since a run's controller file is otherwise read relative to the experiment.
-    char* abs = realpath(controller_file.c_str(), nullptr);
-    if (!abs)
-      throw InputError(controller_file + ": cannot open the controller file (" +
-                       std::strerror(errno) + ")");
-    const std::string file = abs;
-    std::free(abs);
+    const std::string file = AbsolutePath(controller_file, "controller file");
     int n = 0;
     if (j.is_object() && j.contains("runs") && j["runs"].is_array())
       for (Json& run : j["runs"])

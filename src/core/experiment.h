@@ -81,5 +81,8 @@ void RefuseOverwrite(const std::vector<std::string>& outputs,
 // Directory helpers shared by subcommands.
 std::string DirName(const std::string& path);
 void EnsureDirectory(const std::string& dir);
+// The absolute, resolved path of an existing file; InputError "<path>: cannot open the <what>
+// (<reason>)" otherwise.
+std::string AbsolutePath(const std::string& path, const std::string& what);
 
 }  // namespace hydtune
