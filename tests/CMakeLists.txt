@@ -72,3 +72,11 @@ add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
 set_tests_properties(deploy_demo PROPERTIES
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
+
+# Every committed output, regenerated and compared byte for byte (scripts/golden.sh): each
+# experiment's metrics.json and run CSVs, identified.json and the tuned controllers. Release only
+# (labelled regen): the tunes' maxtime stop can cut them short under the sanitizers.
+add_test(NAME golden_outputs
+         COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/golden.sh check $<TARGET_FILE:hydtune>)
+set_tests_properties(golden_outputs PROPERTIES TIMEOUT 900 LABELS regen
+  PASS_REGULAR_EXPRESSION "byte-identical")
