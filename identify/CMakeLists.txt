@@ -3,5 +3,5 @@
 file(GLOB HYDTUNE_IDENTIFY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(hydtune_identify STATIC ${HYDTUNE_IDENTIFY_SOURCES})
 target_include_directories(hydtune_identify PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hydtune_identify PUBLIC hydtune_core Ceres::ceres)
+target_link_libraries(hydtune_identify PUBLIC hydtune_io_sim Ceres::ceres)
 target_link_libraries(hydtune PRIVATE hydtune_identify)

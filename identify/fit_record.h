@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/log.h"
+#include "io/log.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {

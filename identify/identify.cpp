@@ -5,10 +5,10 @@
 #include <cmath>
 
 #include "core/errors.h"
-#include "core/log.h"
+#include "io/log.h"
 #include "hydtune/rk.h"
 #include "identify/savitzky_golay.h"
-#include "core/sha256.h"
+#include "io/sha256.h"
 
 namespace hydtune {
 namespace {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/replay.h"
 #include "identify/equation_error.h"
 #include "identify/output_error.h"

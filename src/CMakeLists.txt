@@ -1,12 +1,37 @@
-file(GLOB HYDTUNE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
+# The floors as targets (README "Architecture"); each links only what is below it.
+#   hydtune_core    signals, sensors, controllers, observers: models + Eigen, no solvers, no files
+#   hydtune_sim     integrators (SUNDIALS), closed-loop simulation, replay, metrics
+#   hydtune_io      file formats a rig program needs: JSON with units, plant and controller
+#                   files, CSV logs, hashes; no solvers
+#   hydtune_io_sim  file formats over the simulator: experiment files and their outputs, plots
+set(CORE ${CMAKE_CURRENT_SOURCE_DIR}/core)
+set(IO ${CMAKE_CURRENT_SOURCE_DIR}/io)
+set(HYDTUNE_SIM_SOURCES ${CORE}/integrators.cpp ${CORE}/simulate.cpp ${CORE}/replay.cpp
+                        ${CORE}/metrics.cpp)
+set(HYDTUNE_IO_SIM_SOURCES ${IO}/experiment.cpp ${IO}/replay_file.cpp ${IO}/plot.cpp
+                           ${IO}/metrics_json.cpp ${IO}/claims.cpp)
+file(GLOB HYDTUNE_CORE_SOURCES CONFIGURE_DEPENDS ${CORE}/*.cpp)
+list(REMOVE_ITEM HYDTUNE_CORE_SOURCES ${HYDTUNE_SIM_SOURCES})
+file(GLOB HYDTUNE_IO_SOURCES CONFIGURE_DEPENDS ${IO}/*.cpp)
+list(REMOVE_ITEM HYDTUNE_IO_SOURCES ${HYDTUNE_IO_SIM_SOURCES})
+
 add_library(hydtune_core STATIC ${HYDTUNE_CORE_SOURCES})
 target_include_directories(hydtune_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hydtune_core
-  PUBLIC hydtune_models nlohmann_json::nlohmann_json Eigen3::Eigen
+target_link_libraries(hydtune_core PUBLIC hydtune_models Eigen3::Eigen)
+target_compile_definitions(hydtune_core PUBLIC HYDTUNE_VERSION="${PROJECT_VERSION}")
+
+add_library(hydtune_sim STATIC ${HYDTUNE_SIM_SOURCES})
+target_link_libraries(hydtune_sim
+  PUBLIC hydtune_core
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
-target_compile_definitions(hydtune_core PUBLIC HYDTUNE_VERSION="${PROJECT_VERSION}")
+
+add_library(hydtune_io STATIC ${HYDTUNE_IO_SOURCES})
+target_link_libraries(hydtune_io PUBLIC hydtune_core nlohmann_json::nlohmann_json)
+
+add_library(hydtune_io_sim STATIC ${HYDTUNE_IO_SIM_SOURCES})
+target_link_libraries(hydtune_io_sim PUBLIC hydtune_io hydtune_sim)
 
 file(GLOB HYDTUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(hydtune ${HYDTUNE_CLI_SOURCES})
-target_link_libraries(hydtune PRIVATE hydtune_core CLI11::CLI11)
+target_link_libraries(hydtune PRIVATE hydtune_io_sim CLI11::CLI11)

@@ -14,8 +14,9 @@
 
 #include "core/backstepping.h"
 #include "core/errors.h"
-#include "core/experiment.h"
-#include "core/sha256.h"
+#include "io/controller_reader.h"
+#include "io/experiment.h"
+#include "io/sha256.h"
 
 namespace hydtune::tune {
 namespace {

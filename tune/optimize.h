@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 #include "core/metrics.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/simulate.h"
 #include "tune/stability.h"
 

@@ -9,7 +9,7 @@
 #include <Eigen/Dense>
 
 #include "core/errors.h"
-#include "core/experiment.h"
+#include "io/experiment.h"
 #include "tune/optimize.h"
 
 namespace hydtune::tune {

@@ -12,8 +12,8 @@
 #include "cli/commands.h"
 #include "cli/interrupt.h"
 #include "core/errors.h"
-#include "core/experiment.h"
-#include "core/plot.h"
+#include "io/experiment.h"
+#include "io/plot.h"
 #include "identify/identify.h"
 
 namespace hydtune::cli {

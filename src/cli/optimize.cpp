@@ -12,7 +12,7 @@
 #include "cli/commands.h"
 #include "cli/interrupt.h"
 #include "core/errors.h"
-#include "core/experiment.h"
+#include "io/experiment.h"
 #include "tune/optimize.h"
 
 namespace hydtune::cli {

@@ -6,8 +6,8 @@
 
 #include "cli/commands.h"
 #include "core/errors.h"
-#include "core/experiment.h"
-#include "core/replay.h"
+#include "io/experiment.h"
+#include "io/replay_file.h"
 
 namespace hydtune::cli {
 namespace {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/plant_config.h"
 #include "core/rate_estimator.h"
 
 namespace hydtune {
@@ -151,54 +150,6 @@ std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c) {
 std::unique_ptr<Controller> MakeAdaptiveBackstepping(const BacksteppingConfig& c,
                                                      const AdaptiveConfig& a) {
   return std::make_unique<AdaptiveBackstepping>(c, a);
-}
-
-std::unique_ptr<Controller> BacksteppingFromJson(ObjectReader& r, const std::string& type,
-                                                 const PlantParams<double>& plant,
-                                                 const std::string& base_dir) {
-  BacksteppingConfig c;
-  c.model = plant;
-  if (const Json* mj = r.OptionalRaw("model"))
-    c.model = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
-  auto& g = c.gains;
-  g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
-  g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);
-  g.k3 = r.Positive("k3", Dimension::kDimensionless, g.k3);
-  g.k4 = r.Positive("k4", Dimension::kDimensionless, g.k4);
-  g.k5 = r.Positive("k5", Dimension::kDimensionless, g.k5);
-  g.gamma3 = r.Positive("gamma3", Dimension::kDimensionless, g.gamma3);
-  g.gamma4 = r.Positive("gamma4", Dimension::kDimensionless, g.gamma4);
-  g.gamma5 = r.Positive("gamma5", Dimension::kDimensionless, g.gamma5);
-  c.derivatives = r.Choice("derivatives", {"analytic", "numerical"}, "analytic") == "analytic"
-                      ? DerivativeMode::kAnalytic
-                      : DerivativeMode::kNumerical;
-  c.flow = r.Choice("flow", {"exact", "paper"}, "exact") == "exact" ? FlowVariant::kExact
-                                                                     : FlowVariant::kPaper;
-  c.guard = r.Number("guard", Dimension::kDimensionless, c.guard);
-  if (!(c.guard > 0.0 && c.guard < 0.5)) r.Fail("guard", "expected 0 < guard < 0.5");
-  if (auto f = r.OptionalObject("filter")) {
-    c.filter = f->Choice("method", {"alpha_beta", "difference"}, c.filter);
-    ReadAlphaBeta(*f, c.alpha, c.beta);
-    f->Finish();
-  }
-  if (type == "backstepping") return MakeBackstepping(c);
-  AdaptiveConfig a;
-  a.gamma_theta1 = r.Positive("gamma_theta1", Dimension::kDimensionless, a.gamma_theta1);
-  a.gamma_theta2 = r.Positive("gamma_theta2", Dimension::kDimensionless, a.gamma_theta2);
-  a.adapt_theta1 = r.Bool("adapt_theta1", true);
-  a.adapt_theta2 = r.Bool("adapt_theta2", true);
-  a.theta1_initial = r.Positive("theta1_initial", Dimension::kPressure, c.model.bulk_modulus);
-  a.theta2_initial = r.Positive("theta2_initial", Dimension::kDimensionless,
-                                c.model.bulk_modulus * c.model.flow_coefficient);
-  a.theta1_min = r.Positive("theta1_min", Dimension::kPressure, 0.1 * c.model.bulk_modulus);
-  a.theta1_max = r.Positive("theta1_max", Dimension::kPressure, 10.0 * c.model.bulk_modulus);
-  a.theta2_min = r.Positive("theta2_min", Dimension::kDimensionless,
-                            0.1 * c.model.bulk_modulus * c.model.flow_coefficient);
-  a.theta2_max = r.Positive("theta2_max", Dimension::kDimensionless,
-                            10.0 * c.model.bulk_modulus * c.model.flow_coefficient);
-  if (!(a.theta1_min < a.theta1_max)) r.Fail("theta1_max", "expected theta1_min < theta1_max");
-  if (!(a.theta2_min < a.theta2_max)) r.Fail("theta2_max", "expected theta2_min < theta2_max");
-  return MakeAdaptiveBackstepping(c, a);
 }
 
 }  // namespace hydtune

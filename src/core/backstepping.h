@@ -45,10 +45,4 @@ std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c);
 std::unique_ptr<Controller> MakeAdaptiveBackstepping(const BacksteppingConfig& c,
                                                      const AdaptiveConfig& a);
 
-// Reads the gains and options of a "backstepping" or "adaptive_backstepping" controller object
-// (type already read). The model defaults to `plant`; "model": "file.json" overrides it.
-std::unique_ptr<Controller> BacksteppingFromJson(ObjectReader& r, const std::string& type,
-                                                 const PlantParams<double>& plant,
-                                                 const std::string& base_dir);
-
 }  // namespace hydtune

@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
 #include "core/signals.h"
 #include "hydtune/plant.h"
 
@@ -52,10 +51,5 @@ std::unique_ptr<Controller> MakePd(const PdGains& g);
 
 // Open loop: u(t) from a signal [m].
 std::unique_ptr<Controller> MakeOpenLoop(std::unique_ptr<Signal> command);
-
-// Factory over the "controller" object of an experiment run: {"type": ..., gains...}.
-// base_dir resolves relative paths (a CSV command column).
-std::unique_ptr<Controller> ControllerFromJson(ObjectReader r, const PlantParams<double>& plant,
-                                               const std::string& base_dir);
 
 }  // namespace hydtune

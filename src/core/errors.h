@@ -37,6 +37,18 @@ class Interrupted : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A broken invariant inside hydtune (a bug, not the user's input): HYDTUNE_CHECK(cond, msg).
+class InternalError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+#define HYDTUNE_CHECK(cond, msg)                                                         \
+  do {                                                                                   \
+    if (!(cond))                                                                         \
+      throw ::hydtune::InternalError(std::string(__FILE__) + ":" +                       \
+                                     std::to_string(__LINE__) + ": check failed: " + (msg)); \
+  } while (0)
+
 inline constexpr int kExitInputError = 2;
 inline constexpr int kExitNumericalError = 3;
 inline constexpr int kExitInterrupted = 130;

@@ -5,7 +5,6 @@
 #include <string>
 #include <utility>
 
-#include "core/json_reader.h"
 #include "core/simulate.h"
 
 namespace hydtune {
@@ -41,6 +40,5 @@ struct StepSpec {
 RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr,
                           const PlantParams<double>& plant, const RunSettings& settings,
                           std::optional<StepSpec> step);
-Json MetricsToJson(const RunMetrics& m);
 
 }  // namespace hydtune

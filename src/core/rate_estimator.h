@@ -4,8 +4,6 @@
 // at rest: its rate is 0.
 #pragma once
 
-#include "core/json_reader.h"
-
 namespace hydtune {
 
 class RateEstimator {
@@ -45,15 +43,5 @@ class RateEstimator {
   double a_, b_, x_ = 0.0, v_ = 0.0;
   bool first_ = true;
 };
-
-// Reads "alpha" and "beta" (defaults: the given values) and checks the filter is stable:
-// 0 < alpha < 1, 0 < beta < 4 - 2 alpha. InputError naming the key otherwise.
-inline void ReadAlphaBeta(ObjectReader& r, double& alpha, double& beta) {
-  alpha = r.Number("alpha", Dimension::kDimensionless, alpha);
-  beta = r.Number("beta", Dimension::kDimensionless, beta);
-  if (!(alpha > 0.0 && alpha < 1.0)) r.Fail("alpha", "expected 0 < alpha < 1");
-  if (!(beta > 0.0 && beta < 4.0 - 2.0 * alpha))
-    r.Fail("beta", "expected 0 < beta < 4 - 2 alpha (stable alpha-beta filter)");
-}
 
 }  // namespace hydtune

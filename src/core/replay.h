@@ -5,8 +5,7 @@
 #include <string>
 
 #include "core/integrators.h"
-#include "core/log.h"
-#include "core/plant_config.h"
+#include "core/log_data.h"
 #include "core/simulate.h"
 
 namespace hydtune {
@@ -24,12 +23,5 @@ struct ReplayResult {
 // NumericalError with the simulated time if the model leaves its domain.
 ReplayResult Replay(const LogData& log, const PlantParams<double>& plant,
                     const IntegratorConfig& integrator);
-
-// The CLI's `simulate --replay`: reads both files, replays, writes DIR/replay.csv and
-// DIR/replay_metrics.json (and DIR/replay.svg). Returns the fit.
-ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path,
-                      const IntegratorConfig& integrator, const std::string& out_dir,
-                      bool plots, std::vector<std::string>* warnings,
-                      const LogLimits& limits = {});
 
 }  // namespace hydtune

@@ -5,24 +5,6 @@
 namespace hydtune {
 namespace {
 
-ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim) {
-  ChannelConfig c;
-  c.noise = r.NonNegative("noise", dim, 0.0);
-  c.quantization = r.NonNegative("quantization", dim, 0.0);
-  r.Finish();
-  return c;
-}
-
-VelocityConfig VelocityFromJson(ObjectReader r) {
-  VelocityConfig c;
-  c.source = r.Choice("source", {"true", "alpha_beta", "difference"}, "true");
-  c.channel.noise = r.NonNegative("noise", Dimension::kVelocity, 0.0);
-  c.channel.quantization = r.NonNegative("quantization", Dimension::kVelocity, 0.0);
-  ReadAlphaBeta(r, c.alpha, c.beta);
-  r.Finish();
-  return c;
-}
-
 bool AnyChannel(const ChannelConfig& c) { return c.noise > 0.0 || c.quantization > 0.0; }
 
 }  // namespace
@@ -31,18 +13,6 @@ bool SensorsConfig::any() const {
   return AnyChannel(x) || AnyChannel(pc) || AnyChannel(ps) || AnyChannel(xv) ||
          v.source != "true" || AnyChannel(v.channel) || xv_dot.source != "true" ||
          AnyChannel(xv_dot.channel);
-}
-
-SensorsConfig SensorsFromJson(ObjectReader r) {
-  SensorsConfig c;
-  if (auto o = r.OptionalObject("x")) c.x = ChannelFromJson(*o, Dimension::kLength);
-  if (auto o = r.OptionalObject("pc")) c.pc = ChannelFromJson(*o, Dimension::kPressure);
-  if (auto o = r.OptionalObject("ps")) c.ps = ChannelFromJson(*o, Dimension::kPressure);
-  if (auto o = r.OptionalObject("xv")) c.xv = ChannelFromJson(*o, Dimension::kLength);
-  if (auto o = r.OptionalObject("v")) c.v = VelocityFromJson(*o);
-  if (auto o = r.OptionalObject("xv_dot")) c.xv_dot = VelocityFromJson(*o);
-  r.Finish();
-  return c;
 }
 
 Sensors::Sensors(const SensorsConfig& c, std::uint64_t seed)

@@ -8,7 +8,6 @@
 #include <string>
 
 #include "core/controller.h"
-#include "core/json_reader.h"
 #include "core/rate_estimator.h"
 #include "hydtune/plant.h"
 
@@ -31,7 +30,6 @@ struct SensorsConfig {
   VelocityConfig v, xv_dot;
   bool any() const;  // any noise, quantisation or estimation: write <run>_measured.csv
 };
-SensorsConfig SensorsFromJson(ObjectReader r);
 
 class Sensors {
  public:

@@ -9,8 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
-#include "core/units.h"
 
 namespace hydtune {
 
@@ -42,10 +40,11 @@ std::unique_ptr<Signal> MakeSmoothStep(double t0, double amplitude, double bandw
 // Values held from each t[i] to t[i+1] (zero-order hold, as a logged p_s); derivatives are 0.
 std::unique_ptr<Signal> MakeHeld(std::vector<double> t, std::vector<double> values);
 std::unique_ptr<Signal> MakeSum(std::vector<std::unique_ptr<Signal>> terms);
-
-// Parses a signal object: {"type": "constant"|"sine"|"multisine"|"step"|"chirp"|"sum"|"csv", ...}
-// `dim` is the dimension of the signal's values (length for a reference, pressure for p_s).
-// A CSV path is resolved relative to `base_dir`.
-std::unique_ptr<Signal> SignalFromJson(ObjectReader r, Dimension dim, const std::string& base_dir);
+// offset + amplitude sin(phi(t)), the frequency swept linearly from f0 to f1 [Hz] over
+// duration [s], then held at f1.
+std::unique_ptr<Signal> MakeChirp(double amplitude, double f0_hz, double f1_hz, double duration,
+                                  double offset);
+// Samples (t[i], v[i]) with t strictly increasing, interpolated between them.
+std::unique_ptr<Signal> MakeInterpolated(std::vector<double> t, std::vector<double> values);
 
 }  // namespace hydtune

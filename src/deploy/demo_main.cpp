@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/errors.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "deploy/runtime.h"
 #include "hydtune/rk.h"
 

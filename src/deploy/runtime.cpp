@@ -7,7 +7,8 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/errors.h"
-#include "core/plant_config.h"
+#include "io/controller_reader.h"
+#include "io/plant_config.h"
 
 namespace hydtune::deploy {
 

@@ -4,7 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include "core/backstepping.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/simulate.h"
 
 namespace hydtune {

@@ -10,8 +10,8 @@
 #include <sstream>
 #include <string>
 
-#include "core/experiment.h"
-#include "core/plant_config.h"
+#include "io/experiment.h"
+#include "io/plant_config.h"
 #include "identify/identify.h"
 
 namespace hydtune {

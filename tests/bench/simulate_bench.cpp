@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "core/controller.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/simulate.h"
 
 namespace hydtune {

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 #include "tune/optimize.h"
 
 namespace hydtune::tune {

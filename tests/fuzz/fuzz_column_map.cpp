@@ -5,7 +5,7 @@
 #include <fstream>
 #include <string>
 
-#include "core/log.h"
+#include "io/log.h"
 #include "fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -6,8 +6,8 @@
 #include <sstream>
 #include <string>
 
-#include "core/experiment.h"
-#include "core/json_reader.h"
+#include "io/experiment.h"
+#include "io/json_reader.h"
 #include "fuzz_util.h"
 
 namespace {

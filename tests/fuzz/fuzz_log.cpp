@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <string>
 
-#include "core/log.h"
-#include "core/plant_config.h"
+#include "io/log.h"
+#include "io/plant_config.h"
 #include "fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -5,8 +5,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "core/json_reader.h"
-#include "core/plant_config.h"
+#include "io/json_reader.h"
+#include "io/plant_config.h"
 #include "fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

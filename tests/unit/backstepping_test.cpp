@@ -8,7 +8,7 @@
 #include <random>
 
 #include "core/backstepping.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 
 namespace hydtune {
 namespace {

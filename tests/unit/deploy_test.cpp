@@ -16,10 +16,11 @@
 #include "core/controller.h"
 #include "core/errors.h"
 #include "core/integrators.h"
-#include "core/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
 #include "deploy/runtime.h"
+#include "io/controller_reader.h"
+#include "io/plant_config.h"
 
 namespace {
 std::atomic<long> g_allocations{0};

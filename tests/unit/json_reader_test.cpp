@@ -1,4 +1,4 @@
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-#include "core/log.h"
+#include "io/log.h"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "core/errors.h"
-#include "core/json_reader.h"
-#include "core/plant_config.h"
+#include "io/json_reader.h"
+#include "io/plant_config.h"
 #include "tune/optimize.h"
 
 namespace hydtune::tune {

@@ -1,4 +1,4 @@
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 
 #include <gtest/gtest.h>
 

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "core/integrators.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/signals.h"
 #include "hydtune/dual.h"
 #include "hydtune/plant.h"

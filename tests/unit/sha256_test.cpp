@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "core/sha256.h"
+#include "io/sha256.h"
 
 namespace hydtune {
 namespace {

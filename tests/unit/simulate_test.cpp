@@ -6,7 +6,7 @@
 #include "core/controller.h"
 #include "core/errors.h"
 #include "core/integrators.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
 

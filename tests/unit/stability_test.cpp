@@ -10,7 +10,7 @@
 #include "core/controller.h"
 #include "core/errors.h"
 #include "core/metrics.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
 #include "tune/stability.h"

@@ -1,4 +1,4 @@
-#include "core/units.h"
+#include "io/units.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "core/experiment.h"
+#include "io/experiment.h"
 
 #include <dirent.h>
 #include <sys/stat.h>
@@ -11,8 +11,10 @@
 #include <cstring>
 
 #include "core/errors.h"
-#include "core/log.h"
-#include "core/plot.h"
+#include "io/controller_reader.h"
+#include "io/log.h"
+#include "io/plot.h"
+#include "io/signal_reader.h"
 
 namespace hydtune {
 namespace {

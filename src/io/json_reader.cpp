@@ -1,4 +1,4 @@
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 
 #include <sys/stat.h>
 #include <unistd.h>

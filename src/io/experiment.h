@@ -7,11 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "core/claims.h"
+#include "io/claims.h"
+#include "io/metrics_json.h"
 #include "core/controller.h"
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 #include "core/metrics.h"
-#include "core/plant_config.h"
+#include "io/plant_config.h"
 #include "core/simulate.h"
 
 namespace hydtune {

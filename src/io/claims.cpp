@@ -1,4 +1,4 @@
-#include "core/claims.h"
+#include "io/claims.h"
 
 #include <cmath>
 

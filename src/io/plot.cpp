@@ -1,4 +1,4 @@
-#include "core/plot.h"
+#include "io/plot.h"
 
 #include <fcntl.h>
 #include <spawn.h>

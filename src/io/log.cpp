@@ -1,4 +1,4 @@
-#include "core/log.h"
+#include "io/log.h"
 
 #include <sys/stat.h>
 
@@ -14,7 +14,7 @@
 #include <system_error>
 
 #include "core/errors.h"
-#include "core/units.h"
+#include "io/units.h"
 
 namespace hydtune {
 namespace {

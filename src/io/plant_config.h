@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {

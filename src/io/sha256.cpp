@@ -1,4 +1,4 @@
-#include "core/sha256.h"
+#include "io/sha256.h"
 
 #include <array>
 #include <cstdio>

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
+#include "io/json_reader.h"
 
 namespace hydtune {
 

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/units.h"
+#include "io/units.h"
 
 namespace hydtune {
 

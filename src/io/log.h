@@ -8,7 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
+#include "core/log_data.h"
+#include "io/json_reader.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -35,16 +36,6 @@ struct LogLimits {
   bool skip_bad_rows = false;
 };
 
-struct LogData {
-  std::string path;
-  std::vector<double> t, x, xv, pc, u;      // required [s, m, m, Pa, m]
-  std::vector<double> ps;                   // empty if the log has no ps column
-  std::vector<double> v, xv_dot;            // empty if absent
-  std::vector<std::size_t> line;            // 1-based source line of each row
-  std::vector<std::size_t> skipped_lines;   // with LogLimits::skip_bad_rows: dropped rows' lines
-  std::string first_skip_reason;            // the first dropped row's error message
-  std::size_t rows() const { return t.size(); }
-};
 
 // Reads a log. InputError naming file and line for: a missing file or column, a non-numeric
 // field, NaN or inf, time not strictly increasing, a line over the limit, and (when `plant` is

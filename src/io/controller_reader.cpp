@@ -1,0 +1,140 @@
+#include "io/controller_reader.h"
+
+#include "core/errors.h"
+#include "io/plant_config.h"
+#include "io/signal_reader.h"
+
+namespace hydtune {
+namespace {
+
+// The gains and options of a "backstepping" or "adaptive_backstepping" object (type read).
+void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParams<double>& plant,
+                      const std::string& base_dir, ControllerConfig& out) {
+  BacksteppingConfig& c = out.backstepping;
+  c.model = plant;
+  if (const Json* mj = r.OptionalRaw("model"))
+    c.model = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
+  auto& g = c.gains;
+  g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
+  g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);
+  g.k3 = r.Positive("k3", Dimension::kDimensionless, g.k3);
+  g.k4 = r.Positive("k4", Dimension::kDimensionless, g.k4);
+  g.k5 = r.Positive("k5", Dimension::kDimensionless, g.k5);
+  g.gamma3 = r.Positive("gamma3", Dimension::kDimensionless, g.gamma3);
+  g.gamma4 = r.Positive("gamma4", Dimension::kDimensionless, g.gamma4);
+  g.gamma5 = r.Positive("gamma5", Dimension::kDimensionless, g.gamma5);
+  c.derivatives = r.Choice("derivatives", {"analytic", "numerical"}, "analytic") == "analytic"
+                      ? DerivativeMode::kAnalytic
+                      : DerivativeMode::kNumerical;
+  c.flow = r.Choice("flow", {"exact", "paper"}, "exact") == "exact" ? FlowVariant::kExact
+                                                                     : FlowVariant::kPaper;
+  c.guard = r.Number("guard", Dimension::kDimensionless, c.guard);
+  if (!(c.guard > 0.0 && c.guard < 0.5)) r.Fail("guard", "expected 0 < guard < 0.5");
+  if (auto f = r.OptionalObject("filter")) {
+    c.filter = f->Choice("method", {"alpha_beta", "difference"}, c.filter);
+    ReadAlphaBeta(*f, c.alpha, c.beta);
+    f->Finish();
+  }
+  if (type == "backstepping") return;
+  AdaptiveConfig& a = out.adaptive;
+  a.gamma_theta1 = r.Positive("gamma_theta1", Dimension::kDimensionless, a.gamma_theta1);
+  a.gamma_theta2 = r.Positive("gamma_theta2", Dimension::kDimensionless, a.gamma_theta2);
+  a.adapt_theta1 = r.Bool("adapt_theta1", true);
+  a.adapt_theta2 = r.Bool("adapt_theta2", true);
+  a.theta1_initial = r.Positive("theta1_initial", Dimension::kPressure, c.model.bulk_modulus);
+  a.theta2_initial = r.Positive("theta2_initial", Dimension::kDimensionless,
+                                c.model.bulk_modulus * c.model.flow_coefficient);
+  a.theta1_min = r.Positive("theta1_min", Dimension::kPressure, 0.1 * c.model.bulk_modulus);
+  a.theta1_max = r.Positive("theta1_max", Dimension::kPressure, 10.0 * c.model.bulk_modulus);
+  a.theta2_min = r.Positive("theta2_min", Dimension::kDimensionless,
+                            0.1 * c.model.bulk_modulus * c.model.flow_coefficient);
+  a.theta2_max = r.Positive("theta2_max", Dimension::kDimensionless,
+                            10.0 * c.model.bulk_modulus * c.model.flow_coefficient);
+  if (!(a.theta1_min < a.theta1_max)) r.Fail("theta1_max", "expected theta1_min < theta1_max");
+  if (!(a.theta2_min < a.theta2_max)) r.Fail("theta2_max", "expected theta2_min < theta2_max");
+}
+
+
+ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim) {
+  ChannelConfig c;
+  c.noise = r.NonNegative("noise", dim, 0.0);
+  c.quantization = r.NonNegative("quantization", dim, 0.0);
+  r.Finish();
+  return c;
+}
+
+VelocityConfig VelocityFromJson(ObjectReader r) {
+  VelocityConfig c;
+  c.source = r.Choice("source", {"true", "alpha_beta", "difference"}, "true");
+  c.channel.noise = r.NonNegative("noise", Dimension::kVelocity, 0.0);
+  c.channel.quantization = r.NonNegative("quantization", Dimension::kVelocity, 0.0);
+  ReadAlphaBeta(r, c.alpha, c.beta);
+  r.Finish();
+  return c;
+}
+
+}  // namespace
+
+SensorsConfig SensorsFromJson(ObjectReader r) {
+  SensorsConfig c;
+  if (auto o = r.OptionalObject("x")) c.x = ChannelFromJson(*o, Dimension::kLength);
+  if (auto o = r.OptionalObject("pc")) c.pc = ChannelFromJson(*o, Dimension::kPressure);
+  if (auto o = r.OptionalObject("ps")) c.ps = ChannelFromJson(*o, Dimension::kPressure);
+  if (auto o = r.OptionalObject("xv")) c.xv = ChannelFromJson(*o, Dimension::kLength);
+  if (auto o = r.OptionalObject("v")) c.v = VelocityFromJson(*o);
+  if (auto o = r.OptionalObject("xv_dot")) c.xv_dot = VelocityFromJson(*o);
+  r.Finish();
+  return c;
+}
+
+
+ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<double>& plant,
+                                          const std::string& base_dir) {
+  // {"file": "CONTROLLER.json", "use": "controller" | "pd_baseline"}: a tuned controller file
+  // (hydtune.controller/1) in place of inline gains; its block carries the law's own model.
+  if (r.Has("file")) {
+    std::string f = r.String("file");
+    if (!f.empty() && f[0] != '/') f = base_dir + "/" + f;
+    const std::string use = r.Choice("use", {"controller", "pd_baseline"}, "controller");
+    r.Finish();
+    const Json j = LoadJsonFile(f);
+    if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
+      throw InputError(f + ": key 'schema': expected \"hydtune.controller/1\"");
+    ObjectReader root(j, f, "");
+    ObjectReader block = use == "controller" ? root.Object("controller")
+                                             : root.Object("pd_baseline").Object("controller");
+    if (block.json().contains("file"))  // no chains: a self-reference would recurse forever
+      block.Fail("file", "a controller file's block must hold gains, not another file");
+    const auto slash = f.find_last_of('/');
+    return ControllerConfigFromJson(block, plant,
+                                    slash == std::string::npos ? "." : f.substr(0, slash));
+  }
+  if (!r.Has("type"))
+    r.Fail("type", "missing: expected one of open_loop, pd, backstepping, adaptive_backstepping");
+  const std::string type =
+      r.Choice("type", {"open_loop", "pd", "backstepping", "adaptive_backstepping"}, "pd");
+  ControllerConfig c;
+  c.type = type;
+  if (type == "pd") {
+    c.pd.kp = r.NonNegative("kp", Dimension::kDimensionless, c.pd.kp);
+    c.pd.kd = r.NonNegative("kd", Dimension::kTime, c.pd.kd);
+  } else if (type == "open_loop") {
+    c.command = SignalFromJson(r.Object("command"), Dimension::kLength, base_dir);
+  } else {
+    ReadBackstepping(r, type, plant, base_dir, c);
+  }
+  r.Finish();
+  return c;
+}
+
+
+void ReadAlphaBeta(ObjectReader& r, double& alpha, double& beta) {
+  alpha = r.Number("alpha", Dimension::kDimensionless, alpha);
+  beta = r.Number("beta", Dimension::kDimensionless, beta);
+  if (!(alpha > 0.0 && alpha < 1.0)) r.Fail("alpha", "expected 0 < alpha < 1");
+  if (!(beta > 0.0 && beta < 4.0 - 2.0 * alpha))
+    r.Fail("beta", "expected 0 < beta < 4 - 2 alpha (stable alpha-beta filter)");
+}
+
+
+}  // namespace hydtune
