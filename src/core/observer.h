@@ -1,0 +1,149 @@
+// A discrete extended Kalman filter for output feedback: from the rig's measurements x, p_c, x_v
+// (and p_s, an input) and the controller's applied commands u, it estimates the plant state
+// {x, v, p_c, x_v, x_v'} and a lumped disturbance force d [N] that enters the load's
+// acceleration as +d/m (random walk), so that a law using d holds offset-free under unmodelled
+// load, friction or mass.
+//
+// z = [x, v, p_c, x_v, x_v', d]. Predict integrates the model's vector field (models/hydtune
+// plant.h, plus d/m) over one sample with the command held (RK4, `substeps` steps); its Jacobian
+// F = dz_{k+1}/dz_k is exact, by forward-mode duals (MultiDual<6>, one pass for all columns)
+// through the same RK4 steps. Update is the
+// linear measurement y = [x, p_c, x_v] with a Joseph-form covariance update. The covariance is
+// kept in nondimensional states (kObserverScale), since p_c ~ 1e7 Pa while x_v ~ 1e-3 m.
+//
+// Fixed-size Eigen only: Reset, Update and Predict allocate nothing and throw nothing.
+// Not modelled: the valve's pure command delay (valve.delay); u is assumed to act at once.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <string>
+
+#include "core/multi_dual.h"
+#include "hydtune/plant.h"
+
+namespace hydtune {
+
+inline constexpr std::size_t kObserverStateSize = 6;
+inline constexpr std::size_t kObserverMeasurementSize = 3;  // x, p_c, x_v
+// z's indices 0..4 are StateIndex (kX .. kXvDot); the disturbance follows.
+inline constexpr std::size_t kDisturbance = 5;
+// Typical magnitudes of z [m, m/s, Pa, m, m/s, N]: the covariance's units.
+inline constexpr std::array<double, kObserverStateSize> kObserverScale = {0.1, 0.1, 1e7,
+                                                                          1e-3, 0.1, 1e3};
+
+// Defaults: the paper's plant sampled at 1 kHz with a rig's sensors.
+struct ObserverConfig {
+  // Measurement noise, standard deviation of one sample.
+  double x_noise = 1e-6;   // [m]
+  double pc_noise = 1e4;   // [Pa]
+  double xv_noise = 1e-7;  // [m]
+  // Process noise: continuous-time white noise on each state's rate, given as the square root of
+  // its spectral density [unit/sqrt(s)] (a state's random walk grows by q sqrt(t)). Per sample,
+  // Q = diag(q^2) dt. d is a pure random walk: disturbance_process sets how fast it follows
+  // (a 200 N load step to within 10 N in about 40 ms). pc_process is the trust in the flow
+  // model: 5e5 tolerates a 10 % flow-coefficient error; 1e4 gives a 4x better velocity with an
+  // exact model but a biased, drifting estimate under that error (tests/unit/observer_test.cpp).
+  double x_process = 1e-6;              // [m/sqrt(s)]
+  double v_process = 1e-3;              // [m/s/sqrt(s)]
+  double pc_process = 5e5;              // [Pa/sqrt(s)]
+  double xv_process = 1e-6;             // [m/sqrt(s)]
+  double xv_dot_process = 1e-3;         // [m/s/sqrt(s)]
+  double disturbance_process = 30.0;    // [N/sqrt(s)]
+  // Initial standard deviations (Reset's P0).
+  double x_initial = 1e-5;              // [m]
+  double v_initial = 0.1;               // [m/s]
+  double pc_initial = 1e6;              // [Pa]
+  double xv_initial = 1e-4;             // [m]
+  double xv_dot_initial = 0.05;         // [m/s]
+  double disturbance_initial = 500.0;   // [N]
+  int substeps = 2;                     // RK4 steps per sample
+  // Guards on the estimate (the model's domain needs V = V0 + A (x - L) > 0).
+  double min_extension = 1e-3;  // [m]: x is kept >= L + min_extension
+  double pc_min = -1e6;         // [Pa]
+  double pc_max = 5e7;          // [Pa]
+};
+
+// "" if valid, else what is wrong (positive finite stds, substeps >= 1, pc_min < pc_max, ...).
+std::string ValidateObserverConfig(const ObserverConfig& c);
+
+// Flags returned by Update and Predict (a bit set).
+enum ObserverFlag : unsigned {
+  kObserverOk = 0,
+  kObserverRejected = 1u << 0,  // non-finite input: the step was skipped, state unchanged
+  kObserverClamped = 1u << 1,   // the estimate left [L + min_extension, inf) x [pc_min, pc_max]
+  kObserverDiverged = 1u << 2,  // non-finite prediction or covariance: state kept, P reset to P0
+};
+
+class Observer {
+ public:
+  using Vector = Eigen::Matrix<double, kObserverStateSize, 1>;
+  using Matrix = Eigen::Matrix<double, kObserverStateSize, kObserverStateSize>;
+  using Gain = Eigen::Matrix<double, kObserverStateSize, kObserverMeasurementSize>;
+
+  // std::invalid_argument with ValidateObserverConfig's message on a bad config. The observer
+  // starts at the model's equilibrium at mid-stroke under its nominal supply (call Reset).
+  Observer(const PlantParams<double>& model, const ObserverConfig& config);
+
+  // Estimate := initial (and d := disturbance [N]), P := P0 (a frozen gain becomes P0's); ps
+  // [Pa] is the supply pressure used until a finite one is given.
+  void Reset(const State<double>& initial, double ps, double disturbance = 0.0);
+  // Measurement update at a sample instant: x [m], p_c [Pa], x_v [m], p_s [Pa] (p_s is kept
+  // for Predict). A non-finite value is kObserverRejected and changes nothing.
+  unsigned Update(double x, double pc, double xv, double ps);
+  // Propagates to the next sample, dt [s] later, with the applied command u [m] held (zero-order
+  // hold) under supply ps [Pa]. A non-finite or non-positive dt or non-finite u is
+  // kObserverRejected; a non-finite ps falls back to the last finite one (no flag).
+  unsigned Predict(double u, double ps, double dt);
+
+  // The estimate in SI units.
+  State<double> state() const;
+  double disturbance() const { return z_[kDisturbance]; }  // [N]
+  // z = [x, v, p_c, x_v, x_v', d] [m, m/s, Pa, m, m/s, N]: the observer's whole dynamic state
+  // for a sampled-data linearisation. SetInternalState leaves the covariance (or frozen gain).
+  const Vector& InternalState() const { return z_; }
+  void SetInternalState(const Vector& z) { z_ = z; }
+  // Covariance of z in SI units (squares of the units above).
+  Matrix Covariance() const;
+  Vector CovarianceDiagonal() const;
+  // The gain the next Update applies, from the current covariance [z units per m, Pa, m]:
+  // K = P H' (H P H' + R)^-1 (or the frozen one).
+  Gain KalmanGain() const;
+  // Freezing keeps the current gain and stops covariance propagation: Update applies the frozen
+  // K, Predict skips the Jacobian. The filter is then a fixed nonlinear map of (z, y, u, p_s),
+  // for a linearisation. Unfreezing resumes from the covariance at the time of freezing.
+  void FreezeCovariance(bool frozen);
+  bool covariance_frozen() const { return frozen_; }
+  // The transition Jacobian of the latest Predict, dz_{k+1}/dz_k in SI units (zero before one,
+  // and not refreshed while frozen).
+  Matrix Transition() const;
+
+  const ObserverConfig& config() const { return c_; }
+  const PlantParams<double>& model() const { return model_; }
+
+ private:
+  using Jd = MultiDual<kObserverStateSize>;
+  using Measurement3 = Eigen::Matrix<double, kObserverMeasurementSize, 1>;
+  using Matrix3 = Eigen::Matrix<double, kObserverMeasurementSize, kObserverMeasurementSize>;
+  // Nondimensional gain from the nondimensional covariance pn.
+  Gain GainOf(const Matrix& pn) const;
+  unsigned Clamp(Vector& z) const;
+  void ResetCovariance();
+
+  PlantParams<double> model_;
+  PlantParams<Jd> model_dual_;
+  ObserverConfig c_;
+  Vector z_ = Vector::Zero();      // SI
+  Vector scale_;                   // kObserverScale
+  Matrix p_ = Matrix::Zero();      // nondimensional covariance
+  Matrix p0_ = Matrix::Zero();     // nondimensional
+  Matrix f_ = Matrix::Zero();      // nondimensional transition of the latest Predict
+  Vector q_ = Vector::Zero();      // nondimensional spectral densities (diagonal), per second
+  Matrix3 r_ = Matrix3::Zero();    // nondimensional measurement covariance
+  Gain k_frozen_ = Gain::Zero();   // nondimensional
+  double ps_ = 0.0;                // last finite supply pressure [Pa]
+  bool frozen_ = false;
+};
+
+}  // namespace hydtune
