@@ -35,24 +35,6 @@ const std::vector<std::string>& GainKeys(const std::string& type) {
 
 }  // namespace
 
-// Multiplicative parameter variation: {"bulk_modulus": 0.8, ...}.
-PlantParams<double> VaryPlant(const PlantParams<double>& p, ObjectReader r) {
-  PlantParams<double> q = p;
-  auto scale = [&](const char* key, double& v) {
-    if (r.Has(key)) v *= r.Positive(key, Dimension::kDimensionless);
-  };
-  scale("bulk_modulus", q.bulk_modulus);
-  scale("flow_coefficient", q.flow_coefficient);
-  scale("mass", q.mass);
-  scale("underlap", q.underlap);
-  scale("viscous", q.friction.viscous);
-  scale("valve_frequency", q.valve.natural_frequency);
-  scale("supply_pressure", q.supply_pressure);
-  r.Finish();
-  ValidatePlant(q, r.file(), r.path());
-  return q;
-}
-
 ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default_type,
                                       const PlantParams<double>& plant,
                                       const std::string& base_dir) {

@@ -14,6 +14,7 @@
 #include "core/metrics.h"
 #include "io/plant_config.h"
 #include "core/simulate.h"
+#include "tune/plant_variation.h"
 #include "tune/stability.h"
 
 namespace hydtune::tune {
@@ -72,8 +73,6 @@ struct TuneConfig {
   double scenario_wall_budget = 60.0;  // [s] per scenario simulation; past it: infeasible
 };
 
-// Multiplicative variation {"bulk_modulus": 0.8, "mass": 1.2, ...} of a plant, validated.
-PlantParams<double> VaryPlant(const PlantParams<double>& p, ObjectReader r);
 // {"type": ..., fixed options..., "free": {"k3": [min, max], ...}, "stability": {...}}; a fixed
 // value of a free gain is its start (default: the geometric mean of the bounds).
 ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default_type,
@@ -83,16 +82,6 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
 // The check's options in a "stability" object (margin, criterion, min_damping, min_gain_margin,
 // min_delay_margin, substeps) over `base`; other keys are left to the caller.
 StabilityOptions ReadStabilityOptions(ObjectReader& r, StabilityOptions base);
-
-// `count` plants drawn from N(theta, sigma_scale^2 Sigma) over the identified parameters of
-// `plant` (its "identification" block: parameters.<key>.std and the correlation matrix, as
-// `hydtune identify` writes them), centred on the plant's own values. Deterministic in `seed`
-// (std::mt19937_64). A draw that leaves the physical domain (ValidatePlant) is redrawn.
-// InputError naming file and key if the plant has no usable covariance.
-std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, int count,
-                                                      std::uint64_t seed, double sigma_scale,
-                                                      const std::string& file,
-                                                      const std::string& key);
 
 // Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
 // `plant_file` (optional, from the working directory) replaces the tune's "plant": the same
