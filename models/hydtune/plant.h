@@ -270,7 +270,8 @@ inline const char* DomainStatusName(DomainStatus d) {
   return "?";
 }
 
-// Static balance of eq. (5) at rest: p_c = (a p_s - m g) / A [Pa] (NOTES: about 0.53 p_s).
+// Static balance of eq. (5) at rest: p_c = (a p_s - m g) / A [Pa], about 0.53 p_s with the
+// paper's values (docs/paper_corrections.md#conventions).
 template <class T>
 T StaticPressure(const PlantParams<T>& p, const T& ps) {
   return (ps * p.annulus_area - p.mass * p.gravity) / p.piston_area;

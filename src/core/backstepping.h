@@ -26,13 +26,15 @@ struct BacksteppingConfig {
   PlantParams<double> model;          // the law's model (default: the experiment's plant)
 };
 
-// Adaptation of theta1 = beta and theta2 = beta c, eqs. (33)-(34) in gradient form:
+// Adaptation of theta1 = beta and theta2 = beta c, eqs. (33)-(34) in gradient form
+// (docs/paper_corrections.md#eq-32-34):
 //   theta_i' = (gamma3 / gamma_theta_i) e3 Y_i,  Y_i = d(p_c')/d(theta_i)  (the regressor of
-// eq. 24 with f3' = -x2/(x1 - L), sign restored per NOTES), projected onto [min_i, max_i].
-// Completing the design past V'3 is certainty-equivalent: x4d' and x5d' contain x3' which
-// depends on the unknown theta, so the theta~ terms left in V'4 and V'5 are not cancelled by
-// (33)-(34) and the paper's convergence claim is not proven for the full design. Tuning
-// functions (Krstic-Kanellakopoulos-Kokotovic) would give a proof; not implemented.
+// eq. 24, f3' = -x2/(x1 - L): docs/paper_corrections.md#eq-24-25), projected onto [min_i, max_i].
+// Completing the design past the e3 stage is certainty-equivalent: x4d' and x5d' contain x3',
+// which depends on the unknown theta, so the theta~ terms left in V'3 and V'4 (the paper's
+// numbering) are not cancelled by (33)-(34), and the paper's convergence claim is not proven for
+// the full design (docs/paper_corrections.md#adaptive-completion). Tuning functions
+// (Krstic-Kanellakopoulos-Kokotovic) would give a proof; not implemented.
 struct AdaptiveConfig {
   double gamma_theta1 = 0.25e-14, gamma_theta2 = 0.25e-6;  // paper Section 4.2
   bool adapt_theta1 = true, adapt_theta2 = true;

@@ -1,5 +1,5 @@
 // The backstepping law of Sirouspour & Salcudean, eqs. (9), (13), (17), (21), templated on the
-// scalar type, with the typo corrections of paper/NOTES.md.
+// scalar type, with the typo corrections of docs/paper_corrections.md.
 //
 // Its virtual-control derivatives x3d', x4d', x5d' in "analytic" mode are exact time derivatives
 // along the model's vector field (and through the reference's derivatives): the same functions
@@ -92,7 +92,7 @@ LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
   return o;
 }
 
-// Eq. (9), corrected (NOTES: m x2d' for m x1d'):
+// Eq. (9), corrected (m x2d' for m x1d', docs/paper_corrections.md#eq-9):
 //   x3d = (1/A) [a p_s - m g + f_f(x2) + k1 (x1d - x1) + k2 (x2d - x2) + m x2d'].
 template <class T>
 T DesiredPressure(const LawModel& m, const LawInput<T>& in) {

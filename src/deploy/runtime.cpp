@@ -8,7 +8,6 @@
 
 #include "core/errors.h"
 #include "io/controller_reader.h"
-#include "io/plant_config.h"
 
 namespace hydtune::deploy {
 
@@ -55,23 +54,26 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
       c *= -static_cast<double>(k - 1 - j) / (j + 1);
     }
   }
-  // The law's model: the controller block's own "model" (model-based laws), else the spool
-  // limit from "saturation" on the default plant.
+  // The law's model: the controller block's own "model" (model-based laws), else the default
+  // plant, with the spool limit from "saturation". Each block is parsed once, into a typed config.
   if (use != "controller" && use != "pd_baseline")
     throw InputError(file + ": use '" + use + "': expected \"controller\" or \"pd_baseline\"");
+  const auto slash = file.find_last_of('/');
+  const std::string dir = slash == std::string::npos || slash == 0 ? "." : file.substr(0, slash);
   // Missing or non-object blocks are InputErrors naming the key (ObjectReader::Object).
-  const Json ctl = root.Object("controller").json();
-  const Json block = use == "pd_baseline" ? root.Object("pd_baseline").Object("controller").json() : ctl;
   PlantParams<double> model;
-  if (ctl.contains("model")) model = PlantFromJson(ctl["model"], file, "controller.model").params;
   model.valve.spool_limit = root.Object("saturation").Positive("spool_limit", Dimension::kLength);
+  const ControllerConfig main = ControllerConfigFromJson(root.Object("controller"), model, dir);
+  if (main.type == "backstepping" || main.type == "adaptive_backstepping") {
+    const double limit = model.valve.spool_limit;
+    model = main.backstepping.model;
+    model.valve.spool_limit = limit;
+  }
   r.model_ = model;
-  const std::string slash = file.substr(0, file.find_last_of('/') == std::string::npos
-                                               ? 0 : file.find_last_of('/'));
-  r.law_ = ControllerFromJson(ObjectReader(block, file, use == "pd_baseline"
-                                                            ? "pd_baseline.controller"
-                                                            : "controller"),
-                              model, slash.empty() ? "." : slash);
+  r.law_ = MakeController(use == "controller" ? main
+                                              : ControllerConfigFromJson(
+                                                    root.Object("pd_baseline").Object("controller"),
+                                                    model, dir));
   r.null_ = NullSpool(model, StaticPressure(model, model.supply_pressure), model.supply_pressure);
   r.Reset();
   return r;

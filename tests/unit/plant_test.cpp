@@ -17,7 +17,7 @@ PlantParams<double> Paper() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/p
 TEST(Plant, Eq5StaticBalanceMatchesNotes) {
   const auto p = Paper();
   const double pc = StaticPressure(p, p.supply_pressure);
-  EXPECT_NEAR(pc, 5.48e6, 0.01e6);  // NOTES.md: about 5.48 MPa, 0.53 p_s
+  EXPECT_NEAR(pc, 5.48e6, 0.01e6);  // docs/paper_corrections.md#conventions: 0.53 p_s
   EXPECT_NEAR(pc / p.supply_pressure, 0.53, 0.005);
 }
 

@@ -1,4 +1,4 @@
-// The sampled-data stability check agrees with simulation (NOTES.md's holding-still facts, PD
+// The sampled-data stability check agrees with simulation (experiments/hold_still.json, PD
 // past its stability limit) and its mode summary is right on a known matrix.
 #include <gtest/gtest.h>
 
@@ -84,7 +84,7 @@ TEST(Stability, LoopMarginsOfAnIntegratorLoop) {
   EXPECT_NEAR(ComputeLoopMargins({1.0}, {T}, {-2.5 / T}, 1, T).gain_margin, 1.25, 1e-9);
 }
 
-// NOTES.md: paper simulation gains, exact derivatives, holding still in the underlap: a limit
+// Paper simulation gains, exact derivatives, holding still in the underlap: a limit
 // cycle at 1 kHz, settles at 5 kHz (experiments/hold_still.json reproduces both).
 TEST(Stability, HoldingStillFailsAt1kHzAndPassesAt5kHz) {
   const auto p = Paper();
@@ -198,7 +198,7 @@ TEST(Stability, PdMarginsAtTheValveCommand) {
   EXPECT_LT(rb.radius_margin, 0.0);
 }
 
-// Moving: NOTES' 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail.
+// Moving: 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail (README).
 TEST(Stability, AlongASineReference) {
   const auto p = Paper();
   auto c = PaperBackstepping(p);
