@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <type_traits>
 
+#include "hydtune/plant_fields.h"
 #include "hydtune/scalar.h"
 
 namespace hydtune {
@@ -51,6 +52,7 @@ struct EndStopParams {
   T cushion{5e-3};   // [m]
 };
 
+// Each field's plant-file key, dimension, bound and default-or-required status: plant_fields.h.
 template <class T>
 struct PlantParams {
   T piston_area{1.14e-3};         // A     [m^2]
@@ -74,31 +76,13 @@ struct PlantParams {
   FrictionParams<T> friction;
   EndStopParams<T> end_stops;
 
+  // Every field converted to the scalar U (the flag copied), through the field list.
   template <class U>
   PlantParams<U> Cast() const {
     PlantParams<U> o;
-    o.piston_area = U(piston_area);
-    o.annulus_area = U(annulus_area);
-    o.retracted_length = U(retracted_length);
-    o.stroke = U(stroke);
-    o.dead_volume = U(dead_volume);
-    o.supply_pressure = U(supply_pressure);
-    o.tank_pressure = U(tank_pressure);
-    o.bulk_modulus = U(bulk_modulus);
-    o.flow_coefficient = U(flow_coefficient);
-    o.underlap = U(underlap);
-    o.leakage = U(leakage);
-    o.mass = U(mass);
-    o.gravity = U(gravity);
-    o.laminar_pressure = U(laminar_pressure);
-    o.cavitation_pressure = U(cavitation_pressure);
-    o.cavitation_width = U(cavitation_width);
-    o.valve = {U(valve.natural_frequency), U(valve.damping), U(valve.spool_limit),
-               U(valve.delay)};
-    o.friction = {U(friction.viscous), U(friction.coulomb), U(friction.stribeck),
-                  U(friction.stribeck_velocity), U(friction.smoothing_velocity)};
-    o.end_stops = {end_stops.modelled, U(end_stops.stiffness), U(end_stops.damping),
-                   U(end_stops.cushion)};
+    VisitFields(*this, o, [](const FieldInfo&, const auto& from, auto& to) {
+      to = static_cast<std::remove_reference_t<decltype(to)>>(from);
+    });
     return o;
   }
 };

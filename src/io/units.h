@@ -4,24 +4,9 @@
 
 #include <string>
 
-namespace hydtune {
+#include "hydtune/dimension.h"
 
-enum class Dimension {
-  kDimensionless,
-  kPressure,         // Pa, kPa, MPa, bar, psi
-  kLength,           // m, cm, mm, µm, um
-  kArea,             // m^2, cm^2, mm^2
-  kVolume,           // m^3, L, cm^3
-  kFlow,             // m^3/s, L/min
-  kMass,             // kg
-  kTime,             // s, ms
-  kFrequency,        // angular: rad/s, Hz (stored as rad/s: 1 Hz = 2 pi rad/s)
-  kCyclicFrequency,  // cyclic: Hz, rad/s (stored as Hz; signal and reference frequencies)
-  kForce,            // N
-  kViscousFriction,  // N*s/m, N.s/m, N s/m, Ns/m
-  kVelocity,         // m/s, mm/s
-  kAcceleration,     // m/s^2
-};
+namespace hydtune {
 
 const char* DimensionName(Dimension d);
 
