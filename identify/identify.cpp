@@ -367,7 +367,7 @@ IdentifyReport Identify(const PlantConfig& guess, const IdentifyOptions& options
   if (!options.columns.empty())
     id["columns"] = {{"path", options.columns}, {"sha256", Sha256File(options.columns)}};
   id["notes"] = rep.notes;
-  rep.identified.identification = id;
+  SetIdentification(std::move(id), &rep.identified);  // the raw block and its typed covariance
   return rep;
 }
 

@@ -3,7 +3,11 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include "core/errors.h"
 
@@ -30,221 +34,274 @@ double RequiredNonNegative(ObjectReader& r, const std::string& key, Dimension di
   return v;
 }
 
-// Range checks on SI values; messages name file, key path, the expected range and the value.
-class Checker {
- public:
-  Checker(const std::string& file, const std::string& path) : file_(file), path_(path) {}
+// c from a valve datasheet: rated flow Q_N through one metering edge opened by x_N at a drop of
+// dp_N across that edge, so Q_N = c x_N sqrt(dp_N) by eq. (3) outside the underlap.
+double FlowCoefficientFromDatasheet(ObjectReader& r, std::vector<std::string>* notes) {
+  ObjectReader d = r.Object("flow_coefficient");
+  const double qn = d.Positive("rated_flow", Dimension::kFlow);
+  const double dpn = d.Positive("rated_pressure_drop", Dimension::kPressure);
+  const double xn = d.Positive("rated_opening", Dimension::kLength);
+  d.Finish();
+  const double c = qn / (xn * std::sqrt(dpn));
+  char note[256];
+  std::snprintf(note, sizeof note,
+                "flow_coefficient from the valve datasheet: c = Q_N / (x_N sqrt(dp_N)) = "
+                "%.6g m^3/s / (%.6g m x sqrt(%.6g Pa)) = %.6g m^2/(s sqrt(Pa)); dp_N is the "
+                "drop across one metering edge (half a 4-way valve's total rated drop)",
+                qn, xn, dpn, c);
+  notes->push_back(note);
+  return c;
+}
 
-  [[noreturn]] void Fail(const std::string& key, const std::string& message) const {
-    const std::string key_path = path_.empty() ? key : path_ + "." + key;
-    throw InputError((file_.empty() ? "" : file_ + ": ") + "key '" + key_path + "': " + message);
+// One field's key, with the bound of the field list checked as it is read (the message quotes
+// the value as written, "-700 MPa").
+double ReadScalar(ObjectReader& r, const FieldInfo& f, double default_value) {
+  const std::string key(f.leaf());
+  switch (f.bound) {
+    case Bound::kPositive:
+      return f.required ? r.Positive(key, f.dimension)
+                        : r.Positive(key, f.dimension, default_value);
+    case Bound::kNonNegative:
+      return f.required ? RequiredNonNegative(r, key, f.dimension)
+                        : r.NonNegative(key, f.dimension, default_value);
+    case Bound::kFinite:
+      break;
   }
-  void Positive(const std::string& key, double v, const char* unit) const {
-    if (!(std::isfinite(v) && v > 0.0))
-      Fail(key, std::string("expected a positive value [") + unit + "]" + Got(v, unit));
-  }
-  void NonNegative(const std::string& key, double v, const char* unit) const {
-    if (!(std::isfinite(v) && v >= 0.0))
-      Fail(key, std::string("expected a non-negative value [") + unit + "]" + Got(v, unit));
-  }
-  void Finite(const std::string& key, double v, const char* unit) const {
-    if (!std::isfinite(v))
-      Fail(key, std::string("expected a finite value [") + unit + "]" + Got(v, unit));
-  }
-  // v < bound, where bound is the value of key `bound_key`.
-  void Below(const std::string& key, double v, const std::string& bound_key, double bound,
-             const char* unit) const {
-    if (!(std::isfinite(v) && v < bound)) {
-      Fail(key,
-           "expected a value below " + bound_key + " = " + Num(bound) + " " + unit + Got(v, unit));
+  return f.required ? r.Number(key, f.dimension) : r.Number(key, f.dimension, default_value);
+}
+
+// A group ("valve") is required in the file when one of its fields is.
+bool GroupRequired(std::string_view group) {
+  bool required = false;
+  VisitFieldInfo([&](const FieldInfo& f) { required |= f.group() == group && f.required; });
+  return required;
+}
+
+// The object a field's key lives in: the plant object, or its group's, opened when the group's
+// first field comes and finished (unknown keys refused) when the next group starts.
+class GroupReaders {
+ public:
+  explicit GroupReaders(ObjectReader& top) : top_(top) {}
+
+  // nullptr: the field's group is optional and absent (the field keeps its default).
+  ObjectReader* For(const FieldInfo& f) {
+    const std::string_view g = f.group();
+    if (g.empty()) return &top_;
+    if (g != name_) {
+      Finish();
+      name_ = g;
+      const std::string key(g);
+      if (GroupRequired(g)) {
+        group_.emplace(top_.Object(key));
+      } else {
+        group_ = top_.OptionalObject(key);
+      }
     }
+    return group_ ? &*group_ : nullptr;
   }
-  static std::string Got(double v, const char* unit) { return ", got " + Num(v) + " " + unit; }
+  void Finish() {
+    if (group_) group_->Finish();
+    group_.reset();
+  }
 
  private:
-  const std::string& file_;
-  const std::string& path_;
+  ObjectReader& top_;
+  std::string_view name_;
+  std::optional<ObjectReader> group_;
 };
+
+std::string Got(double v, const std::string& unit) { return ", got " + Num(v) + " " + unit; }
+
+// One scalar field against its own bound, in SI.
+std::optional<PlantIssue> CheckBound(const FieldInfo& f, double v) {
+  const std::string unit(f.unit);
+  const auto issue = [&](const std::string& expected) {
+    return PlantIssue{std::string(f.name), expected + " [" + unit + "]" + Got(v, unit)};
+  };
+  switch (f.bound) {
+    case Bound::kPositive:
+      if (!(std::isfinite(v) && v > 0.0)) return issue("expected a positive value");
+      break;
+    case Bound::kNonNegative:
+      if (!(std::isfinite(v) && v >= 0.0)) return issue("expected a non-negative value");
+      break;
+    case Bound::kFinite:
+      // A relation below another field says "finite" too, in its own words.
+      if (f.below.empty() && !std::isfinite(v)) return issue("expected a finite value");
+      break;
+  }
+  return std::nullopt;
+}
+
+// One scalar field against the field it must lie below or above, once both are valid alone.
+std::optional<PlantIssue> CheckRelation(const PlantParams<double>& p, const FieldInfo& f,
+                                        double v) {
+  const std::string unit(f.unit);
+  const auto issue = [&](const char* side, std::string_view other, double bound) {
+    return PlantIssue{std::string(f.name), std::string("expected a value ") + side + " " +
+                                               std::string(other) + " = " + Num(bound) + " " +
+                                               unit + Got(v, unit)};
+  };
+  if (!f.below.empty()) {
+    const double bound = *ScalarField(p, f.below);
+    if (!(std::isfinite(v) && v < bound)) return issue("below", f.below, bound);
+  }
+  if (!f.above.empty()) {
+    const double bound = *ScalarField(p, f.above);
+    if (!(v > bound)) return issue("above", f.above, bound);
+  }
+  return std::nullopt;
+}
+
+constexpr const char* kNoCovariance =
+    "the plant has no identification covariance (an \"identification\" block with "
+    "\"parameters\" and \"correlation\", as `hydtune identify` writes)";
+
+// The covariance in an identification block, or why there is none (the checks, their order and
+// their words are those of DrawParameterSamples, which reported them before it was typed).
+std::optional<IdentifiedCovariance> ReadCovariance(const Json& id, std::string* reason) {
+  const auto none = [&](const std::string& why) {
+    *reason = why;
+    return std::nullopt;
+  };
+  if (!id.is_object() || !id.contains("correlation") || !id.contains("parameters"))
+    return none(kNoCovariance);
+  const Json& corr = id.at("correlation");
+  const std::string bad_shape = "identification.correlation: expected {parameters: [...], matrix: [[...]]}";
+  if (!corr.contains("parameters") || !corr.at("parameters").is_array() || !corr.contains("matrix"))
+    return none(bad_shape);
+  IdentifiedCovariance c;
+  for (const Json& name : corr.at("parameters")) {
+    if (!name.is_string()) return none(bad_shape);
+    c.names.push_back(name.get<std::string>());
+  }
+  const std::size_t n = c.names.size();
+  if (n == 0) return none("identification.correlation lists no parameters");
+  const Json& params = id.at("parameters");
+  const Json& mj = corr.at("matrix");
+  c.correlation.resize(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string& name = c.names[i];
+    const Json* pj = params.contains(name) ? &params.at(name) : nullptr;
+    if (!pj || !pj->contains("std") || !pj->at("std").is_number() ||
+        !(pj->at("std").get<double>() >= 0.0))
+      return none("identification.parameters." + name + ".std: expected a number >= 0");
+    c.std_dev.push_back(pj->at("std").get<double>());
+    if (!mj.is_array() || mj.size() != n || !mj[i].is_array() || mj[i].size() != n) {
+      return none("identification.correlation.matrix: expected " + std::to_string(n) + " x " +
+                  std::to_string(n) + " numbers");
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!mj[i][j].is_number())
+        return none("identification.correlation.matrix: a null entry (the fit's covariance failed)");
+      c.correlation[i * n + j] = mj[i][j].get<double>();
+    }
+  }
+  reason->clear();
+  return c;
+}
 
 }  // namespace
 
 PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path) {
   const PlantParams<double> def;
   PlantConfig out;
-  PlantParams<double>& p = out.params;
   ObjectReader r(j, file, path);
 
   r.RequireSchema(kPlantSchema);
   out.name = r.String("name");
   r.String("description", "");
 
-  p.piston_area = r.Positive("piston_area", Dimension::kArea);
-  p.annulus_area = r.Positive("annulus_area", Dimension::kArea);
-  p.retracted_length = RequiredNonNegative(r, "retracted_length", Dimension::kLength);
-  p.stroke = r.Positive("stroke", Dimension::kLength);
-  p.dead_volume = r.NonNegative("dead_volume", Dimension::kVolume, def.dead_volume);
-  p.supply_pressure = r.Positive("supply_pressure", Dimension::kPressure);
-  p.tank_pressure = r.Number("tank_pressure", Dimension::kPressure, def.tank_pressure);
-  p.bulk_modulus = r.Positive("bulk_modulus", Dimension::kPressure);
-  // m^2/(s sqrt(Pa)) and m^3/(s Pa) have no unit strings: plain SI numbers. Or c from a valve
-  // datasheet: rated flow Q_N through one metering edge opened by x_N at a drop of dp_N across
-  // that edge, so Q_N = c x_N sqrt(dp_N) by eq. (3) outside the underlap.
-  if (const Json* fc = r.OptionalRaw("flow_coefficient"); fc && fc->is_object()) {
-    ObjectReader d = r.Object("flow_coefficient");
-    const double qn = d.Positive("rated_flow", Dimension::kFlow);
-    const double dpn = d.Positive("rated_pressure_drop", Dimension::kPressure);
-    const double xn = d.Positive("rated_opening", Dimension::kLength);
-    d.Finish();
-    p.flow_coefficient = qn / (xn * std::sqrt(dpn));
-    char note[256];
-    std::snprintf(note, sizeof note,
-                  "flow_coefficient from the valve datasheet: c = Q_N / (x_N sqrt(dp_N)) = "
-                  "%.6g m^3/s / (%.6g m x sqrt(%.6g Pa)) = %.6g m^2/(s sqrt(Pa)); dp_N is the "
-                  "drop across one metering edge (half a 4-way valve's total rated drop)",
-                  qn, xn, dpn, p.flow_coefficient);
-    out.notes.push_back(note);
-  } else {
-    p.flow_coefficient = r.Positive("flow_coefficient", Dimension::kDimensionless);
-  }
-  p.underlap = RequiredNonNegative(r, "underlap", Dimension::kLength);
-  p.leakage = r.NonNegative("leakage", Dimension::kDimensionless, def.leakage);
-  p.mass = r.Positive("mass", Dimension::kMass);
-  p.gravity = r.Number("gravity", Dimension::kAcceleration, def.gravity);
-  p.laminar_pressure = r.Positive("laminar_pressure", Dimension::kPressure, def.laminar_pressure);
-  p.cavitation_pressure =
-      r.Number("cavitation_pressure", Dimension::kPressure, def.cavitation_pressure);
-  p.cavitation_width = r.Positive("cavitation_width", Dimension::kPressure, def.cavitation_width);
-
-  {
-    ObjectReader v = r.Object("valve");
-    p.valve.natural_frequency = v.Positive("natural_frequency", Dimension::kFrequency);
-    p.valve.damping = v.Positive("damping", Dimension::kDimensionless);
-    p.valve.spool_limit = v.Positive("spool_limit", Dimension::kLength);
-    p.valve.delay = v.NonNegative("delay", Dimension::kTime, def.valve.delay);
-    v.Finish();
-  }
-  {
-    ObjectReader f = r.Object("friction");
-    const auto& d = def.friction;
-    p.friction.viscous = RequiredNonNegative(f, "viscous", Dimension::kViscousFriction);
-    p.friction.coulomb = f.NonNegative("coulomb", Dimension::kForce, d.coulomb);
-    p.friction.stribeck = f.NonNegative("stribeck", Dimension::kForce, d.stribeck);
-    p.friction.stribeck_velocity =
-        f.Positive("stribeck_velocity", Dimension::kVelocity, d.stribeck_velocity);
-    p.friction.smoothing_velocity =
-        f.Positive("smoothing_velocity", Dimension::kVelocity, d.smoothing_velocity);
-    f.Finish();
-  }
-  if (auto e = r.OptionalObject("end_stops")) {
-    const auto& d = def.end_stops;
-    p.end_stops.modelled = e->Bool("modelled", d.modelled);
-    // N/m has no unit string: a plain SI number.
-    p.end_stops.stiffness = e->NonNegative("stiffness", Dimension::kDimensionless, d.stiffness);
-    p.end_stops.damping = e->NonNegative("damping", Dimension::kViscousFriction, d.damping);
-    p.end_stops.cushion = e->NonNegative("cushion", Dimension::kLength, d.cushion);
-    e->Finish();
-  }
+  GroupReaders groups(r);
+  VisitFields(out.params, def, [&](const FieldInfo& f, auto& value, const auto& default_value) {
+    ObjectReader* o = groups.For(f);
+    if (o == nullptr) return;
+    if constexpr (IsFlag<decltype(value)>) {
+      value = o->Bool(std::string(f.leaf()), default_value);
+    } else {
+      // The one field with a second form: a valve datasheet instead of the number.
+      const Json* fc = f.name == "flow_coefficient" ? o->OptionalRaw("flow_coefficient") : nullptr;
+      value = fc && fc->is_object() ? FlowCoefficientFromDatasheet(*o, &out.notes)
+                                    : ReadScalar(*o, f, default_value);
+    }
+  });
+  groups.Finish();
   if (const Json* id = r.OptionalRaw("identification")) {
     if (!id->is_object())
       r.Fail("identification", std::string("expected an object, got ") + id->type_name());
-    out.identification = *id;
+    SetIdentification(*id, &out);
+  } else {
+    SetIdentification(Json(), &out);
   }
   r.Finish();
 
-  ValidatePlant(p, file, path);
+  ValidatePlant(out.params, file, path);
   return out;
 }
 
-void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path) {
-  const Checker c(file, path);
-  c.Positive("piston_area", p.piston_area, "m^2");
-  c.Positive("annulus_area", p.annulus_area, "m^2");
-  c.Below("annulus_area", p.annulus_area, "piston_area", p.piston_area, "m^2");
-  c.NonNegative("retracted_length", p.retracted_length, "m");
-  c.NonNegative("end_stops.cushion", p.end_stops.cushion, "m");
-  c.Positive("stroke", p.stroke, "m");
-  if (!(p.stroke > p.end_stops.cushion)) {
-    c.Fail("stroke", "expected a value above end_stops.cushion = " + Num(p.end_stops.cushion) +
-                         " m" + Checker::Got(p.stroke, "m"));
-  }
-  c.NonNegative("dead_volume", p.dead_volume, "m^3");
-  c.Positive("supply_pressure", p.supply_pressure, "Pa");
-  c.Below("tank_pressure", p.tank_pressure, "supply_pressure", p.supply_pressure, "Pa");
-  c.Positive("bulk_modulus", p.bulk_modulus, "Pa");
-  c.Positive("flow_coefficient", p.flow_coefficient, "m^2/(s sqrt(Pa))");
-  c.NonNegative("underlap", p.underlap, "m");
-  c.NonNegative("leakage", p.leakage, "m^3/(s Pa)");
-  c.Positive("mass", p.mass, "kg");
-  c.Finite("gravity", p.gravity, "m/s^2");
-  c.Positive("laminar_pressure", p.laminar_pressure, "Pa");
-  c.Positive("cavitation_width", p.cavitation_width, "Pa");
-  c.Below("cavitation_pressure", p.cavitation_pressure, "tank_pressure", p.tank_pressure, "Pa");
-  c.Positive("valve.natural_frequency", p.valve.natural_frequency, "rad/s");
-  c.Positive("valve.damping", p.valve.damping, "-");
-  c.Positive("valve.spool_limit", p.valve.spool_limit, "m");
-  c.NonNegative("valve.delay", p.valve.delay, "s");
-  c.NonNegative("friction.viscous", p.friction.viscous, "N s/m");
-  c.NonNegative("friction.coulomb", p.friction.coulomb, "N");
-  c.NonNegative("friction.stribeck", p.friction.stribeck, "N");
-  c.Positive("friction.stribeck_velocity", p.friction.stribeck_velocity, "m/s");
-  c.Positive("friction.smoothing_velocity", p.friction.smoothing_velocity, "m/s");
-  c.NonNegative("end_stops.stiffness", p.end_stops.stiffness, "N/m");
-  c.NonNegative("end_stops.damping", p.end_stops.damping, "N s/m");
+std::optional<PlantIssue> CheckPlant(const PlantParams<double>& p) {
+  // Every field alone first, then the relations between them, then the plant as a whole.
+  std::optional<PlantIssue> issue;
+  VisitFields(p, [&](const FieldInfo& f, const auto& v) {
+    if constexpr (!IsFlag<decltype(v)>) {
+      if (!issue) issue = CheckBound(f, v);
+    }
+  });
+  VisitFields(p, [&](const FieldInfo& f, const auto& v) {
+    if constexpr (!IsFlag<decltype(v)>) {
+      if (!issue) issue = CheckRelation(p, f, v);
+    }
+  });
+  if (issue) return issue;
 
   // Eq. (5) at rest: the control pressure that holds the load must be reachable.
   const double pc = StaticPressure(p, p.supply_pressure);
   if (!(pc > p.tank_pressure && pc < p.supply_pressure)) {
-    const std::string where =
-        (file.empty() ? "" : file + ": ") + (path.empty() ? "" : "key '" + path + "': ");
-    throw InputError(where + "the plant cannot hold its load: the static control pressure " +
-                     "(a p_s - m g) / A = " + Num(pc) + " Pa is outside (tank_pressure, " +
-                     "supply_pressure) = (" + Num(p.tank_pressure) + ", " + Num(p.supply_pressure) +
-                     ") Pa; check mass, gravity, piston_area, " +
-                     "annulus_area and supply_pressure");
+    return PlantIssue{"", "the plant cannot hold its load: the static control pressure "
+                          "(a p_s - m g) / A = " + Num(pc) + " Pa is outside (tank_pressure, "
+                          "supply_pressure) = (" + Num(p.tank_pressure) + ", " +
+                          Num(p.supply_pressure) + ") Pa; check mass, gravity, piston_area, "
+                          "annulus_area and supply_pressure"};
   }
+  return std::nullopt;
+}
+
+std::string PlantIssueText(const PlantIssue& issue, const std::string& file,
+                           const std::string& path) {
+  const std::string key_path =
+      issue.key.empty() ? path : (path.empty() ? issue.key : path + "." + issue.key);
+  return (file.empty() ? "" : file + ": ") + (key_path.empty() ? "" : "key '" + key_path + "': ") +
+         issue.message;
+}
+
+void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path) {
+  if (const auto issue = CheckPlant(p)) throw InputError(PlantIssueText(*issue, file, path));
 }
 
 Json PlantToJson(const PlantConfig& plant) {
-  const PlantParams<double>& p = plant.params;
   // nlohmann::json keeps keys sorted, so "schema" lands in alphabetical place.
-  Json j = {
-      {"schema", kPlantSchema},
-      {"name", plant.name},
-      {"piston_area", p.piston_area},
-      {"annulus_area", p.annulus_area},
-      {"retracted_length", p.retracted_length},
-      {"stroke", p.stroke},
-      {"dead_volume", p.dead_volume},
-      {"supply_pressure", p.supply_pressure},
-      {"tank_pressure", p.tank_pressure},
-      {"bulk_modulus", p.bulk_modulus},
-      {"flow_coefficient", p.flow_coefficient},
-      {"underlap", p.underlap},
-      {"leakage", p.leakage},
-      {"mass", p.mass},
-      {"gravity", p.gravity},
-      {"laminar_pressure", p.laminar_pressure},
-      {"cavitation_pressure", p.cavitation_pressure},
-      {"cavitation_width", p.cavitation_width},
-      {"valve",
-       {{"natural_frequency", p.valve.natural_frequency},
-        {"damping", p.valve.damping},
-        {"spool_limit", p.valve.spool_limit},
-        {"delay", p.valve.delay}}},
-      {"friction",
-       {{"viscous", p.friction.viscous},
-        {"coulomb", p.friction.coulomb},
-        {"stribeck", p.friction.stribeck},
-        {"stribeck_velocity", p.friction.stribeck_velocity},
-        {"smoothing_velocity", p.friction.smoothing_velocity}}},
-      {"end_stops",
-       {{"modelled", p.end_stops.modelled},
-        {"stiffness", p.end_stops.stiffness},
-        {"damping", p.end_stops.damping},
-        {"cushion", p.end_stops.cushion}}},
-  };
+  Json j = {{"schema", kPlantSchema}, {"name", plant.name}};
+  VisitFields(plant.params, [&](const FieldInfo& f, const auto& v) {
+    const std::string leaf(f.leaf());
+    (f.group().empty() ? j : j[std::string(f.group())])[leaf] = v;
+  });
   if (plant.identification.is_object()) j["identification"] = plant.identification;
   return j;
+}
+
+void SetIdentification(Json identification, PlantConfig* plant) {
+  plant->covariance = ReadCovariance(identification, &plant->no_covariance_reason);
+  plant->identification = std::move(identification);
+}
+
+const IdentifiedCovariance& RequireCovariance(const PlantConfig& plant, const std::string& file,
+                                              const std::string& key) {
+  if (!plant.covariance) {
+    const std::string& why =
+        plant.no_covariance_reason.empty() ? kNoCovariance : plant.no_covariance_reason;
+    throw InputError(file + ": key '" + key + "': " + why);
+  }
+  return *plant.covariance;
 }
 
 PlantConfig LoadPlantFile(const std::string& path) {

@@ -1,6 +1,8 @@
-// The plant parameter file, "schema": "hydtune.plant/1" <-> PlantParams<double>.
+// The plant parameter file, "schema": "hydtune.plant/1" <-> PlantParams<double>. Its keys,
+// units, bounds and defaults are the plant's field list (models/hydtune/plant_fields.h).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,10 +11,23 @@
 
 namespace hydtune {
 
+// The covariance of identified parameters, from an "identification" block as `hydtune identify`
+// writes it: parameters.<name>.std and correlation {parameters: [names], matrix: [[...]]}.
+struct IdentifiedCovariance {
+  std::vector<std::string> names;   // dotted plant-file keys, in the order of the matrix
+  std::vector<double> std_dev;      // sigma of each, >= 0 [the field's SI unit]
+  std::vector<double> correlation;  // row-major names.size() x names.size()
+};
+
 struct PlantConfig {
   std::string name;
   PlantParams<double> params;
   Json identification;  // optional "identification" block written by `hydtune identify`; kept as is
+  // Read from `identification` (SetIdentification keeps the two together), or why there is no
+  // usable one: a plant that was never identified, or whose fit's covariance failed. Not an error
+  // until something needs it (RequireCovariance).
+  std::optional<IdentifiedCovariance> covariance;
+  std::string no_covariance_reason;
   std::string source;   // file it was read from ("" if inline)
   std::vector<std::string> notes;  // conversions made while reading (e.g. a valve datasheet)
 };
@@ -27,7 +42,25 @@ PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
                                const std::string& file, const std::string& key);
 // Plain SI numbers, every key, "schema" first.
 Json PlantToJson(const PlantConfig& plant);
-// Non-physical values -> InputError (file, key, expected range).
+
+// A plant outside the physical domain: the first field (in field-list order) that breaks its own
+// bound, else the first that breaks a relation to another field (annulus_area below
+// piston_area, ...), else the plant as a whole (key "") when it cannot hold its load.
+struct PlantIssue {
+  std::string key;      // dotted plant-file key, "" for the whole plant
+  std::string message;  // what was expected, and the value found
+};
+std::optional<PlantIssue> CheckPlant(const PlantParams<double>& p);
+// "file: key 'path.key': message", as InputError messages read.
+std::string PlantIssueText(const PlantIssue& issue, const std::string& file,
+                           const std::string& path);
+// CheckPlant as an InputError (file, key, expected range).
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path);
+
+// Sets plant->identification and reads its covariance (or the reason there is none).
+void SetIdentification(Json identification, PlantConfig* plant);
+// plant.covariance, or InputError "file: key 'key': <why there is none>".
+const IdentifiedCovariance& RequireCovariance(const PlantConfig& plant, const std::string& file,
+                                              const std::string& key);
 
 }  // namespace hydtune
