@@ -1,20 +1,53 @@
 #include "identify/parameters.h"
 
+#include "hydtune/plant_fields.h"
+
 namespace hydtune {
+namespace {
+
+// What identification adds to the plant's field list, keyed by the field's name.
+struct Row {
+  ParamId id;
+  const char* key;
+  double typical;
+  bool valve;
+};
+
+constexpr Row kRows[] = {
+    {ParamId::kBulkModulus, "bulk_modulus", 1e9, false},
+    {ParamId::kFlowCoefficient, "flow_coefficient", 1e-4, false},
+    {ParamId::kViscous, "friction.viscous", 1e3, false},
+    {ParamId::kCoulomb, "friction.coulomb", 100.0, false},
+    {ParamId::kStribeck, "friction.stribeck", 100.0, false},
+    {ParamId::kUnderlap, "underlap", 1e-5, false},
+    {ParamId::kLeakage, "leakage", 1e-12, false},
+    {ParamId::kMass, "mass", 10.0, false},
+    {ParamId::kValveFrequency, "valve.natural_frequency", 300.0, true},
+    {ParamId::kValveDamping, "valve.damping", 0.7, true},
+};
+
+// Rows in ParamId order, each naming a scalar field that tune may vary too (the same names and
+// the same parameters on both sides of an identified plant file).
+static_assert([] {
+  int i = 0;
+  for (const Row& r : kRows) {
+    const auto f = FindField(r.key);
+    if (static_cast<int>(r.id) != i++ || !f || !f->variable || f->unit.empty()) return false;
+  }
+  return true;
+}());
+
+}  // namespace
 
 const std::vector<ParamInfo>& AllParams() {
-  static const std::vector<ParamInfo> kAll = {
-      {ParamId::kBulkModulus, "bulk_modulus", 1e9, true, false},
-      {ParamId::kFlowCoefficient, "flow_coefficient", 1e-4, true, false},
-      {ParamId::kViscous, "friction.viscous", 1e3, false, false},
-      {ParamId::kCoulomb, "friction.coulomb", 100.0, false, false},
-      {ParamId::kStribeck, "friction.stribeck", 100.0, false, false},
-      {ParamId::kUnderlap, "underlap", 1e-5, false, false},
-      {ParamId::kLeakage, "leakage", 1e-12, false, false},
-      {ParamId::kMass, "mass", 10.0, true, false},
-      {ParamId::kValveFrequency, "valve.natural_frequency", 300.0, true, true},
-      {ParamId::kValveDamping, "valve.damping", 0.7, true, true},
-  };
+  static const std::vector<ParamInfo> kAll = [] {
+    std::vector<ParamInfo> all;
+    for (const Row& r : kRows) {
+      all.push_back({r.id, r.key, r.typical, r.valve, FieldIndex(r.key),
+                     FindField(r.key)->bound == Bound::kPositive});
+    }
+    return all;
+  }();
   return kAll;
 }
 

@@ -1,4 +1,5 @@
-// The plant parameters identification can free, by their plant-file key.
+// The plant parameters identification can free, by their plant-file key (the dotted names of the
+// plant's field list, models/hydtune/plant_fields.h), with what identification adds to them.
 #pragma once
 
 #include <optional>
@@ -9,6 +10,7 @@
 
 namespace hydtune {
 
+// In the order of AllParams(); identification's equation-error stage names them directly.
 enum class ParamId {
   kBulkModulus, kFlowCoefficient, kViscous, kCoulomb, kStribeck, kUnderlap, kLeakage, kMass,
   kValveFrequency, kValveDamping
@@ -16,31 +18,22 @@ enum class ParamId {
 
 struct ParamInfo {
   ParamId id;
-  const char* key;         // plant-file key
+  const char* key;         // dotted plant-file key
   double typical;          // scale when the guess is 0 (SI)
-  bool strictly_positive;  // beta, c, m, w_e, z_e must stay > 0; the others may reach 0
   bool valve;              // fitted from the u -> x_v channel, not the x, p_c channels
+  int field;               // position in the plant's field list (FieldIndex(key))
+  bool strictly_positive;  // the field's bound is Bound::kPositive (beta, c, m, w_e, z_e); the
+                           // others may reach 0
 };
 
 const std::vector<ParamInfo>& AllParams();
 std::optional<ParamInfo> FindParam(const std::string& key);
 const std::vector<std::string>& DefaultFreeParams();
 
+// The field of `p` that `id` names (every key is a scalar field: checked at compile time).
 template <class T>
 T& ParamRef(PlantParams<T>& p, ParamId id) {
-  switch (id) {
-    case ParamId::kBulkModulus: return p.bulk_modulus;
-    case ParamId::kFlowCoefficient: return p.flow_coefficient;
-    case ParamId::kViscous: return p.friction.viscous;
-    case ParamId::kCoulomb: return p.friction.coulomb;
-    case ParamId::kStribeck: return p.friction.stribeck;
-    case ParamId::kUnderlap: return p.underlap;
-    case ParamId::kLeakage: return p.leakage;
-    case ParamId::kMass: return p.mass;
-    case ParamId::kValveFrequency: return p.valve.natural_frequency;
-    case ParamId::kValveDamping: return p.valve.damping;
-  }
-  return p.mass;  // unreachable
+  return *ScalarFieldAt(p, AllParams()[static_cast<int>(id)].field);
 }
 
 }  // namespace hydtune
