@@ -1,89 +1,100 @@
 #include "tune/plant_variation.h"
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 
 #include "core/errors.h"
+#include "hydtune/plant_fields.h"
 
 namespace hydtune::tune {
 
-// Multiplicative parameter variation: {"bulk_modulus": 0.8, ...}.
-PlantParams<double> VaryPlant(const PlantParams<double>& p, ObjectReader r) {
-  PlantParams<double> q = p;
-  auto scale = [&](const char* key, double& v) {
-    if (r.Has(key)) v *= r.Positive(key, Dimension::kDimensionless);
-  };
-  scale("bulk_modulus", q.bulk_modulus);
-  scale("flow_coefficient", q.flow_coefficient);
-  scale("mass", q.mass);
-  scale("underlap", q.underlap);
-  scale("viscous", q.friction.viscous);
-  scale("valve_frequency", q.valve.natural_frequency);
-  scale("supply_pressure", q.supply_pressure);
-  r.Finish();
-  ValidatePlant(q, r.file(), r.path());
-  return q;
+const std::vector<std::string>& VariableFieldNames() {
+  static const std::vector<std::string> kNames = [] {
+    std::vector<std::string> names;
+    VisitFieldInfo([&](const FieldInfo& f) {
+      if (f.variable) names.emplace_back(f.name);
+    });
+    return names;
+  }();
+  return kNames;
 }
 
-std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, int count,
-                                                      std::uint64_t seed, double sigma_scale,
-                                                      const std::string& file,
+std::optional<PlantIssue> ScalePlant(const PlantParams<double>& nominal,
+                                     const std::vector<FieldScale>& scales,
+                                     PlantParams<double>* out) {
+  PlantParams<double> q = nominal;
+  for (const FieldScale& s : scales) {
+    const auto field = FindField(s.name);
+    if (!field || !field->variable)
+      return PlantIssue{s.name, "not a variable plant parameter"};
+    if (!(std::isfinite(s.factor) && s.factor > 0.0))
+      return PlantIssue{s.name, "expected a positive scale factor"};
+    *ScalarField(q, s.name) *= s.factor;
+  }
+  if (auto issue = CheckPlant(q)) return issue;
+  *out = q;
+  return std::nullopt;
+}
+
+std::optional<PlantIssue> CornerPlants(const PlantParams<double>& nominal,
+                                       const std::vector<CornerAxis>& axes,
+                                       std::vector<NamedPlant>* out) {
+  HYDTUNE_CHECK(axes.size() < 31, "too many corner axes");
+  std::vector<NamedPlant> corners;
+  for (unsigned mask = 0; mask < (1u << axes.size()); ++mask) {
+    std::vector<FieldScale> scales;
+    std::string name;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      const double f = (mask >> a) & 1u ? axes[a].high : axes[a].low;
+      scales.push_back({axes[a].name, f});
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%s%s x%g", name.empty() ? "" : ", ", axes[a].name.c_str(),
+                    f);
+      name += buf;
+    }
+    PlantParams<double> q;
+    if (auto issue = ScalePlant(nominal, scales, &q)) return issue;
+    corners.emplace_back(std::move(name), q);
+  }
+  *out = std::move(corners);
+  return std::nullopt;
+}
+
+std::vector<PlantParams<double>> DrawParameterSamples(const IdentifiedCovariance& covariance,
+                                                      const PlantParams<double>& nominal,
+                                                      int count, std::uint64_t seed,
+                                                      double sigma_scale, const std::string& file,
                                                       const std::string& key) {
-  const Json& id = plant.identification;
   auto fail = [&](const std::string& what) {
     throw InputError(file + ": key '" + key + "': " + what);
   };
-  if (!id.is_object() || !id.contains("correlation") || !id.contains("parameters"))
-    fail("the plant has no identification covariance (an \"identification\" block with "
-         "\"parameters\" and \"correlation\", as `hydtune identify` writes)");
-  const Json& corr = id["correlation"];
-  if (!corr.contains("parameters") || !corr["parameters"].is_array() || !corr.contains("matrix"))
-    fail("identification.correlation: expected {parameters: [...], matrix: [[...]]}");
-  const std::vector<std::string> keys = corr["parameters"].get<std::vector<std::string>>();
+  const std::vector<std::string>& keys = covariance.names;
   const std::size_t n = keys.size();
-  if (n == 0) fail("identification.correlation lists no parameters");
-  const Json& mj = corr["matrix"];
+  HYDTUNE_CHECK(n > 0 && covariance.std_dev.size() == n && covariance.correlation.size() == n * n,
+                "IdentifiedCovariance sizes do not match");
   Eigen::MatrixXd R(n, n);
   Eigen::VectorXd sd(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const Json* pj = id["parameters"].contains(keys[i]) ? &id["parameters"][keys[i]] : nullptr;
-    if (!pj || !pj->contains("std") || !(*pj)["std"].is_number() ||
-        !((*pj)["std"].get<double>() >= 0.0))
-      fail("identification.parameters." + keys[i] + ".std: expected a number >= 0");
-    sd[i] = (*pj)["std"].get<double>();
-    if (!mj.is_array() || mj.size() != n || !mj[i].is_array() || mj[i].size() != n)
-      fail("identification.correlation.matrix: expected " + std::to_string(n) + " x " +
-           std::to_string(n) + " numbers");
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!mj[i][j].is_number())
-        fail("identification.correlation.matrix: a null entry (the fit's covariance failed)");
-      R(i, j) = mj[i][j].get<double>();
-    }
+    sd[i] = covariance.std_dev[i];
+    for (std::size_t j = 0; j < n; ++j) R(i, j) = covariance.correlation[i * n + j];
   }
   const Eigen::LLT<Eigen::MatrixXd> llt(R);
   if (llt.info() != Eigen::Success)
     fail("identification.correlation.matrix is not positive definite");
   const Eigen::MatrixXd L = sd.asDiagonal() * llt.matrixL().toDenseMatrix();
-  // The centre: the plant's own values, reached through the plant file's key paths.
-  const Json centre = PlantToJson(plant);
-  auto at = [](Json& j, const std::string& path) -> Json& {
-    Json* p = &j;
-    for (std::size_t a = 0, b; a <= path.size(); a = b + 1) {
-      b = path.find('.', a);
-      if (b == std::string::npos) b = path.size();
-      p = &(*p)[path.substr(a, b - a)];
-    }
-    return *p;
-  };
+  // The centre: the plant's own values of the identified fields.
+  std::vector<int> fields(n);
   Eigen::VectorXd mean(n);
   for (std::size_t i = 0; i < n; ++i) {
-    Json c = centre;
-    const Json& v = at(c, keys[i]);
-    if (!v.is_number()) fail("identified parameter '" + keys[i] + "' is not a plain number in the plant");
-    mean[i] = v.get<double>();
+    fields[i] = FieldIndex(keys[i]);
+    const double* v = ScalarFieldAt(nominal, fields[i]);
+    if (v == nullptr)
+      fail("identified parameter '" + keys[i] + "' is not a plain number in the plant");
+    mean[i] = *v;
   }
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -94,14 +105,12 @@ std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, 
       Eigen::VectorXd z(n);
       for (std::size_t i = 0; i < n; ++i) z[i] = gauss(rng);
       const Eigen::VectorXd theta = mean + sigma_scale * (L * z);
-      Json j = centre;
-      for (std::size_t i = 0; i < n; ++i) at(j, keys[i]) = theta[i];
-      j.erase("identification");
-      try {
-        out.push_back(PlantFromJson(j, file, key).params);
+      PlantParams<double> q = nominal;
+      for (std::size_t i = 0; i < n; ++i) *ScalarFieldAt(q, fields[i]) = theta[i];
+      // A non-physical draw (e.g. a negative friction) is drawn again.
+      if (!CheckPlant(q)) {
+        out.push_back(q);
         break;
-      } catch (const InputError&) {
-        // non-physical draw (e.g. a negative friction): draw again
       }
     }
   }

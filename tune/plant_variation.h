@@ -1,26 +1,58 @@
-// Plants around a nominal one: a tune file's multiplicative corners, and draws from the
-// identification covariance (stability corners and on_samples scenarios).
+// Plants around a nominal one: multiplicative variations of its variable fields (a tune file's
+// plant_scale and stability corners), and draws from the identification covariance (stability
+// corners and on_samples scenarios). Typed: the tune file's JSON is read in
+// plant_variation_reader.h.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "io/json_reader.h"
 #include "io/plant_config.h"
 
 namespace hydtune::tune {
 
-// Multiplicative variation {"bulk_modulus": 0.8, "mass": 1.2, ...} of a plant, validated.
-PlantParams<double> VaryPlant(const PlantParams<double>& p, ObjectReader r);
-// `count` plants drawn from N(theta, sigma_scale^2 Sigma) over the identified parameters of
-// `plant` (its "identification" block: parameters.<key>.std and the correlation matrix, as
-// `hydtune identify` writes them), centred on the plant's own values. Deterministic in `seed`
-// (std::mt19937_64). A draw that leaves the physical domain (ValidatePlant) is redrawn.
-// InputError naming file and key if the plant has no usable covariance.
-std::vector<PlantParams<double>> DrawParameterSamples(const PlantConfig& plant, int count,
-                                                      std::uint64_t seed, double sigma_scale,
-                                                      const std::string& file,
+// Field `name` (a dotted plant-file key the field list marks variable) times `factor` (> 0).
+struct FieldScale {
+  std::string name;
+  double factor;
+};
+
+// The plant-file keys of the variable fields, in field-list order.
+const std::vector<std::string>& VariableFieldNames();
+
+// `nominal` with each named field multiplied by its factor, into *out; or what is wrong: a name
+// that is not a variable field or a factor that is not positive (key: that name), or the scaled
+// plant's CheckPlant issue.
+std::optional<PlantIssue> ScalePlant(const PlantParams<double>& nominal,
+                                     const std::vector<FieldScale>& scales,
+                                     PlantParams<double>* out);
+
+// One axis of the stability corners: a variable field and its low and high factors.
+struct CornerAxis {
+  std::string name;
+  double low;
+  double high;
+};
+using NamedPlant = std::pair<std::string, PlantParams<double>>;
+
+// Every combination of low and high factors over the axes (2^n plants, axis 0 alternating
+// fastest), named "bulk_modulus x0.8, mass x1.2", into *out; or the first corner's issue.
+std::optional<PlantIssue> CornerPlants(const PlantParams<double>& nominal,
+                                       const std::vector<CornerAxis>& axes,
+                                       std::vector<NamedPlant>* out);
+
+// `count` plants drawn from N(theta, sigma_scale^2 Sigma) over the identified parameters,
+// centred on `nominal`'s own values of them. Deterministic in `seed` (std::mt19937_64). A draw
+// that leaves the physical domain (CheckPlant) is drawn again. InputError "file: key 'key': ..."
+// if the correlation is not positive definite, a name is not a scalar field of the plant, or
+// 100 draws in a row leave the domain.
+std::vector<PlantParams<double>> DrawParameterSamples(const IdentifiedCovariance& covariance,
+                                                      const PlantParams<double>& nominal,
+                                                      int count, std::uint64_t seed,
+                                                      double sigma_scale, const std::string& file,
                                                       const std::string& key);
 
 }  // namespace hydtune::tune

@@ -11,6 +11,7 @@
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "tune/optimize.h"
+#include "tune/plant_variation_reader.h"
 
 namespace hydtune::tune {
 
@@ -156,7 +157,8 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
     const auto seed = static_cast<std::uint64_t>(o->Integer("seed", static_cast<long long>(c.seed), 0, (1LL << 31)));
     const double scale = o->Positive("sigma_scale", Dimension::kDimensionless, 1.0);
     o->Finish();
-    samples = DrawParameterSamples(c.plant, count, seed, scale, path, "parameter_samples");
+    samples = DrawParameterSamples(RequireCovariance(c.plant, path, "parameter_samples"),
+                                   c.plant.params, count, seed, scale, path, "parameter_samples");
     for (std::size_t k = 0; k < samples.size(); ++k)
       c.corners.emplace_back("sample " + std::to_string(k + 1), samples[k]);
   }
@@ -188,31 +190,9 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
         if (!(e > 0.0 && e < c.plant.params.stroke))
           o->Fail("extensions", "a stroke point lies outside (0, stroke)");
     }
-    if (const Json* cj = o->OptionalRaw("corners")) {
-      // {"bulk_modulus": [0.8, 1.2], ...}: every combination of low/high scale factors.
-      if (!cj->is_object()) o->Fail("corners", "expected {parameter: [low, high] scale factors}");
-      std::vector<std::pair<std::string, std::pair<double, double>>> axes;
-      for (const auto& [k, v] : cj->items()) {
-        if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-          o->Fail("corners", "'" + k + "': expected [low, high] scale factors");
-        axes.push_back({k, {v[0].get<double>(), v[1].get<double>()}});
-      }
-      if (axes.size() > 6) o->Fail("corners", "at most 6 parameters (2^6 corners)");
-      for (unsigned mask = 0; mask < (1u << axes.size()); ++mask) {
-        Json scale = Json::object();
-        std::string name;
-        for (std::size_t a = 0; a < axes.size(); ++a) {
-          const double f = (mask >> a) & 1u ? axes[a].second.second : axes[a].second.first;
-          scale[axes[a].first] = f;
-          char buf[64];
-          std::snprintf(buf, sizeof buf, "%s%s x%g", name.empty() ? "" : ", ",
-                        axes[a].first.c_str(), f);
-          name += buf;
-        }
-        c.corners.emplace_back(name, VaryPlant(c.plant.params,
-                                               ObjectReader(scale, path, o->KeyPath("corners"))));
-      }
-    }
+    // {"bulk_modulus": [0.8, 1.2], ...}: every combination of low/high scale factors.
+    for (NamedPlant& corner : ReadCornerPlants(c.plant.params, *o, "corners"))
+      c.corners.push_back(std::move(corner));
     o->Finish();
   }
   for (ControllerSpec* spec : {&c.controller, &c.pd}) {

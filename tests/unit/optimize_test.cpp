@@ -141,8 +141,15 @@ PlantConfig IdentifiedPlant(double rho, bool with_correlation = true) {
   if (with_correlation)
     id["correlation"] = {{"parameters", {"bulk_modulus", "flow_coefficient"}},
                          {"matrix", {{1.0, rho}, {rho, 1.0}}}};
-  p.identification = id;
+  SetIdentification(id, &p);
   return p;
+}
+
+// The covariance as the tune reader takes it (RequireCovariance), then the draws.
+std::vector<PlantParams<double>> Draw(const PlantConfig& p, int count, std::uint64_t seed,
+                                      const std::string& file, const std::string& key) {
+  return DrawParameterSamples(RequireCovariance(p, file, key), p.params, count, seed, 1.0, file,
+                              key);
 }
 
 // Sample mean, sigma and correlation match the identification's within sampling error; the
@@ -150,7 +157,7 @@ PlantConfig IdentifiedPlant(double rho, bool with_correlation = true) {
 TEST(Optimize, ParameterSamplesFollowTheIdentificationCovariance) {
   const PlantConfig p = IdentifiedPlant(-0.6);
   const int n = 4000;
-  const auto s = DrawParameterSamples(p, n, 7, 1.0, "id.json", "parameter_samples");
+  const auto s = Draw(p, n, 7, "id.json", "parameter_samples");
   ASSERT_EQ(s.size(), static_cast<std::size_t>(n));
   double mb = 0, mc = 0;
   for (const auto& q : s) {
@@ -171,18 +178,18 @@ TEST(Optimize, ParameterSamplesFollowTheIdentificationCovariance) {
   EXPECT_NEAR(cbc / std::sqrt(vb * vc), -0.6, 0.05);
   // Other parameters stay at the plant's values.
   EXPECT_EQ(s[0].mass, p.params.mass);
-  const auto a = DrawParameterSamples(p, 3, 7, 1.0, "id.json", "k");
-  const auto b = DrawParameterSamples(p, 3, 8, 1.0, "id.json", "k");
+  const auto a = Draw(p, 3, 7, "id.json", "k");
+  const auto b = Draw(p, 3, 8, "id.json", "k");
   EXPECT_EQ(a[2].bulk_modulus, s[2].bulk_modulus);
   EXPECT_NE(a[2].bulk_modulus, b[2].bulk_modulus);
 }
 
 TEST(Optimize, ParameterSamplesNeedACovariance) {
   PlantConfig none = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
-  EXPECT_THROW(DrawParameterSamples(none, 2, 1, 1.0, "f", "k"), InputError);
-  EXPECT_THROW(DrawParameterSamples(IdentifiedPlant(0.0, false), 2, 1, 1.0, "f", "k"), InputError);
+  EXPECT_THROW(Draw(none, 2, 1, "f", "k"), InputError);
+  EXPECT_THROW(Draw(IdentifiedPlant(0.0, false), 2, 1, "f", "k"), InputError);
   try {
-    DrawParameterSamples(IdentifiedPlant(1.5), 2, 1, 1.0, "tune.json", "parameter_samples");
+    Draw(IdentifiedPlant(1.5), 2, 1, "tune.json", "parameter_samples");
     FAIL() << "an indefinite correlation matrix was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("tune.json"), std::string::npos);
