@@ -48,36 +48,11 @@ bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
+// Every field, through the plant's field list (plant_fields_test checks the list is complete).
 void ExpectSamePlant(const PlantParams<double>& a, const PlantParams<double>& b) {
-  EXPECT_EQ(a.piston_area, b.piston_area);
-  EXPECT_EQ(a.annulus_area, b.annulus_area);
-  EXPECT_EQ(a.retracted_length, b.retracted_length);
-  EXPECT_EQ(a.stroke, b.stroke);
-  EXPECT_EQ(a.dead_volume, b.dead_volume);
-  EXPECT_EQ(a.supply_pressure, b.supply_pressure);
-  EXPECT_EQ(a.tank_pressure, b.tank_pressure);
-  EXPECT_EQ(a.bulk_modulus, b.bulk_modulus);
-  EXPECT_EQ(a.flow_coefficient, b.flow_coefficient);
-  EXPECT_EQ(a.underlap, b.underlap);
-  EXPECT_EQ(a.leakage, b.leakage);
-  EXPECT_EQ(a.mass, b.mass);
-  EXPECT_EQ(a.gravity, b.gravity);
-  EXPECT_EQ(a.laminar_pressure, b.laminar_pressure);
-  EXPECT_EQ(a.cavitation_pressure, b.cavitation_pressure);
-  EXPECT_EQ(a.cavitation_width, b.cavitation_width);
-  EXPECT_EQ(a.valve.natural_frequency, b.valve.natural_frequency);
-  EXPECT_EQ(a.valve.damping, b.valve.damping);
-  EXPECT_EQ(a.valve.spool_limit, b.valve.spool_limit);
-  EXPECT_EQ(a.valve.delay, b.valve.delay);
-  EXPECT_EQ(a.friction.viscous, b.friction.viscous);
-  EXPECT_EQ(a.friction.coulomb, b.friction.coulomb);
-  EXPECT_EQ(a.friction.stribeck, b.friction.stribeck);
-  EXPECT_EQ(a.friction.stribeck_velocity, b.friction.stribeck_velocity);
-  EXPECT_EQ(a.friction.smoothing_velocity, b.friction.smoothing_velocity);
-  EXPECT_EQ(a.end_stops.modelled, b.end_stops.modelled);
-  EXPECT_EQ(a.end_stops.stiffness, b.end_stops.stiffness);
-  EXPECT_EQ(a.end_stops.damping, b.end_stops.damping);
-  EXPECT_EQ(a.end_stops.cushion, b.end_stops.cushion);
+  VisitFields(a, b, [](const FieldInfo& f, const auto& x, const auto& y) {
+    EXPECT_EQ(x, y) << f.name;
+  });
 }
 
 TEST(PlantConfigTest, ShippedPaperRigLoads) {
