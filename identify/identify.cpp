@@ -8,6 +8,7 @@
 #include "io/log.h"
 #include "hydtune/rk.h"
 #include "identify/savitzky_golay.h"
+#include "identify/valve_fit.h"
 #include "io/sha256.h"
 
 namespace hydtune {

@@ -6,7 +6,8 @@
 // is integrated by the templated RK4 (models/hydtune/rk.h) on ceres::Jet over the plant's
 // eqs. (1)-(3), (5)-(6), driven by the measured x_v and p_s (linear between samples), and
 // matched to the measured x and p_c; its end state must meet the next segment's shooting state
-// (weighted continuity residuals).
+// (weighted continuity residuals). The machinery is shared with the valve fit
+// (multiple_shooting.h).
 #pragma once
 
 #include <array>
@@ -70,16 +71,8 @@ struct OutputErrorResult {
   std::vector<std::array<double, 3>> first_states;  // (x, v, p_c) at each record's start
 };
 
-// The u -> x_v channel alone: eq. (4) (natural frequency, damping) by the same multiple
-// shooting, shooting states (x_v, x_v') per segment, the measured command held over each sample
-// as the simulator holds it, delayed by the plant's valve.delay. Residuals on the measured x_v;
-// the result's `x` channel statistics describe x_v. `free` holds only valve parameters.
-OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
-                           const PlantParams<double>& start, const std::vector<ParamId>& free,
-                           const OutputErrorOptions& options);
-
 // NumericalError if the fit cannot start (the start leaves the model's domain) or fails.
-// `free` must not hold valve parameters (see ValveFit).
+// `free` must not hold valve parameters (see valve_fit.h).
 OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
                                  const PlantParams<double>& start,
                                  const std::vector<ParamId>& free,
