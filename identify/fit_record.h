@@ -1,12 +1,13 @@
-// A contiguous stretch of measured data the fit uses: one log, or the part of it that is not
-// held out. The supply pressure is the measured p_s when the log has it.
+// The stretches of measured data the fits use: each log, or the part of it that is not held
+// out, cut where bad rows were dropped. The supply pressure is the measured p_s when the log
+// has it.
 #pragma once
 
 #include <cstddef>
 #include <string>
 #include <vector>
 
-#include "io/log.h"
+#include "core/log_data.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -32,5 +33,27 @@ inline FitRecord MakeRecord(const LogData& log, const PlantParams<double>& plant
   }
   return r;
 }
+
+// What the fit made of one log.
+struct LogFitInfo {
+  std::string path;
+  std::size_t rows = 0;          // rows read
+  std::size_t rows_fitted = 0;   // in the records (not held out, not in a short piece)
+  std::size_t pieces = 0;        // records: the log split where bad rows were dropped
+  std::size_t skipped_rows = 0;  // bad rows dropped while reading (LogLimits::skip_bad_rows)
+};
+
+struct RecordCut {
+  std::vector<FitRecord> records;
+  std::vector<LogFitInfo> logs;    // one per log, in order
+  std::vector<std::string> notes;  // one per log with dropped rows
+  std::size_t holdout_begin = 0;   // the last log's first held-out row (its rows() if none)
+};
+
+// Every log into records: the last one without its last `holdout_fraction` (in [0, 1)), each
+// split at its dropped rows into pieces of at least 50 rows (each gets its own shooting
+// states). InputError if a log leaves fewer than 100 rows to fit.
+RecordCut CutRecords(const std::vector<LogData>& logs, const PlantParams<double>& plant,
+                     double holdout_fraction);
 
 }  // namespace hydtune

@@ -1,58 +1,61 @@
-// `hydtune identify`: fits the free plant parameters to rig logs in three stages, all through
-// the templated plant of models/hydtune/plant.h:
-//   1. equation-error start (equation_error.h), insensitive to the guess;
-//   2. output-error multiple-shooting refinement with Ceres (output_error.h);
-//   3. report: sigma from ceres::Covariance, validation replay through CVODE (core/replay.h).
-// The library never prints: progress goes through options.progress.
+// `hydtune identify`: fits the free plant parameters to rig logs in stages, all through the
+// templated plant of models/hydtune/plant.h:
+//   1. the logs cut into records (fit_record.h), the last log's tail held out for validation;
+//   2. equation-error start (equation_error.h), insensitive to the guess;
+//   3. output-error multiple-shooting refinement with Ceres (output_error.h), and the valve's
+//      own fit from the u -> x_v channel when valve parameters are free (valve_fit.h);
+//   4. sigma and correlation (covariance.h), and the validation replay (holdout_replay.h).
+// Typed in and out: the logs come read (io/log.h), and identification_writer.h writes the
+// result as a plant file. The library never prints: progress goes through options.progress.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "io/plant_config.h"
-#include "core/replay.h"
+#include <Eigen/Dense>
+
+#include "core/log_data.h"
+#include "hydtune/plant.h"
+#include "identify/covariance.h"
 #include "identify/equation_error.h"
+#include "identify/fit_record.h"
+#include "identify/holdout_replay.h"
 #include "identify/output_error.h"
+#include "identify/parameters.h"
 
 namespace hydtune {
 
 struct IdentifyOptions {
-  std::vector<std::string> logs;
-  std::string columns;                 // --columns MAP.json ("" = canonical SI columns)
-  std::vector<std::string> free;       // plant keys; empty = DefaultFreeParams()
-  std::string validate;                // "" = hold out the last `holdout_fraction` of the last log
-  double holdout_fraction = 0.25;
-  bool skip_bad_rows = false;          // drop bad rows and split the logs there (LogLimits)
+  std::vector<ParamId> free;       // distinct, in the report's order; empty = DefaultFreeParams()
+  double holdout_fraction = 0.25;  // of the last log, held out when there is no validation log
   EquationErrorOptions equation_error;
-  OutputErrorOptions output_error;     // its progress callback is set from `progress`
+  OutputErrorOptions output_error;  // its progress callback is set from `progress`
   ProgressFn progress;
 };
 
-struct ParamEstimate {
-  std::string key;
-  bool free = false;
-  double guess = 0.0, equation_error = 0.0, value = 0.0;
-  double std = 0.0;        // cluster-robust (sandwich), see output_error.h
-  double std_white = 0.0;  // ceres::Covariance x residual variance (white residuals)
-};
-
-struct IdentifyReport {
-  PlantConfig identified;  // the guess with the fitted values and the "identification" block
-  std::vector<ParamEstimate> params;  // every identifiable parameter, free or not
-  Eigen::MatrixXd correlation;        // of the free parameters, in --free order (free_keys)
-  std::vector<std::string> free_keys;
-  OutputErrorResult fit;        // x, p_c channels (the plant holds every fitted value)
+struct Identification {
+  PlantParams<double> plant;           // the guess with every fitted value
+  std::vector<ParamEstimate> params;   // every identifiable parameter, free or not
+  std::vector<std::string> free_keys;  // the free parameters, in IdentifyOptions::free order
+  Eigen::MatrixXd covariance, covariance_white, correlation;  // of free_keys, in that order
+  OutputErrorResult fit;        // x, p_c channels
   OutputErrorResult valve_fit;  // u -> x_v channel, when valve parameters are free
   bool valve_fitted = false;
-  Eigen::MatrixXd covariance, covariance_white;  // of the free parameters, in --free order
-  std::string validation_source;
-  bool validation_ok = false;
-  std::string validation_error;
-  ReplayResult validation;
-  std::vector<std::string> notes;
+  std::vector<LogFitInfo> logs;  // one per fitted log
+  Validation validation;
+  std::vector<std::string> notes;  // dropped rows, kept guesses, non-convergence, failures
 };
 
-// InputError (file and line) for bad logs or options; NumericalError if the fit fails.
-IdentifyReport Identify(const PlantConfig& guess, const IdentifyOptions& options);
+// `logs` are fitted (at least one); `validation` is replayed, or without it the last
+// holdout_fraction of the last log is held out of the fit and replayed. InputError for too
+// little data; NumericalError if a fit fails; Interrupted on options.output_error.interrupt.
+Identification Identify(const PlantParams<double>& guess, const std::vector<LogData>& logs,
+                        const std::optional<LogData>& validation,
+                        const IdentifyOptions& options);
+
+// --free's plant keys, in order; empty = DefaultFreeParams(). InputError naming an unknown key
+// (with the nearest name) or one given twice.
+std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys);
 
 }  // namespace hydtune

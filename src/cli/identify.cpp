@@ -5,7 +5,9 @@
 #include <atomic>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <glog/logging.h>
 
@@ -13,12 +15,13 @@
 #include "cli/interrupt.h"
 #include "core/errors.h"
 #include "io/experiment.h"
+#include "io/log.h"
 #include "io/plot.h"
+#include "identify/identification_writer.h"
 #include "identify/identify.h"
 
 namespace hydtune::cli {
 namespace {
-
 
 struct IdentifyArgs {
   std::string model, columns, validate, out;
@@ -35,7 +38,7 @@ std::string StripJson(const std::string& path) {
   return path;
 }
 
-void PrintTable(const IdentifyReport& r) {
+void PrintTable(const Identification& r) {
   std::printf("\n%-23s %13s %13s %13s %11s %8s %11s\n", "parameter", "guess", "eq. error",
               "identified", "1 sigma", "sigma %", "white sigma");
   for (const ParamEstimate& p : r.params) {
@@ -64,14 +67,25 @@ void PrintTable(const IdentifyReport& r) {
   std::printf("residual RMS: x %.4g m, pc %.4g Pa; residual variance %.3f; "
               "autocorrelation factor %.3f\n",
               f.x.rms, f.pc.rms, f.residual_variance, f.correlation_factor);
-  if (r.validation_ok)
-    std::printf("validation (%s): x NRMSE %.3g %%, pc NRMSE %.3g %%\n",
-                r.validation_source.c_str(), r.validation.fit.x_nrmse_percent,
-                r.validation.fit.pc_nrmse_percent);
+  const Validation& v = r.validation;
+  if (v.ok)
+    std::printf("validation (%s): x NRMSE %.3g %%, pc NRMSE %.3g %%\n", v.source.c_str(),
+                v.replay.fit.x_nrmse_percent, v.replay.fit.pc_nrmse_percent);
   else
-    std::printf("validation (%s): failed: %s\n", r.validation_source.c_str(),
-                r.validation_error.c_str());
+    std::printf("validation (%s): failed: %s\n", v.source.c_str(), v.error.c_str());
   for (const auto& n2 : r.notes) std::printf("note: %s\n", n2.c_str());
+}
+
+// The fitted logs and the separate validation log, through the column map. With
+// --skip-bad-rows a bad row is dropped instead of failing (LogLimits).
+void ReadLogs(const IdentifyArgs& a, const PlantConfig& guess, std::vector<LogData>* logs,
+              std::optional<LogData>* validation) {
+  const ColumnMap columns = a.columns.empty() ? ColumnMap{} : LoadColumnMap(a.columns);
+  LogLimits limits;
+  limits.skip_bad_rows = a.skip_bad_rows;
+  for (const std::string& path : a.logs)
+    logs->push_back(ReadLog(path, columns, &guess.params, limits));
+  if (!a.validate.empty()) *validation = ReadLog(a.validate, columns, &guess.params, limits);
 }
 
 int Run(const IdentifyArgs& a) {
@@ -89,11 +103,7 @@ int Run(const IdentifyArgs& a) {
   RefuseOverwrite({a.out, val_csv, val_svg}, inputs);
 
   IdentifyOptions o;
-  o.logs = a.logs;
-  o.columns = a.columns;
-  o.free = a.free;
-  o.validate = a.validate;
-  o.skip_bad_rows = a.skip_bad_rows;
+  o.free = ParseFreeParams(a.free);
   o.output_error.segment_s = a.segment_s;
   o.output_error.substeps = a.substeps;
   o.progress = [](const FitProgress& p) {
@@ -101,18 +111,21 @@ int Run(const IdentifyArgs& a) {
                  p.iteration, p.cost);
   };
   o.output_error.interrupt = sigint;
-  const IdentifyReport r = Identify(guess, o);
+  std::vector<LogData> logs;
+  std::optional<LogData> validation;
+  ReadLogs(a, guess, &logs, &validation);
+  const Identification r = Identify(guess.params, logs, validation, o);
   RestoreSigint();
   if (SigintReceived()) throw Interrupted("identify interrupted (SIGINT); no output written");
   PrintTable(r);
   EnsureDirectory(DirName(a.out));
-  WriteFileAtomic(a.out, DumpJson(PlantToJson(r.identified)));
+  WriteIdentifiedPlant(a.out, guess, r, o, a.columns);
   std::printf("written: %s\n", a.out.c_str());
-  if (r.validation_ok) {
-    WriteFileAtomic(val_csv, TraceCsv(r.validation.trace));
+  if (r.validation.ok) {
+    WriteFileAtomic(val_csv, TraceCsv(r.validation.replay.trace));
     std::printf("written: %s\n", val_csv.c_str());
     if (!a.no_plots) {
-      if (auto w = PlotRun(r.validation.trace, r.fit.plant, val_csv, val_svg, "validation"))
+      if (auto w = PlotRun(r.validation.replay.trace, r.plant, val_csv, val_svg, "validation"))
         std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
       else
         std::printf("written: %s\n", val_svg.c_str());

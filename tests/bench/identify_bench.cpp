@@ -11,6 +11,7 @@
 #include <string>
 
 #include "io/experiment.h"
+#include "io/log.h"
 #include "io/plant_config.h"
 #include "identify/identify.h"
 
@@ -41,17 +42,17 @@ void BM_Identify(benchmark::State& state) {
   const double duration = static_cast<double>(state.range(0));
   const std::string dir = MakeLog(duration);
   const PlantConfig guess = LoadPlantFile(dir + "/guess.json");
-  IdentifyOptions o;
-  o.logs = {dir + "/run/pd_measured.csv"};
-  IdentifyReport r;
+  Identification r;
   for (auto _ : state) {
-    r = Identify(guess, o);
+    // Reading is part of `identify` (and of the goal).
+    const std::vector<LogData> logs = {ReadLog(dir + "/run/pd_measured.csv", {}, &guess.params)};
+    r = Identify(guess.params, logs, std::nullopt, {});
     benchmark::DoNotOptimize(r.fit.final_cost);
   }
   state.counters["log_s"] = duration;
   state.counters["iterations"] = r.fit.iterations;
-  state.counters["beta_rel_err"] = r.fit.plant.bulk_modulus / 1e9 - 1.0;
-  state.counters["c_rel_err"] = r.fit.plant.flow_coefficient / 1.2e-4 - 1.0;
+  state.counters["beta_rel_err"] = r.plant.bulk_modulus / 1e9 - 1.0;
+  state.counters["c_rel_err"] = r.plant.flow_coefficient / 1.2e-4 - 1.0;
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 BENCHMARK(BM_Identify)->Arg(5)->Arg(10)->Arg(20)->Unit(benchmark::kSecond)->Iterations(3);

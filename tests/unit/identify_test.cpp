@@ -12,10 +12,12 @@
 #include "hydtune/plant.h"
 #include "hydtune/rk.h"
 #include "identify/equation_error.h"
+#include "identify/identification_writer.h"
 #include "identify/identify.h"
 #include "identify/output_error.h"
 #include "core/errors.h"
 #include "identify/savitzky_golay.h"
+#include "io/log.h"
 
 namespace hydtune {
 namespace {
@@ -184,12 +186,11 @@ TEST(IdentifyTest, RigUnitsThroughColumnMapGiveTheSameEstimates) {
   guess.params = truth;
   guess.params.bulk_modulus *= 1.5;
   guess.params.flow_coefficient *= 1.3;
-  IdentifyOptions si;
-  si.logs = {dir + "/si.csv"};
-  IdentifyOptions rig = si;
-  rig.logs = {dir + "/rig.csv"};
-  rig.columns = dir + "/map.json";
-  const IdentifyReport a = Identify(guess, si), b = Identify(guess, rig);
+  const std::vector<LogData> si = {ReadLog(dir + "/si.csv", {}, &guess.params)};
+  const std::vector<LogData> rig = {
+      ReadLog(dir + "/rig.csv", LoadColumnMap(dir + "/map.json"), &guess.params)};
+  const Identification a = Identify(guess.params, si, std::nullopt, {});
+  const Identification b = Identify(guess.params, rig, std::nullopt, {});
   ASSERT_EQ(a.params.size(), b.params.size());
   for (std::size_t i = 0; i < a.params.size(); ++i) {
     if (!a.params[i].free) continue;
@@ -197,10 +198,11 @@ TEST(IdentifyTest, RigUnitsThroughColumnMapGiveTheSameEstimates) {
     EXPECT_NEAR(a.params[i].value, b.params[i].value, 1e-3 * a.params[i].std) << a.params[i].key;
     EXPECT_NEAR(a.params[i].std, b.params[i].std, 1e-3 * a.params[i].std) << a.params[i].key;
   }
-  EXPECT_NEAR(a.fit.plant.flow_coefficient / truth.flow_coefficient, 1.0, 0.03);
-  EXPECT_NEAR(a.fit.plant.bulk_modulus / truth.bulk_modulus, 1.0, 0.05);
-  ASSERT_TRUE(a.validation_ok && b.validation_ok);
-  EXPECT_NEAR(a.validation.fit.x_nrmse_percent, b.validation.fit.x_nrmse_percent, 1e-3);
+  EXPECT_NEAR(a.plant.flow_coefficient / truth.flow_coefficient, 1.0, 0.03);
+  EXPECT_NEAR(a.plant.bulk_modulus / truth.bulk_modulus, 1.0, 0.05);
+  ASSERT_TRUE(a.validation.ok && b.validation.ok);
+  EXPECT_NEAR(a.validation.replay.fit.x_nrmse_percent, b.validation.replay.fit.x_nrmse_percent,
+              1e-3);
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 
@@ -229,21 +231,23 @@ TEST(IdentifyTest, SkipBadRowsSplitsTheLog) {
   guess.name = "guess";
   guess.params = truth;
   guess.params.bulk_modulus *= 1.5;
-  IdentifyOptions o;
-  o.logs = {dir + "/bad.csv"};
   try {
-    Identify(guess, o);
+    ReadLog(dir + "/bad.csv", {}, &guess.params);
     ADD_FAILURE() << "a NaN row was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.csv:502"), std::string::npos) << e.what();
   }
-  o.skip_bad_rows = true;
-  const IdentifyReport r = Identify(guess, o);
-  const Json& log = r.identified.identification["logs"][0];
+  LogLimits skip;
+  skip.skip_bad_rows = true;
+  const IdentifyOptions o;
+  const Identification r =
+      Identify(guess.params, {ReadLog(dir + "/bad.csv", {}, &guess.params, skip)}, std::nullopt, o);
+  // As identified.json records it.
+  const Json log = IdentificationJson(r, o, "")["logs"][0];
   EXPECT_EQ(log["skipped_rows"], 3);
   EXPECT_EQ(log["rows"], rec.rows() - 3);
   EXPECT_EQ(log["pieces"], 4);  // all three bad rows lie in the fitted first 75 %
-  EXPECT_NEAR(r.fit.plant.bulk_modulus / truth.bulk_modulus, 1.0, 0.01);
+  EXPECT_NEAR(r.plant.bulk_modulus / truth.bulk_modulus, 1.0, 0.01);
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 

@@ -1,0 +1,44 @@
+// The estimates of an identification, from its two fits: the piston fit (x, p_c channels) and
+// the valve fit (u -> x_v). They use separate channels, so their cross-covariance is 0 and the
+// covariance of all free parameters is block-diagonal over the two.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "hydtune/plant.h"
+#include "identify/output_error.h"
+#include "identify/parameters.h"
+
+namespace hydtune {
+
+struct ParamEstimate {
+  std::string key;
+  bool free = false;
+  double guess = 0.0, equation_error = 0.0, value = 0.0;  // [SI]
+  double std = 0.0;        // cluster-robust (sandwich), see output_error.h; 0 if not free
+  double std_white = 0.0;  // ceres::Covariance x residual variance (white residuals)
+};
+
+struct CombinedCovariance {
+  Eigen::MatrixXd covariance, covariance_white;  // of `free`, in its order [SI]
+  Eigen::MatrixXd correlation;                   // NaN where !ok
+  bool ok = false;                               // both fits' covariances were computed
+};
+
+// `valve_fit` is null when no valve parameter is free. Each fit's `free` says which of `free`
+// it holds.
+CombinedCovariance CombineCovariance(const std::vector<ParamId>& free,
+                                     const OutputErrorResult& fit,
+                                     const OutputErrorResult* valve_fit);
+
+// Every identifiable parameter, free or not, in AllParams() order.
+std::vector<ParamEstimate> Estimates(const PlantParams<double>& guess,
+                                     const PlantParams<double>& equation_error,
+                                     const PlantParams<double>& identified,
+                                     const std::vector<ParamId>& free,
+                                     const CombinedCovariance& covariance);
+
+}  // namespace hydtune

@@ -1,0 +1,30 @@
+// Validation of an identified plant on data its fit did not see: the held-out tail of the last
+// log, or a separate validation log, replayed open loop through CVODE (core/replay.h) from the
+// data's first state.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "core/log_data.h"
+#include "core/replay.h"
+#include "hydtune/plant.h"
+#include "identify/output_error.h"
+
+namespace hydtune {
+
+struct Validation {
+  std::string source;    // what was replayed, for the report
+  std::string log_path;  // the separate validation log; "" when held out of a fitted log
+  bool ok = false;       // false: the replay left the model's domain or failed
+  std::string error;     // the NumericalError's message when !ok
+  ReplayResult replay;   // trace and fit figures (NRMSE, RMS) when ok
+};
+
+// Replays `log` from row `begin` on with `plant`. The initial velocity (and, without a logged
+// x_v' and with no valve delay, the spool state) come from short fits with the plant fixed,
+// using `options`' shooting settings. Sets ok, error and replay; Interrupted passes through.
+Validation ReplayHoldout(const LogData& log, std::size_t begin, const PlantParams<double>& plant,
+                         const OutputErrorOptions& options);
+
+}  // namespace hydtune

@@ -1,0 +1,155 @@
+#include "identify/identification_writer.h"
+
+#include <cmath>
+
+#include "io/sha256.h"
+
+namespace hydtune {
+namespace {
+
+// A number, or null where it is not finite (JSON has no NaN).
+Json FiniteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+Json ParametersJson(const Identification& id) {
+  Json params = Json::object();
+  for (const ParamEstimate& pe : id.params) {
+    Json p = {{"value", pe.value}, {"free", pe.free}, {"guess", pe.guess}};
+    if (pe.free) {
+      p["std"] = FiniteOrNull(pe.std);
+      p["std_white_residuals"] = FiniteOrNull(pe.std_white);
+      p["equation_error"] = pe.equation_error;
+    } else {
+      p["std"] = 0.0;
+    }
+    params[pe.key] = p;
+  }
+  return params;
+}
+
+Json CorrelationJson(const Identification& id) {
+  Json matrix = Json::array();
+  for (Eigen::Index i = 0; i < id.correlation.rows(); ++i) {
+    Json row = Json::array();
+    for (Eigen::Index j = 0; j < id.correlation.cols(); ++j)
+      row.push_back(FiniteOrNull(id.correlation(i, j)));
+    matrix.push_back(row);
+  }
+  return {{"parameters", id.free_keys}, {"matrix", matrix}};
+}
+
+// The piston fit's costs, residual statistics and sigma method, into `j`.
+void FitJson(const OutputErrorResult& fit, Json* j) {
+  Json& id = *j;
+  id["final_cost"] = fit.final_cost;
+  id["initial_cost"] = fit.initial_cost;
+  id["iterations"] = fit.iterations;
+  id["converged"] = fit.converged;
+  id["residual_rms"] = {{"x_m", fit.x.rms}, {"pc_Pa", fit.pc.rms}};
+  id["residual_autocorrelation"] = {
+      {"x", {{"lag1", fit.x.rho1}, {"positive_sum", fit.x.acf_sum}}},
+      {"pc", {{"lag1", fit.pc.rho1}, {"positive_sum", fit.pc.acf_sum}}}};
+  id["sigma_method"] =
+      "std: cluster-robust (sandwich) covariance H^-1 (sum_c g_c g_c^T) H^-1 x C/(C-1) over "
+      "clusters of consecutive shooting segments (cluster_s), H = J^T J including the shooting "
+      "states: it accounts for any autocorrelation of the 1 kHz residuals within a cluster. "
+      "std_white_residuals: ceres::Covariance (SPARSE_QR) x residual variance "
+      "sum(r^2)/(N - n_params), which assumes white residuals. correlation_factor: "
+      "1 + 2 sum rho_k over the initial positive run of the residual autocorrelation (Geyer, "
+      "lags 1..50, worst channel), the effective-sample-size inflation, for reference";
+  id["sigma_clusters"] = fit.clusters;
+  id["residual_variance"] = fit.residual_variance;
+  id["correlation_factor"] = fit.correlation_factor;
+}
+
+Json MethodJson(const OutputErrorResult& fit, const IdentifyOptions& options) {
+  const OutputErrorOptions& oe = options.output_error;
+  return {
+      {"equation_error", {{"savitzky_golay_window_s", options.equation_error.window_s},
+                          {"savitzky_golay_order", options.equation_error.order}}},
+      {"output_error",
+       {{"segment_s", oe.segment_s},
+        {"integrator", "RK4 on ceres::Jet, " + std::to_string(oe.substeps) +
+                           " step(s) per sample, x_v and p_s cubic (4-point Lagrange) "
+                           "between samples"},
+        {"shooting_states", "x, v, pc per segment"},
+        {"loss", "Huber per sample (square-root transform inside the residual), scale in "
+                 "noise sigmas of the channel"},
+        {"huber_scale", oe.huber_scale},
+        {"segments", fit.segments},
+        {"cluster_s", oe.cluster_s},
+        {"residuals", fit.residuals}}}};
+}
+
+Json ValidationJson(const Validation& v) {
+  Json val = {{"source", v.source}, {"ok", v.ok}};
+  if (v.ok) {
+    val["x_nrmse_percent"] = v.replay.fit.x_nrmse_percent;
+    val["pc_nrmse_percent"] = v.replay.fit.pc_nrmse_percent;
+    val["x_rms_m"] = v.replay.fit.x_rms_m;
+    val["pc_rms_Pa"] = v.replay.fit.pc_rms_Pa;
+  } else {
+    val["error"] = v.error;
+  }
+  return val;
+}
+
+Json ValveFitJson(const OutputErrorResult& v) {
+  return {{"channel", "u -> xv, eq. (4), command held over each sample"},
+          {"final_cost", v.final_cost},
+          {"iterations", v.iterations},
+          {"converged", v.converged},
+          {"segments", v.segments},
+          {"residual_rms_xv_m", v.x.rms},
+          {"residual_variance", v.residual_variance},
+          {"cross_covariance_with_other_parameters", 0}};
+}
+
+Json LogsJson(const std::vector<LogFitInfo>& logs) {
+  Json out = Json::array();
+  for (const LogFitInfo& log : logs)
+    out.push_back({{"path", log.path},
+                   {"sha256", Sha256File(log.path)},
+                   {"rows", log.rows},
+                   {"rows_fitted", log.rows_fitted},
+                   {"pieces", log.pieces},
+                   {"skipped_rows", log.skipped_rows}});
+  return out;
+}
+
+// A file the identification read, with its hash.
+Json FileJson(const std::string& path) { return {{"path", path}, {"sha256", Sha256File(path)}}; }
+
+}  // namespace
+
+Json IdentificationJson(const Identification& id, const IdentifyOptions& options,
+                        const std::string& columns_file) {
+  Json j;
+  j["hydtune_version"] = HYDTUNE_VERSION;
+  j["parameters"] = ParametersJson(id);
+  j["correlation"] = CorrelationJson(id);
+  FitJson(id.fit, &j);
+  j["method"] = MethodJson(id.fit, options);
+  j["validation"] = ValidationJson(id.validation);
+  if (id.valve_fitted) j["valve_fit"] = ValveFitJson(id.valve_fit);
+  j["logs"] = LogsJson(id.logs);
+  if (!id.validation.log_path.empty()) j["validation_log"] = FileJson(id.validation.log_path);
+  if (!columns_file.empty()) j["columns"] = FileJson(columns_file);
+  j["notes"] = id.notes;
+  return j;
+}
+
+PlantConfig IdentifiedPlant(const PlantConfig& guess, const Identification& id,
+                            const IdentifyOptions& options, const std::string& columns_file) {
+  PlantConfig out = guess;
+  out.params = id.plant;
+  out.identification = IdentificationJson(id, options, columns_file);
+  return out;
+}
+
+void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
+                          const Identification& id, const IdentifyOptions& options,
+                          const std::string& columns_file) {
+  WriteFileAtomic(path, DumpJson(PlantToJson(IdentifiedPlant(guess, id, options, columns_file))));
+}
+
+}  // namespace hydtune
