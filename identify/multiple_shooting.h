@@ -418,7 +418,8 @@ void Conclude(const std::vector<FitRecord>& records, const ceres::Solver::Summar
                           &out->clusters, &out->covariance);
 }
 
-// The whole fit. NumericalError if Ceres fails; InputError if no record is long enough.
+// The whole fit; `fit` keeps the problem and its solved shooting states for the caller.
+// NumericalError if Ceres fails; InputError if no record is long enough.
 template <class Model>
 OutputErrorResult ShootingFit(const std::vector<FitRecord>& records,
                               const PlantParams<double>& start, const std::vector<ParamId>& free,

@@ -13,8 +13,8 @@
 
 namespace hydtune {
 
-// `free` holds only valve parameters. The result's `x` channel statistics describe x_v, and
-// `pc` and `first_states` are empty. NumericalError if Ceres fails; InputError if no record
+// `free` holds only valve parameters. The result's `x` channel statistics describe x_v; `pc`
+// stays zero and `first_states` empty. NumericalError if Ceres fails; InputError if no record
 // is long enough.
 OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
                            const PlantParams<double>& start, const std::vector<ParamId>& free,
