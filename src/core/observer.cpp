@@ -85,6 +85,7 @@ void Observer::Reset(const State<double>& initial, double ps, double disturbance
   if (Finite(ps)) ps_ = ps;
   ResetCovariance();
   f_.setZero();
+  has_before_ = false;
   if (frozen_) k_frozen_ = GainOf(p_);
 }
 
@@ -139,9 +140,33 @@ unsigned Observer::Update(double x, double pc, double xv, double ps) {
   return Clamp(z_);
 }
 
+bool Observer::Propagate(double u, double dt, Vector& next, Matrix& f) const {
+  // One pass for all columns of F: direction j is seeded with z_j's scale, so that
+  // F_n(i, j) = dz_i/dz_j s_j / s_i comes out nondimensional.
+  const Jd ud(u), psd(ps_);
+  auto field = [&](double, const std::array<Jd, kObserverStateSize>& s) {
+    return AugmentedField(model_dual_, s, ud, psd);
+  };
+  std::array<Jd, kObserverStateSize> y;
+  for (std::size_t i = 0; i < kObserverStateSize; ++i)
+    y[i] = Jd(z_[i], Jd::Grad::Unit(i) * scale_[i]);
+  y = Rk4Integrate(field, 0.0, dt, y, c_.substeps);
+  for (std::size_t i = 0; i < kObserverStateSize; ++i) {
+    next[i] = y[i].v;
+    f.row(i) = y[i].d.transpose() / scale_[i];
+  }
+  return AllFinite(next) && AllFinite(f);
+}
+
 unsigned Observer::Predict(double u, double ps, double dt) {
-  if (!(Finite(u) && Finite(dt) && dt > 0.0)) return kObserverRejected;
+  if (!(Finite(u) && Finite(dt) && dt > 0.0)) {
+    has_before_ = false;  // z_ is still the posterior: nothing to redo
+    return kObserverRejected;
+  }
   if (Finite(ps)) ps_ = ps;
+  z_before_ = z_;
+  p_before_ = p_;
+  has_before_ = true;
   Vector next;
   if (frozen_) {
     std::array<double, kObserverStateSize> y;
@@ -153,25 +178,12 @@ unsigned Observer::Predict(double u, double ps, double dt) {
     for (std::size_t i = 0; i < kObserverStateSize; ++i) next[i] = y[i];
     if (!AllFinite(next)) return kObserverDiverged;
   } else {
-    // One pass for all columns of F: direction j is seeded with z_j's scale, so that
-    // F_n(i, j) = dz_i/dz_j s_j / s_i comes out nondimensional.
-    const Jd ud(u), psd(ps_);
-    auto field = [&](double, const std::array<Jd, kObserverStateSize>& s) {
-      return AugmentedField(model_dual_, s, ud, psd);
-    };
-    std::array<Jd, kObserverStateSize> y;
-    for (std::size_t i = 0; i < kObserverStateSize; ++i)
-      y[i] = Jd(z_[i], Jd::Grad::Unit(i) * scale_[i]);
-    y = Rk4Integrate(field, 0.0, dt, y, c_.substeps);
     Matrix f;
-    for (std::size_t i = 0; i < kObserverStateSize; ++i) {
-      next[i] = y[i].v;
-      f.row(i) = y[i].d.transpose() / scale_[i];
-    }
+    const bool finite = Propagate(u, dt, next, f);
     Matrix pn = f * p_ * f.transpose();
     pn.diagonal() += q_ * dt;
     pn = 0.5 * (pn + pn.transpose()).eval();
-    if (!(AllFinite(next) && AllFinite(pn))) {
+    if (!(finite && AllFinite(pn))) {
       ResetCovariance();
       return kObserverDiverged;
     }
@@ -180,6 +192,40 @@ unsigned Observer::Predict(double u, double ps, double dt) {
   }
   z_ = next;
   return Clamp(z_);
+}
+
+unsigned Observer::RedoPredict(double u, double ps, double dt) {
+  if (!has_before_ || !(Finite(u) && Finite(dt) && dt > 0.0)) return kObserverRejected;
+  z_ = z_before_;
+  p_ = p_before_;
+  return Predict(u, ps, dt);
+}
+
+bool Observer::SettleCovariance(double u, double ps, double dt, int max_iterations) {
+  if (frozen_ || !(Finite(u) && Finite(dt) && dt > 0.0) || max_iterations < 1) return false;
+  if (Finite(ps)) ps_ = ps;
+  Vector next;
+  Matrix f;
+  if (!Propagate(u, dt, next, f)) return false;
+  Matrix p = p_;
+  for (int it = 0; it < max_iterations; ++it) {
+    const Gain k = GainOf(p);
+    Matrix a = Matrix::Identity();
+    for (std::size_t m = 0; m < kObserverMeasurementSize; ++m) a.col(kMeasured[m]) -= k.col(m);
+    const Matrix post = a * p * a.transpose() + k * r_ * k.transpose();
+    Matrix prior = f * post * f.transpose();
+    prior.diagonal() += q_ * dt;
+    prior = 0.5 * (prior + prior.transpose()).eval();
+    if (!AllFinite(prior)) return false;
+    const double change = (prior - p).cwiseAbs().maxCoeff();
+    p = prior;
+    if (change <= 1e-12 * p.cwiseAbs().maxCoeff()) {
+      p_ = p;
+      f_ = f;
+      return true;
+    }
+  }
+  return false;
 }
 
 State<double> Observer::state() const { return {z_[kX], z_[kV], z_[kPc], z_[kXv], z_[kXvDot]}; }

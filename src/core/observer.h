@@ -97,13 +97,31 @@ class Observer {
   // kObserverRejected; a non-finite ps falls back to the last finite one (no flag).
   unsigned Predict(double u, double ps, double dt);
 
+  // Repeats the latest Predict from the same posterior (estimate and covariance) with another
+  // applied command u [m] and supply ps [Pa] over dt [s]: for when the command actually applied
+  // differed from the one predicted with (a rig's rate limit). kObserverRejected, changing
+  // nothing, without a Predict since the latest Reset or SetInternalState, or when the latest
+  // Predict was rejected (the estimate is then still the posterior: call Predict).
+  unsigned RedoPredict(double u, double ps, double dt);
+  // Brings the covariance to its steady state for the current estimate held fixed: iterates the
+  // discrete Riccati recursion (Update, then Predict's propagation with the transition Jacobian
+  // at the current estimate, command u [m] and supply ps [Pa] over dt [s]) until the largest
+  // change is below 1e-12 of the largest entry, or max_iterations. The estimate does not move.
+  // The covariance is left as a prior (what the next Update uses), so FreezeCovariance(true)
+  // right after it freezes the steady-state gain. Returns false (covariance unchanged) on bad
+  // arguments, a non-finite recursion, or no convergence. Not allowed while frozen.
+  bool SettleCovariance(double u, double ps, double dt, int max_iterations = 20000);
+
   // The estimate in SI units.
   State<double> state() const;
   double disturbance() const { return z_[kDisturbance]; }  // [N]
   // z = [x, v, p_c, x_v, x_v', d] [m, m/s, Pa, m, m/s, N]: the observer's whole dynamic state
   // for a sampled-data linearisation. SetInternalState leaves the covariance (or frozen gain).
   const Vector& InternalState() const { return z_; }
-  void SetInternalState(const Vector& z) { z_ = z; }
+  void SetInternalState(const Vector& z) {
+    z_ = z;
+    has_before_ = false;
+  }
   // Covariance of z in SI units (squares of the units above).
   Matrix Covariance() const;
   Vector CovarianceDiagonal() const;
@@ -128,6 +146,9 @@ class Observer {
   using Matrix3 = Eigen::Matrix<double, kObserverMeasurementSize, kObserverMeasurementSize>;
   // Nondimensional gain from the nondimensional covariance pn.
   Gain GainOf(const Matrix& pn) const;
+  // One RK4 sample of the augmented field from z_ with u held: the next z and, by duals, the
+  // nondimensional transition Jacobian. False if either is not finite.
+  bool Propagate(double u, double dt, Vector& next, Matrix& f) const;
   unsigned Clamp(Vector& z) const;
   void ResetCovariance();
 
@@ -144,6 +165,10 @@ class Observer {
   Gain k_frozen_ = Gain::Zero();   // nondimensional
   double ps_ = 0.0;                // last finite supply pressure [Pa]
   bool frozen_ = false;
+  // The posterior before the latest Predict, for RedoPredict.
+  Vector z_before_ = Vector::Zero();
+  Matrix p_before_ = Matrix::Zero();
+  bool has_before_ = false;
 };
 
 }  // namespace hydtune
