@@ -3,10 +3,12 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/backstepping_law.h"
 #include "core/controller.h"
+#include "core/observer.h"
 
 namespace hydtune {
 
@@ -24,6 +26,20 @@ struct BacksteppingConfig {
   std::string filter = "alpha_beta";  // numerical mode: "alpha_beta" | "difference"
   double alpha = 0.5, beta = 0.1;     // alpha-beta filter constants
   PlantParams<double> model;          // the law's model (default: the experiment's plant)
+  // Output feedback: with an observer (an EKF over `model`, core/observer.h) the law reads no
+  // velocity channel. Each Step updates it with the measured x, p_c, x_v, p_s, runs the law on
+  // the posterior estimate [x, v, p_c, x_v, x_v'] (the law's p_s stays the measured one), and
+  // predicts with the applied command (saturated at model.valve.spool_limit). The observer
+  // starts from the first measurement after Reset, at rest (v = x_v' = 0, d = 0).
+  std::optional<ObserverConfig> observer;
+  // With an observer: the estimated disturbance force d [N] enters the law's model as a
+  // constant external force, for offset-free holding under unmodelled load or friction.
+  bool disturbance_compensation = true;
+  // The law's own friction smoothing velocity v_eps [m/s] (tanh width of the Coulomb and
+  // Stribeck terms in eq. 9, which x3d', x4d', x5d' differentiate three times: a narrow tanh
+  // turns a small velocity error into large spool demands). 0: the model's
+  // friction.smoothing_velocity. The observer keeps the model's.
+  double friction_smoothing = 0.0;
 };
 
 // Adaptation of theta1 = beta and theta2 = beta c, eqs. (33)-(34) in gradient form:
@@ -41,8 +57,19 @@ struct AdaptiveConfig {
   double theta2_min = 0.0, theta2_max = 0.0;
 };
 
-std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c);
+// computation_delay 0 or 1 sample (CommandHold). With 1 and an observer, the law is computed
+// one sample ahead: the observer predicts with the command being applied now (u_{k-1}) to
+// t_{k+1}, and the law runs at that predicted state with the reference at t_{k+1}
+// (ShiftReference); its command is applied at t_{k+1}. Without an observer the command is
+// just held one sample.
+// InternalState: [rate estimators (numerical mode, 6)] [observer z (6)] [held command (1)],
+// each part present only when configured. Log columns after the law's (and the adaptive
+// estimates): with an observer x_hat, v_hat, pc_hat, xv_hat, xv_dot_hat, d_hat (the estimate
+// the law used), with a delay u_computed (the command computed at this sample).
+std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c,
+                                             int computation_delay = 0);
 std::unique_ptr<Controller> MakeAdaptiveBackstepping(const BacksteppingConfig& c,
-                                                     const AdaptiveConfig& a);
+                                                     const AdaptiveConfig& a,
+                                                     int computation_delay = 0);
 
 }  // namespace hydtune

@@ -20,14 +20,24 @@ struct ControllerConfig {
   std::shared_ptr<const Signal> command;     // "open_loop": u(t) [m]
   BacksteppingConfig backstepping;           // both backstepping types (gains, law's model)
   AdaptiveConfig adaptive;                   // "adaptive_backstepping"
+  // Samples between the measurements a command is computed from and its application: 0 or 1
+  // (every type; CommandHold in controller.h).
+  int computation_delay = 0;
 };
 
 std::unique_ptr<Controller> MakeController(const ControllerConfig& c);
 
-// The gains of c's type by their file name ("kp", "kd"; "k1".."k5", "gamma3".."gamma5";
-// "gamma_theta1", "gamma_theta2"), in that order. GainByName: a pointer into c, or nullptr for
-// a name the type does not have.
+// The gains every controller of a type has, by their file name ("kp", "kd"; "k1".."k5",
+// "gamma3".."gamma5"; "gamma_theta1", "gamma_theta2"), in that order.
 std::vector<std::string> GainNames(const std::string& type);
+// The gains of c as configured: GainNames(c.type), then the option-dependent ones:
+//   pd with "velocity": "filter": "velocity_filter" [s];
+//   backstepping types with an observer: its process intensities "observer.x_process",
+//   "observer.v_process", "observer.pc_process", "observer.xv_process",
+//   "observer.xv_dot_process", "observer.disturbance_process" (units in core/observer.h).
+std::vector<std::string> GainNames(const ControllerConfig& c);
+// A pointer into c for one of GainNames(c), or nullptr for a name c does not have (including
+// an option-dependent gain whose option is off).
 double* GainByName(ControllerConfig& c, std::string_view name);
 inline double GainValue(const ControllerConfig& c, std::string_view name) {
   return *GainByName(const_cast<ControllerConfig&>(c), name);

@@ -1,6 +1,7 @@
 #include "core/sensors.h"
 
 #include <cmath>
+#include <limits>
 
 namespace hydtune {
 namespace {
@@ -13,6 +14,20 @@ bool SensorsConfig::any() const {
   return AnyChannel(x) || AnyChannel(pc) || AnyChannel(ps) || AnyChannel(xv) ||
          v.source != "true" || AnyChannel(v.channel) || xv_dot.source != "true" ||
          AnyChannel(xv_dot.channel);
+}
+
+unsigned ProvidedChannels(const SensorsConfig& c) {
+  return (c.v.source == "none" ? 0u : unsigned{kChannelV}) |
+         (c.xv_dot.source == "none" ? 0u : unsigned{kChannelXvDot});
+}
+
+void RequireSensorChannels(const Controller& controller, const SensorsConfig& c) {
+  const unsigned missing = controller.ReadsChannels() & ~ProvidedChannels(c);
+  std::string where;
+  if (missing & kChannelV) where = "sensors.v.source \"none\"";
+  if (missing & kChannelXvDot)
+    where += std::string(where.empty() ? "" : " and ") + "sensors.xv_dot.source \"none\"";
+  if (missing) RequireChannels(controller, ProvidedChannels(c), where);
 }
 
 Sensors::Sensors(const SensorsConfig& c, std::uint64_t seed)
@@ -32,6 +47,7 @@ double Sensors::Velocity(const VelocityConfig& c, double true_value, double z, d
                          RateEstimator& est) {
   // The estimators always see the position, so that they start from the first measurement.
   const double rate = est.Update(z, dt);
+  if (c.source == "none") return std::numeric_limits<double>::quiet_NaN();
   return c.source == "true" ? Channel(c.channel, true_value) : rate;
 }
 

@@ -1,6 +1,7 @@
 // Sensors: each channel adds seeded Gaussian noise and rounds to a quantisation step. Velocities
-// are either sensed (true value + noise) or estimated from the sensed position by an alpha-beta
-// filter or a backward difference at the sample rate.
+// are either sensed (true value + noise), estimated from the sensed position by an alpha-beta
+// filter or a backward difference at the sample rate, or not provided ("none": NaN, as on a
+// rig that measures only x, p_c, p_s and x_v).
 #pragma once
 
 #include <cstdint>
@@ -19,7 +20,7 @@ struct ChannelConfig {
 };
 
 struct VelocityConfig {
-  std::string source = "true";  // "true" | "alpha_beta" | "difference"
+  std::string source = "true";  // "true" | "alpha_beta" | "difference" | "none"
   ChannelConfig channel;         // for "true"
   double alpha = 0.5;            // alpha-beta filter gains (0 < alpha < 1, 0 < beta < 4 - 2 alpha)
   double beta = 0.1;
@@ -30,6 +31,13 @@ struct SensorsConfig {
   VelocityConfig v, xv_dot;
   bool any() const;  // any noise, quantisation or estimation: write <run>_measured.csv
 };
+
+// The optional channels (Channel bits, controller.h) these sensors provide: those whose source
+// is not "none".
+unsigned ProvidedChannels(const SensorsConfig& c);
+// Refuses, before a run, a controller that reads a channel these sensors do not provide:
+// NumericalError at t = 0 naming the channel, the sensors key and the remedy.
+void RequireSensorChannels(const Controller& controller, const SensorsConfig& c);
 
 class Sensors {
  public:

@@ -21,6 +21,7 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
   const long n = std::lround(s.duration * s.sample_rate);
   const Signal& supply = *s.supply;
   auto integrator = MakeIntegrator(s.integrator, plant, supply);
+  RequireSensorChannels(controller, s.sensors);  // a law reading a missing channel: refused
   Sensors sensors(s.sensors, s.seed);
   controller.Reset();
 

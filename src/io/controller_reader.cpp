@@ -7,6 +7,8 @@
 namespace hydtune {
 namespace {
 
+void ReadObserver(ObjectReader& r, BacksteppingConfig& c);
+
 // The gains and options of a "backstepping" or "adaptive_backstepping" object (type read).
 void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParams<double>& plant,
                       const std::string& base_dir, ControllerConfig& out) {
@@ -35,6 +37,7 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
     ReadAlphaBeta(*f, c.alpha, c.beta);
     f->Finish();
   }
+  ReadObserver(r, c);
   if (type == "backstepping") return;
   AdaptiveConfig& a = out.adaptive;
   a.gamma_theta1 = r.Positive("gamma_theta1", Dimension::kDimensionless, a.gamma_theta1);
@@ -54,6 +57,65 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
   if (!(a.theta2_min < a.theta2_max)) r.Fail("theta2_max", "expected theta2_min < theta2_max");
 }
 
+// "observer" {...} (ObserverConfig's fields; processes in SI per sqrt(s), see core/observer.h),
+// "disturbance_compensation" (only with an observer) and "friction_smoothing" [m/s] of a
+// backstepping object.
+void ReadObserver(ObjectReader& r, BacksteppingConfig& c) {
+  if (auto o = r.OptionalObject("observer")) {
+    ObserverConfig oc;
+    oc.x_noise = o->Positive("x_noise", Dimension::kLength, oc.x_noise);
+    oc.pc_noise = o->Positive("pc_noise", Dimension::kPressure, oc.pc_noise);
+    oc.xv_noise = o->Positive("xv_noise", Dimension::kLength, oc.xv_noise);
+    // Square roots of spectral densities [unit/sqrt(s)]: plain SI numbers.
+    oc.x_process = o->NonNegative("x_process", Dimension::kDimensionless, oc.x_process);
+    oc.v_process = o->NonNegative("v_process", Dimension::kDimensionless, oc.v_process);
+    oc.pc_process = o->NonNegative("pc_process", Dimension::kDimensionless, oc.pc_process);
+    oc.xv_process = o->NonNegative("xv_process", Dimension::kDimensionless, oc.xv_process);
+    oc.xv_dot_process =
+        o->NonNegative("xv_dot_process", Dimension::kDimensionless, oc.xv_dot_process);
+    oc.disturbance_process =
+        o->NonNegative("disturbance_process", Dimension::kDimensionless, oc.disturbance_process);
+    oc.x_initial = o->Positive("x_initial", Dimension::kLength, oc.x_initial);
+    oc.v_initial = o->Positive("v_initial", Dimension::kVelocity, oc.v_initial);
+    oc.pc_initial = o->Positive("pc_initial", Dimension::kPressure, oc.pc_initial);
+    oc.xv_initial = o->Positive("xv_initial", Dimension::kLength, oc.xv_initial);
+    oc.xv_dot_initial = o->Positive("xv_dot_initial", Dimension::kVelocity, oc.xv_dot_initial);
+    oc.disturbance_initial =
+        o->Positive("disturbance_initial", Dimension::kForce, oc.disturbance_initial);
+    oc.substeps = static_cast<int>(o->Integer("substeps", oc.substeps, 1, 1000));
+    oc.min_extension = o->NonNegative("min_extension", Dimension::kLength, oc.min_extension);
+    oc.pc_min = o->Number("pc_min", Dimension::kPressure, oc.pc_min);
+    oc.pc_max = o->Number("pc_max", Dimension::kPressure, oc.pc_max);
+    const std::string bad = ValidateObserverConfig(oc);
+    if (!bad.empty()) r.Fail("observer", bad);
+    o->Finish();
+    c.observer = oc;
+  }
+  if (r.Has("disturbance_compensation")) {
+    if (!c.observer)
+      r.Fail("disturbance_compensation", "needs an \"observer\" (d is the observer's estimate)");
+    c.disturbance_compensation = r.Bool("disturbance_compensation", true);
+  }
+  if (r.Has("friction_smoothing"))
+    c.friction_smoothing = r.Positive("friction_smoothing", Dimension::kVelocity);
+}
+
+// "velocity": "measured" | "filter" and "velocity_filter" [s] (only with "filter") of a pd.
+void ReadPdVelocity(ObjectReader& r, PdGains& g) {
+  g.velocity = r.Choice("velocity", {"measured", "filter"}, "measured") == "filter"
+                   ? PdVelocity::kFilter
+                   : PdVelocity::kMeasured;
+  if (r.Has("velocity_filter")) {
+    if (g.velocity != PdVelocity::kFilter)
+      r.Fail("velocity_filter", "needs \"velocity\": \"filter\"");
+    g.velocity_filter = r.Positive("velocity_filter", Dimension::kTime);
+  }
+}
+
+// "computation_delay": 0 | 1 samples, any controller type.
+int ReadComputationDelay(ObjectReader& r) {
+  return static_cast<int>(r.Integer("computation_delay", 0, 0, 1));
+}
 
 ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim) {
   ChannelConfig c;
@@ -65,7 +127,7 @@ ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim) {
 
 VelocityConfig VelocityFromJson(ObjectReader r) {
   VelocityConfig c;
-  c.source = r.Choice("source", {"true", "alpha_beta", "difference"}, "true");
+  c.source = r.Choice("source", {"true", "alpha_beta", "difference", "none"}, "true");
   c.channel.noise = r.NonNegative("noise", Dimension::kVelocity, 0.0);
   c.channel.quantization = r.NonNegative("quantization", Dimension::kVelocity, 0.0);
   ReadAlphaBeta(r, c.alpha, c.beta);
@@ -118,11 +180,13 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
   if (type == "pd") {
     c.pd.kp = r.NonNegative("kp", Dimension::kDimensionless, c.pd.kp);
     c.pd.kd = r.NonNegative("kd", Dimension::kTime, c.pd.kd);
+    ReadPdVelocity(r, c.pd);
   } else if (type == "open_loop") {
     c.command = SignalFromJson(r.Object("command"), Dimension::kLength, base_dir);
   } else {
     ReadBackstepping(r, type, plant, base_dir, c);
   }
+  c.computation_delay = ReadComputationDelay(r);
   r.Finish();
   return c;
 }
