@@ -65,9 +65,11 @@ if(HYDTUNE_FUZZ)
 endif()
 
 # The deploy demo closes the loop through the runtime on the identification example's true
-# plant with the committed tuned controller: it must run fault-free and settle both steps.
+# plant: it must run fault-free and settle both steps. A rig measures no velocities, so the
+# runtime refuses the committed tuned files (their laws read v); tests/data's hand-written file
+# has the same tuned gains and identified model on an observer.
 add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
-         ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_identified.controller.json
+         ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
 set_tests_properties(deploy_demo PROPERTIES
   PASS_REGULAR_EXPRESSION "faults 0,"

@@ -39,7 +39,8 @@ int Run(const Args& a) {
       throw InputError("--steps: " + std::to_string(e) + " m lies outside the stroke (0, " +
                        std::to_string(p.stroke) + ") of " + a.plant);
   State<double> y = Equilibrium(p, L + a.start, ps);
-  auto measure = [&] { return Measurement{y[kX], y[kV], y[kPc], ps, y[kXv], y[kXvDot]}; };
+  // What a rig measures: no velocities (the law's observer estimates them).
+  auto measure = [&] { return deploy::RigMeasurement{y[kX], y[kPc], ps, y[kXv]}; };
   rt.Start(measure());
   std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m\n",
               a.controller.c_str(), a.use.c_str(), a.plant.c_str(), 1.0 / dt, a.start,
@@ -56,7 +57,7 @@ int Run(const Args& a) {
     double settle = -1.0, over = 0.0;
     for (long k = 0; k < per; ++k) {
       const double t = t0 + k * dt;
-      const Measurement m = measure();
+      const deploy::RigMeasurement m = measure();
       const auto c0 = std::chrono::steady_clock::now();
       const deploy::Command c = rt.StepSetpoint(t, m, L + sp);
       step_ns.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - c0).count());

@@ -1,6 +1,7 @@
 #include "deploy/runtime.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Dense>
@@ -72,6 +73,15 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
                                                             ? "pd_baseline.controller"
                                                             : "controller"),
                               model, slash.empty() ? "." : slash);
+  // A rig measures x, p_c, p_s and x_v only.
+  if (const unsigned reads = r.law_->ReadsChannels()) {
+    const std::string block_path = use == "pd_baseline" ? "pd_baseline.controller" : "controller";
+    const std::string type = r.law_->type();
+    const std::string key = type == "pd" ? "velocity" : "observer";
+    throw InputError(file + ": key '" + block_path + "." + key + "': the " + type + " " +
+                     (type == "pd" ? "controller" : "law") + " reads " + ChannelNames(reads) +
+                     ", which a rig does not measure: " + ChannelRemedy(type));
+  }
   r.null_ = NullSpool(model, StaticPressure(model, model.supply_pressure), model.supply_pressure);
   r.Reset();
   return r;
@@ -83,7 +93,7 @@ void Runtime::Reset() noexcept {
   primed_ = false;
 }
 
-void Runtime::Start(const Measurement& m) noexcept {
+void Runtime::Start(const RigMeasurement& m) noexcept {
   Reset();
   if (Check(m, SignalSample{}) != kFaultNone) return;  // nothing trustworthy to start from
   RestPrefilter(m.x);
@@ -97,9 +107,9 @@ void Runtime::RestPrefilter(double x) noexcept {
   primed_ = true;
 }
 
-unsigned Runtime::Check(const Measurement& m, const SignalSample& ref) const noexcept {
+unsigned Runtime::Check(const RigMeasurement& m, const SignalSample& ref) const noexcept {
   unsigned faults = kFaultNone;
-  const double vals[] = {m.x, m.v, m.pc, m.ps, m.xv, m.xv_dot};
+  const double vals[] = {m.x, m.pc, m.ps, m.xv};
   for (double v : vals)
     if (!std::isfinite(v)) faults |= kFaultNonFinite;
   for (double v : ref)
@@ -112,30 +122,36 @@ unsigned Runtime::Check(const Measurement& m, const SignalSample& ref) const noe
   return faults;
 }
 
-Command Runtime::Step(double t, const Measurement& m, const SignalSample& ref) noexcept {
+Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref) noexcept {
   Command c;
   c.faults = Check(m, ref);
   double u = null_;
+  bool stepped = false, replaced = false;
   if (!c.faults) {
-    u = law_->Step(t, m, ref, dt_);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    u = law_->Step(t, Measurement{m.x, nan, m.pc, m.ps, m.xv, nan}, ref, dt_);
+    stepped = true;
     if (!std::isfinite(u)) {
       c.faults |= kFaultBadCommand;
       u = null_;
+      replaced = true;
     }
   }
   u = SaturateCommand(model_, u);
+  const double law_u = u;
   // Rate-limited from the last command: after Reset the safe null, after Start the measured
   // spool (bumpless either way).
   if (o_.rate_limit > 0.0) {
     const double du = o_.rate_limit * dt_;
     u = std::fmin(std::fmax(u, last_u_ - du), last_u_ + du);
   }
+  if (stepped && (replaced || u != law_u)) law_->CommandApplied(u);
   last_u_ = u;
   c.u = u;
   return c;
 }
 
-Command Runtime::StepSetpoint(double t, const Measurement& m, double setpoint) noexcept {
+Command Runtime::StepSetpoint(double t, const RigMeasurement& m, double setpoint) noexcept {
   SignalSample& ref = ref_;
   ref.fill(0.0);
   if (std::isfinite(setpoint)) {

@@ -19,6 +19,15 @@ enum Fault : unsigned {
   kFaultBadCommand = 1u << 2,   // the law returned a non-finite command
 };
 
+// What a rig measures at a sample (SI). No velocities: a deployable law estimates them (an
+// "observer"), and Load refuses one that reads v or x_v'.
+struct RigMeasurement {
+  double x = 0.0;   // actuator length [m]
+  double pc = 0.0;  // control pressure [Pa]
+  double ps = 0.0;  // supply pressure [Pa]
+  double xv = 0.0;  // spool position [m]
+};
+
 struct Command {
   double u = 0.0;          // spool command [m], saturated at the spool limit, rate-limited
   unsigned faults = kFaultNone;
@@ -35,27 +44,30 @@ struct RuntimeOptions {
 
 class Runtime {
  public:
-  // InputError (naming the file and key, or the option) on a bad file or bad options.
-  // `use`: "controller" | "pd_baseline".
+  // InputError (naming the file and key, or the option) on a bad file or bad options, or a
+  // controller that reads v or x_v' (a rig does not measure them: backstepping needs an
+  // "observer", pd "velocity": "filter"). `use`: "controller" | "pd_baseline".
   static Runtime Load(const std::string& controller_file, const std::string& use = "controller",
                       const RuntimeOptions& options = {});
   // One sample; reference: x^d [m] (absolute length) and its derivatives 1..5 [m/s^k]. On a
   // fault the command is the safe spool null (the spool position that holds the load at rest
-  // under the model's static pressure) and the law's state is not advanced.
-  Command Step(double t, const Measurement& m, const SignalSample& reference) noexcept;
+  // under the model's static pressure) and the law's state is not advanced. The law gets NaN
+  // velocities; when the rate limit changes its (saturated) command, the law is told the one
+  // applied (Controller::CommandApplied), so that its observer predicts with it.
+  Command Step(double t, const RigMeasurement& m, const SignalSample& reference) noexcept;
   // One sample from a set-point [m] (absolute length, held until the next sample): the
   // prefilter's state at t gives the reference and its derivatives for Step, then the filter
   // advances one sample (zero-order hold, exact). A set-point step at a sample instant gives
   // MakeSmoothStep's reference at the sample times. On any fault (a NaN/inf set-point is
   // kFaultNonFinite) the command is Step's safe one and the prefilter does not advance.
-  Command StepSetpoint(double t, const Measurement& m, double setpoint) noexcept;
+  Command StepSetpoint(double t, const RigMeasurement& m, double setpoint) noexcept;
   // Start from the safe null: the law is reset, the rate limiter starts at the null and the
   // prefilter at rest at the first finite set-point (so a distant set-point is a reference step).
   void Reset() noexcept;
   // Bumpless start from the measured state: Reset, then the prefilter at rest at m.x and the
   // rate limiter's last command at m.xv (saturated). With a NaN/inf or out-of-range m (the
   // checks of Step) this is Reset.
-  void Start(const Measurement& m) noexcept;
+  void Start(const RigMeasurement& m) noexcept;
   // The reference the latest StepSetpoint passed to Step: x^d [m] and derivatives [m/s^k].
   const SignalSample& last_reference() const { return ref_; }
   double sample_period() const { return dt_; }  // [s]
@@ -64,7 +76,7 @@ class Runtime {
  private:
   static constexpr int kMaxOrder = kSmoothStepMaxOrder;
   // kFaultNonFinite for a NaN/inf value, else kFaultOutOfRange outside the model's domain.
-  unsigned Check(const Measurement& m, const SignalSample& ref) const noexcept;
+  unsigned Check(const RigMeasurement& m, const SignalSample& ref) const noexcept;
   void RestPrefilter(double x) noexcept;
 
   std::unique_ptr<Controller> law_;

@@ -1,7 +1,9 @@
 // Deploy runtime: no heap allocation in Step (counting operator new), the same commands as a
 // simulate run bit for bit, and the safe spool null with a fault flag on a NaN measurement.
 // Set-point streams: the prefilter reproduces MakeSmoothStep at the samples, allocates nothing,
-// and Start continues from the measured state.
+// and Start continues from the measured state. The rig measures x, p_c, p_s, x_v only: a law
+// that reads a velocity is refused at Load; the file's laws use an observer (backstepping) and
+// their own velocity filter (PD), with and without a computation delay.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -40,24 +42,35 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace hydtune::deploy {
 namespace {
 
-std::string WriteControllerFile() {
+// observer: the backstepping law on an observer (else it reads v and x_v'); filter: the PD
+// differentiates x itself (else it reads v).
+std::string WriteControllerFile(bool observer = true, bool filter = true, int delay = 0) {
   const PlantConfig plant = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
   Json ctl = {{"type", "backstepping"}, {"k1", 4e5}, {"k2", 1e4}, {"k3", 100.0}, {"k4", 200.0},
               {"k5", 200.0}, {"gamma3", 1e-10}, {"gamma4", 3e10}, {"gamma5", 3e7},
               {"derivatives", "analytic"}, {"model", PlantToJson(plant)}};
+  if (observer) ctl["observer"] = Json::object();
+  Json pd = {{"type", "pd"}, {"kp", 0.2}, {"kd", 1e-5}};
+  if (filter) pd["velocity"] = "filter";
+  if (delay) ctl["computation_delay"] = pd["computation_delay"] = delay;
   Json j = {{"schema", "hydtune.controller/1"}, {"sample_rate", 1000.0},
             {"saturation", {{"spool_limit", plant.params.valve.spool_limit}}},
             {"controller", ctl},
-            {"pd_baseline", {{"controller", {{"type", "pd"}, {"kp", 0.2}, {"kd", 1e-5}}}}}};
-  const std::string path = ::testing::TempDir() + "/deploy_test_controller.json";
+            {"pd_baseline", {{"controller", pd}}}};
+  const std::string path = ::testing::TempDir() + "/deploy_test_controller_" +
+                           std::to_string(observer) + std::to_string(filter) +
+                           std::to_string(delay) + ".json";
   WriteFileAtomic(path, DumpJson(j));
   return path;
 }
 
+RigMeasurement Rig(const State<double>& s, double ps) { return {s[kX], s[kPc], ps, s[kXv]}; }
+
 TEST(Deploy, ReplaysASimulateRunBitForBitWithoutAllocating) {
-  const std::string file = WriteControllerFile();
   const auto p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  for (int delay : {0, 1})
   for (const char* use : {"controller", "pd_baseline"}) {
+    const std::string file = WriteControllerFile(true, true, delay);
     const Json spec = {{"file", file}, {"use", use}};
     auto sim_law = ControllerFromJson(ObjectReader(spec, "test", "controller"), p, ".");
     RunSettings s;
@@ -70,12 +83,12 @@ TEST(Deploy, ReplaysASimulateRunBitForBitWithoutAllocating) {
     terms.push_back(MakeConstant(p.retracted_length + 0.15));
     s.reference = MakeSum(std::move(terms));
     s.initial = Equilibrium(p, s.reference->Value(0.0), p.supply_pressure);
+    s.sensors.v.source = s.sensors.xv_dot.source = "none";  // as on the rig
     const RunTrace tr = SimulateRun(p, *sim_law, s);
 
     Runtime rt = Runtime::Load(file, use);
-    const std::size_t cx = tr.Column("x"), cv = tr.Column("v"), cpc = tr.Column("pc"),
-                      cps = tr.Column("ps"), cxv = tr.Column("xv"), cxd = tr.Column("xv_dot"),
-                      cu = tr.Column("u"), ct = tr.Column("t");
+    const std::size_t cx = tr.Column("x"), cpc = tr.Column("pc"), cps = tr.Column("ps"),
+                      cxv = tr.Column("xv"), cu = tr.Column("u"), ct = tr.Column("t");
     std::vector<SignalSample> refs;
     for (std::size_t i = 0; i < tr.rows(); ++i) refs.push_back(s.reference->Eval(tr.at(i, ct)));
     {  // the counter sees allocations (so a zero below means something)
@@ -86,13 +99,12 @@ TEST(Deploy, ReplaysASimulateRunBitForBitWithoutAllocating) {
     long mismatches = 0;
     const long before = g_allocations.load();
     for (std::size_t i = 0; i < tr.rows(); ++i) {
-      const Measurement m{tr.at(i, cx), tr.at(i, cv), tr.at(i, cpc), tr.at(i, cps),
-                          tr.at(i, cxv), tr.at(i, cxd)};
+      const RigMeasurement m{tr.at(i, cx), tr.at(i, cpc), tr.at(i, cps), tr.at(i, cxv)};
       const Command c = rt.Step(tr.at(i, ct), m, refs[i]);
       mismatches += (c.u != tr.at(i, cu)) || c.faults != kFaultNone;
     }
-    EXPECT_EQ(g_allocations.load() - before, 0) << use;
-    EXPECT_EQ(mismatches, 0) << use;
+    EXPECT_EQ(g_allocations.load() - before, 0) << use << " delay " << delay;
+    EXPECT_EQ(mismatches, 0) << use << " delay " << delay;
   }
 }
 
@@ -102,7 +114,7 @@ TEST(Deploy, NanMeasurementGivesTheSafeNullWithAFault) {
   const State<double> y = Equilibrium(p, p.retracted_length + 0.15, p.supply_pressure);
   SignalSample ref{};
   ref[0] = y[kX];
-  Measurement m{y[kX], 0.0, y[kPc], p.supply_pressure, y[kXv], 0.0};
+  RigMeasurement m = Rig(y, p.supply_pressure);
   m.pc = std::nan("");
   const Command c = rt.Step(0.0, m, ref);
   EXPECT_TRUE(c.faults & kFaultNonFinite);
@@ -120,7 +132,7 @@ TEST(Deploy, RateLimitBoundsTheCommandStep) {
   const auto p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
   SignalSample ref{};
   ref[0] = p.retracted_length + 0.2;  // 5 cm away: the PD asks for a saturated command
-  const Measurement m{p.retracted_length + 0.15, 0.0, 5.48e6, p.supply_pressure, 0.0, 0.0};
+  const RigMeasurement m{p.retracted_length + 0.15, 5.48e6, p.supply_pressure, 0.0};
   const double u0 = rt.Step(0.0, m, ref).u;
   const double u1 = rt.Step(1e-3, m, ref).u;
   EXPECT_NEAR(u0 - rt.safe_command(), 1e-4, 1e-12);  // bumpless: from the null
@@ -132,9 +144,8 @@ PlantParams<double> PaperRig() {
 }
 
 // At rest at x (the static pressure, the null spool), as the sensors would report it.
-Measurement AtRest(const PlantParams<double>& p, double x) {
-  const State<double> y = Equilibrium(p, x, p.supply_pressure);
-  return {y[kX], 0.0, y[kPc], p.supply_pressure, y[kXv], 0.0};
+RigMeasurement AtRest(const PlantParams<double>& p, double x) {
+  return Rig(Equilibrium(p, x, p.supply_pressure), p.supply_pressure);
 }
 
 TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
@@ -149,7 +160,7 @@ TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
     Runtime rt = Runtime::Load(file, "pd_baseline", o);  // the law is irrelevant to the reference
     const double dt = rt.sample_period();
     const auto step = MakeSmoothStep(k0 * dt, amplitude, w, order);
-    const Measurement m = AtRest(p, x0);
+    const RigMeasurement m = AtRest(p, x0);
     // Error per component relative to its peak (position: to the step amplitude), and in the
     // tail (from 0.4 s after the step; by 2 s the derivatives are 1e-26 of their peak or less)
     // relative to the value itself: the prefilter's gap state keeps decaying derivatives precise.
@@ -212,7 +223,7 @@ TEST(Deploy, StepSetpointDoesNotAllocate) {
   o.rate_limit = 0.1;
   o.prefilter_order = 12;
   Runtime rt = Runtime::Load(WriteControllerFile(), "controller", o);
-  const Measurement m = AtRest(p, p.retracted_length + 0.10);
+  const RigMeasurement m = AtRest(p, p.retracted_length + 0.10);
   {  // the counter sees allocations (so a zero below means something)
     const long a0 = g_allocations.load();
     auto probe = std::make_unique<double>(1.0);
@@ -239,9 +250,7 @@ TEST(Deploy, StartIsBumplessAndTheLoopReachesTheSetpoint) {
   // At rest at 0.10 m extension, the spool measured 2.5 mm off the null (many rate steps away).
   State<double> y = Equilibrium(p, p.retracted_length + 0.10, p.supply_pressure);
   y[kXv] = rt.safe_command() + 2.5e-3;
-  const auto measure = [&](const State<double>& s) {
-    return Measurement{s[kX], s[kV], s[kPc], p.supply_pressure, s[kXv], s[kXvDot]};
-  };
+  const auto measure = [&](const State<double>& s) { return Rig(s, p.supply_pressure); };
   rt.Start(measure(y));
   const auto supply = MakeConstant(p.supply_pressure);
   auto plant = MakeIntegrator(IntegratorConfig{}, p, *supply);
@@ -269,7 +278,7 @@ TEST(Deploy, NanSetpointGivesTheSafeNullWithAFault) {
   const auto p = PaperRig();
   const std::string file = WriteControllerFile();
   Runtime a = Runtime::Load(file), b = Runtime::Load(file);
-  const Measurement m = AtRest(p, p.retracted_length + 0.10);
+  const RigMeasurement m = AtRest(p, p.retracted_length + 0.10);
   a.Start(m);
   b.Start(m);
   const double sp = p.retracted_length + 0.15;
@@ -294,10 +303,10 @@ TEST(Deploy, StartWithABadMeasurementIsReset) {
   RuntimeOptions o;
   o.rate_limit = 0.1;
   Runtime rt = Runtime::Load(WriteControllerFile(), "controller", o);
-  const Measurement m = AtRest(p, p.retracted_length + 0.10);
+  const RigMeasurement m = AtRest(p, p.retracted_length + 0.10);
   const double sp = p.retracted_length + 0.15;
   for (int bad = 0; bad < 2; ++bad) {
-    Measurement start = m;
+    RigMeasurement start = m;
     start.xv = rt.safe_command() + 2e-3;
     if (bad == 0) start.x = std::nan("");
     if (bad == 1) start.x = p.retracted_length - 0.01;  // out of the stroke
@@ -326,6 +335,42 @@ TEST(Deploy, MissingBlocksAreInputErrors) {
     EXPECT_NE(std::string(e.what()).find("'controller'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(Runtime::Load(WriteControllerFile(), "baseline"), InputError);
+}
+
+}  // namespace
+}  // namespace hydtune::deploy
+
+namespace hydtune::deploy {
+namespace {
+
+// A rig measures no velocities: a law that reads one is refused when loaded, naming the file,
+// the key to add and what to put there.
+TEST(Deploy, LawsThatReadVelocitiesAreRefusedAtLoad) {
+  const std::string bs = WriteControllerFile(false, true);
+  try {
+    Runtime::Load(bs);
+    FAIL() << "loaded a backstepping law without an observer";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find(bs), std::string::npos) << w;
+    EXPECT_NE(w.find("key 'controller.observer'"), std::string::npos) << w;
+    EXPECT_NE(w.find("reads v and xv_dot"), std::string::npos) << w;
+  }
+  EXPECT_NO_THROW(Runtime::Load(bs, "pd_baseline"));  // its PD filters x itself
+  const std::string pd = WriteControllerFile(true, false);
+  EXPECT_NO_THROW(Runtime::Load(pd));
+  try {
+    Runtime::Load(pd, "pd_baseline");
+    FAIL() << "loaded a PD that reads v";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("key 'pd_baseline.controller.velocity'"), std::string::npos) << w;
+    EXPECT_NE(w.find("\"filter\""), std::string::npos) << w;
+  }
+  // The committed tuned files predate the observer: simulate still runs them, the runtime
+  // does not.
+  EXPECT_THROW(Runtime::Load(HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_identified.controller.json"),
+               InputError);
 }
 
 }  // namespace
