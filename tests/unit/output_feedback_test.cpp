@@ -21,6 +21,7 @@
 #include "core/simulate.h"
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
+#include "tune/stability.h"
 
 namespace hydtune {
 namespace {
@@ -380,6 +381,39 @@ TEST(OutputFeedback, FreezeStopsAdaptationAndFixesTheObserverGain) {
   for (int i = 0; i < ks.rows(); ++i)
     for (int j = 0; j < ks.cols(); ++j)
       EXPECT_NEAR(ks(i, j), kr(i, j), 1e-6 * ks.cwiseAbs().col(j).maxCoeff()) << i << "," << j;
+}
+
+// The sampled-data check linearises the observer-based map (plant, observer z, held command)
+// with the frozen steady-state gain: finite and stable at rest. The loop through the observer
+// has more delay margin at the valve command than the same gains on measured velocities (so
+// the 0.5 ms valve delay of tests/cases/output_feedback_paper_rig.json is inside it), and the
+// one-sample computation delay costs gain margin.
+TEST(OutputFeedback, StabilityCheckLinearisesTheObserverLoop) {
+  const auto p = Paper();
+  tune::StabilityOptions o;
+  o.report_loop = true;
+  BacksteppingConfig measured = TunedObserverLaw(p);
+  measured.observer.reset();
+  const tune::PointReport rm = tune::CheckEquilibrium(p, *MakeBackstepping(measured), 0.15,
+                                                      1000.0, o, "rest, measured v");
+  std::printf("measured v: radius %.4f, GM %.2f, DM %.2f ms\n", rm.spectral_radius,
+              rm.gain_margin, 1e3 * rm.delay_margin_s);
+  tune::PointReport r[2];
+  for (int delay : {0, 1}) {
+    auto law = MakeBackstepping(TunedObserverLaw(p), delay);
+    law->FreezeForLinearization(true);
+    r[delay] = tune::CheckEquilibrium(p, *law, 0.15, 1000.0, o, "rest");
+    std::printf("observer, delay %d: radius %.4f, min damping %.3f, GM %.2f, DM %.2f ms\n",
+                delay, r[delay].spectral_radius, r[delay].min_damping, r[delay].gain_margin,
+                1e3 * r[delay].delay_margin_s);
+    EXPECT_TRUE(r[delay].error.empty()) << r[delay].error;
+    EXPECT_LT(r[delay].spectral_radius, 1.0) << delay;
+    EXPECT_GT(r[delay].gain_margin, 1.5) << delay;
+  }
+  EXPECT_TRUE(rm.error.empty()) << rm.error;
+  EXPECT_GT(r[0].delay_margin_s, 2.0 * rm.delay_margin_s);
+  EXPECT_GT(r[0].delay_margin_s, 0.5e-3);
+  EXPECT_LT(r[1].gain_margin, r[0].gain_margin);
 }
 
 TEST(OutputFeedback, RedoPredictEqualsAPredictWithTheOtherCommand) {
