@@ -49,8 +49,10 @@ class Controller {
   // "force_desired" [N] enables the force_rms_error_N metric.
   virtual std::vector<std::string> LogColumns() const { return {}; }
   virtual void LogValues(double* out) const {}
-  // Dynamic internal state (filters) as a flat vector, for the sampled-data linearisation in
-  // tune/. Adaptive estimates are not part of it, so a linearisation freezes them.
+  // Dynamic internal state (filters, an observer's estimate, a held command) as a flat vector,
+  // for the sampled-data linearisation in tune/: Step maps (measurement, InternalState) to
+  // (command, next InternalState). Adaptive estimates and an observer's covariance are not part
+  // of it: FreezeForLinearization holds them fixed.
   virtual std::vector<double> InternalState() const { return {}; }
   // Sets what InternalState() returned (same size); marks filters as initialised.
   virtual void SetInternalState(const std::vector<double>& s) {}
