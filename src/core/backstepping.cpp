@@ -11,7 +11,7 @@ namespace {
 class Backstepping : public Controller {
  public:
   explicit Backstepping(const BacksteppingConfig& c)
-      : c_(c),
+      : derivatives_(c.derivatives),
         r3_(c.filter == "alpha_beta", c.alpha, c.beta),
         r4_(r3_), r5_(r3_) {
     m_.SetPlant(c.model);
@@ -30,7 +30,7 @@ class Backstepping : public Controller {
     in.x = {me.x, me.v, me.pc, me.xv, me.xv_dot};
     for (int k = 0; k < 6; ++k) in.r[k] = ref[k];
     in.ps = me.ps;
-    if (c_.derivatives == DerivativeMode::kAnalytic) {
+    if (derivatives_ == DerivativeMode::kAnalytic) {
       out_ = AnalyticLaw(m_, in);
     } else {
       const double x3d = DesiredPressure(m_, in);
@@ -49,11 +49,11 @@ class Backstepping : public Controller {
   }
   // Analytic mode is static; numerical mode carries the three rate estimators.
   std::vector<double> InternalState() const override {
-    if (c_.derivatives == DerivativeMode::kAnalytic) return {};
+    if (derivatives_ == DerivativeMode::kAnalytic) return {};
     return {r3_.x(), r3_.v(), r4_.x(), r4_.v(), r5_.x(), r5_.v()};
   }
   void SetInternalState(const std::vector<double>& s) override {
-    if (c_.derivatives == DerivativeMode::kAnalytic) return;
+    if (derivatives_ == DerivativeMode::kAnalytic) return;
     r3_.Set(s.at(0), s.at(1));
     r4_.Set(s.at(2), s.at(3));
     r5_.Set(s.at(4), s.at(5));
@@ -67,7 +67,9 @@ class Backstepping : public Controller {
   }
 
  protected:
-  BacksteppingConfig c_;
+  // The config lives on in m_ (gains, flow, guard, the model's casts) and the estimators: a
+  // clone (the tuner makes ~10^4 per candidate) copies no plant parameters.
+  DerivativeMode derivatives_;
   LawModel m_;
   RateEstimator r3_, r4_, r5_;
   LawOutput out_{};
@@ -104,18 +106,19 @@ class AdaptiveBackstepping final : public Backstepping {
     const double V = ControlVolume(p, me.x);
     const double y1 = (p.leakage * (me.ps - me.pc) - p.piston_area * me.v) / V;
     double q_per_c;
-    if (c_.flow == FlowVariant::kExact) {
+    if (m_.flow == FlowVariant::kExact) {
       q_per_c = Flow(p, me.pc, me.xv, me.ps) / p.flow_coefficient;
     } else {
       const double span = me.ps - p.tank_pressure;
-      const double pcg = std::clamp(me.pc, p.tank_pressure + c_.guard * span, me.ps - c_.guard * span);
+      const double pcg =
+          std::clamp(me.pc, p.tank_pressure + m_.guard * span, me.ps - m_.guard * span);
       q_per_c = SpoolGainPerC(p, SignedRoot(me.ps - pcg, p.laminar_pressure),
                               SignedRoot(pcg - p.tank_pressure, p.laminar_pressure), me.xv) *
                 me.xv;
     }
     const double y2 = q_per_c / V;
     const double e3 = me.pc - out_.x3d;
-    const double g3 = c_.gains.gamma3;
+    const double g3 = m_.g.gamma3;
     if (a_.adapt_theta1) th1_ = std::clamp(th1_ + dt * g3 / a_.gamma_theta1 * e3 * y1, a_.theta1_min, a_.theta1_max);
     if (a_.adapt_theta2) th2_ = std::clamp(th2_ + dt * g3 / a_.gamma_theta2 * e3 * y2, a_.theta2_min, a_.theta2_max);
     m_.SetHydraulics(th1_, th2_);

@@ -13,6 +13,8 @@
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <memory>
 #include <tuple>
 
 #include "hydtune/dual.h"
@@ -43,10 +45,12 @@ using D2 = Dual<D1>;
 using D3 = Dual<D2>;
 
 // The controller's model, cast once to every scalar level the nested derivatives use.
+// The casts (about 4 kB) are shared by copies: the tuner's stability check clones a controller
+// for every evaluation of its sampled map (about 10^4 per candidate), and a clone should copy a
+// pointer, not the casts. SetHydraulics (the adaptive law, every sample) copies them on write.
 struct LawModel {
-  std::tuple<PlantParams<double>, PlantParams<D1>, PlantParams<D2>, PlantParams<D3>,
-             PlantParams<long double>>
-      params;
+  using Params = std::tuple<PlantParams<double>, PlantParams<D1>, PlantParams<D2>,
+                            PlantParams<D3>, PlantParams<long double>>;
   BacksteppingGains g;
   FlowVariant flow = FlowVariant::kExact;
   // g3 guard: inside the flow model the pressures are clamped to
@@ -55,17 +59,29 @@ struct LawModel {
   double guard = 0.02;
 
   void SetPlant(const PlantParams<double>& p) {
-    params = {p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(), p.Cast<long double>()};
+    params_ = std::make_shared<Params>(p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(),
+                                       p.Cast<long double>());
   }
   // Adaptive estimates: theta1 = beta, theta2 = beta c.
   void SetHydraulics(double theta1, double theta2) {
+    // use_count() == 1: no other copy holds the casts (nor can one appear: a copy of this model
+    // would be made from this thread), so they may be written in place.
+    if (params_.use_count() != 1) {
+      params_ = std::make_shared<Params>(*params_);
+    } else {
+      // Pairs with the release of the last other owner: its reads happen before these writes.
+      std::atomic_thread_fence(std::memory_order_acquire);
+    }
     std::apply([&](auto&... p) { ((p.bulk_modulus = theta1, p.flow_coefficient = theta2 / theta1), ...); },
-               params);
+               *params_);
   }
   template <class T>
   const PlantParams<T>& P() const {
-    return std::get<PlantParams<T>>(params);
+    return std::get<PlantParams<T>>(*params_);
   }
+
+ private:
+  std::shared_ptr<Params> params_ = std::make_shared<Params>();
 };
 
 // State, reference x^d with derivatives 0..5, supply pressure.

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "core/backstepping.h"
 #include "io/plant_config.h"
@@ -141,6 +143,39 @@ TEST(Backstepping, Eq22LyapunovDerivativeIsNegative) {
     EXPECT_NEAR(dV, bound, 1e-6 * std::abs(bound) + 1e-12) << n;
     EXPECT_LE(dV, 1e-12);
   }
+}
+
+// Clones share the law model's casts until one adapts (copy on write): an adaptive law's clone
+// that adapts leaves the original as it was, and the original adapting leaves the clone.
+TEST(Backstepping, AdaptiveClonesAdaptIndependently) {
+  const auto p = Paper();
+  BacksteppingConfig bc;
+  bc.model = p;
+  const auto original = MakeAdaptiveBackstepping(bc, AdaptiveConfig{});
+  const auto fresh = MakeAdaptiveBackstepping(bc, AdaptiveConfig{});
+  // Moving, with the pressure far from the law's demand: both estimates move each sample.
+  const Measurement m{p.retracted_length + 0.15, 0.05, 0.3 * p.supply_pressure, p.supply_pressure,
+                      1e-5, 0.0};
+  SignalSample ref{};
+  ref[0] = p.retracted_length + 0.16;
+  auto theta = [](const Controller& c) {
+    std::vector<double> v(c.LogColumns().size());
+    c.LogValues(v.data());
+    return std::make_pair(v.at(4), v.at(5));  // theta1_hat, theta2_hat used by the last Step
+  };
+  const auto clone = original->Clone();
+  for (int i = 0; i < 20; ++i) clone->Step(i * 1e-3, m, ref, 1e-3);
+  clone->Step(0.02, m, ref, 1e-3);
+  EXPECT_EQ(original->Step(0.0, m, ref, 1e-3), fresh->Step(0.0, m, ref, 1e-3));
+  EXPECT_EQ(theta(*original), theta(*fresh));
+  EXPECT_NE(theta(*clone).first, theta(*fresh).first);  // the clone did adapt
+  EXPECT_NE(theta(*clone).second, theta(*fresh).second);
+  // The other way: a clone taken now gives the same next command after the original adapted on.
+  const auto later = original->Clone();
+  const double expected = original->Clone()->Step(1e-3, m, ref, 1e-3);
+  for (int i = 1; i < 20; ++i) original->Step(i * 1e-3, m, ref, 1e-3);
+  EXPECT_EQ(later->Step(1e-3, m, ref, 1e-3), expected);
+  EXPECT_NE(theta(*original), theta(*later));
 }
 
 }  // namespace
