@@ -128,6 +128,39 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
 }
 
 
+Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model) {
+  Json j;
+  j["type"] = c.type;
+  for (const std::string& name : GainNames(c.type)) j[name] = GainValue(c, name);
+  if (c.type == "pd") return j;
+  HYDTUNE_CHECK(c.type == "backstepping" || c.type == "adaptive_backstepping",
+                "no controller writer for type " + c.type);
+  const BacksteppingConfig& b = c.backstepping;
+  PlantConfig law_model = model;
+  law_model.params = b.model;
+  const Json model_json = PlantToJson(law_model);
+  HYDTUNE_CHECK(model_json == PlantToJson(model), "the model given is not the law's model");
+  j["model"] = model_json;
+  j["derivatives"] = b.derivatives == DerivativeMode::kAnalytic ? "analytic" : "numerical";
+  j["flow"] = b.flow == FlowVariant::kExact ? "exact" : "paper";
+  j["guard"] = b.guard;
+  j["filter"] = {{"method", b.filter}, {"alpha", b.alpha}, {"beta", b.beta}};
+  if (c.type == "backstepping") return j;
+  // The adaptation's bounds and start as the law resolves them (0: from the model's values).
+  const AdaptiveConfig& a = c.adaptive;
+  const double t1 = b.model.bulk_modulus, t2 = b.model.bulk_modulus * b.model.flow_coefficient;
+  auto or_default = [](double v, double d) { return v > 0.0 ? v : d; };
+  j["adapt_theta1"] = a.adapt_theta1;
+  j["adapt_theta2"] = a.adapt_theta2;
+  j["theta1_initial"] = or_default(a.theta1_initial, t1);
+  j["theta2_initial"] = or_default(a.theta2_initial, t2);
+  j["theta1_min"] = or_default(a.theta1_min, 0.1 * t1);
+  j["theta1_max"] = or_default(a.theta1_max, 10.0 * t1);
+  j["theta2_min"] = or_default(a.theta2_min, 0.1 * t2);
+  j["theta2_max"] = or_default(a.theta2_max, 10.0 * t2);
+  return j;
+}
+
 void ReadAlphaBeta(ObjectReader& r, double& alpha, double& beta) {
   alpha = r.Number("alpha", Dimension::kDimensionless, alpha);
   beta = r.Number("beta", Dimension::kDimensionless, beta);

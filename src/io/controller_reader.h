@@ -1,4 +1,4 @@
-// Controller and sensor objects of experiment, tune and controller files -> typed core configs.
+// Controller and sensor objects of experiment, tune and controller files <-> typed core configs.
 #pragma once
 
 #include <memory>
@@ -7,6 +7,7 @@
 #include "core/controller_config.h"
 #include "core/sensors.h"
 #include "io/json_reader.h"
+#include "io/plant_config.h"
 
 namespace hydtune {
 
@@ -20,6 +21,13 @@ inline std::unique_ptr<Controller> ControllerFromJson(ObjectReader r,
                                                       const std::string& base_dir) {
   return MakeController(ControllerConfigFromJson(std::move(r), plant, base_dir));
 }
+
+// The controller object of a CONTROLLER.json block: every gain and option explicit (SI numbers),
+// so that ControllerConfigFromJson reads back the same config without defaults; the model-based
+// types carry their law's model inline ("model"), so the file stands alone. `model` is the law's
+// model as read (its name and identification record go into the inline copy); its parameters
+// must be c.backstepping.model. Unused for "pd". An "open_loop" command signal has no writer.
+Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model);
 
 SensorsConfig SensorsFromJson(ObjectReader r);
 

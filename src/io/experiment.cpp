@@ -171,6 +171,18 @@ void EnsureDirectory(const std::string& dir) {
     throw InputError(dir + ": cannot create directory (" + std::strerror(errno) + ")");
 }
 
+ResolvedRunSettings ReadRunSettings(const RunSettings& base, ObjectReader* shared,
+                                    ObjectReader& run, const PlantConfig& plant,
+                                    const std::string& base_dir) {
+  PendingSettings p;
+  p.s = base;
+  if (shared) ReadSettings(*shared, base_dir, p);
+  ReadSettings(run, base_dir, p);
+  ResolvedRunSettings out;
+  out.settings = Resolve(p, plant.params, run, out.step);
+  return out;
+}
+
 ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
   // ObjectReader refuses a non-object top level, naming the file.
   ObjectReader r(j, file, "");

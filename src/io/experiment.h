@@ -38,6 +38,20 @@ struct ExperimentConfig {
 ExperimentConfig LoadExperiment(const std::string& path, const std::string& controller_file = "");
 ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file);
 
+// A run's settings read as an experiment run's are ("duration", "sample_rate", "seed",
+// "integrator", "sensors", "supply", "command_dither", "initial", "reference",
+// "metrics_window"): `base`, then the keys of `shared` (experiment-level settings; may be
+// null), then the run's own, resolved on `plant` (initial equilibrium, absolute reference).
+// Marks the keys it reads; InputError naming file and key. For runs outside an experiment
+// file (tune scenarios).
+struct ResolvedRunSettings {
+  RunSettings settings;
+  std::optional<StepSpec> step;  // set when the reference is a step
+};
+ResolvedRunSettings ReadRunSettings(const RunSettings& base, ObjectReader* shared,
+                                    ObjectReader& run, const PlantConfig& plant,
+                                    const std::string& base_dir);
+
 struct RunOutcome {
   RunTrace trace;
   RunMetrics metrics;
