@@ -1,30 +1,26 @@
-// TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig.
+// TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig: one reader per block, in the order the
+// blocks are checked (plant, controller specs, defaults and scenarios, cost, parameter samples,
+// stability, algorithm).
+#include "tune/tune_config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iterator>
-#include <random>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Dense>
+#include <optional>
 
 #include "core/errors.h"
+#include "io/controller_reader.h"
 #include "io/experiment.h"
-#include "tune/optimize.h"
+#include "tune/plant_variation.h"
 
 namespace hydtune::tune {
 
 namespace {
 
-// Keys a scenario passes through to the experiment reader (run-level settings).
+// Keys a scenario (or "defaults") passes through to the experiment's run-settings reader.
 const char* kRunKeys[] = {"duration", "sample_rate", "seed", "integrator", "sensors", "supply",
                           "initial", "reference", "metrics_window"};
-
-std::string RewriteRuns(std::string what) {
-  for (std::size_t pos; (pos = what.find("'runs[")) != std::string::npos;)
-    what.replace(pos, 6, "'scenarios[");
-  return what;
-}
 
 StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::string& def,
                         long def_evals, const std::vector<std::string>& allowed) {
@@ -35,121 +31,185 @@ StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::stri
   return s;
 }
 
-}  // namespace
-
-
-StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
-  s.margin = o.Positive("margin", Dimension::kDimensionless, s.margin);
-  if (!(s.margin < 1.0)) o.Fail("margin", "expected 0 < margin < 1");
-  if (o.Has("criterion")) {
-    const std::string k = o.Choice("criterion", {"damping", "margins", "both"}, "damping");
-    s.criterion = k == "damping" ? Criterion::kDamping
-                                 : (k == "margins" ? Criterion::kMargins : Criterion::kBoth);
+// The "free" object of spec `r`: {"k3": [min, max], ...} over the gains of `type`. A fixed
+// value of a free gain in the spec is its start; else the geometric mean of the bounds.
+std::vector<FreeGain> ReadFreeGains(ObjectReader& r, const std::string& type) {
+  std::vector<FreeGain> free;
+  const std::vector<std::string> keys = GainNames(type);
+  if (auto f = r.OptionalObject("free")) {
+    for (const auto& [key, val] : f->json().items()) {
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+        const std::string near = NearestName(key, keys);
+        f->Fail(key, "not a gain of " + type +
+                         (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+      }
+      if (!val.is_array() || val.size() != 2 || !val[0].is_number() || !val[1].is_number())
+        f->Fail(key, "expected [min, max] (positive numbers)");
+      FreeGain g{key, val[0].get<double>(), val[1].get<double>(), 0.0};
+      if (!(std::isfinite(g.lo) && std::isfinite(g.hi) && g.lo > 0.0 && g.hi > g.lo &&
+            g.lo >= 1e-15 && g.hi <= 1e15))
+        f->Fail(key, "expected 1e-15 <= min < max <= 1e15");
+      g.initial = std::sqrt(g.lo * g.hi);
+      if (const Json& spec = r.json(); spec.contains(key)) {
+        if (!spec[key].is_number()) r.Fail(key, "a free gain's start must be a plain number");
+        g.initial = spec[key].get<double>();
+        if (!(g.initial >= g.lo && g.initial <= g.hi))
+          r.Fail(key, "start value outside its free bounds");
+      }
+      free.push_back(g);
+      f->Has(key);
+    }
+    f->Finish();
   }
-  s.min_damping = o.NonNegative("min_damping", Dimension::kDimensionless, s.min_damping);
-  if (!(s.min_damping < 1.0)) o.Fail("min_damping", "expected 0 <= min_damping < 1");
-  s.min_gain_margin = o.Positive("min_gain_margin", Dimension::kDimensionless, s.min_gain_margin);
-  if (!(s.min_gain_margin > 1.0)) o.Fail("min_gain_margin", "expected a factor > 1 (2 = 6 dB)");
-  s.min_delay_margin = o.NonNegative("min_delay_margin", Dimension::kTime, s.min_delay_margin);
-  s.substeps = static_cast<int>(o.Integer("substeps", s.substeps, 1, 1000));
+  if (free.empty()) r.Fail("free", "missing: expected at least one free gain with [min, max]");
+  return free;
+}
+
+// {"type": ..., fixed options..., "free": {...}, "stability": {...}}. The controller object is
+// read once, by the controller reader, with the free gains at their start values: it validates
+// the fixed options with them, and its config is the start candidate's. The spec's own
+// "stability" options are validated here and returned in `stability_override`: they apply over
+// the tune's block, which is read later.
+ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default_type,
+                                      const PlantConfig& plant, const std::string& base_dir,
+                                      Json& stability_override) {
+  ControllerSpec s;
+  s.path = r.path();
+  const std::string type =
+      r.Choice("type", {"backstepping", "adaptive_backstepping", "pd"}, default_type);
+  if (auto st = r.OptionalObject("stability")) {
+    stability_override = st->json();
+    ReadStabilityOptions(*st, StabilityOptions{});
+    st->Finish();
+  }
+  s.free = ReadFreeGains(r, type);
+  Json controller = r.json();
+  controller.erase("free");
+  controller.erase("stability");
+  controller["type"] = type;
+  for (const FreeGain& g : s.free) controller[g.key] = g.initial;
+  s.base = ControllerConfigFromJson(ObjectReader(controller, r.file(), r.path()), plant.params,
+                                    base_dir);
+  if (type != "pd") {
+    // Read again for its name and identification record (the controller file's inline copy).
+    s.model = controller.contains("model") ? PlantFromReference(controller["model"], base_dir,
+                                                                r.file(), r.KeyPath("model"))
+                                           : plant;
+  }
   return s;
 }
 
-TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
-  const Json j = LoadJsonFile(path);
-  // ObjectReader refuses a non-object top level, naming the file.
-  ObjectReader r(j, path, "");
-  TuneConfig c;
-  c.file = path;
-  r.RequireSchema("hydtune.tune/1");
-  c.name = r.String("name");
-  r.String("description", "");
-  const std::string base = DirName(path);
+void ReadPlant(ObjectReader& r, const std::string& plant_file, TuneConfig& c) {
   Json pj = r.Raw("plant");
   if (!plant_file.empty()) pj = AbsolutePath(plant_file, "plant file");
-  c.plant = PlantFromReference(pj, base, path, "plant");
+  c.plant = PlantFromReference(pj, DirName(c.file), c.file, "plant");
   c.plant_file = c.plant.source;
-  c.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency, 1000.0);
-  c.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 31)));
+}
 
-  c.controller = ControllerSpecFromJson(r.Object("controller"), "backstepping", c.plant.params, base);
+// "controller" and "pd_baseline" (default: PD with kp in [0.01, 10], kd in [1e-6, 0.1] s).
+void ReadControllerSpecs(ObjectReader& r, TuneConfig& c, Json& controller_stability,
+                         Json& pd_stability) {
+  const std::string base = DirName(c.file);
+  c.controller = ControllerSpecFromJson(r.Object("controller"), "backstepping", c.plant, base,
+                                        controller_stability);
   if (auto o = r.OptionalObject("pd_baseline")) {
-    c.pd = ControllerSpecFromJson(*o, "pd", c.plant.params, base);
+    c.pd = ControllerSpecFromJson(*o, "pd", c.plant, base, pd_stability);
   } else {
     Json d = {{"type", "pd"}, {"free", {{"kp", {0.01, 10.0}}, {"kd", {1e-6, 0.1}}}}};
-    c.pd = ControllerSpecFromJson(ObjectReader(d, path, "pd_baseline"), "pd", c.plant.params, base);
+    c.pd = ControllerSpecFromJson(ObjectReader(d, c.file, "pd_baseline"), "pd", c.plant, base,
+                                  pd_stability);
   }
-  if (c.pd.type != "pd") r.Fail("pd_baseline", "the baseline must be of type pd");
+  if (c.pd.base.type != "pd") r.Fail("pd_baseline", "the baseline must be of type pd");
+}
 
-  // Scenarios go through the experiment reader, so references, initial states, sensors and
-  // integrators mean exactly what they mean in `simulate`.
+// "defaults": run settings shared by the scenarios (returned as a reader over them), and
+// defaults of the scenario checks max_saturation and max_rms_error (in `checks`).
+std::optional<ObjectReader> ReadDefaults(ObjectReader& r, Scenario& checks) {
+  const Json* d = r.OptionalRaw("defaults");
+  if (!d) return std::nullopt;
+  if (!d->is_object()) r.Fail("defaults", "expected an object of run settings");
+  for (const auto& [k, v] : d->items()) {
+    if (k == "max_saturation" || k == "max_rms_error") continue;
+    if (std::find(std::begin(kRunKeys), std::end(kRunKeys), k) == std::end(kRunKeys))
+      r.Fail("defaults", "unknown run setting '" + k + "'");
+  }
+  ObjectReader dr(*d, r.file(), "defaults");
+  checks.max_saturation =
+      dr.Positive("max_saturation", Dimension::kDimensionless, checks.max_saturation);
+  checks.max_rms_error = dr.Positive("max_rms_error", Dimension::kLength, checks.max_rms_error);
+  return dr;
+}
+
+// A scenario's own keys (its run settings are resolved by ResolveScenarioRuns).
+Scenario ReadScenario(ObjectReader s, const TuneConfig& c, const Scenario& checks,
+                      bool& on_samples) {
+  Scenario x;
+  x.name = s.String("name");
+  x.weight = s.Positive("weight", Dimension::kDimensionless, 1.0);
+  x.max_saturation =
+      s.Positive("max_saturation", Dimension::kDimensionless, checks.max_saturation);
+  x.max_rms_error = s.Positive("max_rms_error", Dimension::kLength, checks.max_rms_error);
+  if (s.Has("max_residual_motion"))
+    x.max_residual_motion = s.Positive("max_residual_motion", Dimension::kLength);
+  x.plant = c.plant.params;
+  if (auto v = s.OptionalObject("plant_scale")) x.plant = VaryPlant(c.plant.params, *v);
+  on_samples = s.Bool("on_samples", false);
+  if (on_samples && s.Has("plant_scale"))
+    s.Fail("on_samples", "a scenario takes either plant_scale or on_samples");
+  for (const char* k : kRunKeys) s.Has(k);
+  s.Finish();
+  return x;
+}
+
+// Each scenario's run settings through the experiment's reader, so that references, initial
+// states, sensors and integrators mean exactly what they mean in `simulate`: the tune's
+// sample_rate, then "defaults", then the scenario's own keys, on the nominal plant. Names are
+// checked as an experiment's run names are.
+void ResolveScenarioRuns(ObjectReader& r, ObjectReader* defaults, TuneConfig& c) {
+  RunSettings base;
+  base.sample_rate = c.sample_rate;
+  for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
+    ObjectReader s = r.Element("scenarios", i);
+    Scenario& x = c.scenarios[i];
+    if (x.name.empty() || x.name.find_first_of("/\\") != std::string::npos || x.name[0] == '.')
+      s.Fail("name", "expected a plain file-name-safe run name");
+    for (std::size_t k = 0; k < i; ++k)
+      if (c.scenarios[k].name == x.name) s.Fail("name", "duplicate run name '" + x.name + "'");
+    ResolvedRunSettings run = ReadRunSettings(base, defaults, s, c.plant, DirName(c.file));
+    x.settings = std::move(run.settings);
+    x.step = run.step;
+    if (x.settings.sample_rate != c.sample_rate)
+      s.Fail("sample_rate", "must equal the controller's sample_rate");
+  }
+}
+
+void ReadScenarios(ObjectReader& r, TuneConfig& c, std::vector<bool>& on_samples) {
   const Json& sj = r.Raw("scenarios");
   if (!sj.is_array() || sj.empty()) r.Fail("scenarios", "expected a non-empty array");
-  Json ex = {{"schema", "hydtune.experiment/1"}, {"name", c.name}, {"plant", pj},
-             {"sample_rate", c.sample_rate}, {"runs", Json::array()}};
   // Scenario checks may have defaults too; the scenario's own value wins.
-  Scenario check_defaults;
-  if (const Json* d = r.OptionalRaw("defaults")) {
-    if (!d->is_object()) r.Fail("defaults", "expected an object of run settings");
-    for (const auto& [k, v] : d->items()) {
-      if (k == "max_saturation" || k == "max_rms_error") continue;
-      if (std::find(std::begin(kRunKeys), std::end(kRunKeys), k) == std::end(kRunKeys))
-        r.Fail("defaults", "unknown run setting '" + k + "'");
-      ex[k] = v;
-    }
-    ObjectReader dr(*d, path, "defaults");
-    check_defaults.max_saturation =
-        dr.Positive("max_saturation", Dimension::kDimensionless, check_defaults.max_saturation);
-    check_defaults.max_rms_error =
-        dr.Positive("max_rms_error", Dimension::kLength, check_defaults.max_rms_error);
-  }
-  std::vector<Scenario> sc;
-  std::vector<bool> on_samples;
+  Scenario checks;
+  std::optional<ObjectReader> defaults = ReadDefaults(r, checks);
   for (std::size_t i = 0; i < sj.size(); ++i) {
-    ObjectReader s = r.Element("scenarios", i);
-    Scenario x;
-    x.name = s.String("name");
-    x.weight = s.Positive("weight", Dimension::kDimensionless, 1.0);
-    x.max_saturation =
-        s.Positive("max_saturation", Dimension::kDimensionless, check_defaults.max_saturation);
-    x.max_rms_error = s.Positive("max_rms_error", Dimension::kLength, check_defaults.max_rms_error);
-    if (s.Has("max_residual_motion"))
-      x.max_residual_motion = s.Positive("max_residual_motion", Dimension::kLength);
-    x.plant = c.plant.params;
-    if (auto v = s.OptionalObject("plant_scale")) x.plant = VaryPlant(c.plant.params, *v);
-    on_samples.push_back(s.Bool("on_samples", false));
-    if (on_samples.back() && s.Has("plant_scale"))
-      s.Fail("on_samples", "a scenario takes either plant_scale or on_samples");
-    Json run = {{"name", x.name}, {"controller", {{"type", "pd"}}}};
-    for (const char* k : kRunKeys)
-      if (s.Has(k)) run[k] = s.json()[k];
-    s.Finish();
-    ex["runs"].push_back(run);
-    sc.push_back(x);
+    bool on = false;
+    c.scenarios.push_back(ReadScenario(r.Element("scenarios", i), c, checks, on));
+    on_samples.push_back(on);
   }
-  try {
-    ExperimentConfig e = ExperimentFromJson(ex, path);
-    for (std::size_t i = 0; i < sc.size(); ++i) {
-      sc[i].settings = e.runs[i].settings;
-      sc[i].step = e.runs[i].step;
-      if (sc[i].settings.sample_rate != c.sample_rate)
-        r.Element("scenarios", i).Fail("sample_rate", "must equal the controller's sample_rate");
-    }
-  } catch (const InputError& err) {
-    throw InputError(RewriteRuns(err.what()));
-  }
-  c.scenarios = std::move(sc);
+  ResolveScenarioRuns(r, defaults ? &*defaults : nullptr, c);
+}
 
+void ReadCost(ObjectReader& r, TuneConfig& c) {
   if (auto o = r.OptionalObject("cost")) {
     c.cost.effort = o->NonNegative("effort", Dimension::kDimensionless, 0.0);
     c.cost.saturation = o->NonNegative("saturation", Dimension::kDimensionless, 0.0);
     c.cost.force = o->NonNegative("force", Dimension::kDimensionless, 0.0);
     o->Finish();
   }
-  c.extensions = {0.15};
-  c.corners = {{"nominal", c.plant.params}};
-  // Plants drawn from the identification covariance: stability corners, and the plants of
-  // scenarios marked "on_samples" (parsed above, expanded below).
+}
+
+// Plants drawn from the identification covariance: stability corners (added to c.corners),
+// and the plants of scenarios marked "on_samples" (returned, expanded by ExpandOnSamples).
+std::vector<PlantParams<double>> ReadParameterSamples(ObjectReader& r, TuneConfig& c) {
+  const std::string& path = c.file;
   std::vector<PlantParams<double>> samples;
   if (auto o = r.OptionalObject("parameter_samples")) {
     const int count = static_cast<int>(o->Integer("count", 8, 1, 1000));
@@ -160,25 +220,34 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
     for (std::size_t k = 0; k < samples.size(); ++k)
       c.corners.emplace_back("sample " + std::to_string(k + 1), samples[k]);
   }
-  {
-    std::vector<Scenario> expanded;
-    for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
-      if (!on_samples[i]) {
-        expanded.push_back(c.scenarios[i]);
-        continue;
-      }
-      if (samples.empty())
-        r.Element("scenarios", i).Fail("on_samples", "needs a top-level \"parameter_samples\" block");
-      for (std::size_t k = 0; k < samples.size(); ++k) {
-        Scenario s = c.scenarios[i];
-        s.name += " sample " + std::to_string(k + 1);
-        s.plant = samples[k];
-        s.weight /= static_cast<double>(samples.size());  // the scenario's weight, shared
-        expanded.push_back(std::move(s));
-      }
+  return samples;
+}
+
+// A scenario "on_samples" becomes one scenario per drawn plant, sharing its weight.
+void ExpandOnSamples(ObjectReader& r, const std::vector<PlantParams<double>>& samples,
+                     const std::vector<bool>& on_samples, TuneConfig& c) {
+  std::vector<Scenario> expanded;
+  for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
+    if (!on_samples[i]) {
+      expanded.push_back(c.scenarios[i]);
+      continue;
     }
-    c.scenarios = std::move(expanded);
+    if (samples.empty())
+      r.Element("scenarios", i).Fail("on_samples", "needs a top-level \"parameter_samples\" block");
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      Scenario s = c.scenarios[i];
+      s.name += " sample " + std::to_string(k + 1);
+      s.plant = samples[k];
+      s.weight /= static_cast<double>(samples.size());  // the scenario's weight, shared
+      expanded.push_back(std::move(s));
+    }
   }
+  c.scenarios = std::move(expanded);
+}
+
+// "stability": the check's options, the stroke points ("extensions") and parameter corners.
+void ReadStability(ObjectReader& r, TuneConfig& c) {
+  const std::string& path = c.file;
   if (auto o = r.OptionalObject("stability")) {
     c.stability = ReadStabilityOptions(*o, c.stability);
     if (o->Has("extensions")) {
@@ -215,10 +284,16 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
     }
     o->Finish();
   }
-  for (ControllerSpec* spec : {&c.controller, &c.pd}) {
-    ObjectReader o(spec->stability_override, path, spec->path + ".stability");
-    spec->stability = ReadStabilityOptions(o, c.stability);
-  }
+}
+
+// A spec's own "stability" options over the tune's.
+void ApplySpecStability(const std::string& file, const Json& override_json, ControllerSpec& spec,
+                        const StabilityOptions& tune) {
+  ObjectReader o(override_json, file, spec.path + ".stability");
+  spec.stability = ReadStabilityOptions(o, tune);
+}
+
+void ReadAlgorithm(ObjectReader& r, TuneConfig& c) {
   if (auto o = r.OptionalObject("algorithm")) {
     c.global = StageFromJson(*o, "global", "GN_ISRES", 200,
                              {"GN_ISRES", "AUGLAG:GN_CRS2_LM", "GRID", "none"});
@@ -233,6 +308,52 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
     c.global = {"GN_ISRES", 200};
     c.local = {"LN_COBYLA", 100};
   }
+}
+
+}  // namespace
+
+StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
+  s.margin = o.Positive("margin", Dimension::kDimensionless, s.margin);
+  if (!(s.margin < 1.0)) o.Fail("margin", "expected 0 < margin < 1");
+  if (o.Has("criterion")) {
+    const std::string k = o.Choice("criterion", {"damping", "margins", "both"}, "damping");
+    s.criterion = k == "damping" ? Criterion::kDamping
+                                 : (k == "margins" ? Criterion::kMargins : Criterion::kBoth);
+  }
+  s.min_damping = o.NonNegative("min_damping", Dimension::kDimensionless, s.min_damping);
+  if (!(s.min_damping < 1.0)) o.Fail("min_damping", "expected 0 <= min_damping < 1");
+  s.min_gain_margin = o.Positive("min_gain_margin", Dimension::kDimensionless, s.min_gain_margin);
+  if (!(s.min_gain_margin > 1.0)) o.Fail("min_gain_margin", "expected a factor > 1 (2 = 6 dB)");
+  s.min_delay_margin = o.NonNegative("min_delay_margin", Dimension::kTime, s.min_delay_margin);
+  s.substeps = static_cast<int>(o.Integer("substeps", s.substeps, 1, 1000));
+  return s;
+}
+
+TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
+  const Json j = LoadJsonFile(path);
+  // ObjectReader refuses a non-object top level, naming the file.
+  ObjectReader r(j, path, "");
+  TuneConfig c;
+  c.file = path;
+  r.RequireSchema("hydtune.tune/1");
+  c.name = r.String("name");
+  r.String("description", "");
+  ReadPlant(r, plant_file, c);
+  c.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency, 1000.0);
+  c.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 31)));
+  Json controller_stability = Json::object(), pd_stability = Json::object();
+  ReadControllerSpecs(r, c, controller_stability, pd_stability);
+  std::vector<bool> on_samples;
+  ReadScenarios(r, c, on_samples);
+  ReadCost(r, c);
+  c.extensions = {0.15};
+  c.corners = {{"nominal", c.plant.params}};
+  const std::vector<PlantParams<double>> samples = ReadParameterSamples(r, c);
+  ExpandOnSamples(r, samples, on_samples, c);
+  ReadStability(r, c);
+  ApplySpecStability(path, controller_stability, c.controller, c.stability);
+  ApplySpecStability(path, pd_stability, c.pd, c.stability);
+  ReadAlgorithm(r, c);
   for (auto& s : c.scenarios) s.settings.wall_budget_s = c.scenario_wall_budget;
   r.Finish();
   return c;

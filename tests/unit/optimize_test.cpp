@@ -6,6 +6,8 @@
 #include <string>
 
 #include "core/errors.h"
+#include "io/controller_reader.h"
+#include "io/experiment.h"
 #include "io/json_reader.h"
 #include "io/plant_config.h"
 #include "tune/optimize.h"
@@ -123,6 +125,152 @@ TEST(Optimize, BadBoundsAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("controller.free.kp"), std::string::npos) << e.what();
   }
+}
+
+// The candidate's controller as the tuner built it before typed configs (test-only): the
+// spec's object in the tune file without "free" and "stability", the free gains written into it,
+// read by the controller reader. `key` absent: the default baseline {"type": "pd"}.
+std::unique_ptr<Controller> ControllerThroughJson(const TuneConfig& c, const std::string& key,
+                                                  const ControllerSpec& spec,
+                                                  const std::vector<double>& gains) {
+  const Json file = LoadJsonFile(c.file);
+  Json k = file.contains(key) ? file[key] : Json{{"type", "pd"}};
+  k.erase("free");
+  k.erase("stability");
+  for (std::size_t i = 0; i < spec.free.size(); ++i) k[spec.free[i].key] = gains[i];
+  return ControllerFromJson(ObjectReader(k, c.file, key), c.plant.params, DirName(c.file));
+}
+
+void ExpectSameEvaluation(const Evaluation& a, const Evaluation& b) {
+  EXPECT_EQ(a.cost, b.cost);
+  EXPECT_EQ(a.violation, b.violation);
+  EXPECT_EQ(a.feasible, b.feasible);
+  ASSERT_EQ(a.scenarios.size(), b.scenarios.size());
+  for (std::size_t i = 0; i < a.scenarios.size(); ++i) {
+    EXPECT_EQ(a.scenarios[i].cost, b.scenarios[i].cost) << a.scenarios[i].name;
+    EXPECT_EQ(a.scenarios[i].metrics.rms_error_m, b.scenarios[i].metrics.rms_error_m);
+    EXPECT_EQ(a.scenarios[i].error, b.scenarios[i].error);
+  }
+  ASSERT_EQ(a.stability.size(), b.stability.size());
+  for (std::size_t i = 0; i < a.stability.size(); ++i) {
+    EXPECT_EQ(a.stability[i].spectral_radius, b.stability[i].spectral_radius)
+        << a.stability[i].name;
+    EXPECT_EQ(a.stability[i].min_damping, b.stability[i].min_damping);
+  }
+}
+
+// Gains written into the typed config give, bit for bit, what the gains written into the
+// controller's JSON object gave (the evaluation before typed configs): backstepping, PD, and
+// adaptive backstepping with an adaptation gain free and fixed options given with units.
+TEST(Optimize, TypedGainsEvaluateAsTheJsonPathBitForBit) {
+  const TuneConfig c = SmallTune();
+  ASSERT_EQ(c.controller.free[0].key, "gamma4");
+  for (const std::vector<double>& g : {std::vector<double>{3e10, 100.0}, {15e7, 400.0},
+                                       {1e9, 50.0}, {2.5e11, 170.0}}) {
+    const auto json_law = ControllerThroughJson(c, "controller", c.controller, g);
+    ExpectSameEvaluation(EvaluateCandidate(c, c.controller, g, 1, true),
+                         EvaluateController(c, *json_law, c.controller.stability, g, 1, true));
+  }
+  ASSERT_EQ(c.pd.free[0].key, "kd");
+  for (const std::vector<double>& g : {std::vector<double>{1e-5, 0.2}, {3e-3, 1.5}}) {
+    const auto json_law = ControllerThroughJson(c, "pd_baseline", c.pd, g);
+    ExpectSameEvaluation(EvaluateCandidate(c, c.pd, g, 1, true),
+                         EvaluateController(c, *json_law, c.pd.stability, g, 1, true));
+  }
+
+  const std::string path = ::testing::TempDir() + "/optimize_test_adaptive.json";
+  WriteFileAtomic(path, R"({
+    "schema": "hydtune.tune/1", "name": "t",
+    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "defaults": { "duration": "0.2 s", "integrator": { "type": "rk", "substeps": 4 } },
+    "controller": { "type": "adaptive_backstepping", "k1": 4e5, "k2": 1e4, "k4": 200,
+                    "k5": 200, "gamma4": 3e10, "gamma5": 3e7, "theta1_initial": "650 MPa",
+                    "adapt_theta1": false, "free": { "k3": [1, 1e4], "gamma_theta2": [1e-8, 1e-4] } },
+    "scenarios": [
+      { "name": "sine", "reference": { "type": "sine", "amplitude": "5 mm", "frequency": "5 Hz", "offset": "0.15 m" } } ]
+  })");
+  const TuneConfig a = LoadTune(path);
+  ASSERT_EQ(a.controller.free[1].key, "k3");
+  for (const std::vector<double>& g : {std::vector<double>{2.5e-7, 100.0}, {1e-5, 60.0}}) {
+    const auto json_law = ControllerThroughJson(a, "controller", a.controller, g);
+    const Evaluation e = EvaluateCandidate(a, a.controller, g, 1, true);
+    ExpectSameEvaluation(e, EvaluateController(a, *json_law, a.controller.stability, g, 1, true));
+    EXPECT_TRUE(e.scenarios.at(0).simulated) << e.scenarios[0].error;
+  }
+  // The gains reach the law: another adaptation gain, another cost.
+  EXPECT_NE(EvaluateCandidate(a, a.controller, {2.5e-7, 100.0}, 1, true).scenarios[0].cost,
+            EvaluateCandidate(a, a.controller, {1e-5, 100.0}, 1, true).scenarios[0].cost);
+}
+
+void ExpectInputError(const std::string& tune_text, const std::vector<std::string>& parts) {
+  const std::string path = ::testing::TempDir() + "/optimize_test_refused.json";
+  WriteFileAtomic(path, tune_text);
+  try {
+    LoadTune(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    for (const auto& p : parts)
+      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+  }
+}
+
+// A free gain the controller type does not have is refused, naming the file and key.
+TEST(Optimize, UnknownFreeGainIsRefusedNamingTheKey) {
+  const std::string head = R"({"schema": "hydtune.tune/1", "name": "t",
+    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}],)";
+  ExpectInputError(head + R"("controller": {"type": "backstepping",
+                                 "free": {"k3": [1, 10], "gamma_theta1": [1e-15, 1e-13]}}})",
+                   {"optimize_test_refused.json", "controller.free.gamma_theta1",
+                    "not a gain of backstepping"});
+  ExpectInputError(head + R"("controller": {"type": "backstepping", "free": {"k33": [1, 10]}}})",
+                   {"controller.free.k33", "did you mean 'k3'"});
+  ExpectInputError(head + R"("controller": {"type": "backstepping", "free": {"k3": [1, 10]}},
+                             "pd_baseline": {"type": "pd", "free": {"k1": [1, 10]}}})",
+                   {"pd_baseline.free.k1", "not a gain of pd"});
+}
+
+// The typed writer's controller objects read back to the same config, and reproduce the
+// committed controller files' blocks exactly (keys, values, the inline model).
+TEST(Optimize, ControllerBlocksRoundTripThroughTheTypedWriter) {
+  for (const char* name : {"tune_backstepping", "tune_identified"}) {
+    const std::string file =
+        std::string(HYDTUNE_SOURCE_DIR "/experiments/tuned/") + name + ".controller.json";
+    const Json j = LoadJsonFile(file);
+    const Json& block = j["controller"];
+    const PlantConfig model = PlantFromJson(block["model"], file, "controller.model");
+    // Another plant as the reader's default: the block's inline model must win.
+    PlantParams<double> other = model.params;
+    other.bulk_modulus *= 2.0;
+    const ControllerConfig k =
+        ControllerConfigFromJson(ObjectReader(block, file, "controller"), other, ".");
+    EXPECT_EQ(k.backstepping.model.bulk_modulus, model.params.bulk_modulus);
+    EXPECT_EQ(ControllerConfigToJson(k, model), block) << name;
+    const Json& pd = j["pd_baseline"]["controller"];
+    EXPECT_EQ(ControllerConfigToJson(
+                  ControllerConfigFromJson(ObjectReader(pd, file, "pd_baseline.controller"),
+                                           other, "."),
+                  model),
+              pd);
+  }
+  // Adaptive: every option explicit, so the block reads back to the same controller.
+  const TuneConfig c = SmallTune();
+  ControllerConfig a = CandidateConfig(c.controller, {3e10, 100.0});
+  a.type = "adaptive_backstepping";
+  a.adaptive.gamma_theta2 = 1e-6;
+  a.adaptive.adapt_theta1 = false;
+  const Json aj = ControllerConfigToJson(a, c.controller.model);
+  EXPECT_EQ(aj["theta1_max"].get<double>(), 10.0 * c.plant.params.bulk_modulus);
+  const ControllerConfig b =
+      ControllerConfigFromJson(ObjectReader(aj, "ctl.json", "controller"), PlantParams<double>{}, ".");
+  EXPECT_EQ(ControllerConfigToJson(b, c.controller.model), aj);
+  const auto la = MakeController(a), lb = MakeController(b);
+  const PlantParams<double>& p = c.plant.params;
+  const Measurement m{p.retracted_length + 0.15, 0.05, 0.4 * p.supply_pressure, p.supply_pressure,
+                      1e-5, 0.0};
+  SignalSample ref{};
+  ref[0] = p.retracted_length + 0.151;
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(la->Step(i * 1e-3, m, ref, 1e-3), lb->Step(i * 1e-3, m, ref, 1e-3));
 }
 
 }  // namespace

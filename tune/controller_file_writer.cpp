@@ -1,0 +1,160 @@
+// CONTROLLER.json ("schema": "hydtune.controller/1"): the tuned controller's block and the PD
+// baseline's, each with its cost, its stability report and the search's record, and the run's
+// provenance. The controller objects come from the typed configs (ControllerConfigToJson).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/errors.h"
+#include "io/controller_reader.h"
+#include "io/sha256.h"
+#include "tune/optimize.h"
+
+namespace hydtune::tune {
+namespace {
+
+// A margin with no crossing is infinite; JSON has no infinity, so it is written as null.
+Json Finite(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
+                   const std::vector<PointReport>& pts) {
+  Json j;
+  bool pass = true;
+  double worst = -std::numeric_limits<double>::infinity();
+  Json arr = Json::array();
+  for (const auto& p : pts) {
+    Json e;
+    e["name"] = p.name;
+    e["spectral_radius"] = p.spectral_radius;
+    e["min_damping"] = p.min_damping;
+    e["radius_margin"] = p.radius_margin;
+    e["damping_margin"] = p.damping_margin;
+    if (p.has_loop) {
+      e["gain_margin"] = Finite(p.gain_margin);
+      e["phase_margin_deg"] = Finite(p.phase_margin_deg);
+      e["delay_margin_s"] = Finite(p.delay_margin_s);
+      e["crossover_rad_s"] = p.crossover_rad_s;
+      e["modulus_margin"] = p.modulus_margin;
+    }
+    e["pass"] = p.pass;
+    if (!p.error.empty()) e["error"] = p.error;
+    arr.push_back(e);
+    pass = pass && p.pass;
+    worst = std::max(worst, p.violation());
+  }
+  j["pass"] = pass;
+  j["criterion"] = CriterionName(o.criterion);
+  j["radius_limit"] = 1.0 - o.margin;
+  if (o.criterion != Criterion::kMargins) j["damping_floor"] = o.min_damping;
+  if (o.criterion != Criterion::kDamping) {
+    j["gain_margin_floor"] = o.min_gain_margin;
+    j["delay_margin_floor_s"] = o.min_delay_margin > 0.0 ? o.min_delay_margin : 1.0 / c.sample_rate;
+  }
+  j["worst_violation"] = worst;
+  j["points"] = arr;
+  return j;
+}
+
+Json CostJson(const Evaluation& e) {
+  Json j;
+  // The sum of scenario costs, also for an infeasible baseline (whose objective was a penalty).
+  double total = 0.0;
+  for (const auto& s : e.scenarios) total += s.cost;
+  j["total"] = e.scenarios.empty() ? e.cost : total;
+  Json arr = Json::array();
+  for (const auto& s : e.scenarios) {
+    Json o;
+    o["name"] = s.name;
+    o["cost"] = s.cost;
+    o["rms_error_m"] = s.metrics.rms_error_m;
+    o["max_error_m"] = s.metrics.max_error_m;
+    o["saturation_fraction"] = s.metrics.saturation_fraction;
+    o["residual_motion_m"] = s.metrics.residual_motion_m;
+    if (s.metrics.force_rms_error_N) o["force_rms_error_N"] = *s.metrics.force_rms_error_N;
+    o["violation"] = s.violation;
+    if (!s.error.empty()) o["error"] = s.error;
+    arr.push_back(o);
+  }
+  j["scenarios"] = arr;
+  return j;
+}
+
+Json OptimizerJson(const TunedController& t) {
+  Json j;
+  j["evaluations"] = t.evaluations;
+  j["infeasible"] = t.infeasible;
+  j["stopped_by_maxtime"] = t.stopped_by_maxtime;
+  j["interrupted"] = t.interrupted;
+  Json st = Json::array();
+  for (const auto& s : t.stages)
+    st.push_back({{"algorithm", s.algorithm}, {"evaluations", s.evaluations}, {"result", s.result}});
+  j["stages"] = st;
+  return j;
+}
+
+// One tuned controller's block: its best feasible gains (or the least violating), simulated
+// if the search did not, and the final gains' check again, with the loop margins at the valve
+// command reported for every point whatever the criterion (pass/fail is the criterion's, as in
+// the search).
+Json Block(const TuneConfig& c, const TunedController& t) {
+  const Evaluation& e0 = t.best ? *t.best : t.least_violating;
+  const Evaluation e = e0.scenarios.empty() ? EvaluateCandidate(c, t.spec, e0.gains, 1, true) : e0;
+  const ControllerConfig k = CandidateConfig(t.spec, e.gains);
+  Json b;
+  b["controller"] = ControllerConfigToJson(k, t.spec.model);
+  b["feasible"] = e.feasible;
+  b["cost"] = CostJson(e);
+  StabilityOptions report = t.spec.stability;
+  report.report_loop = true;
+  const auto law = MakeController(k);
+  b["margin"] = StabilityJson(c, t.spec.stability, StabilityPoints(c, *law, report, 1));
+  b["optimizer"] = OptimizerJson(t);
+  return b;
+}
+
+Json Provenance(const TuneConfig& c) {
+  Json prov;
+  const std::string tune_name = c.file.substr(c.file.find_last_of('/') + 1);
+  prov["tune"] = {{"file", tune_name}, {"sha256", Sha256File(c.file)}};
+  if (!c.plant_file.empty())
+    prov["plant"] = {{"file", c.plant_file.substr(c.plant_file.find_last_of('/') + 1)},
+                     {"sha256", Sha256File(c.plant_file)}};
+  else
+    prov["plant"] = {{"file", "(inline in " + tune_name + ")"},
+                     {"sha256", Sha256Hex(DumpJson(PlantToJson(c.plant)))}};
+  prov["hydtune_version"] = HYDTUNE_VERSION;
+  prov["seed"] = c.seed;
+  return prov;
+}
+
+}  // namespace
+
+Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
+  if (!r.controller.best)
+    throw NumericalError(
+        "optimize: no feasible " + c.controller.base.type + " gains in " +
+            std::to_string(r.controller.evaluations) +
+            " evaluations (least violation " + std::to_string(r.controller.least_violating.violation) +
+            "); widen the bounds or raise maxeval",
+        0.0);
+  Json j;
+  j["schema"] = "hydtune.controller/1";
+  j["name"] = c.name;
+  // The tuned controller's block at the top level, the baseline's under "pd_baseline".
+  const Json main = Block(c, r.controller);
+  for (const char* k : {"controller", "feasible", "cost", "margin", "optimizer"}) j[k] = main[k];
+  const bool interrupted = r.controller.interrupted || r.pd.interrupted;
+  j["complete"] = !interrupted;
+  if (interrupted)
+    j["incomplete_reason"] = "interrupted (SIGINT) after " +
+                             std::to_string(r.controller.evaluations + r.pd.evaluations) +
+                             " evaluations: best feasible gains so far";
+  j["sample_rate"] = c.sample_rate;
+  j["saturation"] = {{"spool_limit", c.plant.params.valve.spool_limit}};
+  j["pd_baseline"] = Block(c, r.pd);
+  j["provenance"] = Provenance(c);
+  return j;
+}
+
+}  // namespace hydtune::tune

@@ -1,0 +1,166 @@
+#include "tune/evaluation.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "core/errors.h"
+
+namespace hydtune::tune {
+namespace {
+
+// Runs fn(i) for i in [0, n) on `threads` threads; results are placed by index, so the outcome
+// does not depend on the thread count. The first exception is rethrown after the join.
+template <class F>
+void ParallelFor(std::size_t n, int threads, const F& fn) {
+  const int t = std::max(1, std::min<int>(threads, static_cast<int>(n)));
+  if (t == 1) {
+    for (std::size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr err;
+  std::mutex mu;
+  auto work = [&] {
+    for (std::size_t i; (i = next.fetch_add(1)) < n;) {
+      try {
+        fn(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!err) err = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < t; ++k) pool.emplace_back(work);
+  for (auto& th : pool) th.join();
+  if (err) std::rethrow_exception(err);
+}
+
+double Clamp(double v) {
+  if (!std::isfinite(v)) return kMaxViolation;
+  return std::clamp(v, -1.0, kMaxViolation);
+}
+
+// RMS command over the metrics window, for the effort weight.
+double RmsCommand(const RunTrace& tr, const RunMetrics& m) {
+  const std::size_t cu = tr.Column("u"), ct = tr.Column("t");
+  double su = 0.0;
+  long nu = 0;
+  for (std::size_t i = 0; i < tr.rows(); ++i) {
+    const double t = tr.at(i, ct);
+    if (t >= m.window.first && t <= m.window.second) {
+      su += tr.at(i, cu) * tr.at(i, cu);
+      ++nu;
+    }
+  }
+  return nu ? std::sqrt(su / nu) : 0.0;
+}
+
+ScenarioResult RunScenario(const TuneConfig& c, const Scenario& s, const Controller& proto) {
+  ScenarioResult r;
+  r.name = s.name;
+  auto k = proto.Clone();
+  try {
+    const RunTrace tr = SimulateRun(s.plant, *k, s.settings);
+    r.metrics = ComputeMetrics(s.name, tr, s.plant, s.settings, s.step);
+    r.metrics.controller = k->type();
+    const double u_rms = RmsCommand(tr, r.metrics);
+    const auto& m = r.metrics;
+    double cost = 1e3 * m.rms_error_m + c.cost.effort * 1e3 * u_rms +
+                  c.cost.saturation * m.saturation_fraction +
+                  c.cost.force * 1e-3 * m.force_rms_error_N.value_or(0.0);
+    r.cost = s.weight * cost;
+    double v = std::max(m.saturation_fraction / s.max_saturation - 1.0,
+                        m.rms_error_m / s.max_rms_error - 1.0);
+    if (s.max_residual_motion) v = std::max(v, m.residual_motion_m / *s.max_residual_motion - 1.0);
+    r.violation = Clamp(v);
+    if (!std::isfinite(r.cost)) r.violation = kMaxViolation;
+    r.simulated = true;
+  } catch (const NumericalError& e) {
+    r.error = e.what();
+    r.violation = kMaxViolation;
+  }
+  return r;
+}
+
+}  // namespace
+
+std::vector<double> StartGains(const ControllerSpec& spec) {
+  std::vector<double> g;
+  for (const FreeGain& f : spec.free) g.push_back(f.initial);
+  return g;
+}
+
+ControllerConfig CandidateConfig(const ControllerSpec& spec, const std::vector<double>& gains) {
+  HYDTUNE_CHECK(gains.size() == spec.free.size(), "one value per free gain");
+  ControllerConfig k = spec.base;
+  for (std::size_t i = 0; i < spec.free.size(); ++i) {
+    double* g = GainByName(k, spec.free[i].key);
+    HYDTUNE_CHECK(g != nullptr, "free gain " + spec.free[i].key + " not in " + k.type);
+    *g = gains[i];
+  }
+  return k;
+}
+
+std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& proto,
+                                         const StabilityOptions& o, int threads) {
+  // Equilibria across the stroke at each parameter corner, then along each scenario's
+  // reference on its own plant.
+  const std::size_t neq = c.corners.size() * c.extensions.size();
+  std::vector<PointReport> pts(neq + c.scenarios.size());
+  ParallelFor(pts.size(), threads, [&](std::size_t i) {
+    if (i < neq) {
+      const auto& [cname, plant] = c.corners[i / c.extensions.size()];
+      const double ext = c.extensions[i % c.extensions.size()];
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "rest %.4g m, %s", ext, cname.c_str());
+      pts[i] = CheckEquilibrium(plant, proto, ext, c.sample_rate, o, buf);
+    } else {
+      const Scenario& s = c.scenarios[i - neq];
+      pts[i] = CheckAlongReference(s.plant, proto, *s.settings.reference, s.settings.initial,
+                                   s.settings.duration, s.settings.sample_rate, o,
+                                   "along " + s.name);
+    }
+  });
+  return pts;
+}
+
+Evaluation EvaluateController(const TuneConfig& c, const Controller& proto,
+                              const StabilityOptions& o, const std::vector<double>& gains,
+                              int threads, bool simulate) {
+  Evaluation e;
+  e.gains = gains;
+  e.stability = StabilityPoints(c, proto, o, threads);
+  double v = -1.0;
+  for (const auto& p : e.stability) v = std::max(v, p.violation());
+  e.violation = v;
+  e.cost = kPenalty;
+  if (v > 0.0 && !simulate) return e;  // unstable: not worth simulating
+  e.scenarios.resize(c.scenarios.size());
+  ParallelFor(c.scenarios.size(), threads,
+              [&](std::size_t i) { e.scenarios[i] = RunScenario(c, c.scenarios[i], proto); });
+  double cost = 0.0;
+  bool all = true;
+  for (const auto& s : e.scenarios) {
+    cost += s.cost;
+    all = all && s.simulated;
+    e.violation = std::max(e.violation, s.violation);
+  }
+  e.cost = all && std::isfinite(cost) && v <= 0.0 ? std::min(cost, kPenalty) : kPenalty;
+  e.violation = Clamp(e.violation);
+  e.feasible = all && e.violation <= 0.0;
+  return e;
+}
+
+Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,
+                             const std::vector<double>& gains, int threads, bool simulate) {
+  const auto proto = MakeController(CandidateConfig(spec, gains));
+  return EvaluateController(c, *proto, spec.stability, gains, threads, simulate);
+}
+
+}  // namespace hydtune::tune

@@ -1,0 +1,58 @@
+// One candidate of the search: its gains written into a copy of the spec's typed config, the
+// controller built once (MakeController), then the sampled-data stability check at every point
+// and, if it passes, the scenarios' simulations. No JSON per evaluation.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/controller.h"
+#include "core/controller_config.h"
+#include "core/metrics.h"
+#include "tune/stability.h"
+#include "tune/tune_config.h"
+
+namespace hydtune::tune {
+
+inline constexpr double kPenalty = 1e3;       // objective of a candidate that was not simulated
+inline constexpr double kMaxViolation = 10.0;  // constraint values are clamped to [-1, 10]
+
+struct ScenarioResult {
+  std::string name;
+  bool simulated = false;
+  std::string error;  // NumericalError text
+  double cost = 0.0;
+  RunMetrics metrics;
+  double violation = 0.0;
+};
+
+struct Evaluation {
+  std::vector<double> gains;  // in the order of ControllerSpec::free
+  double cost = 0.0;          // finite; a penalty when not simulated
+  double violation = 0.0;     // <= 0 feasible; finite
+  bool feasible = false;
+  std::vector<PointReport> stability;
+  std::vector<ScenarioResult> scenarios;
+};
+
+// The free gains' start values, in the order of spec.free.
+std::vector<double> StartGains(const ControllerSpec& spec);
+// The spec's config with its free gains set to `gains` (in the order of spec.free).
+ControllerConfig CandidateConfig(const ControllerSpec& spec, const std::vector<double>& gains);
+
+// The stability check of one controller: at rest at every stroke point and corner, then along
+// every scenario's reference (in that order, names "rest ..." and "along ...").
+std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& proto,
+                                         const StabilityOptions& o, int threads);
+
+// Evaluates a built controller (`gains` only recorded): stability first, simulations only if it
+// passes (or if `simulate`, so that an infeasible baseline still reports its costs).
+Evaluation EvaluateController(const TuneConfig& c, const Controller& proto,
+                              const StabilityOptions& o, const std::vector<double>& gains,
+                              int threads, bool simulate = false);
+// EvaluateController of MakeController(CandidateConfig(spec, gains)) under spec.stability.
+Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,
+                             const std::vector<double>& gains, int threads,
+                             bool simulate = false);
+
+}  // namespace hydtune::tune

@@ -1,0 +1,302 @@
+// The search: NLopt stages (a global one, then a local one from the best point so far) or the
+// deterministic log grid, over the free gains in log10, with the objective and the constraint
+// of each point taken from one evaluation (tune/evaluation.h).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+
+#include <nlopt.h>
+
+#include "core/errors.h"
+#include "tune/optimize.h"
+
+namespace hydtune::tune {
+namespace {
+
+// Objective and constraint share one evaluation per point: NLopt asks for both at the same x.
+class Evaluator {
+ public:
+  Evaluator(const TuneConfig& c, const ControllerSpec& s, const TuneOptions& o, TunedController& out,
+            long budget, std::chrono::steady_clock::time_point start)
+      : c_(c), s_(s), o_(o), out_(out), budget_(budget), start_(start) {}
+
+  const Evaluation& At(const double* x) {
+    std::vector<double> lx(x, x + s_.free.size());
+    if (has_last_ && lx == last_x_) return last_;
+    std::vector<double> g;
+    for (double v : lx) g.push_back(std::pow(10.0, v));
+    last_ = EvaluateCandidate(c_, s_, g, o_.threads);
+    last_x_ = lx;
+    has_last_ = true;
+    ++out_.evaluations;
+    ++stage_evals_;
+    if (!last_.feasible) ++out_.infeasible;
+    if (last_.feasible && (!out_.best || last_.cost < out_.best->cost)) out_.best = last_;
+    if (out_.evaluations == 1 || last_.violation < out_.least_violating.violation ||
+        (last_.violation == out_.least_violating.violation &&
+         last_.cost < out_.least_violating.cost))
+      out_.least_violating = last_;
+    if (o_.progress) o_.progress(Report());
+    return last_;
+  }
+  void SetStage(const std::string& s, long done_before) {
+    stage_ = s;
+    done_before_ = done_before;
+    stage_evals_ = 0;
+  }
+  long stage_evals() const { return stage_evals_; }
+  std::exception_ptr error;
+
+ private:
+  Progress Report() const {
+    Progress p;
+    p.stage = stage_;
+    p.evaluations = done_before_ + stage_evals_;
+    p.budget = budget_;
+    p.infeasible = out_.infeasible;
+    if (out_.best) p.best_feasible_cost = out_.best->cost;
+    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    p.eta_s = p.evaluations > 0 ? p.elapsed_s * (budget_ - p.evaluations) / p.evaluations : 0.0;
+    if (p.eta_s < 0.0) p.eta_s = 0.0;
+    return p;
+  }
+
+  const TuneConfig& c_;
+  const ControllerSpec& s_;
+  const TuneOptions& o_;
+  TunedController& out_;
+  long budget_;
+  std::chrono::steady_clock::time_point start_;
+  std::string stage_;
+  long done_before_ = 0, stage_evals_ = 0;
+  bool has_last_ = false;
+  std::vector<double> last_x_;
+  Evaluation last_;
+};
+
+struct Trampoline {
+  Evaluator* e;
+  nlopt_opt opt;
+  const std::atomic<bool>* interrupt;
+  bool Interrupted() const { return interrupt && interrupt->load(); }
+};
+
+// C trampolines: NLopt has no std::function overload. Exceptions never cross into C: they stop
+// the run and are rethrown after nlopt_optimize returns. On a stop the value is `on_stop`
+// (finite: NLopt never sees inf or NaN).
+double Guarded(void* data, const double* x, double Evaluation::*field, double on_stop) {
+  auto* t = static_cast<Trampoline*>(data);
+  if (t->Interrupted()) {
+    nlopt_force_stop(t->opt);
+    return on_stop;
+  }
+  try {
+    return t->e->At(x).*field;
+  } catch (...) {
+    if (!t->e->error) t->e->error = std::current_exception();
+    nlopt_force_stop(t->opt);
+    return on_stop;
+  }
+}
+double ObjectiveFn(unsigned, const double* x, double*, void* data) {
+  return Guarded(data, x, &Evaluation::cost, kPenalty);
+}
+double ConstraintFn(unsigned, const double* x, double*, void* data) {
+  return Guarded(data, x, &Evaluation::violation, kMaxViolation);
+}
+
+// "GN_ISRES", "LN_COBYLA" take the constraint directly; "AUGLAG:<inner>" wraps one that does not.
+struct OptHandle {
+  nlopt_opt opt = nullptr, inner = nullptr;
+  ~OptHandle() {
+    if (inner) nlopt_destroy(inner);
+    if (opt) nlopt_destroy(opt);
+  }
+};
+
+void MakeOpt(const std::string& name, unsigned n, OptHandle& h) {
+  if (name == "GN_ISRES") {
+    h.opt = nlopt_create(NLOPT_GN_ISRES, n);
+  } else if (name == "LN_COBYLA") {
+    h.opt = nlopt_create(NLOPT_LN_COBYLA, n);
+  } else {
+    nlopt_algorithm inner;
+    if (name == "AUGLAG:GN_CRS2_LM") inner = NLOPT_GN_CRS2_LM;
+    else if (name == "AUGLAG:LN_BOBYQA") inner = NLOPT_LN_BOBYQA;
+    else if (name == "AUGLAG:LN_SBPLX") inner = NLOPT_LN_SBPLX;
+    else throw InputError("unknown algorithm " + name);
+    h.opt = nlopt_create(NLOPT_AUGLAG, n);
+    h.inner = nlopt_create(inner, n);
+    nlopt_set_xtol_abs1(h.inner, 1e-4);
+    nlopt_set_ftol_rel(h.inner, 1e-6);
+    nlopt_set_local_optimizer(h.opt, h.inner);
+  }
+  if (!h.opt) throw NumericalError("nlopt_create failed for " + name, 0.0);
+}
+
+// Runs one stage from x (log10 gains) and leaves x at the stage's best.
+StageResult RunStage(const StageSpec& st, const ControllerSpec& spec, Evaluator& ev,
+                     const TuneConfig& c, std::vector<double>& x, double time_left,
+                     bool& maxtime_hit, const std::atomic<bool>* interrupt) {
+  StageResult r;
+  r.algorithm = st.algorithm;
+  const unsigned n = static_cast<unsigned>(spec.free.size());
+  OptHandle h;
+  MakeOpt(st.algorithm, n, h);
+  std::vector<double> lb, ub, dx;
+  for (const auto& g : spec.free) {
+    lb.push_back(std::log10(g.lo));
+    ub.push_back(std::log10(g.hi));
+    dx.push_back(0.1 * (ub.back() - lb.back()));
+  }
+  Trampoline t{&ev, h.opt, interrupt};
+  nlopt_set_lower_bounds(h.opt, lb.data());
+  nlopt_set_upper_bounds(h.opt, ub.data());
+  nlopt_set_min_objective(h.opt, ObjectiveFn, &t);
+  nlopt_add_inequality_constraint(h.opt, ConstraintFn, &t, 0.0);
+  nlopt_set_maxeval(h.opt, static_cast<int>(st.maxeval));
+  if (st.population > 0)
+    nlopt_set_population(h.inner ? h.inner : h.opt, static_cast<unsigned>(st.population));
+  nlopt_set_maxtime(h.opt, std::max(1e-3, time_left));
+  nlopt_set_xtol_abs1(h.opt, 1e-5);
+  if (st.algorithm[1] == 'N') nlopt_set_initial_step(h.opt, dx.data());
+  nlopt_srand(c.seed);  // each stage restarts the generator: deterministic under maxeval
+  for (unsigned i = 0; i < n; ++i) x[i] = std::clamp(x[i], lb[i], ub[i]);
+  double f = 0.0;
+  const nlopt_result res = nlopt_optimize(h.opt, x.data(), &f);
+  if (ev.error) std::rethrow_exception(ev.error);
+  r.result = nlopt_result_to_string(res);
+  r.evaluations = ev.stage_evals();
+  if (res == NLOPT_MAXTIME_REACHED) maxtime_hit = true;
+  return r;
+}
+
+// The log grid's per-axis counts: as equal as possible with a product within maxeval (all
+// floor(N^(1/d)), then axes raised one at a time in order while it fits).
+std::vector<long> GridShape(long maxeval, std::size_t d) {
+  std::vector<long> m(d, std::max(1L, static_cast<long>(std::floor(
+                                          std::pow(static_cast<double>(maxeval), 1.0 / d) + 1e-9))));
+  auto product = [&] {
+    long p = 1;
+    for (long v : m) p *= v;
+    return p;
+  };
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (std::size_t a = 0; a < d; ++a) {
+      ++m[a];
+      if (product() <= maxeval) {
+        grew = true;
+      } else {
+        --m[a];
+      }
+    }
+  }
+  return m;
+}
+
+// The log-grid baseline ("GRID"): the points of GridShape at the cell centres in log10, so no
+// point sits on a bound. Deterministic, no NLopt.
+StageResult RunGrid(const StageSpec& st, const ControllerSpec& spec, Evaluator& ev,
+                    const TuneConfig& c, std::chrono::steady_clock::time_point start,
+                    bool& maxtime_hit, const std::atomic<bool>* interrupt) {
+  StageResult r;
+  r.algorithm = st.algorithm;
+  const std::size_t d = spec.free.size();
+  const std::vector<long> m = GridShape(st.maxeval, d);
+  long total = 1;
+  for (long v : m) total *= v;
+  std::vector<double> x(d);
+  r.result = "grid";
+  for (long k = 0; k < total; ++k) {
+    if (interrupt && interrupt->load()) {
+      r.result = "interrupted";
+      break;
+    }
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >=
+        c.maxtime) {
+      maxtime_hit = true;
+      r.result = "maxtime";
+      break;
+    }
+    long rest = k;
+    for (std::size_t a = 0; a < d; ++a) {
+      const double lo = std::log10(spec.free[a].lo), hi = std::log10(spec.free[a].hi);
+      x[a] = lo + (static_cast<double>(rest % m[a]) + 0.5) / m[a] * (hi - lo);
+      rest /= m[a];
+    }
+    ev.At(x.data());
+  }
+  std::string shape;
+  for (std::size_t a = 0; a < d; ++a) {
+    if (a) shape += 'x';
+    shape += std::to_string(m[a]);
+  }
+  r.result += " " + shape;
+  r.evaluations = ev.stage_evals();
+  return r;
+}
+
+std::vector<double> Log10(const std::vector<double>& g) {
+  std::vector<double> x;
+  for (double v : g) x.push_back(std::log10(v));
+  return x;
+}
+
+TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
+                     std::chrono::steady_clock::time_point start, long budget, long& done) {
+  TunedController out;
+  out.spec = spec;
+  out.least_violating.violation = std::numeric_limits<double>::infinity();
+  Evaluator ev(c, spec, o, out, budget, start);
+  std::vector<double> x = Log10(StartGains(spec));
+  for (const StageSpec* st : {&c.global, &c.local}) {
+    if (o.interrupt && o.interrupt->load()) {
+      out.interrupted = true;
+      break;
+    }
+    if (st->algorithm.empty() || st->maxeval <= 0) continue;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed >= c.maxtime) {
+      out.stopped_by_maxtime = true;
+      break;
+    }
+    ev.SetStage(spec.base.type + " " + st->algorithm, done);
+    // The local stage starts from the best feasible point so far (or the least violating).
+    // (Without a global stage, from the start gains.)
+    if (st == &c.local && out.evaluations > 0)
+      x = Log10(out.best ? out.best->gains : out.least_violating.gains);
+    if (st->algorithm == "GRID")
+      out.stages.push_back(RunGrid(*st, spec, ev, c, start, out.stopped_by_maxtime, o.interrupt));
+    else
+      out.stages.push_back(RunStage(*st, spec, ev, c, x, c.maxtime - elapsed,
+                                    out.stopped_by_maxtime, o.interrupt));
+    done += ev.stage_evals();
+  }
+  if (o.interrupt && o.interrupt->load()) out.interrupted = true;
+  return out;
+}
+
+}  // namespace
+
+TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  const long per = (c.global.algorithm.empty() ? 0 : c.global.maxeval) +
+                   (c.local.algorithm.empty() ? 0 : c.local.maxeval);
+  long done = 0;
+  TuneResult r;
+  r.controller = Tune(c, c.controller, o, start, 2 * per, done);
+  r.pd = Tune(c, c.pd, o, start, 2 * per, done);
+  if (r.pd.evaluations == 0) {
+    // Interrupted before the baseline was tuned: report it at its starting gains.
+    r.pd.spec = c.pd;
+    r.pd.least_violating = EvaluateCandidate(c, c.pd, StartGains(c.pd), o.threads, true);
+  }
+  return r;
+}
+
+}  // namespace hydtune::tune

@@ -1,0 +1,89 @@
+// TUNE.json ("schema": "hydtune.tune/1") as a typed config: what to tune (controller specs with
+// their free gains), on what (scenarios, stability points and corners), at what cost, by which
+// search. Read once by LoadTune; inside the tuner, gains travel as typed ControllerConfigs.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/controller_config.h"
+#include "core/metrics.h"
+#include "core/simulate.h"
+#include "io/plant_config.h"
+#include "tune/stability.h"
+
+namespace hydtune::tune {
+
+struct FreeGain {
+  std::string key;         // one of GainNames(type)
+  double lo, hi, initial;  // gain bounds and start (searched as log10)
+};
+
+struct ControllerSpec {
+  // The controller as read ("backstepping", "adaptive_backstepping" or "pd"): fixed options
+  // and gains, the free gains at their start values.
+  ControllerConfig base;
+  std::vector<FreeGain> free;
+  // The law's model as read (name and identification record, for CONTROLLER.json); its
+  // parameters are base.backstepping.model. The backstepping types only.
+  PlantConfig model;
+  std::string path;            // key path in the tune file ("controller", "pd_baseline")
+  StabilityOptions stability;  // the tune's "stability" block with the spec's own applied
+};
+
+struct Scenario {
+  std::string name;
+  double weight = 1.0;
+  RunSettings settings;           // resolved as an experiment run would be
+  std::optional<StepSpec> step;
+  PlantParams<double> plant;      // simulated plant, with the scenario's variation
+  double max_saturation = 0.05;   // fraction of the metrics window with |u| at the limit
+  double max_rms_error = 5e-3;    // [m]
+  std::optional<double> max_residual_motion;  // [m], holding-still scenarios
+};
+
+struct CostWeights {
+  double effort = 0.0;      // per mm of RMS spool command
+  double saturation = 0.0;  // per unit saturation fraction
+  double force = 0.0;       // per kN of RMS force error
+};
+
+struct StageSpec {
+  std::string algorithm;  // "" = stage skipped
+  long maxeval = 0;
+  long population = 0;    // GN_ISRES / GN_CRS2_LM; 0 = NLopt's default (ISRES: 20 (n + 1))
+};
+
+struct TuneConfig {
+  std::string file, name;
+  PlantConfig plant;
+  std::string plant_file;  // resolved path; "" if inline
+  double sample_rate = 1000.0;  // [Hz]
+  ControllerSpec controller, pd;
+  std::vector<Scenario> scenarios;
+  CostWeights cost;
+  StabilityOptions stability;
+  std::vector<double> extensions;  // equilibria checked across the stroke [m]
+  std::vector<std::pair<std::string, PlantParams<double>>> corners;  // nominal first
+  StageSpec global, local;
+  std::uint64_t seed = 1;
+  double maxtime = 600.0;  // [s] safety stop
+  double scenario_wall_budget = 60.0;  // [s] per scenario simulation; past it: infeasible
+};
+
+// The check's options in a "stability" object (margin, criterion, min_damping, min_gain_margin,
+// min_delay_margin, substeps) over `base`; other keys are left to the caller.
+StabilityOptions ReadStabilityOptions(ObjectReader& r, StabilityOptions base);
+
+// Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
+// `plant_file` (optional, from the working directory) replaces the tune's "plant": the same
+// tune against a newly identified plant.
+// A controller spec is {"type": ..., fixed options..., "free": {"k3": [min, max], ...},
+// "stability": {...}}; a fixed value of a free gain is its start (default: the geometric mean
+// of the bounds).
+TuneConfig LoadTune(const std::string& path, const std::string& plant_file = "");
+
+}  // namespace hydtune::tune
