@@ -21,6 +21,7 @@ class Backstepping : public Controller {
   }
   std::string type() const override { return "backstepping"; }
   void Reset() override {
+    m_.Unshare();  // a run's clones then share with this one only (no allocation if unshared)
     r3_.Reset();
     r4_.Reset();
     r5_.Reset();

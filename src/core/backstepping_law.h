@@ -62,16 +62,23 @@ struct LawModel {
     params_ = std::make_shared<Params>(p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(),
                                        p.Cast<long double>());
   }
-  // Adaptive estimates: theta1 = beta, theta2 = beta c.
-  void SetHydraulics(double theta1, double theta2) {
+  // Gives this model its own casts if they are shared. Copies share one reference count, which
+  // threads would contend for; a controller unshares when a run starts (Reset), so that the
+  // clones made during the run (the stability check's) share with it only, on its thread.
+  // Allocates only when shared.
+  void Unshare() {
     // use_count() == 1: no other copy holds the casts (nor can one appear: a copy of this model
-    // would be made from this thread), so they may be written in place.
+    // would be made from this thread), so they are this model's own.
     if (params_.use_count() != 1) {
       params_ = std::make_shared<Params>(*params_);
     } else {
-      // Pairs with the release of the last other owner: its reads happen before these writes.
+      // Pairs with the release of the last other owner: its reads happen before our writes.
       std::atomic_thread_fence(std::memory_order_acquire);
     }
+  }
+  // Adaptive estimates: theta1 = beta, theta2 = beta c.
+  void SetHydraulics(double theta1, double theta2) {
+    Unshare();
     std::apply([&](auto&... p) { ((p.bulk_modulus = theta1, p.flow_coefficient = theta2 / theta1), ...); },
                *params_);
   }
