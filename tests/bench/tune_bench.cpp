@@ -46,7 +46,7 @@ void BM_EvaluateCandidate(benchmark::State& state) {
 BENCHMARK(BM_EvaluateCandidate)
     ->ArgNames({"scenarios", "threads"})
     ->Args({1, 1})->Args({2, 1})->Args({3, 1})->Args({3, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace hydtune::tune
