@@ -13,8 +13,6 @@
 #pragma once
 
 #include <array>
-#include <atomic>
-#include <memory>
 #include <tuple>
 
 #include "hydtune/dual.h"
@@ -45,12 +43,10 @@ using D2 = Dual<D1>;
 using D3 = Dual<D2>;
 
 // The controller's model, cast once to every scalar level the nested derivatives use.
-// The casts (about 4 kB) are shared by copies: the tuner's stability check clones a controller
-// for every evaluation of its sampled map (about 10^4 per candidate), and a clone should copy a
-// pointer, not the casts. SetHydraulics (the adaptive law, every sample) copies them on write.
 struct LawModel {
-  using Params = std::tuple<PlantParams<double>, PlantParams<D1>, PlantParams<D2>,
-                            PlantParams<D3>, PlantParams<long double>>;
+  std::tuple<PlantParams<double>, PlantParams<D1>, PlantParams<D2>, PlantParams<D3>,
+             PlantParams<long double>>
+      params;
   BacksteppingGains g;
   FlowVariant flow = FlowVariant::kExact;
   // g3 guard: inside the flow model the pressures are clamped to
@@ -59,36 +55,17 @@ struct LawModel {
   double guard = 0.02;
 
   void SetPlant(const PlantParams<double>& p) {
-    params_ = std::make_shared<Params>(p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(),
-                                       p.Cast<long double>());
-  }
-  // Gives this model its own casts if they are shared. Copies share one reference count, which
-  // threads would contend for; a controller unshares when a run starts (Reset), so that the
-  // clones made during the run (the stability check's) share with it only, on its thread.
-  // Allocates only when shared.
-  void Unshare() {
-    // use_count() == 1: no other copy holds the casts (nor can one appear: a copy of this model
-    // would be made from this thread), so they are this model's own.
-    if (params_.use_count() != 1) {
-      params_ = std::make_shared<Params>(*params_);
-    } else {
-      // Pairs with the release of the last other owner: its reads happen before our writes.
-      std::atomic_thread_fence(std::memory_order_acquire);
-    }
+    params = {p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(), p.Cast<long double>()};
   }
   // Adaptive estimates: theta1 = beta, theta2 = beta c.
   void SetHydraulics(double theta1, double theta2) {
-    Unshare();
     std::apply([&](auto&... p) { ((p.bulk_modulus = theta1, p.flow_coefficient = theta2 / theta1), ...); },
-               *params_);
+               params);
   }
   template <class T>
   const PlantParams<T>& P() const {
-    return std::get<PlantParams<T>>(*params_);
+    return std::get<PlantParams<T>>(params);
   }
-
- private:
-  std::shared_ptr<Params> params_ = std::make_shared<Params>();
 };
 
 // State, reference x^d with derivatives 0..5, supply pressure.

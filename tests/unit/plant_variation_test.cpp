@@ -5,6 +5,7 @@
 // outside the physical domain is redrawn (not clamped), longer lists extend shorter ones, and
 // the identification block is checked key by key.
 #include "tune/plant_variation.h"
+#include "tune/plant_variation_reader.h"
 
 #include <gtest/gtest.h>
 
@@ -18,6 +19,12 @@
 
 namespace hydtune::tune {
 namespace {
+
+// The draws through the typed covariance, as LoadTune calls them.
+std::vector<PlantParams<double>> Draw(const PlantConfig& p, int n, std::uint64_t seed, double scale,
+                                      const std::string& file, const std::string& key) {
+  return DrawParameterSamples(RequireCovariance(p, file, key), p.params, n, seed, scale, file, key);
+}
 
 std::string FailureOf(const std::function<void()>& f) {
   try {
@@ -58,8 +65,8 @@ TEST(PlantVariation, EachKeyScalesExactlyItsParameter) {
       {"flow_coefficient", "/flow_coefficient", 1.25},
       {"mass", "/mass", 1.5},
       {"underlap", "/underlap", 0.5},
-      {"viscous", "/friction/viscous", 2.0},
-      {"valve_frequency", "/valve/natural_frequency", 0.7},
+      {"friction.viscous", "/friction/viscous", 2.0},
+      {"valve.natural_frequency", "/valve/natural_frequency", 0.7},
       {"supply_pressure", "/supply_pressure", 1.1},
   };
   const Json nominal = AsJson(p);
@@ -82,7 +89,7 @@ TEST(PlantVariation, EachKeyScalesExactlyItsParameter) {
 TEST(PlantVariation, NonPositiveFactorIsRefusedNamingTheKey) {
   const PlantParams<double> p = PaperConfig().params;
   for (double f : {0.0, -0.5}) {
-    for (const char* key : {"mass", "viscous", "supply_pressure"}) {
+    for (const char* key : {"mass", "friction.viscous", "supply_pressure"}) {
       const std::string e = FailureOf([&] { Vary(p, {{key, f}}); });
       EXPECT_TRUE(Contains(e, "tune.json: key 'stability.corners[1]." + std::string(key) + "'"))
           << e;
@@ -96,13 +103,14 @@ TEST(PlantVariation, NonPositiveFactorIsRefusedNamingTheKey) {
 TEST(PlantVariation, UnknownKeyIsRefusedWithASuggestion) {
   const PlantParams<double> p = PaperConfig().params;
   std::string e = FailureOf([&] { Vary(p, {{"bulk_modulos", 0.9}}); });
-  EXPECT_TRUE(Contains(e, "tune.json: unknown key 'stability.corners[1].bulk_modulos'")) << e;
+  EXPECT_TRUE(Contains(e, "tune.json: key 'stability.corners[1].bulk_modulos'")) << e;
   EXPECT_TRUE(Contains(e, "did you mean 'bulk_modulus'")) << e;
-  // A plant-file name that is not a corner key (the corner says "viscous", not the path).
-  e = FailureOf([&] { Vary(p, {{"friction.viscous", 0.9}}); });
-  EXPECT_TRUE(Contains(e, "unknown key 'stability.corners[1].friction.viscous'")) << e;
+  // The tuner's old short names are refused with the plant file's dotted name.
+  e = FailureOf([&] { Vary(p, {{"viscous", 0.9}}); });
+  EXPECT_TRUE(Contains(e, "'stability.corners[1].viscous'")) << e;
+  EXPECT_TRUE(Contains(e, "did you mean 'friction.viscous'")) << e;
   e = FailureOf([&] { Vary(p, {{"piston_area", 1.1}}); });
-  EXPECT_TRUE(Contains(e, "unknown key 'stability.corners[1].piston_area'")) << e;
+  EXPECT_TRUE(Contains(e, "'stability.corners[1].piston_area'")) << e;
 }
 
 // The varied plant goes through ValidatePlant: at 4 % of the supply pressure the annulus side
@@ -128,7 +136,7 @@ PlantConfig Identified(double b_std = 20.0) {
                       {"friction.viscous", {{"value", 1000.0}, {"std", b_std}, {"free", true}}}};
   id["correlation"] = {{"parameters", {"bulk_modulus", "flow_coefficient", "friction.viscous"}},
                        {"matrix", {{1.0, -0.6, 0.2}, {-0.6, 1.0, 0.1}, {0.2, 0.1, 1.0}}}};
-  p.identification = id;
+  SetIdentification(id, &p);
   return p;
 }
 
@@ -136,9 +144,9 @@ PlantConfig Identified(double b_std = 20.0) {
 // sigma_scale, sample by sample; at sigma_scale 0 every sample is the centre.
 TEST(PlantVariation, SpreadIsLinearInSigmaScale) {
   const PlantConfig p = Identified();
-  const auto one = DrawParameterSamples(p, 50, 3, 1.0, "t.json", "k");
-  const auto three = DrawParameterSamples(p, 50, 3, 3.0, "t.json", "k");
-  const auto zero = DrawParameterSamples(p, 5, 3, 0.0, "t.json", "k");
+  const auto one = Draw(p, 50, 3, 1.0, "t.json", "k");
+  const auto three = Draw(p, 50, 3, 3.0, "t.json", "k");
+  const auto zero = Draw(p, 5, 3, 0.0, "t.json", "k");
   ASSERT_EQ(one.size(), 50u);
   ASSERT_EQ(three.size(), 50u);
   const PlantParams<double>& c = p.params;
@@ -158,7 +166,7 @@ TEST(PlantVariation, SpreadIsLinearInSigmaScale) {
 TEST(PlantVariation, SamplesAreCentredOnThePlantsOwnValues) {
   PlantConfig p = Identified();
   p.params.bulk_modulus = 9e8;  // e.g. edited after the fit
-  const auto s = DrawParameterSamples(p, 2000, 5, 1.0, "t.json", "k");
+  const auto s = Draw(p, 2000, 5, 1.0, "t.json", "k");
   double mean = 0.0;
   for (const auto& q : s) mean += q.bulk_modulus / s.size();
   EXPECT_NEAR(mean, 9e8, 4.0 * 2e7 / std::sqrt(2000.0));
@@ -170,7 +178,7 @@ TEST(PlantVariation, SamplesAreCentredOnThePlantsOwnValues) {
 TEST(PlantVariation, DrawsOutsideThePhysicalDomainAreRedrawn) {
   const PlantConfig p = Identified(1000.0);
   const int n = 4000;
-  const auto s = DrawParameterSamples(p, n, 17, 1.0, "t.json", "k");
+  const auto s = Draw(p, n, 17, 1.0, "t.json", "k");
   ASSERT_EQ(s.size(), static_cast<std::size_t>(n));
   double mean = 0.0, lowest = 1e9;
   for (const auto& q : s) {
@@ -187,27 +195,27 @@ TEST(PlantVariation, DrawsOutsideThePhysicalDomainAreRedrawn) {
   const double truncated_sd = 1000.0 * std::sqrt(1.0 - lambda - lambda * lambda);  // 793
   EXPECT_NEAR(mean, truncated_mean, 4.0 * truncated_sd / std::sqrt(n));
   // The same seed gives the same samples, redraws and all.
-  const auto again = DrawParameterSamples(p, n, 17, 1.0, "t.json", "k");
+  const auto again = Draw(p, n, 17, 1.0, "t.json", "k");
   for (int i = 0; i < n; ++i) ASSERT_EQ(AsJson(again[i]), AsJson(s[i])) << i;
 }
 
 // Samples are drawn one after the other from one stream: asking for more keeps the first ones.
 TEST(PlantVariation, LongerListsExtendShorterOnes) {
   const PlantConfig p = Identified(1000.0);  // with redraws in the stream
-  const auto few = DrawParameterSamples(p, 10, 99, 2.0, "t.json", "k");
-  const auto many = DrawParameterSamples(p, 40, 99, 2.0, "t.json", "k");
+  const auto few = Draw(p, 10, 99, 2.0, "t.json", "k");
+  const auto many = Draw(p, 40, 99, 2.0, "t.json", "k");
   for (std::size_t i = 0; i < few.size(); ++i) EXPECT_EQ(AsJson(few[i]), AsJson(many[i])) << i;
-  EXPECT_TRUE(DrawParameterSamples(p, 0, 99, 2.0, "t.json", "k").empty());
+  EXPECT_TRUE(Draw(p, 0, 99, 2.0, "t.json", "k").empty());
 }
 
 // Almost no draw is physical (an annulus area of +- 1000 m^2 must land in (m g / p_s, A)):
 // after 100 in a row the draw gives up with an InputError instead of looping.
 TEST(PlantVariation, HopelessSigmaIsAnInputError) {
   PlantConfig p = PaperConfig();
-  p.identification = Json::parse(R"({"parameters": {"annulus_area": {"std": 1000}},
-      "correlation": {"parameters": ["annulus_area"], "matrix": [[1.0]]}})");
+  SetIdentification(Json::parse(R"({"parameters": {"annulus_area": {"std": 1000}},
+      "correlation": {"parameters": ["annulus_area"], "matrix": [[1.0]]}})"), &p);
   const std::string e =
-      FailureOf([&] { DrawParameterSamples(p, 3, 1, 1.0, "tune.json", "parameter_samples"); });
+      FailureOf([&] { Draw(p, 3, 1, 1.0, "tune.json", "parameter_samples"); });
   EXPECT_TRUE(Contains(e, "tune.json: key 'parameter_samples': ")) << e;
   EXPECT_TRUE(Contains(e, "sigma too large")) << e;
 }
@@ -215,8 +223,10 @@ TEST(PlantVariation, HopelessSigmaIsAnInputError) {
 TEST(PlantVariation, IdentificationBlockErrorsNameTheParameter) {
   auto error = [](const std::function<void(Json&)>& edit) {
     PlantConfig p = Identified();
-    edit(p.identification);
-    return FailureOf([&] { DrawParameterSamples(p, 2, 1, 1.0, "tune.json", "parameter_samples"); });
+    Json id = p.identification;
+    edit(id);
+    SetIdentification(id, &p);
+    return FailureOf([&] { Draw(p, 2, 1, 1.0, "tune.json", "parameter_samples"); });
   };
   std::string e = error([](Json& id) { id["parameters"].erase("flow_coefficient"); });
   EXPECT_TRUE(Contains(e, "identification.parameters.flow_coefficient.std")) << e;
