@@ -109,7 +109,7 @@ int Run(const IdentifyArgs& a) {
   WriteFileAtomic(a.out, DumpJson(PlantToJson(r.identified)));
   std::printf("written: %s\n", a.out.c_str());
   if (r.validation_ok) {
-    WriteFileAtomic(val_csv, TraceCsv(r.validation.trace));
+    WriteTraceCsv(val_csv, r.validation.trace);
     std::printf("written: %s\n", val_csv.c_str());
     if (!a.no_plots) {
       if (auto w = PlotRun(r.validation.trace, r.fit.plant, val_csv, val_svg, "validation"))

@@ -227,16 +227,43 @@ ExperimentConfig LoadExperiment(const std::string& path, const std::string& cont
   return ExperimentFromJson(j, path);
 }
 
+namespace {
+
+// Rows of `tr`'s trace or measured block through any writer with Row(const double*, n).
+template <class Writer>
+void TraceRows(const RunTrace& tr, Writer& w) {
+  const std::size_t n = tr.columns.size();
+  for (std::size_t i = 0; i < tr.rows(); ++i) w.Row(&tr.data[i * n], n);
+}
+template <class Writer>
+void MeasuredRows(const RunTrace& tr, Writer& w) {
+  const std::size_t n = kMeasuredColumns.size();
+  for (std::size_t i = 0; i * n < tr.measured.size(); ++i) w.Row(&tr.measured[i * n], n);
+}
+
+}  // namespace
+
+void WriteTraceCsv(const std::string& path, const RunTrace& tr) {
+  CsvFileWriter w(path, tr.columns);
+  TraceRows(tr, w);
+  w.Commit();
+}
+
+void WriteMeasuredCsv(const std::string& path, const RunTrace& tr) {
+  CsvFileWriter w(path, kMeasuredColumns);
+  MeasuredRows(tr, w);
+  w.Commit();
+}
+
 std::string TraceCsv(const RunTrace& tr) {
   CsvWriter w(tr.columns);
-  for (std::size_t i = 0; i < tr.rows(); ++i) w.Row(&tr.data[i * tr.columns.size()], tr.columns.size());
+  TraceRows(tr, w);
   return w.text();
 }
 
 std::string MeasuredCsv(const RunTrace& tr) {
   CsvWriter w(kMeasuredColumns);
-  const std::size_t n = kMeasuredColumns.size();
-  for (std::size_t i = 0; i * n < tr.measured.size(); ++i) w.Row(&tr.measured[i * n], n);
+  MeasuredRows(tr, w);
   return w.text();
 }
 
@@ -277,11 +304,11 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
     ro.metrics = ComputeMetrics(rc.name, ro.trace, e.plant.params, rc.settings, rc.step);
     ro.metrics.controller = controller->type();
     const std::string csv = out_dir + "/" + rc.name + ".csv";
-    WriteFileAtomic(csv, TraceCsv(ro.trace));
+    WriteTraceCsv(csv, ro.trace);
     out.written.push_back(csv);
     if (!ro.trace.measured.empty()) {
       const std::string mcsv = out_dir + "/" + rc.name + "_measured.csv";
-      WriteFileAtomic(mcsv, MeasuredCsv(ro.trace));
+      WriteMeasuredCsv(mcsv, ro.trace);
       out.written.push_back(mcsv);
     }
     if (options.plots) {

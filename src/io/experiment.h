@@ -71,7 +71,11 @@ FolderOutcome SimulateFolder(const std::string& dir, const std::string& out_dir,
                              const SimulateOptions& options);
 bool IsDirectory(const std::string& path);
 
-// Writes a trace as CSV (round-trip precision).
+// A trace as CSV (round-trip precision): the run's columns, and the sensors' view
+// (kMeasuredColumns). Write* stream the same bytes into `path` atomically (CsvFileWriter);
+// the string forms are for tests and small outputs.
+void WriteTraceCsv(const std::string& path, const RunTrace& tr);
+void WriteMeasuredCsv(const std::string& path, const RunTrace& tr);
 std::string TraceCsv(const RunTrace& tr);
 std::string MeasuredCsv(const RunTrace& tr);
 

@@ -1,7 +1,10 @@
 #include "io/log.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -413,32 +416,121 @@ ColumnMap LoadColumnMap(const std::string& path) {
   return map;
 }
 
-CsvWriter::CsvWriter(const std::vector<std::string>& header) : columns_(header.size()) {
-  if (header.empty()) throw std::logic_error("CsvWriter: empty header");
+namespace {
+
+// Room for one field: the longest shortest-round-trip double ("-2.2250738585072014e-308", 24
+// characters) and its separator, rounded up.
+constexpr std::size_t kMaxFieldBytes = 32;
+// The file writer's buffer; a row wider than it is written through a larger one.
+constexpr std::size_t kFileBufferBytes = 64 * 1024;
+
+std::string HeaderLine(const char* who, const std::vector<std::string>& header) {
+  if (header.empty()) throw std::logic_error(std::string(who) + ": empty header");
+  std::string line;
   for (std::size_t i = 0; i < header.size(); ++i) {
     if (header[i].find_first_of(",\r\n\"") != std::string::npos)
-      throw std::logic_error("CsvWriter: column name '" + header[i] + "' needs quoting");
-    if (i > 0) text_ += ',';
-    text_ += header[i];
+      throw std::logic_error(std::string(who) + ": column name '" + header[i] + "' needs quoting");
+    if (i > 0) line += ',';
+    line += header[i];
   }
-  text_ += '\n';
+  line += '\n';
+  return line;
 }
+
+void CheckRowSize(const char* who, std::size_t n, std::size_t columns) {
+  if (n != columns) {
+    throw std::logic_error(std::string(who) + "::Row: " + std::to_string(n) + " values for " +
+                           std::to_string(columns) + " columns");
+  }
+}
+
+// Writes one row at `p`, which has room for n * kMaxFieldBytes bytes; returns its end. Each
+// number is the shortest text that reads back to the same double.
+char* FormatRow(char* p, const double* values, std::size_t n) {
+  char* const end = p + n * kMaxFieldBytes;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) *p++ = ',';
+    p = std::to_chars(p, end, values[i]).ptr;
+  }
+  *p++ = '\n';
+  return p;
+}
+
+}  // namespace
+
+CsvWriter::CsvWriter(const std::vector<std::string>& header)
+    : columns_(header.size()), text_(HeaderLine("CsvWriter", header)) {}
 
 void CsvWriter::Row(const std::vector<double>& values) { Row(values.data(), values.size()); }
 
 void CsvWriter::Row(const double* values, std::size_t n) {
-  if (n != columns_) {
-    throw std::logic_error("CsvWriter::Row: " + std::to_string(n) + " values for " +
-                           std::to_string(columns_) + " columns");
+  CheckRowSize("CsvWriter", n, columns_);
+  const std::size_t old = text_.size();
+  text_.resize(old + n * kMaxFieldBytes);
+  text_.resize(FormatRow(text_.data() + old, values, n) - text_.data());
+}
+
+CsvFileWriter::CsvFileWriter(const std::string& path, const std::vector<std::string>& header)
+    : path_(path),
+      tmp_(path + ".tmp." + std::to_string(::getpid())),
+      columns_(header.size()),
+      buf_(std::max(kFileBufferBytes, 2 * columns_ * kMaxFieldBytes)) {
+  const std::string line = HeaderLine("CsvFileWriter", header);
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd_ < 0) Fail(errno, nullptr);
+  if (line.size() > buf_.size()) buf_.resize(line.size());
+  std::memcpy(buf_.data(), line.data(), line.size());
+  used_ = line.size();
+}
+
+CsvFileWriter::~CsvFileWriter() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    ::unlink(tmp_.c_str());
   }
-  char buf[64];
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i > 0) text_ += ',';
-    // Shortest text that reads back to the same double.
-    const auto r = std::to_chars(buf, buf + sizeof buf, values[i]);
-    text_.append(buf, r.ptr);
+}
+
+void CsvFileWriter::Row(const double* values, std::size_t n) {
+  CheckRowSize("CsvFileWriter", n, columns_);
+  if (buf_.size() - used_ < n * kMaxFieldBytes) Flush();
+  used_ = FormatRow(buf_.data() + used_, values, n) - buf_.data();
+}
+
+void CsvFileWriter::Flush() {
+  const char* p = buf_.data();
+  std::size_t left = used_;
+  while (left > 0) {
+    const ssize_t w = ::write(fd_, p, left);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      Fail(errno, nullptr);
+    }
+    p += w;
+    left -= static_cast<std::size_t>(w);
   }
-  text_ += '\n';
+  used_ = 0;
+}
+
+void CsvFileWriter::Commit() {
+  if (fd_ < 0) throw std::logic_error("CsvFileWriter::Commit: already committed");
+  Flush();
+  const int fd = fd_;
+  fd_ = -1;  // closed below whatever happens; the temporary file is still ours to remove
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp_.c_str());
+    Fail(err, nullptr);
+  }
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp_.c_str());
+    Fail(err, "rename failed: ");
+  }
+}
+
+void CsvFileWriter::Fail(int err, const char* what) {
+  throw InputError(path_ + ": cannot write (" + (what ? what : "") +
+                   std::strerror(err != 0 ? err : EIO) + ")");
 }
 
 }  // namespace hydtune

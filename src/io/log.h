@@ -49,7 +49,8 @@ std::vector<std::vector<double>> ReadCsvColumns(const std::string& path,
                                                 const std::vector<std::string>& names,
                                                 const LogLimits& limits = {});
 
-// CSV text builder with round-trip precision (%.17g).
+// CSV text builder with round-trip precision: each number is the shortest text that reads back
+// to the same double (std::to_chars). For small outputs; files go through CsvFileWriter.
 class CsvWriter {
  public:
   explicit CsvWriter(const std::vector<std::string>& header);
@@ -60,6 +61,32 @@ class CsvWriter {
  private:
   std::size_t columns_;
   std::string text_;
+};
+
+// The same CSV text as CsvWriter, streamed through a fixed buffer into a temporary file beside
+// `path` (path + ".tmp.<pid>") and renamed onto `path` by Commit(): the text is never held
+// whole, and `path` is either the old file or the complete new one. No fsync, as
+// WriteFileAtomic. Destroyed without Commit() (an exception on the way), the temporary file is
+// removed. InputError "<path>: cannot write (<reason>)" on any failure.
+class CsvFileWriter {
+ public:
+  CsvFileWriter(const std::string& path, const std::vector<std::string>& header);
+  ~CsvFileWriter();
+  CsvFileWriter(const CsvFileWriter&) = delete;
+  CsvFileWriter& operator=(const CsvFileWriter&) = delete;
+
+  void Row(const double* values, std::size_t n);
+  void Commit();
+
+ private:
+  void Flush();
+  [[noreturn]] void Fail(int err, const char* what);
+
+  std::string path_, tmp_;
+  std::size_t columns_;
+  int fd_ = -1;
+  std::vector<char> buf_;
+  std::size_t used_ = 0;
 };
 
 }  // namespace hydtune

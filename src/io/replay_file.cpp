@@ -16,7 +16,7 @@ ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path
   const std::string csv = out_dir + "/replay.csv";
   RefuseOverwrite({csv, out_dir + "/replay_metrics.json", out_dir + "/replay.svg"},
                   {log_path, plant_path});
-  WriteFileAtomic(csv, TraceCsv(r.trace));
+  WriteTraceCsv(csv, r.trace);
   Json m;
   m["schema"] = "hydtune.replay/1";
   m["log"] = log_path;

@@ -2,13 +2,21 @@
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/stat.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
+#include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "core/errors.h"
 
@@ -285,6 +293,84 @@ TEST(CsvWriterTest, RoundTripPrecision) {
 TEST(CsvWriterTest, WrongCountIsAProgrammerError) {
   CsvWriter w({"a", "b", "c"});
   EXPECT_THROW(w.Row({1.0, 2.0}), std::logic_error);
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+// Files in `dir` whose name contains ".tmp": leftovers of a write that was not atomic.
+int Temporaries(const std::string& dir) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    n += e.path().filename().string().find(".tmp") != std::string::npos;
+  return n;
+}
+
+TEST_F(LogTest, FileWriterStreamsTheSameBytesAsTheTextWriter) {
+  // Wide rows, extreme and special values, and enough rows to refill the 64 KiB buffer.
+  const std::vector<std::string> header = {"t", "a", "b", "c", "d", "e", "f", "g"};
+  CsvWriter text(header);
+  const std::string path = dir_ + "/run.csv";
+  CsvFileWriter file(path, header);
+  std::mt19937_64 rng(7);
+  const double specials[] = {0.0, -0.0, 1e-300, -2.2250738585072014e-308, 4.9406564584124654e-324,
+                             -1.7976931348623157e308, 1e22, 123456789012345680000.0, 0.1, 1.0 / 3};
+  for (int i = 0; i < 20000; ++i) {
+    double row[8];
+    row[0] = i * 1e-3;
+    for (int k = 1; k < 8; ++k) {
+      const std::uint64_t bits = rng();
+      double v;
+      std::memcpy(&v, &bits, sizeof v);
+      row[k] = std::isfinite(v) ? v : specials[bits % std::size(specials)];
+    }
+    text.Row(row, 8);
+    file.Row(row, 8);
+  }
+  file.Commit();
+  EXPECT_GT(text.text().size(), 3u * 65536);
+  EXPECT_EQ(ReadAll(path), text.text());
+  EXPECT_EQ(Temporaries(dir_), 0);
+}
+
+TEST_F(LogTest, FileWriterReplacesOnlyOnCommit) {
+  const std::string path = Write("run.csv", "old\n");
+  {
+    CsvFileWriter w(path, {"t", "x"});
+    const double row[] = {0.0, 1.5};
+    w.Row(row, 2);
+    // Destroyed without Commit, as when an exception passes: the old file stays, no temporary.
+  }
+  EXPECT_EQ(ReadAll(path), "old\n");
+  EXPECT_EQ(Temporaries(dir_), 0);
+  CsvFileWriter w(path, {"t", "x"});
+  const double row[] = {0.0, 1.5};
+  w.Row(row, 2);
+  w.Commit();
+  EXPECT_EQ(ReadAll(path), "t,x\n0,1.5\n");
+}
+
+TEST_F(LogTest, FileWriterFailuresNameThePathAndLeaveNoTemporary) {
+  const std::string missing = dir_ + "/no/such/dir/run.csv";
+  EXPECT_EQ(FailureOf([&] { CsvFileWriter w(missing, {"t"}); }),
+            missing + ": cannot write (No such file or directory)");
+  // The rename onto a directory fails after the text was written.
+  const std::string dir_target = dir_ + "/run.csv";
+  ASSERT_EQ(mkdir(dir_target.c_str(), 0777), 0);
+  ASSERT_EQ(mkdir((dir_target + "/x").c_str(), 0777), 0);  // not empty: rename must fail
+  EXPECT_TRUE(Contains(FailureOf([&] {
+                         CsvFileWriter w(dir_target, {"t"});
+                         const double v = 1.0;
+                         w.Row(&v, 1);
+                         w.Commit();
+                       }),
+                       dir_target + ": cannot write (rename failed: "));
+  EXPECT_EQ(Temporaries(dir_), 0);
+  CsvFileWriter w(dir_ + "/ok.csv", {"a", "b"});
+  const double one = 1.0;
+  EXPECT_THROW(w.Row(&one, 1), std::logic_error);
 }
 
 TEST_F(LogTest, WriterOutputIsAValidLog) {
