@@ -4,16 +4,18 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <new>
 #include <string>
 
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
+#include <sundials/sundials_linearsolver.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "core/errors.h"
+#include "core/fixed_lu.h"
 #include "hydtune/dual.h"
 #include "hydtune/rk.h"
 
@@ -29,24 +31,40 @@ void ThrowIfDomain(const PlantParams<double>& p, const State<double>& y, double 
 class RkIntegrator final : public PlantIntegrator {
  public:
   RkIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
-      : n_(c.substeps), p_(p), supply_(supply) {}
+      : n_(c.substeps),
+        p_(p),
+        supply_(supply),
+        constant_supply_(supply.IsConstant()),
+        ps_(constant_supply_ ? supply.Value(0.0) : 0.0) {}
   void Advance(double t0, double t1, double u, State<double>& y) override {
-    const auto f = [&](double t, const State<double>& s) {
-      return Derivatives(p_, s, u, supply_.Value(t));
-    };
-    const double h = (t1 - t0) / n_;
-    for (int i = 0; i < n_; ++i) {
-      y = Rk4Step(f, t0 + i * h, y, h);
-      ThrowIfDomain(p_, y, t0 + (i + 1) * h);
+    // A constant supply is read once, not through a virtual call at every stage: same values.
+    if (constant_supply_) {
+      const double ps = ps_;
+      Steps([&](double, const State<double>& s) { return Derivatives(p_, s, u, ps); }, t0, t1, y);
+    } else {
+      Steps([&](double t, const State<double>& s) {
+        return Derivatives(p_, s, u, supply_.Value(t));
+      }, t0, t1, y);
     }
     evals_ += 4L * n_;
   }
   long rhs_evaluations() const override { return evals_; }
 
  private:
+  template <class F>
+  void Steps(const F& f, double t0, double t1, State<double>& y) const {
+    const double h = (t1 - t0) / n_;
+    for (int i = 0; i < n_; ++i) {
+      y = Rk4Step(f, t0 + i * h, y, h);
+      ThrowIfDomain(p_, y, t0 + (i + 1) * h);
+    }
+  }
+
   int n_;
   PlantParams<double> p_;
   const Signal& supply_;
+  bool constant_supply_;
+  double ps_;  // the supply pressure when constant_supply_
   long evals_ = 0;
 };
 
@@ -81,12 +99,70 @@ ContextPtr MakeContext() {
   return ContextPtr(ctx);
 }
 
+// CVODE's linear solver over FixedLu* (core/fixed_lu.h): SUNLinSol_Dense's results, bit for
+// bit, for the plant's 5 x 5 Newton matrices, without its generic loops.
+class FixedLuSolver {
+ public:
+  static constexpr int kN = static_cast<int>(kStateSize);
+
+  static SUNLinearSolver Make(SUNContext ctx) {
+    SUNLinearSolver s = SUNLinSolNewEmpty(ctx);
+    if (s == nullptr) return nullptr;
+    s->content = new (std::nothrow) FixedLuSolver;
+    if (s->content == nullptr) {
+      SUNLinSolFreeEmpty(s);
+      return nullptr;
+    }
+    s->ops->gettype = [](SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; };
+    s->ops->getid = [](SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; };
+    s->ops->initialize = [](SUNLinearSolver s) {
+      Self(s).last_flag_ = 0;
+      return 0;
+    };
+    s->ops->setup = [](SUNLinearSolver s, SUNMatrix a) {
+      FixedLuSolver& self = Self(s);
+      self.last_flag_ = FixedLuFactor<kN>(SM_DATA_D(a), self.pivots_);
+      // A zero pivot is recoverable: CVODE retries with a smaller step.
+      return self.last_flag_ == 0 ? 0 : SUNLS_LUFACT_FAIL;
+    };
+    s->ops->solve = [](SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype) {
+      double* xd = NV_DATA_S(x);
+      const double* bd = NV_DATA_S(b);
+      for (int i = 0; i < kN; ++i) xd[i] = bd[i];
+      FixedLuSolve<kN>(SM_DATA_D(a), Self(s).pivots_, xd);
+      Self(s).last_flag_ = 0;
+      return 0;
+    };
+    s->ops->lastflag = [](SUNLinearSolver s) { return Self(s).last_flag_; };
+    s->ops->free = [](SUNLinearSolver s) {
+      if (s == nullptr) return 0;
+      delete static_cast<FixedLuSolver*>(s->content);
+      s->content = nullptr;
+      SUNLinSolFreeEmpty(s);
+      return 0;
+    };
+    return s;
+  }
+
+ private:
+  static FixedLuSolver& Self(SUNLinearSolver s) { return *static_cast<FixedLuSolver*>(s->content); }
+
+  int pivots_[kN] = {};
+  sunindextype last_flag_ = 0;
+};
+
 // Shared by both SUNDIALS integrators: the plant right-hand side and the error plumbing. The
 // callbacks are noexcept; they catch, store the message, and return a SUNDIALS error code.
 class SundialsBase : public PlantIntegrator {
  public:
   SundialsBase(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
-      : config_(c), p_(p), pd_(p.Cast<Dual<double>>()), supply_(supply), ctx_(MakeContext()) {
+      : config_(c),
+        p_(p),
+        pd_(p.Cast<Dual<double>>()),
+        supply_(supply),
+        constant_supply_(supply.IsConstant()),
+        ps_(constant_supply_ ? supply.Value(0.0) : 0.0),
+        ctx_(MakeContext()) {
     y_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
     atol_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
     if (!y_ || !atol_) throw NumericalError("N_VNew_Serial failed", 0.0);
@@ -103,10 +179,9 @@ class SundialsBase : public PlantIntegrator {
       ++self->evals_;
       // Outside the domain the model is undefined: a recoverable error makes the solver retry
       // with a smaller step.
-      if (CheckDomain(self->p_, s) == DomainStatus::kNotFinite ||
-          CheckDomain(self->p_, s) == DomainStatus::kRetracted)
-        return 1;
-      const State<double> f = Derivatives(self->p_, s, self->u_, self->supply_.Value(t));
+      const DomainStatus d = CheckDomain(self->p_, s);
+      if (d == DomainStatus::kNotFinite || d == DomainStatus::kRetracted) return 1;
+      const State<double> f = Derivatives(self->p_, s, self->u_, self->Supply(t));
       for (std::size_t i = 0; i < kStateSize; ++i) {
         if (!std::isfinite(f[i])) return 1;
         NV_Ith_S(ydot, i) = f[i];
@@ -126,7 +201,7 @@ class SundialsBase : public PlantIntegrator {
                  N_Vector) noexcept {
     auto* self = static_cast<SundialsBase*>(user);
     try {
-      const Dual<double> u(self->u_), ps(self->supply_.Value(t));
+      const Dual<double> u(self->u_), ps(self->Supply(t));
       for (std::size_t j = 0; j < kStateSize; ++j) {
         State<Dual<double>> s;
         for (std::size_t i = 0; i < kStateSize; ++i) s[i] = Dual<double>(NV_Ith_S(y, i), i == j);
@@ -161,6 +236,9 @@ class SundialsBase : public PlantIntegrator {
     throw NumericalError(msg, t);
   }
 
+  // p_s(t); a constant supply without a virtual call per evaluation (same value).
+  double Supply(double t) const { return constant_supply_ ? ps_ : supply_.Value(t); }
+
   void Load(const State<double>& y) {
     for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(y_.get(), i) = y[i];
   }
@@ -172,6 +250,8 @@ class SundialsBase : public PlantIntegrator {
   PlantParams<double> p_;
   PlantParams<Dual<double>> pd_;
   const Signal& supply_;
+  bool constant_supply_;
+  double ps_;  // the supply pressure when constant_supply_
   double u_ = 0.0;
   long evals_ = 0;
   std::string solver_message_, callback_error_;
@@ -187,8 +267,8 @@ class CvodeIntegrator final : public SundialsBase {
     A_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
     mem_.reset(CVodeCreate(CV_BDF, ctx_.get()));
     if (!A_ || !mem_) throw NumericalError("CVODE allocation failed", 0.0);
-    ls_.reset(SUNLinSol_Dense(y_.get(), A_.get(), ctx_.get()));
-    if (!ls_) throw NumericalError("SUNLinSol_Dense failed", 0.0);
+    ls_.reset(FixedLuSolver::Make(ctx_.get()));
+    if (!ls_) throw NumericalError("linear solver allocation failed", 0.0);
     Check(CVodeInit(mem_.get(), Rhs, 0.0, y_.get()), "CVodeInit");
     Check(CVodeSetUserData(mem_.get(), this), "CVodeSetUserData");
     Check(CVodeSetErrHandlerFn(mem_.get(), ErrHandler, this), "CVodeSetErrHandlerFn");

@@ -16,7 +16,7 @@ bool SensorsConfig::any() const {
 }
 
 Sensors::Sensors(const SensorsConfig& c, std::uint64_t seed)
-    : c_(c), rng_(seed),
+    : c_(c), exact_(!c.any()), rng_(seed),
       v_est_(c.v.source == "alpha_beta", c.v.alpha, c.v.beta),
       xvd_est_(c.xv_dot.source == "alpha_beta", c.xv_dot.alpha, c.xv_dot.beta) {}
 
@@ -36,6 +36,17 @@ double Sensors::Velocity(const VelocityConfig& c, double true_value, double z, d
 }
 
 Measurement Sensors::Measure(const State<double>& s, double ps, double dt) {
+  if (exact_) {
+    // v + 0 * n is v bit for bit, except that -0 + 0 is +0 when n > 0: a -0 takes the long way,
+    // with the noise stream where it would have been. The rate estimators' outputs are unused.
+    bool negative_zero = std::signbit(ps) && ps == 0.0;
+    for (const double v : s) negative_zero |= std::signbit(v) && v == 0.0;
+    if (!negative_zero) {
+      skipped_draws_ += 6;  // one per Channel call below
+      return {s[kX], s[kV], s[kPc], ps, s[kXv], s[kXvDot]};
+    }
+    for (; skipped_draws_ > 0; --skipped_draws_) normal_(rng_);
+  }
   Measurement m;
   m.x = Channel(c_.x, s[kX]);
   m.pc = Channel(c_.pc, s[kPc]);

@@ -42,6 +42,10 @@ class Sensors {
   double Velocity(const VelocityConfig& c, double true_value, double measured_pos, double dt,
                   RateEstimator& est);
   SensorsConfig c_;
+  // !c_.any(): each channel returns its true value (v + 0 * noise), so Measure skips the draws
+  // and only counts them, and makes them up before the first measurement that needs one.
+  bool exact_;
+  std::uint64_t skipped_draws_ = 0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   RateEstimator v_est_, xvd_est_;  // start from the first measurement, at rest

@@ -1,11 +1,18 @@
 // The simulator: integrators agree with a fine fixed-step reference; zero-order hold and delay.
 #include <gtest/gtest.h>
 
+#include <sundials/sundials_dense.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "core/controller.h"
 #include "core/errors.h"
+#include "core/fixed_lu.h"
 #include "core/integrators.h"
+#include "core/sensors.h"
 #include "io/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
@@ -125,6 +132,76 @@ TEST(Simulate, NanCommandIsANumericalErrorWithTime) {
     EXPECT_NEAR(e.time(), 0.051, 1e-12);  // the first sample at or after 0.0505 s
     EXPECT_NE(std::string(e.what()).find("non-finite command"), std::string::npos) << e.what();
   }
+}
+
+TEST(Sensors, WithoutNoiseTheyReturnTheTrueStateAsChannelsWithZeroNoiseWould) {
+  // A channel returns v + noise * n with one normal draw n per channel and sample, also at zero
+  // noise. Exact sensors skip the draws; only a -0 (where the sign of n shows) needs them.
+  Sensors sensors(SensorsConfig{}, 42);
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int signs[2] = {0, 0};
+  for (int k = 0; k < 200; ++k) {
+    const double z = k % 3 == 0 ? -0.0 : 1e-3 * k;
+    const State<double> y{1.5 + 1e-4 * k, k % 5 == 0 ? -0.0 : 0.01 * k, 5e6, z, z};
+    const double ps = 1.0342e7;
+    const Measurement m = sensors.Measure(y, ps, 1e-3);
+    double n[6];
+    for (double& d : n) d = normal(rng);
+    const double want[] = {y[kX] + 0.0 * n[0], y[kPc] + 0.0 * n[1], ps + 0.0 * n[2],
+                           y[kXv] + 0.0 * n[3], y[kV] + 0.0 * n[4], y[kXvDot] + 0.0 * n[5]};
+    const double got[] = {m.x, m.pc, m.ps, m.xv, m.v, m.xv_dot};
+    for (int i = 0; i < 6; ++i) {
+      EXPECT_EQ(std::signbit(got[i]), std::signbit(want[i])) << "sample " << k << " channel " << i;
+      EXPECT_EQ(got[i], want[i]) << "sample " << k << " channel " << i;
+    }
+    if (z == 0.0) ++signs[std::signbit(m.xv) ? 1 : 0];
+  }
+  EXPECT_GT(signs[0], 0);  // both outcomes of -0 + 0 n occurred
+  EXPECT_GT(signs[1], 0);
+}
+
+TEST(FixedLu, SameBitsAsSundialsDenseLu) {
+  // Random 5 x 5 matrices, some with zeros (the a_kj == 0 skip), ties and pivoting, a few
+  // singular; factors, pivots, the zero-pivot flag and solutions must match bit for bit.
+  constexpr int n = 5;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  int singular = 0, swaps = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    double ours[n * n], theirs[n * n];
+    for (int k = 0; k < n * n; ++k) {
+      const int kind = static_cast<int>(rng() % 8);
+      const int scale = static_cast<int>(rng() % 40) - 20;
+      ours[k] = kind == 0 ? 0.0 : kind == 1 ? 0.5 : std::ldexp(uni(rng), scale);
+    }
+    if (trial % 50 == 7)
+      for (int i = 0; i < n; ++i) ours[2 * n + i] = 3.0 * ours[4 * n + i];  // singular
+    std::copy(ours, ours + n * n, theirs);
+    double* cols[n];
+    for (int j = 0; j < n; ++j) cols[j] = theirs + j * n;
+    int piv[n];
+    sunindextype spiv[n];
+    const int flag = FixedLuFactor<n>(ours, piv);
+    const sunindextype sflag = SUNDlsMat_denseGETRF(cols, n, n, spiv);
+    ASSERT_EQ(flag, sflag) << "trial " << trial;
+    if (flag != 0) {
+      ++singular;
+      continue;
+    }
+    ASSERT_EQ(std::memcmp(ours, theirs, sizeof ours), 0) << "trial " << trial;
+    for (int k = 0; k < n; ++k) {
+      ASSERT_EQ(piv[k], spiv[k]);
+      swaps += piv[k] != k;
+    }
+    double b[n], sb[n];
+    for (int i = 0; i < n; ++i) b[i] = sb[i] = uni(rng);
+    FixedLuSolve<n>(ours, piv, b);
+    SUNDlsMat_denseGETRS(cols, n, spiv, sb);
+    ASSERT_EQ(std::memcmp(b, sb, sizeof b), 0) << "trial " << trial;
+  }
+  EXPECT_GT(singular, 0);
+  EXPECT_GT(swaps, 0);
 }
 
 TEST(Signals, SmoothStepDerivativesMatchFiniteDifferences) {
