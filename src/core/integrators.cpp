@@ -151,6 +151,21 @@ class FixedLuSolver {
   sunindextype last_flag_ = 0;
 };
 
+// N_VWrmsNorm_Serial, sqrt(sum_i (x_i w_i)^2 / n), with the same operations in the same order
+// for the plant's five states: CVODE takes the norm several times a step, and the generic
+// loop behind two calls was a tenth of a CVODE run. Set on the vector that the solver clones.
+realtype FixedWrmsNorm(N_Vector x, N_Vector w) {
+  const double* xd = NV_DATA_S(x);
+  const double* wd = NV_DATA_S(w);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < kStateSize; ++i) {
+    const double p = xd[i] * wd[i];
+    sum += p * p;
+  }
+  sum /= static_cast<double>(kStateSize);
+  return sum <= 0.0 ? 0.0 : std::sqrt(sum);
+}
+
 // Shared by both SUNDIALS integrators: the plant right-hand side and the error plumbing. The
 // callbacks are noexcept; they catch, store the message, and return a SUNDIALS error code.
 class SundialsBase : public PlantIntegrator {
@@ -166,6 +181,7 @@ class SundialsBase : public PlantIntegrator {
     y_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
     atol_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
     if (!y_ || !atol_) throw NumericalError("N_VNew_Serial failed", 0.0);
+    y_->ops->nvwrmsnorm = FixedWrmsNorm;
     for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(atol_.get(), i) = c.atol[i];
   }
   long rhs_evaluations() const override { return evals_; }

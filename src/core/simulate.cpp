@@ -1,6 +1,8 @@
 #include "core/simulate.h"
 
+#include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <cmath>
 #include <deque>
 #include <stdexcept>
@@ -29,7 +31,7 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
   const std::size_t base = tr.columns.size();
   for (const auto& c : controller.LogColumns()) tr.columns.push_back(c);
   const std::size_t ncol = tr.columns.size();
-  tr.data.reserve(static_cast<std::size_t>(n) * ncol);
+  tr.data.resize(static_cast<std::size_t>(n) * ncol);  // rows written in place below
   tr.u_raw.reserve(n);
   const bool measured = s.sensors.any();
   if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * kMeasuredColumns.size());
@@ -61,10 +63,12 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
     const double u = SaturateCommand(plant, u_raw);
     controller.LogValues(extra.data());
 
-    const double row[] = {t, ref[0], y[kX], y[kV], y[kPc], ps, y[kXv], u,
-                          HydraulicForce(plant, y[kPc], ps), y[kXvDot]};
-    tr.data.insert(tr.data.end(), row, row + base);
-    tr.data.insert(tr.data.end(), extra.begin(), extra.end());
+    double* row = tr.data.data() + static_cast<std::size_t>(i) * ncol;
+    const double fixed[] = {t, ref[0], y[kX], y[kV], y[kPc], ps, y[kXv], u,
+                            HydraulicForce(plant, y[kPc], ps), y[kXvDot]};
+    static_assert(std::size(fixed) == 10);
+    std::copy(fixed, fixed + base, row);
+    std::copy(extra.begin(), extra.end(), row + base);
     tr.u_raw.push_back(u_raw);
     if (measured) {
       const double mrow[] = {t, m.x, m.xv, m.pc, m.ps, u};

@@ -421,8 +421,9 @@ namespace {
 // Room for one field: the longest shortest-round-trip double ("-2.2250738585072014e-308", 24
 // characters) and its separator, rounded up.
 constexpr std::size_t kMaxFieldBytes = 32;
-// The file writer's buffer; a row wider than it is written through a larger one.
-constexpr std::size_t kFileBufferBytes = 64 * 1024;
+// The file writer's buffer; a row wider than it is written through a larger one. Each write(2)
+// costs about 20 us here (a VM): 1.8 MB took 1.7 ms in 64 KiB writes, 1.1 ms in 256 KiB ones.
+constexpr std::size_t kFileBufferBytes = 256 * 1024;
 
 std::string HeaderLine(const char* who, const std::vector<std::string>& header) {
   if (header.empty()) throw std::logic_error(std::string(who) + ": empty header");

@@ -309,7 +309,8 @@ int Temporaries(const std::string& dir) {
 }
 
 TEST_F(LogTest, FileWriterStreamsTheSameBytesAsTheTextWriter) {
-  // Wide rows, extreme and special values, and enough rows to refill the 64 KiB buffer.
+  // Wide rows, extreme, special and repeated values, and enough rows to refill the 256 KiB
+  // buffer several times.
   const std::vector<std::string> header = {"t", "a", "b", "c", "d", "e", "f", "g"};
   CsvWriter text(header);
   const std::string path = dir_ + "/run.csv";
@@ -326,11 +327,15 @@ TEST_F(LogTest, FileWriterStreamsTheSameBytesAsTheTextWriter) {
       std::memcpy(&v, &bits, sizeof v);
       row[k] = std::isfinite(v) ? v : specials[bits % std::size(specials)];
     }
+    // Repeats: a constant, runs of a value, and +0 / -0 (equal as numbers, not as text).
+    row[5] = 1.0342e7;
+    if (i % 3 != 0) row[6] = i / 3 * 0.1;
+    row[7] = (i / 2) % 2 == 0 ? 0.0 : -0.0;
     text.Row(row, 8);
     file.Row(row, 8);
   }
   file.Commit();
-  EXPECT_GT(text.text().size(), 3u * 65536);
+  EXPECT_GT(text.text().size(), 3u * 256 * 1024);
   EXPECT_EQ(ReadAll(path), text.text());
   EXPECT_EQ(Temporaries(dir_), 0);
 }
