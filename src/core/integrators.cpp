@@ -216,6 +216,11 @@ class SundialsBase : public PlantIntegrator {
   static int Jac(realtype t, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector,
                  N_Vector) noexcept {
     auto* self = static_cast<SundialsBase*>(user);
+    if (self->reuse_jacobian_) {
+      // warm_start: the first setup after a restart takes the last interval's Jacobian.
+      self->reuse_jacobian_ = false;
+      if (SUNMatCopy(self->saved_jacobian_, J) == 0) return 0;
+    }
     try {
       const Dual<double> u(self->u_), ps(self->Supply(t));
       for (std::size_t j = 0; j < kStateSize; ++j) {
@@ -226,6 +231,10 @@ class SundialsBase : public PlantIntegrator {
           if (!std::isfinite(f[i].d)) return 1;
           SM_ELEMENT_D(J, i, j) = f[i].d;
         }
+      }
+      if (self->saved_jacobian_ != nullptr) {
+        self->have_saved_jacobian_ = SUNMatCopy(J, self->saved_jacobian_) == 0;
+        self->evaluated_jacobian_ = true;
       }
       return 0;
     } catch (...) {
@@ -270,6 +279,9 @@ class SundialsBase : public PlantIntegrator {
   double ps_;  // the supply pressure when constant_supply_
   double u_ = 0.0;
   long evals_ = 0;
+  // warm_start: a copy of the latest evaluated Jacobian (owned by the CVODE integrator).
+  SUNMatrix saved_jacobian_ = nullptr;
+  bool have_saved_jacobian_ = false, reuse_jacobian_ = false, evaluated_jacobian_ = false;
   std::string solver_message_, callback_error_;
   ContextPtr ctx_;  // first of the SUNDIALS members: destroyed last
   VectorPtr y_, atol_;
@@ -292,19 +304,45 @@ class CvodeIntegrator final : public SundialsBase {
     Check(CVodeSetLinearSolver(mem_.get(), ls_.get(), A_.get()), "CVodeSetLinearSolver");
     Check(CVodeSetJacFn(mem_.get(), Jac), "CVodeSetJacFn");
     Check(CVodeSetMaxNumSteps(mem_.get(), c.max_steps), "CVodeSetMaxNumSteps");
+    if (c.warm_start) {
+      jacobian_copy_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
+      if (!jacobian_copy_) throw NumericalError("CVODE allocation failed", 0.0);
+      saved_jacobian_ = jacobian_copy_.get();
+    }
   }
   void Advance(double t0, double t1, double u, State<double>& y) override {
     u_ = u;
     Load(y);
     Check(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit", t0);
     Check(CVodeSetStopTime(mem_.get(), t1), "CVodeSetStopTime", t0);
-    // Restarting at order 1 from CVODE's tiny default first step dominates the cost; the last
-    // interval's step is a good first guess (the error test still rejects it if too large).
-    Check(CVodeSetInitStep(mem_.get(), std::min(h_last_, t1 - t0)), "CVodeSetInitStep", t0);
     realtype tret = t0;
-    const int flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
-    realtype h = 0.0;
-    if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_last_ = h;
+    int flag;
+    if (config_.warm_start) {
+      // Each restart begins at order 1, so the last interval's first accepted step (an order-1
+      // step) is the initial step; 0 lets CVODE estimate it on the first interval. The first
+      // Newton setup reuses the Jacobian of the interval before if it is that recent: J does
+      // not depend on the held command, CVODE itself keeps a Jacobian for up to 51 steps (two
+      // intervals here), and a Newton failure with it gets a fresh one.
+      Check(CVodeSetInitStep(mem_.get(), std::min(h_first_, t1 - t0)), "CVodeSetInitStep", t0);
+      reuse_jacobian_ = have_saved_jacobian_ && jacobian_age_ < kJacobianMaxAge;
+      evaluated_jacobian_ = false;
+      flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_ONE_STEP);
+      realtype h = 0.0;
+      if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_first_ = h;
+      if (flag >= 0 && tret < t1) flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
+      reuse_jacobian_ = false;
+      jacobian_age_ = evaluated_jacobian_ ? 1 : jacobian_age_ + 1;
+    } else {
+      // The last interval's step as the first guess. At order 1 the error test rejects it
+      // about three times a sample, and a Jacobian is evaluated again after most of those
+      // failures: warm_start, or even CVODE's own estimate, is cheaper. Kept as the default
+      // because another first step is another step sequence, hence other bytes in the
+      // committed CVODE outputs.
+      Check(CVodeSetInitStep(mem_.get(), std::min(h_last_, t1 - t0)), "CVodeSetInitStep", t0);
+      flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
+      realtype h = 0.0;
+      if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_last_ = h;
+    }
     if (flag < 0) {
       realtype tcur = tret;
       CVodeGetCurrentTime(mem_.get(), &tcur);
@@ -325,10 +363,14 @@ class CvodeIntegrator final : public SundialsBase {
     if (call) n = std::string(call) + " -> " + n;
     Fail(n.c_str(), t);
   }
-  MatrixPtr A_;
+  MatrixPtr A_, jacobian_copy_;
   SolverPtr ls_;
   std::unique_ptr<void, CvodeDeleter> mem_;
   double h_last_ = 1e-6;
+  double h_first_ = 0.0;  // warm_start: the last interval's first accepted step; 0 = estimate
+  // warm_start: restarts since the saved Jacobian's interval (1 = it was the last one).
+  static constexpr int kJacobianMaxAge = 2;
+  int jacobian_age_ = 0;
 };
 
 class ArkodeIntegrator final : public SundialsBase {

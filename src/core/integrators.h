@@ -22,6 +22,11 @@ struct IntegratorConfig {
   // Per-component absolute tolerances: x [m], v [m/s], p_c [Pa], x_v [m], x_v' [m/s].
   State<double> atol{1e-10, 1e-8, 1e-1, 1e-10, 1e-8};
   long max_steps = 50000;   // per sample interval: a budget, so a stiff failure cannot hang
+  // cvode: carry more across the restart at each sample (the first step from the last
+  // interval's first step; for the first Newton setup, a Jacobian at most one sample old).
+  // Fewer right-hand sides, another step sequence: results differ from the default's within
+  // the tolerances, so bytes differ.
+  bool warm_start = false;
 };
 
 class PlantIntegrator {

@@ -37,6 +37,8 @@ IntegratorConfig IntegratorFromJson(ObjectReader r) {
   c.substeps = static_cast<int>(r.Integer("substeps", c.substeps, 1, 10000));
   c.rtol = r.Positive("rtol", Dimension::kDimensionless, c.rtol);
   c.max_steps = static_cast<long>(r.Integer("max_steps", c.max_steps, 10, 100000000));
+  c.warm_start = r.Bool("warm_start", c.warm_start);
+  if (c.warm_start && c.type != "cvode") r.Fail("warm_start", "applies to type \"cvode\" only");
   if (auto a = r.OptionalObject("atol")) {
     c.atol[kX] = a->Positive("x", Dimension::kLength, c.atol[kX]);
     c.atol[kV] = a->Positive("v", Dimension::kVelocity, c.atol[kV]);

@@ -65,6 +65,38 @@ TEST(Simulate, CvodeAndArkodeAgreeWithFineFixedStepReference) {
   EXPECT_LT(MaxDiff(fast, ref, "x"), 1e-6);  // the fast path's default, 10 substeps
 }
 
+TEST(Simulate, CvodeWarmStartAgreesWithTheReferenceAndSavesRightHandSides) {
+  const auto p = Paper();
+  auto pd = MakePd({0.3, 0.0005});
+  RunSettings fine = PdSine(p, "rk");
+  fine.integrator.substeps = 200;
+  const RunTrace ref = SimulateRun(p, *pd, fine);
+  RunSettings s = PdSine(p, "cvode");
+  s.integrator.rtol = 1e-10;
+  s.integrator.warm_start = true;
+  const RunTrace warm = SimulateRun(p, *pd, s);
+  EXPECT_LT(MaxDiff(warm, ref, "x"), 1e-8);
+  EXPECT_LT(MaxDiff(warm, ref, "pc"), 1e-4 * p.supply_pressure);
+  EXPECT_EQ(SimulateRun(p, *pd, s).data, warm.data);  // deterministic
+
+  // The same held commands through both CVODE variants at the default tolerances.
+  const auto supply = MakeConstant(p.supply_pressure);
+  IntegratorConfig c;
+  c.type = "cvode";
+  auto cold = MakeIntegrator(c, p, *supply);
+  c.warm_start = true;
+  auto hot = MakeIntegrator(c, p, *supply);
+  State<double> a = Equilibrium(p, p.retracted_length + 0.15, p.supply_pressure), b = a;
+  for (int i = 0; i < 300; ++i) {
+    const double u = 2e-4 * std::sin(2.0 * M_PI * 6.0 * i * 1e-3);
+    cold->Advance(i * 1e-3, (i + 1) * 1e-3, u, a);
+    hot->Advance(i * 1e-3, (i + 1) * 1e-3, u, b);
+  }
+  EXPECT_NEAR(b[kX], a[kX], 1e-8);
+  EXPECT_NEAR(b[kPc], a[kPc], 1e-6 * p.supply_pressure);
+  EXPECT_LT(hot->rhs_evaluations(), 0.9 * cold->rhs_evaluations());
+}
+
 TEST(Simulate, CommandIsHeldAndSaturatedInThePlant) {
   const auto p = Paper();
   auto ol = MakeOpenLoop(MakeConstant(1.0));  // 1 m: far past the 5 mm limit
