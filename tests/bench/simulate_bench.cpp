@@ -1,11 +1,20 @@
 // The named scenario of the core issue: the paper's plant under PD at 1 kHz, 6 Hz 10 mm sine,
-// 10 s. Reports the real-time factor of each integrator and the fast path's deviation from CVODE.
+// 10 s. Reports the real-time factor of each integrator and the fast path's deviation from CVODE,
+// then the same run as `hydtune simulate` does it in-process (read, simulate, write) and the
+// CSV writing alone.
 #include <benchmark/benchmark.h>
 
+#include <stdlib.h>
+
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
 
 #include "core/controller.h"
+#include "io/experiment.h"
 #include "io/plant_config.h"
 #include "core/simulate.h"
 
@@ -20,13 +29,14 @@ const PlantParams<double>& Paper() {
   return p;
 }
 
-RunSettings Scenario(const std::string& type, int substeps) {
+RunSettings Scenario(const std::string& type, int substeps, bool warm_start = false) {
   const auto& p = Paper();
   RunSettings s;
   s.duration = kDuration;
   s.sample_rate = 1000.0;
   s.integrator.type = type;
   s.integrator.substeps = substeps;
+  s.integrator.warm_start = warm_start;
   s.supply = MakeConstant(p.supply_pressure);
   const double x0 = p.retracted_length + 0.15;
   std::vector<std::unique_ptr<Signal>> terms;
@@ -38,6 +48,17 @@ RunSettings Scenario(const std::string& type, int substeps) {
 }
 
 const PdGains kGains{0.44034, 0.00177828};  // fig2's grid-search optimum (scripts/pd_grid.sh)
+
+// A fresh folder for the benchmark's files, removed at exit.
+const std::string& TempDir() {
+  static const std::string dir = [] {
+    std::string templ = std::filesystem::temp_directory_path().string() + "/simulate_bench_XXXXXX";
+    if (mkdtemp(templ.data()) == nullptr) std::abort();
+    std::atexit([] { std::filesystem::remove_all(TempDir()); });
+    return templ;
+  }();
+  return dir;
+}
 
 const RunTrace& CvodeReference() {
   static const RunTrace tr = [] {
@@ -65,9 +86,9 @@ double Rms(const RunTrace& tr) {
   return std::sqrt(s / n);
 }
 
-void BM_PdSine10s(benchmark::State& state, std::string type, int substeps) {
+void BM_PdSine10s(benchmark::State& state, std::string type, int substeps, bool warm = false) {
   auto pd = MakePd(kGains);
-  const RunSettings s = Scenario(type, substeps);
+  const RunSettings s = Scenario(type, substeps, warm);
   RunTrace tr;
   for (auto _ : state) {
     tr = SimulateRun(Paper(), *pd, s);
@@ -80,10 +101,40 @@ void BM_PdSine10s(benchmark::State& state, std::string type, int substeps) {
 }
 
 BENCHMARK_CAPTURE(BM_PdSine10s, cvode, std::string("cvode"), 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PdSine10s, cvode_warm, std::string("cvode"), 1, true)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PdSine10s, arkode, std::string("arkode"), 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_10, std::string("rk"), 10)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_4, std::string("rk"), 4)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_2, std::string("rk"), 2)->Unit(benchmark::kMillisecond);
+
+// The rest of `hydtune simulate tests/bench/pd_10s.json --out DIR --no-plots` in one process,
+// without the process start (scripts/bench-simulate.sh times the whole process): read the
+// experiment, simulate, write the run CSV and metrics.json.
+void BM_SimulateExperimentPd10s(benchmark::State& state) {
+  const std::string dir = TempDir();
+  for (auto _ : state) {
+    const ExperimentConfig e = LoadExperiment(HYDTUNE_SOURCE_DIR "/tests/bench/pd_10s.json");
+    const ExperimentOutcome o = SimulateExperiment(e, dir, {false});
+    benchmark::DoNotOptimize(o.written.data());
+  }
+  state.counters["realtime_x"] =
+      benchmark::Counter(kDuration * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SimulateExperimentPd10s)->Unit(benchmark::kMillisecond);
+
+// The run CSV of the 10 s RK4 trace (10001 rows, 10 columns), streamed to a file.
+void BM_WriteTraceCsv(benchmark::State& state) {
+  auto pd = MakePd(kGains);
+  const RunTrace tr = SimulateRun(Paper(), *pd, Scenario("rk", 4));
+  const std::string path = TempDir() + "/pd.csv";
+  for (auto _ : state) WriteTraceCsv(path, tr);
+  state.counters["ns_per_number"] = benchmark::Counter(
+      static_cast<double>(tr.data.size()) * state.iterations(),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.SetBytesProcessed(static_cast<std::int64_t>(TraceCsv(tr).size()) * state.iterations());
+}
+BENCHMARK(BM_WriteTraceCsv)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace hydtune
