@@ -122,7 +122,7 @@ int Run(const IdentifyArgs& a) {
   WriteIdentifiedPlant(a.out, guess, r, o, a.columns);
   std::printf("written: %s\n", a.out.c_str());
   if (r.validation.ok) {
-    WriteFileAtomic(val_csv, TraceCsv(r.validation.replay.trace));
+    WriteTraceCsv(val_csv, r.validation.replay.trace);
     std::printf("written: %s\n", val_csv.c_str());
     if (!a.no_plots) {
       if (auto w = PlotRun(r.validation.replay.trace, r.plant, val_csv, val_svg, "validation"))

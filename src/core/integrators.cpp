@@ -4,16 +4,18 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <new>
 #include <string>
 
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
+#include <sundials/sundials_linearsolver.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "core/errors.h"
+#include "core/fixed_lu.h"
 #include "hydtune/dual.h"
 #include "hydtune/rk.h"
 
@@ -29,24 +31,40 @@ void ThrowIfDomain(const PlantParams<double>& p, const State<double>& y, double 
 class RkIntegrator final : public PlantIntegrator {
  public:
   RkIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
-      : n_(c.substeps), p_(p), supply_(supply) {}
+      : n_(c.substeps),
+        p_(p),
+        supply_(supply),
+        constant_supply_(supply.IsConstant()),
+        ps_(constant_supply_ ? supply.Value(0.0) : 0.0) {}
   void Advance(double t0, double t1, double u, State<double>& y) override {
-    const auto f = [&](double t, const State<double>& s) {
-      return Derivatives(p_, s, u, supply_.Value(t));
-    };
-    const double h = (t1 - t0) / n_;
-    for (int i = 0; i < n_; ++i) {
-      y = Rk4Step(f, t0 + i * h, y, h);
-      ThrowIfDomain(p_, y, t0 + (i + 1) * h);
+    // A constant supply is read once, not through a virtual call at every stage: same values.
+    if (constant_supply_) {
+      const double ps = ps_;
+      Steps([&](double, const State<double>& s) { return Derivatives(p_, s, u, ps); }, t0, t1, y);
+    } else {
+      Steps([&](double t, const State<double>& s) {
+        return Derivatives(p_, s, u, supply_.Value(t));
+      }, t0, t1, y);
     }
     evals_ += 4L * n_;
   }
   long rhs_evaluations() const override { return evals_; }
 
  private:
+  template <class F>
+  void Steps(const F& f, double t0, double t1, State<double>& y) const {
+    const double h = (t1 - t0) / n_;
+    for (int i = 0; i < n_; ++i) {
+      y = Rk4Step(f, t0 + i * h, y, h);
+      ThrowIfDomain(p_, y, t0 + (i + 1) * h);
+    }
+  }
+
   int n_;
   PlantParams<double> p_;
   const Signal& supply_;
+  bool constant_supply_;
+  double ps_;  // the supply pressure when constant_supply_
   long evals_ = 0;
 };
 
@@ -81,15 +99,89 @@ ContextPtr MakeContext() {
   return ContextPtr(ctx);
 }
 
+// CVODE's linear solver over FixedLu* (core/fixed_lu.h): SUNLinSol_Dense's results, bit for
+// bit, for the plant's 5 x 5 Newton matrices, without its generic loops.
+class FixedLuSolver {
+ public:
+  static constexpr int kN = static_cast<int>(kStateSize);
+
+  static SUNLinearSolver Make(SUNContext ctx) {
+    SUNLinearSolver s = SUNLinSolNewEmpty(ctx);
+    if (s == nullptr) return nullptr;
+    s->content = new (std::nothrow) FixedLuSolver;
+    if (s->content == nullptr) {
+      SUNLinSolFreeEmpty(s);
+      return nullptr;
+    }
+    s->ops->gettype = [](SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; };
+    s->ops->getid = [](SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; };
+    s->ops->initialize = [](SUNLinearSolver s) {
+      Self(s).last_flag_ = 0;
+      return 0;
+    };
+    s->ops->setup = [](SUNLinearSolver s, SUNMatrix a) {
+      FixedLuSolver& self = Self(s);
+      self.last_flag_ = FixedLuFactor<kN>(SM_DATA_D(a), self.pivots_);
+      // A zero pivot is recoverable: CVODE retries with a smaller step.
+      return self.last_flag_ == 0 ? 0 : SUNLS_LUFACT_FAIL;
+    };
+    s->ops->solve = [](SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype) {
+      double* xd = NV_DATA_S(x);
+      const double* bd = NV_DATA_S(b);
+      for (int i = 0; i < kN; ++i) xd[i] = bd[i];
+      FixedLuSolve<kN>(SM_DATA_D(a), Self(s).pivots_, xd);
+      Self(s).last_flag_ = 0;
+      return 0;
+    };
+    s->ops->lastflag = [](SUNLinearSolver s) { return Self(s).last_flag_; };
+    s->ops->free = [](SUNLinearSolver s) {
+      if (s == nullptr) return 0;
+      delete static_cast<FixedLuSolver*>(s->content);
+      s->content = nullptr;
+      SUNLinSolFreeEmpty(s);
+      return 0;
+    };
+    return s;
+  }
+
+ private:
+  static FixedLuSolver& Self(SUNLinearSolver s) { return *static_cast<FixedLuSolver*>(s->content); }
+
+  int pivots_[kN] = {};
+  sunindextype last_flag_ = 0;
+};
+
+// N_VWrmsNorm_Serial, sqrt(sum_i (x_i w_i)^2 / n), with the same operations in the same order
+// for the plant's five states: CVODE takes the norm several times a step, and the generic
+// loop behind two calls was a tenth of a CVODE run. Set on the vector that the solver clones.
+realtype FixedWrmsNorm(N_Vector x, N_Vector w) {
+  const double* xd = NV_DATA_S(x);
+  const double* wd = NV_DATA_S(w);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < kStateSize; ++i) {
+    const double p = xd[i] * wd[i];
+    sum += p * p;
+  }
+  sum /= static_cast<double>(kStateSize);
+  return sum <= 0.0 ? 0.0 : std::sqrt(sum);
+}
+
 // Shared by both SUNDIALS integrators: the plant right-hand side and the error plumbing. The
 // callbacks are noexcept; they catch, store the message, and return a SUNDIALS error code.
 class SundialsBase : public PlantIntegrator {
  public:
   SundialsBase(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
-      : config_(c), p_(p), pd_(p.Cast<Dual<double>>()), supply_(supply), ctx_(MakeContext()) {
+      : config_(c),
+        p_(p),
+        pd_(p.Cast<Dual<double>>()),
+        supply_(supply),
+        constant_supply_(supply.IsConstant()),
+        ps_(constant_supply_ ? supply.Value(0.0) : 0.0),
+        ctx_(MakeContext()) {
     y_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
     atol_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
     if (!y_ || !atol_) throw NumericalError("N_VNew_Serial failed", 0.0);
+    y_->ops->nvwrmsnorm = FixedWrmsNorm;
     for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(atol_.get(), i) = c.atol[i];
   }
   long rhs_evaluations() const override { return evals_; }
@@ -103,10 +195,9 @@ class SundialsBase : public PlantIntegrator {
       ++self->evals_;
       // Outside the domain the model is undefined: a recoverable error makes the solver retry
       // with a smaller step.
-      if (CheckDomain(self->p_, s) == DomainStatus::kNotFinite ||
-          CheckDomain(self->p_, s) == DomainStatus::kRetracted)
-        return 1;
-      const State<double> f = Derivatives(self->p_, s, self->u_, self->supply_.Value(t));
+      const DomainStatus d = CheckDomain(self->p_, s);
+      if (d == DomainStatus::kNotFinite || d == DomainStatus::kRetracted) return 1;
+      const State<double> f = Derivatives(self->p_, s, self->u_, self->Supply(t));
       for (std::size_t i = 0; i < kStateSize; ++i) {
         if (!std::isfinite(f[i])) return 1;
         NV_Ith_S(ydot, i) = f[i];
@@ -125,8 +216,13 @@ class SundialsBase : public PlantIntegrator {
   static int Jac(realtype t, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector,
                  N_Vector) noexcept {
     auto* self = static_cast<SundialsBase*>(user);
+    if (self->reuse_jacobian_) {
+      // warm_start: the first setup after a restart takes the last interval's Jacobian.
+      self->reuse_jacobian_ = false;
+      if (SUNMatCopy(self->saved_jacobian_, J) == 0) return 0;
+    }
     try {
-      const Dual<double> u(self->u_), ps(self->supply_.Value(t));
+      const Dual<double> u(self->u_), ps(self->Supply(t));
       for (std::size_t j = 0; j < kStateSize; ++j) {
         State<Dual<double>> s;
         for (std::size_t i = 0; i < kStateSize; ++i) s[i] = Dual<double>(NV_Ith_S(y, i), i == j);
@@ -135,6 +231,10 @@ class SundialsBase : public PlantIntegrator {
           if (!std::isfinite(f[i].d)) return 1;
           SM_ELEMENT_D(J, i, j) = f[i].d;
         }
+      }
+      if (self->saved_jacobian_ != nullptr) {
+        self->have_saved_jacobian_ = SUNMatCopy(J, self->saved_jacobian_) == 0;
+        self->evaluated_jacobian_ = true;
       }
       return 0;
     } catch (...) {
@@ -161,6 +261,9 @@ class SundialsBase : public PlantIntegrator {
     throw NumericalError(msg, t);
   }
 
+  // p_s(t); a constant supply without a virtual call per evaluation (same value).
+  double Supply(double t) const { return constant_supply_ ? ps_ : supply_.Value(t); }
+
   void Load(const State<double>& y) {
     for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(y_.get(), i) = y[i];
   }
@@ -172,8 +275,13 @@ class SundialsBase : public PlantIntegrator {
   PlantParams<double> p_;
   PlantParams<Dual<double>> pd_;
   const Signal& supply_;
+  bool constant_supply_;
+  double ps_;  // the supply pressure when constant_supply_
   double u_ = 0.0;
   long evals_ = 0;
+  // warm_start: a copy of the latest evaluated Jacobian (owned by the CVODE integrator).
+  SUNMatrix saved_jacobian_ = nullptr;
+  bool have_saved_jacobian_ = false, reuse_jacobian_ = false, evaluated_jacobian_ = false;
   std::string solver_message_, callback_error_;
   ContextPtr ctx_;  // first of the SUNDIALS members: destroyed last
   VectorPtr y_, atol_;
@@ -187,8 +295,8 @@ class CvodeIntegrator final : public SundialsBase {
     A_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
     mem_.reset(CVodeCreate(CV_BDF, ctx_.get()));
     if (!A_ || !mem_) throw NumericalError("CVODE allocation failed", 0.0);
-    ls_.reset(SUNLinSol_Dense(y_.get(), A_.get(), ctx_.get()));
-    if (!ls_) throw NumericalError("SUNLinSol_Dense failed", 0.0);
+    ls_.reset(FixedLuSolver::Make(ctx_.get()));
+    if (!ls_) throw NumericalError("linear solver allocation failed", 0.0);
     Check(CVodeInit(mem_.get(), Rhs, 0.0, y_.get()), "CVodeInit");
     Check(CVodeSetUserData(mem_.get(), this), "CVodeSetUserData");
     Check(CVodeSetErrHandlerFn(mem_.get(), ErrHandler, this), "CVodeSetErrHandlerFn");
@@ -196,19 +304,45 @@ class CvodeIntegrator final : public SundialsBase {
     Check(CVodeSetLinearSolver(mem_.get(), ls_.get(), A_.get()), "CVodeSetLinearSolver");
     Check(CVodeSetJacFn(mem_.get(), Jac), "CVodeSetJacFn");
     Check(CVodeSetMaxNumSteps(mem_.get(), c.max_steps), "CVodeSetMaxNumSteps");
+    if (c.warm_start) {
+      jacobian_copy_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
+      if (!jacobian_copy_) throw NumericalError("CVODE allocation failed", 0.0);
+      saved_jacobian_ = jacobian_copy_.get();
+    }
   }
   void Advance(double t0, double t1, double u, State<double>& y) override {
     u_ = u;
     Load(y);
     Check(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit", t0);
     Check(CVodeSetStopTime(mem_.get(), t1), "CVodeSetStopTime", t0);
-    // Restarting at order 1 from CVODE's tiny default first step dominates the cost; the last
-    // interval's step is a good first guess (the error test still rejects it if too large).
-    Check(CVodeSetInitStep(mem_.get(), std::min(h_last_, t1 - t0)), "CVodeSetInitStep", t0);
     realtype tret = t0;
-    const int flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
-    realtype h = 0.0;
-    if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_last_ = h;
+    int flag;
+    if (config_.warm_start) {
+      // Each restart begins at order 1, so the last interval's first accepted step (an order-1
+      // step) is the initial step; 0 lets CVODE estimate it on the first interval. The first
+      // Newton setup reuses the Jacobian of the interval before if it is that recent: J does
+      // not depend on the held command, CVODE itself keeps a Jacobian for up to 51 steps (two
+      // intervals here), and a Newton failure with it gets a fresh one.
+      Check(CVodeSetInitStep(mem_.get(), std::min(h_first_, t1 - t0)), "CVodeSetInitStep", t0);
+      reuse_jacobian_ = have_saved_jacobian_ && jacobian_age_ < kJacobianMaxAge;
+      evaluated_jacobian_ = false;
+      flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_ONE_STEP);
+      realtype h = 0.0;
+      if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_first_ = h;
+      if (flag >= 0 && tret < t1) flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
+      reuse_jacobian_ = false;
+      jacobian_age_ = evaluated_jacobian_ ? 1 : jacobian_age_ + 1;
+    } else {
+      // The last interval's step as the first guess. At order 1 the error test rejects it
+      // about three times a sample, and a Jacobian is evaluated again after most of those
+      // failures: warm_start, or even CVODE's own estimate, is cheaper. Kept as the default
+      // because another first step is another step sequence, hence other bytes in the
+      // committed CVODE outputs.
+      Check(CVodeSetInitStep(mem_.get(), std::min(h_last_, t1 - t0)), "CVodeSetInitStep", t0);
+      flag = CVode(mem_.get(), t1, y_.get(), &tret, CV_NORMAL);
+      realtype h = 0.0;
+      if (flag >= 0 && CVodeGetLastStep(mem_.get(), &h) == CV_SUCCESS && h > 0.0) h_last_ = h;
+    }
     if (flag < 0) {
       realtype tcur = tret;
       CVodeGetCurrentTime(mem_.get(), &tcur);
@@ -229,10 +363,14 @@ class CvodeIntegrator final : public SundialsBase {
     if (call) n = std::string(call) + " -> " + n;
     Fail(n.c_str(), t);
   }
-  MatrixPtr A_;
+  MatrixPtr A_, jacobian_copy_;
   SolverPtr ls_;
   std::unique_ptr<void, CvodeDeleter> mem_;
   double h_last_ = 1e-6;
+  double h_first_ = 0.0;  // warm_start: the last interval's first accepted step; 0 = estimate
+  // warm_start: restarts since the saved Jacobian's interval (1 = it was the last one).
+  static constexpr int kJacobianMaxAge = 2;
+  int jacobian_age_ = 0;
 };
 
 class ArkodeIntegrator final : public SundialsBase {
