@@ -249,7 +249,6 @@ void ExpandOnSamples(ObjectReader& r, const std::vector<PlantParams<double>>& sa
 
 // "stability": the check's options, the stroke points ("extensions") and parameter corners.
 void ReadStability(ObjectReader& r, TuneConfig& c) {
-  const std::string& path = c.file;
   if (auto o = r.OptionalObject("stability")) {
     c.stability = ReadStabilityOptions(*o, c.stability);
     if (o->Has("extensions")) {
