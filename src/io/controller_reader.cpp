@@ -192,14 +192,39 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
 }
 
 
+// The observer block, every field (so the file states the tuning it ran with).
+Json ObserverToJson(const ObserverConfig& o) {
+  return {{"x_noise", o.x_noise}, {"pc_noise", o.pc_noise}, {"xv_noise", o.xv_noise},
+          {"x_process", o.x_process}, {"v_process", o.v_process}, {"pc_process", o.pc_process},
+          {"xv_process", o.xv_process}, {"xv_dot_process", o.xv_dot_process},
+          {"disturbance_process", o.disturbance_process}, {"x_initial", o.x_initial},
+          {"v_initial", o.v_initial}, {"pc_initial", o.pc_initial},
+          {"xv_initial", o.xv_initial}, {"xv_dot_initial", o.xv_dot_initial},
+          {"disturbance_initial", o.disturbance_initial}, {"substeps", o.substeps},
+          {"min_extension", o.min_extension}, {"pc_min", o.pc_min}, {"pc_max", o.pc_max}};
+}
+
 Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model) {
   Json j;
   j["type"] = c.type;
   for (const std::string& name : GainNames(c.type)) j[name] = GainValue(c, name);
-  if (c.type == "pd") return j;
+  // Output-feedback options only where set, so files without them keep their bytes.
+  if (c.computation_delay != 0) j["computation_delay"] = c.computation_delay;
+  if (c.type == "pd") {
+    if (c.pd.velocity == PdVelocity::kFilter) {
+      j["velocity"] = "filter";
+      j["velocity_filter"] = c.pd.velocity_filter;
+    }
+    return j;
+  }
   HYDTUNE_CHECK(c.type == "backstepping" || c.type == "adaptive_backstepping",
                 "no controller writer for type " + c.type);
   const BacksteppingConfig& b = c.backstepping;
+  if (b.observer) {
+    j["observer"] = ObserverToJson(*b.observer);
+    j["disturbance_compensation"] = b.disturbance_compensation;
+  }
+  if (b.friction_smoothing > 0.0) j["friction_smoothing"] = b.friction_smoothing;
   PlantConfig law_model = model;
   law_model.params = b.model;
   const Json model_json = PlantToJson(law_model);
