@@ -1,6 +1,7 @@
 // Claims: ClaimsFromJson reads defaults and names the file and key path in every error;
 // EvaluateClaims decides holds / robust at and around the threshold for each operator, divides
 // ratio claims, follows nested metrics, and refuses a missing run or metric.
+#include "test_util.h"
 #include "io/claims.h"
 
 #include <gtest/gtest.h>
@@ -14,18 +15,8 @@
 namespace hydtune {
 namespace {
 
-std::string FailureOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
-
-bool Contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using ::hydtune::testing::Contains;
+using ::hydtune::testing::FailureOf;
 
 std::string ClaimsError(const std::string& text) {
   return FailureOf([&] { ClaimsFromJson(Json::parse(text), "exp.json"); });

@@ -1,6 +1,7 @@
 // The experiment file through ExperimentFromJson with an inline plant: shared settings and each
 // run's overrides, strict keys with suggestions, controller file references (and --controller's
 // replacement), and SimulateExperiment's output folder (files, metrics.json, claims, bytes).
+#include "test_util.h"
 #include "io/experiment.h"
 
 #include <gtest/gtest.h>
@@ -20,18 +21,8 @@
 namespace hydtune {
 namespace {
 
-std::string FailureOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
-
-bool Contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using ::hydtune::testing::Contains;
+using ::hydtune::testing::FailureOf;
 
 // A fresh folder of its own under the test temp dir.
 std::string UniqueTempDir(const std::string& stem) {

@@ -4,6 +4,7 @@
 // optimize_test.cpp): the spread is linear in sigma_scale, sigma_scale 0 is the centre, a draw
 // outside the physical domain is redrawn (not clamped), longer lists extend shorter ones, and
 // the identification block is checked key by key.
+#include "test_util.h"
 #include "tune/plant_variation.h"
 #include "tune/plant_variation_reader.h"
 
@@ -26,18 +27,8 @@ std::vector<PlantParams<double>> Draw(const PlantConfig& p, int n, std::uint64_t
   return DrawParameterSamples(RequireCovariance(p, file, key), p.params, n, seed, scale, file, key);
 }
 
-std::string FailureOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
-
-bool Contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using ::hydtune::testing::Contains;
+using ::hydtune::testing::FailureOf;
 
 PlantConfig PaperConfig() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json"); }
 
