@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <memory>
 #include <numbers>
 
@@ -16,74 +17,123 @@ namespace {
 // Plant state scales [m, m/s, Pa, m, m/s]: typical small-signal sizes near rest, so that the
 // scaled Jacobian is well conditioned for the eigenvalue solver.
 constexpr double kPlantScale[kStateSize] = {1e-4, 1e-3, 1e4, 1e-6, 1e-4};
+constexpr double kCommandScale = 1e-6;  // [m] spool command, and the delay line's entries
 constexpr double kFailViolation = 10.0;
 
+// The valve's pure delay tau = (whole + frac) T as a line of past (saturated) commands,
+// oldest first: over sample k the valve sees u_{k-whole-1} for frac T, then u_{k-whole}
+// (u_k itself when whole = 0), as SimulateRun's queue does.
+struct DelayLine {
+  int whole = 0;
+  double frac = 0.0;
+  explicit DelayLine(double tau, double dt) {
+    const double q = std::max(0.0, tau / dt);
+    whole = static_cast<int>(std::floor(q + 1e-9));
+    frac = q - whole;
+    if (frac < 1e-9) frac = 0.0;
+  }
+  int size() const { return whole + (frac > 0.0 ? 1 : 0); }
+};
+
+// What the runtime gives a law: x, p_c, p_s, x_v, and the optional channels only where the
+// controller reads them (NaN otherwise, as with sensors "none").
+Measurement MeasureFor(const Controller& c, const State<double>& y, double ps) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const unsigned reads = c.ReadsChannels();
+  return Measurement{y[kX], (reads & kChannelV) ? y[kV] : kNaN, y[kPc], ps, y[kXv],
+                     (reads & kChannelXvDot) ? y[kXvDot] : kNaN};
+}
+
+// z = [plant state (5), delay line (DelayLine::size, [m]), controller InternalState].
 class SampledMap {
  public:
   SampledMap(const PlantParams<double>& p, double dt, int substeps)
-      : p_(p), dt_(dt), substeps_(substeps) {}
+      : p_(p), dt_(dt), substeps_(substeps), line_(p.valve.delay, dt), nd_(line_.size()) {}
+
+  std::size_t fixed() const { return kStateSize + nd_; }  // states with a fixed scale
+  int delay_states() const { return static_cast<int>(nd_); }
 
   // The law's command (unsaturated) and its internal state after one Step from z.
   double ControllerStep(const Controller& c, const std::vector<double>& z, double t,
                         const SignalSample& ref, std::vector<double>* internal) const {
     auto k = c.Clone();
-    const std::size_t nc = z.size() - kStateSize;
-    if (nc > 0) k->SetInternalState(std::vector<double>(z.begin() + kStateSize, z.end()));
-    const Measurement m{z[kX], z[kV], z[kPc], p_.supply_pressure, z[kXv], z[kXvDot]};
-    const double u = k->Step(t, m, ref, dt_);
+    if (z.size() > fixed()) k->SetInternalState(std::vector<double>(z.begin() + fixed(), z.end()));
+    const double u = k->Step(t, MeasureFor(*k, Plant(z), p_.supply_pressure), ref, dt_);
     if (internal) *internal = k->InternalState();
     return u;
   }
-  // The plant over one period with u held (and saturated at the valve).
-  State<double> PlantStep(const State<double>& y0, double t, double u_raw) const {
-    const double u = SaturateCommand(p_, u_raw);
+  // The plant over one period: the valve sees the delay line's commands and then the new
+  // (saturated) command `u`, per DelayLine.
+  State<double> PlantStep(const State<double>& y0, const double* line, double t, double u) const {
     const double ps = p_.supply_pressure;
-    auto f = [&](double, const State<double>& s) { return Derivatives(p_, s, u, ps); };
-    return Rk4Integrate(f, t, t + dt_, y0, substeps_);
+    auto seg = [&](const State<double>& y, double t0, double t1, double uv, int n) {
+      auto f = [&](double, const State<double>& s) { return Derivatives(p_, s, uv, ps); };
+      return Rk4Integrate(f, t0, t1, y, std::max(1, n));
+    };
+    // Command issued m samples ago (m = 0: this sample's).
+    auto cmd = [&](int m) { return m == 0 ? u : line[nd_ - m]; };
+    if (line_.frac == 0.0) return seg(y0, t, t + dt_, cmd(line_.whole), substeps_);
+    const double ts = t + line_.frac * dt_;
+    const int n1 = static_cast<int>(std::lround(substeps_ * line_.frac));
+    const State<double> y1 = seg(y0, t, ts, cmd(line_.whole + 1), n1);
+    return seg(y1, ts, t + dt_, cmd(line_.whole), substeps_ - n1);
+  }
+  // The delay line after this sample's command `u` entered it.
+  void Shift(double* line, double u) const {
+    if (nd_ == 0) return;
+    for (std::size_t i = 0; i + 1 < nd_; ++i) line[i] = line[i + 1];
+    line[nd_ - 1] = u;
   }
 
-  // One sample from z = [plant state, controller internal state] with a clone of `c`.
+  // One sample from z with a clone of `c`.
   std::vector<double> Apply(const Controller& c, const std::vector<double>& z, double t,
                             const SignalSample& ref) const {
     std::vector<double> internal;
-    const double u = ControllerStep(c, z, t, ref, &internal);
-    const State<double> y = PlantStep(State<double>{z[0], z[1], z[2], z[3], z[4]}, t, u);
+    const double u = SaturateCommand(p_, ControllerStep(c, z, t, ref, &internal));
+    const State<double> y = PlantStep(Plant(z), z.data() + kStateSize, t, u);
     std::vector<double> out(y.begin(), y.end());
+    out.insert(out.end(), z.begin() + kStateSize, z.begin() + fixed());
+    Shift(out.data() + kStateSize, u);
     out.insert(out.end(), internal.begin(), internal.end());
     return out;
   }
 
-  // The loop broken at the valve command, in the scaled coordinates of `scale` (as filled by
-  // Jacobian): w+ = Aw w + Bw u_valve, u_law = Kw w. Plant and law are differenced separately.
+  // The loop broken at the law's command, ahead of the delay line, in the scaled coordinates
+  // of `scale` (as filled by Jacobian): w+ = Aw w + Bw u, u_law = Kw w. Plant and law are
+  // differenced separately; the law's own filters and observer see the command it computed.
   bool Loop(const Controller& c, const std::vector<double>& z, double t, const SignalSample& ref,
             double h, const std::vector<double>& scale, std::vector<double>& Aw,
             std::vector<double>& Bw, std::vector<double>& Kw) const {
-    constexpr double kUScale = 1e-6;  // [m] spool
-    const std::size_t n = z.size();
+    const std::size_t n = z.size(), nf = fixed();
     Aw.assign(n * n, 0.0);
     Bw.assign(n, 0.0);
     Kw.assign(n, 0.0);
-    const double u0 = ControllerStep(c, z, t, ref, nullptr);
-    const State<double> y0{z[0], z[1], z[2], z[3], z[4]};
+    const double u0 = SaturateCommand(p_, ControllerStep(c, z, t, ref, nullptr));
+    auto plant_next = [&](const std::vector<double>& zz, double u) {
+      return PlantStep(Plant(zz), zz.data() + kStateSize, t, u);
+    };
     for (std::size_t j = 0; j < n; ++j) {
       std::vector<double> zp = z, zm = z, ip, im;
       zp[j] += h * scale[j];
       zm[j] -= h * scale[j];
-      const double up = ControllerStep(c, zp, t, ref, &ip), um = ControllerStep(c, zm, t, ref, &im);
-      Kw[j] = (up - um) / (2.0 * h) / kUScale;
-      for (std::size_t i = kStateSize; i < n; ++i)
-        Aw[i * n + j] = (ip[i - kStateSize] - im[i - kStateSize]) / (2.0 * h) / scale[i];
-      if (j < kStateSize) {
-        State<double> yp = y0, ym = y0;
-        yp[j] += h * scale[j];
-        ym[j] -= h * scale[j];
-        const State<double> fp = PlantStep(yp, t, u0), fm = PlantStep(ym, t, u0);
+      if (j < kStateSize || j >= nf) {
+        const double up = ControllerStep(c, zp, t, ref, &ip),
+                     um = ControllerStep(c, zm, t, ref, &im);
+        Kw[j] = (up - um) / (2.0 * h) / kCommandScale;
+        for (std::size_t i = nf; i < n; ++i)
+          Aw[i * n + j] = (ip[i - nf] - im[i - nf]) / (2.0 * h) / scale[i];
+      }
+      if (j < nf) {
+        const State<double> fp = plant_next(zp, u0), fm = plant_next(zm, u0);
         for (std::size_t i = 0; i < kStateSize; ++i)
           Aw[i * n + j] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
       }
     }
-    const State<double> fp = PlantStep(y0, t, u0 + h * kUScale),
-                        fm = PlantStep(y0, t, u0 - h * kUScale);
+    // The line shifts by one; its newest entry is the command (both on the command's scale).
+    for (std::size_t i = kStateSize; i + 1 < nf; ++i) Aw[i * n + i + 1] = 1.0;
+    if (nf > kStateSize) Bw[nf - 1] = 1.0;
+    const State<double> fp = plant_next(z, u0 + h * kCommandScale),
+                        fm = plant_next(z, u0 - h * kCommandScale);
     for (std::size_t i = 0; i < kStateSize; ++i) Bw[i] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
     for (double v : Aw)
       if (!std::isfinite(v)) return false;
@@ -93,16 +143,18 @@ class SampledMap {
   }
 
   // Scaled Jacobian S^-1 J S (row-major n x n) by central differences. `scale` is filled on
-  // first use: plant scales fixed, internal-state scales from their response to the plant ones.
+  // first use: plant and delay-line scales fixed, internal-state scales from their response
+  // to those.
   bool Jacobian(const Controller& c, const std::vector<double>& z, double t,
                 const SignalSample& ref, double h, std::vector<double>& scale,
                 std::vector<double>& J) const {
-    const std::size_t n = z.size();
+    const std::size_t n = z.size(), nf = fixed();
     J.assign(n * n, 0.0);
     const bool fill = scale.size() != n;
     if (fill) {
       scale.assign(n, 0.0);
       for (std::size_t i = 0; i < kStateSize; ++i) scale[i] = kPlantScale[i];
+      for (std::size_t i = kStateSize; i < nf; ++i) scale[i] = kCommandScale;
     }
     std::vector<double> raw(n * n, 0.0);  // raw[i*n+j]: dF_i per scaled unit of z_j
     auto column = [&](std::size_t j) {
@@ -112,15 +164,15 @@ class SampledMap {
       const auto fp = Apply(c, zp, t, ref), fm = Apply(c, zm, t, ref);
       for (std::size_t i = 0; i < n; ++i) raw[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
     };
-    for (std::size_t j = 0; j < std::min(n, kStateSize); ++j) column(j);
+    for (std::size_t j = 0; j < std::min(n, nf); ++j) column(j);
     if (fill) {
-      for (std::size_t i = kStateSize; i < n; ++i) {
+      for (std::size_t i = nf; i < n; ++i) {
         double s = 0.0;
-        for (std::size_t j = 0; j < kStateSize; ++j) s = std::max(s, std::abs(raw[i * n + j]));
+        for (std::size_t j = 0; j < nf; ++j) s = std::max(s, std::abs(raw[i * n + j]));
         scale[i] = s > 0.0 ? s : std::max(1e-3 * std::abs(z[i]), 1e-12);
       }
     }
-    for (std::size_t j = kStateSize; j < n; ++j) column(j);
+    for (std::size_t j = nf; j < n; ++j) column(j);
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t j = 0; j < n; ++j) {
         J[i * n + j] = raw[i * n + j] / scale[i];
@@ -132,19 +184,28 @@ class SampledMap {
   double dt() const { return dt_; }
 
  private:
+  static State<double> Plant(const std::vector<double>& z) {
+    return State<double>{z[0], z[1], z[2], z[3], z[4]};
+  }
   PlantParams<double> p_;
   double dt_;
   int substeps_;
+  DelayLine line_;
+  std::size_t nd_;
 };
 
-std::vector<double> Concat(const State<double>& y, const std::vector<double>& internal) {
+std::vector<double> Concat(const State<double>& y, const std::vector<double>& line,
+                           const std::vector<double>& internal) {
   std::vector<double> z(y.begin(), y.end());
+  z.insert(z.end(), line.begin(), line.end());
   z.insert(z.end(), internal.begin(), internal.end());
   return z;
 }
 
 bool UsesDamping(const StabilityOptions& o) { return o.criterion != Criterion::kMargins; }
 bool UsesMargins(const StabilityOptions& o) { return o.criterion != Criterion::kDamping; }
+
+double RadiusLimit(const StabilityOptions& o, double dt) { return std::exp(-o.min_decay_rate * dt); }
 
 double DelayFloor(const StabilityOptions& o, double dt) {
   return o.min_delay_margin > 0.0 ? o.min_delay_margin : dt;
@@ -164,20 +225,35 @@ void AddLoop(PointReport& r, const LoopMargins& m) {
 
 void Judge(PointReport& r, const StabilityOptions& o, bool damping_checked, double dt) {
   r.criterion = o.criterion;
-  r.radius_margin = (1.0 - o.margin) - r.spectral_radius;
+  r.radius_margin = RadiusLimit(o, dt) - r.spectral_radius;
+  r.decay_rate = r.spectral_radius > 0.0 ? -std::log(r.spectral_radius) / dt : INFINITY;
   r.damping_margin = damping_checked ? r.min_damping - o.min_damping : 0.0;
   r.gain_margin_margin = 0.0;
   r.delay_margin_margin = 0.0;
+  // Margins measure the distance to instability of a stable loop; an unstable one has none.
+  const bool unstable = !(r.spectral_radius < 1.0);
+  if (unstable && r.has_loop) {
+    r.gain_margin = r.phase_margin_deg = r.delay_margin_s = r.modulus_margin =
+        std::numeric_limits<double>::quiet_NaN();
+    r.crossover_rad_s = 0.0;
+  }
   bool loop_ok = true;
   if (UsesMargins(o)) {
     if (!r.has_loop && r.error.empty()) r.error = "loop margins not computed";
-    // Relative, so that both sit on the radius' scale; capped where there is no crossing.
-    r.gain_margin_margin = std::min(1.0, r.gain_margin / o.min_gain_margin - 1.0);
-    r.delay_margin_margin = std::min(1.0, r.delay_margin_s / DelayFloor(o, dt) - 1.0);
+    if (unstable) {
+      // Worse than any stable loop (whose margin terms are >= -1), and graded by how fast it
+      // grows, so that a search can still climb out of the unstable region.
+      const double grow = std::isfinite(r.spectral_radius) ? r.spectral_radius - 1.0 : 1.0;
+      r.gain_margin_margin = r.delay_margin_margin = -(1.0 + 10.0 * grow);
+    } else {
+      // Relative, so that both sit on the radius' scale; capped where there is no crossing.
+      r.gain_margin_margin = std::min(1.0, r.gain_margin / o.min_gain_margin - 1.0);
+      r.delay_margin_margin = std::min(1.0, r.delay_margin_s / DelayFloor(o, dt) - 1.0);
+    }
     loop_ok = r.gain_margin_margin >= 0.0 && r.delay_margin_margin >= 0.0;
   }
   const bool damping_ok = !UsesDamping(o) || r.damping_margin >= 0.0;
-  r.pass = r.error.empty() && r.radius_margin >= 0.0 && damping_ok && loop_ok;
+  r.pass = r.error.empty() && !unstable && r.radius_margin >= 0.0 && damping_ok && loop_ok;
 }
 
 }  // namespace
@@ -309,22 +385,24 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
   PointReport r;
   r.name = name;
   const double dt = 1.0 / sample_rate;
-  if (plant.valve.delay > 0.0) {
-    r.error = "valve delay is not modelled by the sampled map";
-    Judge(r, o, true, dt);
-    return r;
-  }
   const SampledMap f(plant, dt, o.substeps);
+  r.delay_states = f.delay_states();
   const double xr = plant.retracted_length + extension;
   SignalSample ref{};
   ref[0] = xr;
   const State<double> y0 = Equilibrium(plant, xr, plant.supply_pressure);
-  // Settle the controller's filters on the measured equilibrium before Newton starts.
+  // Frozen adaptation and observer gain; the filters settle on the equilibrium's measurement
+  // before Newton starts.
   auto c = controller.Clone();
+  c->FreezeForLinearization(true);
   c->Reset();
-  const Measurement m0{y0[kX], y0[kV], y0[kPc], plant.supply_pressure, y0[kXv], y0[kXvDot]};
-  for (int i = 0; i < 200; ++i) c->Step(0.0, m0, ref, dt);
-  std::vector<double> z = Concat(y0, c->InternalState());
+  const Measurement m0 = MeasureFor(*c, y0, plant.supply_pressure);
+  double u0 = 0.0;
+  for (int i = 0; i < 200; ++i) u0 = c->Step(0.0, m0, ref, dt);
+  if (!std::isfinite(u0)) u0 = y0[kXv];
+  std::vector<double> z =
+      Concat(y0, std::vector<double>(f.delay_states(), SaturateCommand(plant, u0)),
+             c->InternalState());
   const std::size_t n = z.size();
   std::vector<double> scale, J;
   bool converged = false;
@@ -377,12 +455,8 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
   r.name = name;
   const double dt = 1.0 / sample_rate;
   const long N = std::lround(duration * sample_rate);
-  if (plant.valve.delay > 0.0) {
-    r.error = "valve delay is not modelled by the sampled map";
-    Judge(r, o, true, dt);
-    return r;
-  }
   const SampledMap f(plant, dt, o.substeps);
+  r.delay_states = f.delay_states();
   // Monodromy window: the last whole number of reference periods (<= 10) that spans a whole
   // number of samples, inside the second half of the run.
   long mono_start = -1;
@@ -402,9 +476,12 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
     frozen.push_back(N / 2 + (N - 1 - N / 2) * i / std::max(1, o.frozen_points - 1));
   frozen.erase(std::unique(frozen.begin(), frozen.end()), frozen.end());
 
+  // The run adapts and propagates its covariance as on a rig; each linearisation freezes a
+  // clone where it stands.
   auto c = controller.Clone();
   c->Reset();
   State<double> y = initial;
+  std::vector<double> line(f.delay_states(), 0.0);  // SimulateRun commands 0 until the first
   const double ps = plant.supply_pressure;
   std::vector<double> scale, J;
   Eigen::MatrixXd M;
@@ -422,9 +499,11 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
     const bool in_mono = mono_start >= 0 && k >= mono_start;
     // The internal state is only meaningful once the filters have seen a sample.
     if ((is_frozen || in_mono) && k > 0) {
-      const std::vector<double> z = Concat(y, c->InternalState());
+      auto frozen_c = c->Clone();
+      frozen_c->FreezeForLinearization(true);
+      const std::vector<double> z = Concat(y, line, frozen_c->InternalState());
       const int n = static_cast<int>(z.size());
-      if (!f.Jacobian(*c, z, t, ref, o.fd_step, scale, J)) {
+      if (!f.Jacobian(*frozen_c, z, t, ref, o.fd_step, scale, J)) {
         r.error = "non-finite Jacobian at t = " + std::to_string(t) + " s";
         break;
       }
@@ -434,7 +513,7 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
         worst_damping = std::min(worst_damping, s.min_damping);
         if (UsesMargins(o) || o.report_loop) {
           std::vector<double> Aw, Bw, Kw;
-          if (f.Loop(*c, z, t, ref, o.fd_step, scale, Aw, Bw, Kw)) {
+          if (f.Loop(*frozen_c, z, t, ref, o.fd_step, scale, Aw, Bw, Kw)) {
             AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
           } else if (UsesMargins(o)) {
             r.error = "non-finite loop linearisation at t = " + std::to_string(t) + " s";
@@ -450,15 +529,14 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
       }
     }
     if (is_frozen) ++next_frozen;
-    const Measurement m{y[kX], y[kV], y[kPc], ps, y[kXv], y[kXvDot]};
-    const double u_raw = c->Step(t, m, ref, dt);
+    const double u_raw = c->Step(t, MeasureFor(*c, y, ps), ref, dt);
     if (!std::isfinite(u_raw)) {
       r.error = "controller returned a non-finite command at t = " + std::to_string(t) + " s";
       break;
     }
     const double u = SaturateCommand(plant, u_raw);
-    auto rhs = [&](double, const State<double>& s) { return Derivatives(plant, s, u, ps); };
-    y = Rk4Integrate(rhs, t, t + dt, y, o.substeps);
+    y = f.PlantStep(y, line.data(), t, u);
+    f.Shift(line.data(), u);
   }
   r.spectral_radius = worst_radius;
   r.min_damping = worst_damping;

@@ -1,13 +1,19 @@
 // Sampled-data stability check: eigenvalues of the Jacobian of the one-sample closed-loop map
-// z_{k+1} = F(z_k): the controller's Step on the true state, its command held (zero-order hold)
-// through the RK4 plant over one period, with the controller's filter states appended to z.
-// Adaptive estimates are frozen (Controller::InternalState excludes them).
+// z_{k+1} = F(z_k) that a rig runs. z = [plant state, valve delay line, controller state]:
+//   - the controller's Step sees what the runtime gives it: x, p_c, p_s, x_v, and v or x_v'
+//     only if it reads them (NaN otherwise); its filters, observer estimate and held command
+//     (computation_delay) are its InternalState;
+//   - adaptation and an observer's gain are frozen (Controller::FreezeForLinearization);
+//   - valve.delay = (d + f) T becomes d (+1 if f > 0) delay states of past commands, and the
+//     valve switches command f T into the sample, as SimulateRun does;
+//   - the command is held (zero-order hold) through the RK4 plant over one period.
 //
-// A point passes only with spectral radius <= 1 - margin AND, by `criterion`, every discrete mode
-// damped at least `min_damping` (zeta from s = log(z) / T: a radius alone passes a zeta = 0.05
-// mode), or a gain and delay margin at the valve command (the loop broken between the law's
-// command and the valve), or both. A plant whose own hydraulic mode is under-damped cannot meet
-// a damping floor under output feedback that adds no pressure damping (PD): margins suit it.
+// A point passes only if the loop is stable with spectral radius <= exp(-min_decay_rate T)
+// (a decay rate, so that it means the same at every sample rate) AND, by `criterion`, a gain and
+// delay margin at the law's command (the loop broken between the law's output and the valve's
+// delay line; the default, the same for every controller), every discrete mode damped at least
+// `min_damping` (zeta from s = log(z) / T), or both. An unstable loop has no margins: they are
+// NaN (written null) and the point fails.
 #pragma once
 
 #include <cmath>
@@ -25,8 +31,8 @@ enum class Criterion { kDamping, kMargins, kBoth };
 const char* CriterionName(Criterion c);
 
 struct StabilityOptions {
-  double margin = 0.005;     // spectral radius <= 1 - margin (per sample)
-  Criterion criterion = Criterion::kDamping;
+  double min_decay_rate = 5.0;  // [1/s]: spectral radius <= exp(-min_decay_rate T)
+  Criterion criterion = Criterion::kMargins;
   double min_damping = 0.1;  // zeta floor on every discrete mode
   double min_gain_margin = 2.0;   // factor (6 dB), either direction
   double min_delay_margin = 0.0;  // [s]; 0 = one sample period
@@ -40,11 +46,13 @@ struct StabilityOptions {
 struct PointReport {
   std::string name;
   double spectral_radius = 0.0;  // per sample (monodromy: its N-th root)
+  double decay_rate = 0.0;       // -ln(radius) / T [1/s] (negative: growing)
+  int delay_states = 0;          // valve delay-line states in the map
   double min_damping = 1.0;      // over the modes (frozen points only)
-  double radius_margin = 0.0;    // (1 - margin) - radius: >= 0 passes
+  double radius_margin = 0.0;    // exp(-min_decay_rate T) - radius: >= 0 passes
   double damping_margin = 0.0;   // min_damping - floor: >= 0 passes
   // Loop at the valve command (worst over the point's linearisations), when the criterion
-  // asks for it. No crossing: infinite (written as null).
+  // asks for it. No crossing: infinite (written as null); an unstable loop: NaN (null).
   bool has_loop = false;
   double gain_margin = INFINITY;    // factor: exp(min |ln |L|| over phase crossings)
   double phase_margin_deg = INFINITY;

@@ -59,10 +59,12 @@ void PrintBlock(const char* title, const Json& b) {
   };
   for (const auto& p : mg["points"]) {
     char gm[32], dm[32];
+    const bool stable = !p.contains("stable") || p["stable"].get<bool>();
     std::printf("  %-38s %10.6f %9.4f %8s %10s %6s\n", p["name"].get<std::string>().c_str(),
                 p["spectral_radius"].get<double>(), p["min_damping"].get<double>(),
-                num(p, "gain_margin", "%.3g", gm, sizeof gm),
-                num(p, "delay_margin_s", "%.3g", dm, sizeof dm), p["pass"].get<bool>() ? "yes" : "NO");
+                stable ? num(p, "gain_margin", "%.3g", gm, sizeof gm) : "unstable",
+                stable ? num(p, "delay_margin_s", "%.3g", dm, sizeof dm) : "-",
+                p["pass"].get<bool>() ? "yes" : "NO");
   }
 }
 

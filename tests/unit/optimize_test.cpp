@@ -15,7 +15,9 @@
 namespace hydtune::tune {
 namespace {
 
-// A tune config in memory, written where LoadTune can resolve the plant.
+// A tune config in memory, written where LoadTune can resolve the plant. These tests are about
+// the search's mechanics, on gains near the paper's: the damping criterion at mid-stroke, which
+// those gains pass (the default margins fail them on the delay margin: stability_test.cpp).
 TuneConfig SmallTune(const std::string& extra_scenario = "") {
   const std::string path = ::testing::TempDir() + "/optimize_test_tune.json";
   std::string text = R"({
@@ -30,6 +32,7 @@ TuneConfig SmallTune(const std::string& extra_scenario = "") {
       { "name": "hold", "initial": { "extension": "0.151 m" }, "reference": { "type": "constant", "value": "0.15 m" } })" +
                      extra_scenario + R"(
     ],
+    "stability": { "criterion": "damping", "extensions": ["0.15 m"] },
     "algorithm": { "global": "GN_ISRES", "global_maxeval": 6, "local": "LN_COBYLA", "local_maxeval": 6 }
   })";
   WriteFileAtomic(path, text);
@@ -228,6 +231,37 @@ TEST(Optimize, UnknownFreeGainIsRefusedNamingTheKey) {
   ExpectInputError(head + R"("controller": {"type": "backstepping", "free": {"k3": [1, 10]}},
                              "pd_baseline": {"type": "pd", "free": {"k1": [1, 10]}}})",
                    {"pd_baseline.free.k1", "not a gain of pd"});
+}
+
+// Options add gains a tune can free: an observer's process noises, the PD's velocity filter.
+// The start value is the spec's (inside "observer" for an observer gain), and a candidate's
+// value lands in the typed config; without the option the key is refused.
+TEST(Optimize, ObserverAndVelocityFilterGainsCanBeFree) {
+  const std::string path = ::testing::TempDir() + "/optimize_test_observer_free.json";
+  WriteFileAtomic(path, R"({"schema": "hydtune.tune/1", "name": "t",
+    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}],
+    "controller": {"type": "backstepping", "observer": {"disturbance_process": 50},
+                   "free": {"k3": [1, 1000], "observer.disturbance_process": [1, 1e4]}},
+    "pd_baseline": {"type": "pd", "velocity": "filter", "velocity_filter": 0.004,
+                    "free": {"kp": [0.01, 1], "velocity_filter": [1e-4, 1e-2]}}})");
+  const TuneConfig c = LoadTune(path);
+  ASSERT_EQ(c.controller.free.size(), 2u);
+  const FreeGain& d = c.controller.free[1];
+  EXPECT_EQ(d.key, "observer.disturbance_process");
+  EXPECT_EQ(d.initial, 50.0);
+  const ControllerConfig k = CandidateConfig(c.controller, {10.0, 777.0});
+  ASSERT_TRUE(k.backstepping.observer.has_value());
+  EXPECT_EQ(k.backstepping.observer->disturbance_process, 777.0);
+  EXPECT_EQ(k.backstepping.gains.k3, 10.0);
+  EXPECT_EQ(c.pd.free[1].initial, 0.004);
+  EXPECT_EQ(CandidateConfig(c.pd, {0.1, 2e-3}).pd.velocity_filter, 2e-3);
+  const std::string head = R"({"schema": "hydtune.tune/1", "name": "t",
+    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}],)";
+  ExpectInputError(head + R"("controller": {"type": "backstepping",
+                                 "free": {"observer.v_process": [1e-4, 1]}}})",
+                   {"controller.free.observer.v_process", "not a gain of backstepping"});
 }
 
 // The typed writer's controller objects read back to the same config, and reproduce the

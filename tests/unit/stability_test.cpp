@@ -50,9 +50,18 @@ RunMetrics HoldStill(const PlantParams<double>& p, Controller& c, double ext, do
   return ComputeMetrics("hold", tr, p, s, std::nullopt);
 }
 
+// The damping criterion: the check's judgement of the paper's comparisons, which are about
+// stability and not robustness (the default, margins, fails most of them on the delay margin).
+StabilityOptions Damping() {
+  StabilityOptions o;
+  o.criterion = Criterion::kDamping;
+  return o;
+}
+
 void Print(const PointReport& r) {
-  std::printf("%-28s radius %.6f  min zeta %.4f  pass %d %s\n", r.name.c_str(),
-              r.spectral_radius, r.min_damping, r.pass, r.error.c_str());
+  std::printf("%-28s radius %.6f  min zeta %.4f  GM %.3g  DM %.3g s  pass %d %s\n",
+              r.name.c_str(), r.spectral_radius, r.min_damping, r.gain_margin, r.delay_margin_s,
+              r.pass, r.error.c_str());
 }
 
 TEST(Stability, ModeSummaryOfAKnownMatrix) {
@@ -89,7 +98,7 @@ TEST(Stability, LoopMarginsOfAnIntegratorLoop) {
 TEST(Stability, HoldingStillFailsAt1kHzAndPassesAt5kHz) {
   const auto p = Paper();
   auto c = PaperBackstepping(p);
-  StabilityOptions o;
+  const StabilityOptions o = Damping();
   const PointReport r1 = CheckEquilibrium(p, *c, 0.15, 1000.0, o, "hold 1 kHz");
   const PointReport r2 = CheckEquilibrium(p, *c, 0.15, 2000.0, o, "hold 2 kHz");
   const PointReport r5 = CheckEquilibrium(p, *c, 0.15, 5000.0, o, "hold 5 kHz");
@@ -109,6 +118,70 @@ TEST(Stability, HoldingStillFailsAt1kHzAndPassesAt5kHz) {
   EXPECT_GT(HoldStill(p, *c, 0.03, 5000.0).saturation_fraction, 0.5);
   EXPECT_LT(HoldStill(p, *c, 0.15, 5000.0).residual_motion_m, 1e-5);
   EXPECT_GT(HoldStill(p, *c, 0.15, 1000.0).residual_motion_m, 1e-4);
+  // Stable at 5 kHz, but not robust: the default criterion fails it on a delay margin below
+  // one sample (0.2 ms), and an unstable loop (1 kHz) has no margins at all.
+  const PointReport m5 = CheckEquilibrium(p, *c, 0.15, 5000.0, StabilityOptions{}, "");
+  EXPECT_FALSE(m5.pass);
+  EXPECT_LT(m5.delay_margin_s, 2e-4);
+  EXPECT_GT(m5.gain_margin, 2.0);
+  const PointReport m1 = CheckEquilibrium(p, *c, 0.15, 1000.0, StabilityOptions{}, "");
+  EXPECT_FALSE(m1.pass);
+  EXPECT_TRUE(std::isnan(m1.delay_margin_s));
+  EXPECT_TRUE(std::isnan(m1.phase_margin_deg));
+}
+
+// valve.delay becomes delay states of the sampled map. The undelayed loop's delay margin
+// predicts where an added valve delay destabilises it, and simulation with that delay agrees
+// on both sides.
+TEST(Stability, ValveDelayStatesAgreeWithTheDelayMarginAndSimulation) {
+  const auto p = Paper();
+  auto c = PaperBackstepping(p);
+  const StabilityOptions o = Damping();
+  const double rate = 5000.0;
+  const PointReport r0 = CheckEquilibrium(p, *c, 0.15, rate, StabilityOptions{}, "no delay");
+  Print(r0);
+  ASSERT_TRUE(std::isfinite(r0.delay_margin_s));
+  for (double f : {0.6, 1.6}) {
+    auto q = p;
+    q.valve.delay = f * r0.delay_margin_s;
+    const PointReport r = CheckEquilibrium(q, *c, 0.15, rate, o, "delayed");
+    Print(r);
+    EXPECT_TRUE(r.error.empty()) << r.error;
+    EXPECT_EQ(r.delay_states, 1);  // under one sample: one state, switched within the sample
+    const RunMetrics m = HoldStill(q, *c, 0.15, rate);
+    if (f < 1.0) {
+      EXPECT_LT(r.spectral_radius, 1.0);
+      EXPECT_LT(m.residual_motion_m, 1e-5);
+    } else {
+      EXPECT_GT(r.spectral_radius, 1.0);
+      EXPECT_GT(m.residual_motion_m, 1e-4);
+    }
+  }
+  // Longer than a sample: whole-sample states plus the fractional one.
+  auto q = p;
+  q.valve.delay = 2.5 / rate;
+  EXPECT_EQ(CheckEquilibrium(q, *c, 0.15, rate, o, "").delay_states, 3);
+  q.valve.delay = 2.0 / rate;
+  EXPECT_EQ(CheckEquilibrium(q, *c, 0.15, rate, o, "").delay_states, 2);
+}
+
+// Output feedback: an observer-based law reads no velocity channel, so the check gives it NaN
+// there (as the runtime does) and linearises the observer with the law; a law reading v is
+// refused nothing and gets the true v.
+TEST(Stability, ObserverLawIsLinearisedOnWhatTheRigMeasures) {
+  const auto p = Paper();
+  BacksteppingConfig bc;
+  bc.model = p;
+  bc.observer = ObserverConfig{};
+  auto c = MakeBackstepping(bc);
+  ASSERT_EQ(c->ReadsChannels(), 0u);
+  const PointReport r = CheckEquilibrium(p, *c, 0.15, 5000.0, Damping(), "observer 5 kHz");
+  Print(r);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(std::isfinite(r.spectral_radius));
+  // The observer's estimate is part of the map: more states than the state-feedback law's.
+  auto sf = PaperBackstepping(p);
+  EXPECT_GT(c->InternalState().size(), sf->InternalState().size());
 }
 
 TEST(Stability, AdaptiveEstimatesAreFrozen) {
@@ -117,7 +190,7 @@ TEST(Stability, AdaptiveEstimatesAreFrozen) {
   bc.model = p;
   auto a = MakeAdaptiveBackstepping(bc, AdaptiveConfig{});
   auto b = MakeBackstepping(bc);
-  StabilityOptions o;
+  const StabilityOptions o = Damping();
   const PointReport ra = CheckEquilibrium(p, *a, 0.15, 5000.0, o, "adaptive 5 kHz");
   const PointReport rb = CheckEquilibrium(p, *b, 0.15, 5000.0, o, "backstepping 5 kHz");
   Print(ra);
@@ -132,7 +205,7 @@ TEST(Stability, ParameterCornerEquilibrium) {
   auto corner = p;
   corner.mass *= 1.5;
   corner.bulk_modulus *= 0.7;
-  const PointReport r = CheckEquilibrium(corner, *c, 0.15, 5000.0, StabilityOptions{}, "corner");
+  const PointReport r = CheckEquilibrium(corner, *c, 0.15, 5000.0, Damping(), "corner");
   Print(r);
   EXPECT_TRUE(r.error.empty()) << r.error;
   EXPECT_TRUE(r.pass);
@@ -142,7 +215,7 @@ TEST(Stability, ParameterCornerEquilibrium) {
 // on the sine only) and a gain past the stability limit fail, and the simulation agrees.
 TEST(Stability, PdPastItsLimitIsInfeasible) {
   const auto p = Paper();
-  StabilityOptions o;
+  const StabilityOptions o = Damping();
   auto slow = MakePd({0.2, 0.0});
   auto grid = MakePd({0.44, 1.78e-3});
   auto bad = MakePd({40.0, 0.0});
@@ -184,7 +257,7 @@ TEST(Stability, PdMarginsAtTheValveCommand) {
   // A slow P passes across the stroke, though the damping floor fails it near full retraction
   // (the plant's own hydraulic mode, stiffest there: zeta 0.058).
   for (double ext : {0.05, 0.15, 0.25}) EXPECT_TRUE(margins(*slow, ext).pass);
-  EXPECT_FALSE(CheckEquilibrium(p, *slow, 0.05, 1000.0, StabilityOptions{}, "").pass);
+  EXPECT_FALSE(CheckEquilibrium(p, *slow, 0.05, 1000.0, Damping(), "").pass);
   // kp 0.2 passes the damping floor at mid-stroke but has under 6 dB of gain margin there:
   // closed-loop stable (PdPastItsLimitIsInfeasible), not robust.
   const PointReport rf = margins(*fast, 0.15);
@@ -196,13 +269,15 @@ TEST(Stability, PdMarginsAtTheValveCommand) {
   const PointReport rb = margins(*bad, 0.15);
   EXPECT_FALSE(rb.pass);
   EXPECT_LT(rb.radius_margin, 0.0);
+  EXPECT_TRUE(std::isnan(rb.gain_margin));  // unstable: no margins
+  EXPECT_GT(rb.violation(), 0.0);
 }
 
 // Moving: 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail (README).
 TEST(Stability, AlongASineReference) {
   const auto p = Paper();
   auto c = PaperBackstepping(p);
-  StabilityOptions o;
+  const StabilityOptions o = Damping();
   auto check = [&](const Controller& k, double hz, double rate) {
     auto ref = Sine(p, hz);
     const State<double> y0 = Equilibrium(p, ref->Value(0.0), p.supply_pressure);
