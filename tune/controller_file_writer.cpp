@@ -3,6 +3,7 @@
 // provenance. The controller objects come from the typed configs (ControllerConfigToJson).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -14,7 +15,8 @@
 namespace hydtune::tune {
 namespace {
 
-// A margin with no crossing is infinite; JSON has no infinity, so it is written as null.
+// A margin with no crossing is infinite, and an unstable loop's is NaN; JSON has neither, so
+// both are written as null ("stable" tells them apart).
 Json Finite(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
@@ -27,6 +29,9 @@ Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
     Json e;
     e["name"] = p.name;
     e["spectral_radius"] = p.spectral_radius;
+    e["decay_rate_per_s"] = Finite(p.decay_rate);
+    e["stable"] = p.spectral_radius < 1.0;
+    if (p.delay_states > 0) e["delay_states"] = p.delay_states;
     e["min_damping"] = p.min_damping;
     e["radius_margin"] = p.radius_margin;
     e["damping_margin"] = p.damping_margin;
@@ -45,7 +50,8 @@ Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
   }
   j["pass"] = pass;
   j["criterion"] = CriterionName(o.criterion);
-  j["radius_limit"] = 1.0 - o.margin;
+  j["radius_limit"] = std::exp(-o.min_decay_rate / c.sample_rate);
+  j["min_decay_rate_per_s"] = o.min_decay_rate;
   if (o.criterion != Criterion::kMargins) j["damping_floor"] = o.min_damping;
   if (o.criterion != Criterion::kDamping) {
     j["gain_margin_floor"] = o.min_gain_margin;
@@ -131,13 +137,29 @@ Json Provenance(const TuneConfig& c) {
 }  // namespace
 
 Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
-  if (!r.controller.best)
+  if (!r.controller.best) {
+    // Say what limits the least-violating candidate, and give its gains.
+    const Evaluation& lv = r.controller.least_violating;
+    const Evaluation e = lv.scenarios.empty() && !lv.gains.empty()
+                             ? EvaluateCandidate(c, r.controller.spec, lv.gains, 1, true)
+                             : lv;
+    std::string gains;
+    for (std::size_t i = 0; i < r.controller.spec.free.size() && i < e.gains.size(); ++i) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%s%s %.4g", gains.empty() ? "" : ", ",
+                    r.controller.spec.free[i].key.c_str(), e.gains[i]);
+      gains += buf;
+    }
+    const std::string why = DescribeViolation(e, r.controller.spec.stability, c.sample_rate);
     throw NumericalError(
         "optimize: no feasible " + c.controller.base.type + " gains in " +
-            std::to_string(r.controller.evaluations) +
-            " evaluations (least violation " + std::to_string(r.controller.least_violating.violation) +
-            "); widen the bounds or raise maxeval",
+            std::to_string(r.controller.evaluations) + " evaluations (least violation " +
+            std::to_string(lv.violation) + ", at " + gains + "). Most violated: " +
+            (why.empty() ? "nothing (interrupted before a feasible point)" : why) +
+            ". A margin or decay-rate floor that no gain meets points at the sample rate or "
+            "the requirement; a scenario limit may need more budget or wider bounds",
         0.0);
+  }
   Json j;
   j["schema"] = "hydtune.controller/1";
   j["name"] = c.name;

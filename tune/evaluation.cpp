@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <iterator>
 #include <mutex>
 #include <thread>
 
@@ -155,6 +156,66 @@ Evaluation EvaluateController(const TuneConfig& c, const Controller& proto,
   e.violation = Clamp(e.violation);
   e.feasible = all && e.violation <= 0.0;
   return e;
+}
+
+std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, double sample_rate) {
+  std::string out;
+  char buf[512];
+  const PointReport* worst = nullptr;
+  for (const auto& p : e.stability)
+    if (p.violation() > 0.0 && (!worst || p.violation() > worst->violation())) worst = &p;
+  if (worst) {
+    const PointReport& p = *worst;
+    std::string what;
+    if (!p.error.empty()) {
+      what = p.error;
+    } else if (!(p.spectral_radius < 1.0)) {
+      std::snprintf(buf, sizeof buf, "unstable (spectral radius %.4f, growing at %.3g 1/s)",
+                    p.spectral_radius, -p.decay_rate);
+      what = buf;
+    } else {
+      // The active term: the one with the largest violation.
+      const double terms[] = {-p.radius_margin,
+                              p.criterion != Criterion::kMargins ? -p.damping_margin : -INFINITY,
+                              p.criterion != Criterion::kDamping ? -p.gain_margin_margin : -INFINITY,
+                              p.criterion != Criterion::kDamping ? -p.delay_margin_margin : -INFINITY};
+      const int k = static_cast<int>(std::max_element(std::begin(terms), std::end(terms)) - terms);
+      const double floor_dm = o.min_delay_margin > 0.0 ? o.min_delay_margin : 1.0 / sample_rate;
+      if (k == 0)
+        std::snprintf(buf, sizeof buf, "decay rate %.3g 1/s below the floor %.3g 1/s",
+                      p.decay_rate, o.min_decay_rate);
+      else if (k == 1)
+        std::snprintf(buf, sizeof buf, "damping %.3g below the floor %.3g", p.min_damping,
+                      o.min_damping);
+      else if (k == 2)
+        std::snprintf(buf, sizeof buf, "gain margin %.3g below the floor %.3g", p.gain_margin,
+                      o.min_gain_margin);
+      else
+        std::snprintf(buf, sizeof buf,
+                      "delay margin %.3g ms below the floor %.3g ms (crossover %.0f rad/s)",
+                      1e3 * p.delay_margin_s, 1e3 * floor_dm, p.crossover_rad_s);
+      what = buf;
+    }
+    out += "stability point '" + p.name + "': " + what;
+  }
+  const ScenarioResult* ws = nullptr;
+  for (const auto& s : e.scenarios)
+    if (s.violation > 0.0 && (!ws || s.violation > ws->violation)) ws = &s;
+  if (ws) {
+    if (!out.empty()) out += "; ";
+    if (!ws->error.empty()) {
+      out += "scenario '" + ws->name + "': " + ws->error;
+    } else {
+      const RunMetrics& m = ws->metrics;
+      std::snprintf(buf, sizeof buf,
+                    "scenario '%s': rms error %.3g m, saturated %.1f %% of the time, residual "
+                    "motion %.3g m",
+                    ws->name.c_str(), m.rms_error_m, 100.0 * m.saturation_fraction,
+                    m.residual_motion_m);
+      out += buf;
+    }
+  }
+  return out;
 }
 
 Evaluation EvaluateCandidate(const TuneConfig& c, const ControllerSpec& spec,

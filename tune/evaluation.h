@@ -35,6 +35,11 @@ struct Evaluation {
   std::vector<ScenarioResult> scenarios;
 };
 
+// What limits a candidate, in words: its most violated stability point (which point and which
+// of radius, damping, gain margin or delay margin) and its most violated scenario limit, with
+// the figures; "" if nothing is violated. For a failed search's report.
+std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, double sample_rate);
+
 // The free gains' start values, in the order of spec.free.
 std::vector<double> StartGains(const ControllerSpec& spec);
 // The spec's config with its free gains set to `gains` (in the order of spec.free).

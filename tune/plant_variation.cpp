@@ -40,6 +40,20 @@ std::optional<PlantIssue> ScalePlant(const PlantParams<double>& nominal,
   return std::nullopt;
 }
 
+std::optional<PlantIssue> SetPlant(const PlantParams<double>& nominal,
+                                   const std::vector<FieldValue>& values, PlantParams<double>* out) {
+  PlantParams<double> q = nominal;
+  for (const FieldValue& v : values) {
+    const auto field = FindField(v.name);
+    if (!field || !field->variable) return PlantIssue{v.name, "not a variable plant parameter"};
+    if (!std::isfinite(v.value)) return PlantIssue{v.name, "expected a finite value"};
+    *ScalarField(q, v.name) = v.value;
+  }
+  if (auto issue = CheckPlant(q)) return issue;
+  *out = q;
+  return std::nullopt;
+}
+
 std::optional<PlantIssue> CornerPlants(const PlantParams<double>& nominal,
                                        const std::vector<CornerAxis>& axes,
                                        std::vector<NamedPlant>* out) {
@@ -47,17 +61,26 @@ std::optional<PlantIssue> CornerPlants(const PlantParams<double>& nominal,
   std::vector<NamedPlant> corners;
   for (unsigned mask = 0; mask < (1u << axes.size()); ++mask) {
     std::vector<FieldScale> scales;
+    std::vector<FieldValue> values;
     std::string name;
     for (std::size_t a = 0; a < axes.size(); ++a) {
       const double f = (mask >> a) & 1u ? axes[a].high : axes[a].low;
-      scales.push_back({axes[a].name, f});
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%s%s x%g", name.empty() ? "" : ", ", axes[a].name.c_str(),
-                    f);
+      char buf[96];
+      if (axes[a].absolute) {
+        values.push_back({axes[a].name, f});
+        const auto field = FindField(axes[a].name);
+        std::snprintf(buf, sizeof buf, "%s%s %g %s", name.empty() ? "" : ", ",
+                      axes[a].name.c_str(), f, field ? std::string(field->unit).c_str() : "");
+      } else {
+        scales.push_back({axes[a].name, f});
+        std::snprintf(buf, sizeof buf, "%s%s x%g", name.empty() ? "" : ", ",
+                      axes[a].name.c_str(), f);
+      }
       name += buf;
     }
-    PlantParams<double> q;
-    if (auto issue = ScalePlant(nominal, scales, &q)) return issue;
+    PlantParams<double> scaled, q;
+    if (auto issue = ScalePlant(nominal, scales, &scaled)) return issue;
+    if (auto issue = SetPlant(scaled, values, &q)) return issue;
     corners.emplace_back(std::move(name), q);
   }
   *out = std::move(corners);

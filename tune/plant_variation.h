@@ -30,16 +30,29 @@ std::optional<PlantIssue> ScalePlant(const PlantParams<double>& nominal,
                                      const std::vector<FieldScale>& scales,
                                      PlantParams<double>* out);
 
-// One axis of the stability corners: a variable field and its low and high factors.
+// Field `name` set to `value` [SI]: an absolute variation, for a parameter whose nominal value
+// may be 0 (valve.delay, friction.coulomb), which no factor moves.
+struct FieldValue {
+  std::string name;
+  double value;
+};
+// `nominal` with each named field set, into *out; or the issue (as ScalePlant).
+std::optional<PlantIssue> SetPlant(const PlantParams<double>& nominal,
+                                   const std::vector<FieldValue>& values, PlantParams<double>* out);
+
+// One axis of the stability corners: a variable field and its low and high factors, or with
+// `absolute` its low and high values [SI].
 struct CornerAxis {
   std::string name;
   double low;
   double high;
+  bool absolute = false;
 };
 using NamedPlant = std::pair<std::string, PlantParams<double>>;
 
 // Every combination of low and high factors over the axes (2^n plants, axis 0 alternating
-// fastest), named "bulk_modulus x0.8, mass x1.2", into *out; or the first corner's issue.
+// fastest), named "bulk_modulus x0.8, friction.coulomb 60 N", into *out; or the first corner's
+// issue.
 std::optional<PlantIssue> CornerPlants(const PlantParams<double>& nominal,
                                        const std::vector<CornerAxis>& axes,
                                        std::vector<NamedPlant>* out);

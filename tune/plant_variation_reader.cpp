@@ -1,10 +1,12 @@
 #include "tune/plant_variation_reader.h"
 
 #include <algorithm>
+#include <stdexcept>
 #include <string_view>
 
 #include "core/errors.h"
 #include "hydtune/plant_fields.h"
+#include "io/units.h"
 
 namespace hydtune::tune {
 namespace {
@@ -70,6 +72,19 @@ PlantParams<double> VaryPlant(const PlantParams<double>& nominal, ObjectReader r
   return q;
 }
 
+PlantParams<double> SetPlantFields(const PlantParams<double>& nominal, ObjectReader r) {
+  std::vector<FieldValue> values;
+  for (const auto& [name, value] : r.json().items()) {
+    RequireVariableField(r, name);
+    values.push_back({name, r.Number(name, FindField(name)->dimension)});
+  }
+  r.Finish();
+  PlantParams<double> q;
+  if (const auto issue = SetPlant(nominal, values, &q))
+    throw InputError(PlantIssueText(*issue, r.file(), r.path()));
+  return q;
+}
+
 std::vector<NamedPlant> ReadCornerPlants(const PlantParams<double>& nominal,
                                          ObjectReader& stability, const std::string& key) {
   const Json* cj = stability.OptionalRaw(key);
@@ -77,18 +92,34 @@ std::vector<NamedPlant> ReadCornerPlants(const PlantParams<double>& nominal,
   if (!cj->is_object()) stability.Fail(key, "expected {parameter: [low, high] scale factors}");
   const ObjectReader corners(*cj, stability.file(), stability.KeyPath(key));
   std::vector<CornerAxis> axes;
+  // [low, high]: numbers are factors on the nominal value; quantities with a unit ("60 N")
+  // are absolute values, for a nominal 0 that no factor moves.
   for (const auto& [name, v] : cj->items()) {
-    if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-      stability.Fail(key, "'" + name + "': expected [low, high] scale factors");
+    const bool factors = v.is_array() && v.size() == 2 && v[0].is_number() && v[1].is_number();
+    const bool values = v.is_array() && v.size() == 2 && v[0].is_string() && v[1].is_string();
+    if (!factors && !values)
+      stability.Fail(key, "'" + name + "': expected [low, high] scale factors, or [low, high] " +
+                              "values with units (\"0 N\", \"60 N\")");
     RequireVariableField(corners, name);
-    axes.push_back({name, v[0].get<double>(), v[1].get<double>()});
+    if (factors) {
+      axes.push_back({name, v[0].get<double>(), v[1].get<double>()});
+      for (const double f : {axes.back().low, axes.back().high})
+        if (!(f > 0.0))
+          corners.Fail(name, "expected a positive dimensionless number, got " + Json(f).dump());
+    } else {
+      const Dimension dim = FindField(name)->dimension;
+      double lh[2];
+      for (int i = 0; i < 2; ++i) {
+        try {
+          lh[i] = ParseQuantity(v[i].get<std::string>(), dim);
+        } catch (const std::invalid_argument& e) {
+          corners.Fail(name, e.what());
+        }
+      }
+      axes.push_back({name, lh[0], lh[1], true});
+    }
   }
   if (axes.size() > 6) stability.Fail(key, "at most 6 parameters (2^6 corners)");
-  for (const CornerAxis& a : axes) {
-    for (const double f : {a.low, a.high})
-      if (!(f > 0.0))
-        corners.Fail(a.name, "expected a positive dimensionless number, got " + Json(f).dump());
-  }
   std::vector<NamedPlant> out;
   if (const auto issue = CornerPlants(nominal, axes, &out))
     throw InputError(PlantIssueText(*issue, stability.file(), corners.path()));

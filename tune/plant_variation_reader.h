@@ -15,8 +15,13 @@ namespace hydtune::tune {
 // nominal plant scaled, validated (InputError naming the file and key otherwise).
 PlantParams<double> VaryPlant(const PlantParams<double>& nominal, ObjectReader r);
 
-// The stability block's `key` ("corners": {"bulk_modulus": [0.8, 1.2], ...}): every combination
-// of the low and high factors (CornerPlants), validated; none when the key is absent.
+// A scenario's plant_set {"valve.delay": "0.5 ms", "friction.coulomb": "60 N"} at `r`: absolute
+// values in the field's units (a plain number is SI), applied to `nominal`, validated.
+PlantParams<double> SetPlantFields(const PlantParams<double>& nominal, ObjectReader r);
+
+// The stability block's `key` ("corners": {"bulk_modulus": [0.8, 1.2], "friction.coulomb":
+// ["0 N", "60 N"], ...}): every combination of the low and high factors (numbers) or values
+// (quantities with units) (CornerPlants), validated; none when the key is absent.
 std::vector<NamedPlant> ReadCornerPlants(const PlantParams<double>& nominal,
                                          ObjectReader& stability, const std::string& key);
 

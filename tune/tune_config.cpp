@@ -34,9 +34,29 @@ StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::stri
 
 // The "free" object of spec `r`: {"k3": [min, max], ...} over the gains of `type`. A fixed
 // value of a free gain in the spec is its start; else the geometric mean of the bounds.
+// The gains a spec can free: its type's, and those its options add (GainNames(config)): the
+// PD's "velocity_filter" with "velocity": "filter", an observer's "observer.*_process".
+std::vector<std::string> FreeableGains(const Json& spec, const std::string& type) {
+  ControllerConfig probe;
+  probe.type = type;
+  if (type == "pd" && spec.contains("velocity") && spec["velocity"] == "filter")
+    probe.pd.velocity = PdVelocity::kFilter;
+  if (type != "pd" && spec.contains("observer")) probe.backstepping.observer = ObserverConfig{};
+  return GainNames(probe);
+}
+
+// A gain's value in the spec: "observer.v_process" is spec["observer"]["v_process"].
+const Json* SpecValue(const Json& spec, const std::string& key) {
+  const auto dot = key.find('.');
+  if (dot == std::string::npos) return spec.contains(key) ? &spec[key] : nullptr;
+  const std::string head = key.substr(0, dot), tail = key.substr(dot + 1);
+  if (!spec.contains(head) || !spec[head].is_object() || !spec[head].contains(tail)) return nullptr;
+  return &spec[head][tail];
+}
+
 std::vector<FreeGain> ReadFreeGains(ObjectReader& r, const std::string& type) {
   std::vector<FreeGain> free;
-  const std::vector<std::string> keys = GainNames(type);
+  const std::vector<std::string> keys = FreeableGains(r.json(), type);
   if (auto f = r.OptionalObject("free")) {
     for (const auto& [key, val] : f->json().items()) {
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
@@ -51,9 +71,9 @@ std::vector<FreeGain> ReadFreeGains(ObjectReader& r, const std::string& type) {
             g.lo >= 1e-15 && g.hi <= 1e15))
         f->Fail(key, "expected 1e-15 <= min < max <= 1e15");
       g.initial = std::sqrt(g.lo * g.hi);
-      if (const Json& spec = r.json(); spec.contains(key)) {
-        if (!spec[key].is_number()) r.Fail(key, "a free gain's start must be a plain number");
-        g.initial = spec[key].get<double>();
+      if (const Json* start = SpecValue(r.json(), key)) {
+        if (!start->is_number()) r.Fail(key, "a free gain's start must be a plain number");
+        g.initial = start->get<double>();
         if (!(g.initial >= g.lo && g.initial <= g.hi))
           r.Fail(key, "start value outside its free bounds");
       }
@@ -88,7 +108,11 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
   controller.erase("free");
   controller.erase("stability");
   controller["type"] = type;
-  for (const FreeGain& g : s.free) controller[g.key] = g.initial;
+  for (const FreeGain& g : s.free) {
+    const auto dot = g.key.find('.');
+    if (dot == std::string::npos) controller[g.key] = g.initial;
+    else controller[g.key.substr(0, dot)][g.key.substr(dot + 1)] = g.initial;
+  }
   s.base = ControllerConfigFromJson(ObjectReader(controller, r.file(), r.path()), plant.params,
                                     base_dir);
   if (type != "pd") {
@@ -154,9 +178,10 @@ Scenario ReadScenario(ObjectReader s, const TuneConfig& c, const Scenario& check
     x.max_residual_motion = s.Positive("max_residual_motion", Dimension::kLength);
   x.plant = c.plant.params;
   if (auto v = s.OptionalObject("plant_scale")) x.plant = VaryPlant(c.plant.params, *v);
+  if (auto v = s.OptionalObject("plant_set")) x.plant = SetPlantFields(x.plant, *v);
   on_samples = s.Bool("on_samples", false);
-  if (on_samples && s.Has("plant_scale"))
-    s.Fail("on_samples", "a scenario takes either plant_scale or on_samples");
+  if (on_samples && (s.Has("plant_scale") || s.Has("plant_set")))
+    s.Fail("on_samples", "a scenario takes either plant_scale/plant_set or on_samples");
   for (const char* k : kRunKeys) s.Has(k);
   s.Finish();
   return x;
@@ -247,6 +272,13 @@ void ExpandOnSamples(ObjectReader& r, const std::vector<PlantParams<double>>& sa
   c.scenarios = std::move(expanded);
 }
 
+// Both stroke ends (1 % of the stroke inside the cushions, where a chamber is smallest and its
+// hydraulic mode fastest) and mid-stroke.
+std::vector<double> DefaultRestPoints(const PlantParams<double>& p) {
+  const double cushion = p.end_stops.cushion, margin = 0.01 * p.stroke;
+  return {cushion + margin, 0.5 * p.stroke, p.stroke - cushion - margin};
+}
+
 // "stability": the check's options, the stroke points ("extensions") and parameter corners.
 void ReadStability(ObjectReader& r, TuneConfig& c) {
   if (auto o = r.OptionalObject("stability")) {
@@ -254,9 +286,12 @@ void ReadStability(ObjectReader& r, TuneConfig& c) {
     if (o->Has("extensions")) {
       c.extensions = o->NumberArray("extensions", Dimension::kLength);
       if (c.extensions.empty()) o->Fail("extensions", "expected at least one stroke point");
+      const double lo = c.plant.params.end_stops.cushion;
+      const double hi = c.plant.params.stroke - c.plant.params.end_stops.cushion;
       for (double e : c.extensions)
-        if (!(e > 0.0 && e < c.plant.params.stroke))
-          o->Fail("extensions", "a stroke point lies outside (0, stroke)");
+        if (!(e >= lo && e <= hi))
+          o->Fail("extensions", "a stroke point lies outside the cushions [" +
+                                    std::to_string(lo) + " m, " + std::to_string(hi) + " m]");
     }
     // {"bulk_modulus": [0.8, 1.2], ...}: every combination of low/high scale factors.
     for (NamedPlant& corner : ReadCornerPlants(c.plant.params, *o, "corners"))
@@ -292,10 +327,13 @@ void ReadAlgorithm(ObjectReader& r, TuneConfig& c) {
 }  // namespace
 
 StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
-  s.margin = o.Positive("margin", Dimension::kDimensionless, s.margin);
-  if (!(s.margin < 1.0)) o.Fail("margin", "expected 0 < margin < 1");
+  if (o.Has("margin"))
+    o.Fail("margin", "the radius limit is now a decay rate: use \"min_decay_rate\" [1/s] "
+                     "(radius <= exp(-rate T); a per-sample margin m is rate = -ln(1 - m) * rate_Hz)");
+  s.min_decay_rate = o.NonNegative("min_decay_rate", Dimension::kDimensionless, s.min_decay_rate);
+  if (!(s.min_decay_rate < 1e5)) o.Fail("min_decay_rate", "expected a decay rate in 1/s below 1e5");
   if (o.Has("criterion")) {
-    const std::string k = o.Choice("criterion", {"damping", "margins", "both"}, "damping");
+    const std::string k = o.Choice("criterion", {"damping", "margins", "both"}, "margins");
     s.criterion = k == "damping" ? Criterion::kDamping
                                  : (k == "margins" ? Criterion::kMargins : Criterion::kBoth);
   }
@@ -325,7 +363,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   std::vector<bool> on_samples;
   ReadScenarios(r, c, on_samples);
   ReadCost(r, c);
-  c.extensions = {0.15};
+  c.extensions = DefaultRestPoints(c.plant.params);
   c.corners = {{"nominal", c.plant.params}};
   const std::vector<PlantParams<double>> samples = ReadParameterSamples(r, c);
   ExpandOnSamples(r, samples, on_samples, c);
