@@ -118,6 +118,45 @@ TEST(PlantVariation, VariedPlantIsValidated) {
   EXPECT_NO_THROW(Vary(p, {{"mass", 10.0}}));
 }
 
+// Absolute variations: plant_set values in the field's units, and corners given as quantities,
+// reach parameters whose nominal value is 0 (valve.delay, friction.coulomb).
+TEST(PlantVariation, AbsoluteValuesSetParametersThatNoFactorMoves) {
+  const PlantParams<double> p = PaperConfig().params;
+  ASSERT_EQ(p.valve.delay, 0.0);
+  ASSERT_EQ(p.friction.coulomb, 0.0);
+  const Json set = {{"valve.delay", "0.5 ms"}, {"friction.coulomb", 60.0}};
+  const PlantParams<double> q = SetPlantFields(p, ObjectReader(set, "tune.json", "scenarios[0].plant_set"));
+  EXPECT_DOUBLE_EQ(q.valve.delay, 5e-4);
+  EXPECT_DOUBLE_EQ(q.friction.coulomb, 60.0);
+  EXPECT_EQ(q.mass, p.mass);
+  // A unit of the wrong dimension, and a negative delay, name the key.
+  std::string e = FailureOf([&] {
+    SetPlantFields(p, ObjectReader(Json{{"valve.delay", "0.5 N"}}, "tune.json", "scenarios[0].plant_set"));
+  });
+  EXPECT_TRUE(Contains(e, "scenarios[0].plant_set.valve.delay")) << e;
+  e = FailureOf([&] {
+    SetPlantFields(p, ObjectReader(Json{{"valve.delay", -1e-3}}, "tune.json", "scenarios[0].plant_set"));
+  });
+  EXPECT_TRUE(Contains(e, "valve.delay")) << e;
+
+  const Json st = {{"corners", {{"friction.coulomb", {"0 N", "60 N"}}, {"mass", {1.0, 1.1}}}}};
+  ObjectReader r(st, "tune.json", "stability");
+  const std::vector<NamedPlant> corners = ReadCornerPlants(p, r, "corners");
+  ASSERT_EQ(corners.size(), 4u);
+  double max_coulomb = 0.0, max_mass = 0.0;
+  for (const auto& [name, c] : corners) {
+    max_coulomb = std::max(max_coulomb, c.friction.coulomb);
+    max_mass = std::max(max_mass, c.mass);
+  }
+  EXPECT_DOUBLE_EQ(max_coulomb, 60.0);
+  EXPECT_DOUBLE_EQ(max_mass, 1.1 * p.mass);
+  EXPECT_TRUE(Contains(corners.back().first, "friction.coulomb 60 N")) << corners.back().first;
+  // A factor and a quantity mixed in one axis is refused.
+  const Json mixed = {{"corners", {{"friction.coulomb", {0.5, "60 N"}}}}};
+  ObjectReader rm(mixed, "tune.json", "stability");
+  EXPECT_TRUE(Contains(FailureOf([&] { ReadCornerPlants(p, rm, "corners"); }), "values with units"));
+}
+
 // beta, c and the viscous friction b identified with sigmas and correlations.
 PlantConfig Identified(double b_std = 20.0) {
   PlantConfig p = PaperConfig();
