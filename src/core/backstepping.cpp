@@ -22,6 +22,7 @@ class Backstepping : public Controller {
     m_.g = c.gains;
     m_.flow = c.flow;
     m_.guard = c.guard;
+    m_.flow_smoothing = c.flow_smoothing;
     if (c.observer) observer_.emplace(c.model, *c.observer);
   }
   std::string type() const override { return "backstepping"; }

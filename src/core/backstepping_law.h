@@ -1,6 +1,11 @@
 // The backstepping law of Sirouspour & Salcudean, eqs. (9), (13), (17), (21), templated on the
 // scalar type, with the typo corrections of docs/paper_corrections.md.
 //
+// The law's flow model (FlowVariant::kExact) is eq. (3) with its two metering edges smoothed
+// (SoftPlus), so that x4d, g3 and the command are C-infinity functions of the state where x4d
+// crosses +-d; eq. (3)'s piecewise-linear form made u jump there (by millimetres for a
+// millipascal of p_c). The guard clamp of p_c (2 % and 98 % of p_s) remains a kink.
+//
 // Its virtual-control derivatives x3d', x4d', x5d' in "analytic" mode are exact time derivatives
 // along the model's vector field (and through the reference's derivatives): the same functions
 // evaluated on nested forward-mode duals. Lift() seeds each state's derivative with the model's
@@ -12,6 +17,7 @@
 // equivalence).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <tuple>
 
@@ -34,9 +40,28 @@ struct BacksteppingGains {
 
 // "paper": eq. (6)'s approximation q ~ c x_v (sqrt(p_s - p_c) + sqrt(p_c)) with the region taken
 //          from the measured x_v; x4d jumps where x_v crosses +-d.
-// "exact": eq. (3) with its underlap offset terms; x4d inverts eq. (3) for the required flow
-//          (continuous and monotone in x_v), so the region comes from the required flow.
+// "exact": eq. (3) with its underlap offset terms, each metering edge's max(z, 0) replaced by the
+//          softplus SoftPlus(z, eps) (LawModel::flow_smoothing), so the law's q(x_v) is C-infinity
+//          and strictly increasing; x4d inverts it by Newton (SmoothSpoolForFlow) and g3 is its
+//          slope at x4d. u and x3d'..x5d' are then continuous along the closed loop where x4d
+//          crosses +-d. With flow_smoothing < 0: the piecewise-linear eq. (3) and its exact
+//          inverse (the law before smoothing; u jumps where x4d crosses +-d).
 enum class FlowVariant { kPaper, kExact };
+
+// Default smoothing length of the law's metering edges: kFlowSmoothingFraction of the larger of
+// the underlap d and kMinLapForSmoothing times the spool limit, so that eps > 0 for a
+// critically lapped valve (d = 0) too. For the paper's rig, eps = d / 2 = 27.7 um. Its model
+// error against eq. (3) is at most c eps/2 max(rs, rc), at x_v = -+d; the null spool at rest
+// moves by 0.2 um (backstepping_smooth_test.cpp).
+inline constexpr double kFlowSmoothingFraction = 0.5;
+inline constexpr double kMinLapForSmoothing = 0.01;
+// SmoothSpoolForFlow's Newton steps from the piecewise inverse: kFlowNewtonSteps on the primal in
+// double (from anywhere in the guarded operating range it has converged to rounding after 6;
+// backstepping_smooth_test.cpp), then kFlowNewtonDualSteps in T. From a converged primal, a
+// step in the dual algebra takes derivatives correct through order k to order 2k + 1 (0, 1, 3),
+// so two make the implicit function's derivatives exact through third order (D3 and below).
+inline constexpr int kFlowNewtonSteps = 6;
+inline constexpr int kFlowNewtonDualSteps = 2;
 
 using D1 = Dual<double>;
 using D2 = Dual<D1>;
@@ -53,6 +78,19 @@ struct LawModel {
   // [p_t + guard (p_s - p_t), p_s - guard (p_s - p_t)], so g3 > 0 stays bounded away from 0 as
   // p_c -> p_t or p_s (a vanishing g3 would divide by zero in eq. (13)).
   double guard = 0.02;
+  // eps [m]: smoothing length of the metering edges in the exact flow model (SoftPlus).
+  // 0: the default, kFlowSmoothingFraction * max(d, kMinLapForSmoothing * spool limit);
+  // < 0: off (the piecewise-linear eq. (3), whose g3 jumps at x_v = +-d).
+  double flow_smoothing = 0.0;
+
+  // The smoothing length in use [m]: > 0, or 0 when smoothing is off.
+  double FlowSmoothing() const {
+    if (flow_smoothing < 0.0) return 0.0;
+    if (flow_smoothing > 0.0) return flow_smoothing;
+    const auto& p = P<double>();
+    return kFlowSmoothingFraction *
+           std::max(p.underlap, kMinLapForSmoothing * p.valve.spool_limit);
+  }
 
   void SetPlant(const PlantParams<double>& p) {
     params = {p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(), p.Cast<long double>()};
@@ -116,6 +154,63 @@ T SpoolGainPerC(const PlantParams<T>& p, const T& rs, const T& rc, const T& xv_r
   return rs + rc;
 }
 
+// Smooth positive part of the metering-edge opening z [m]: sp(z) = (z + sqrt(z^2 + eps^2)) / 2,
+// which is C-infinity, strictly positive, convex and increasing, with
+// max(z, 0) < sp(z) <= max(z, 0) + eps/2 (the excess is eps/2 at z = 0 and about eps^2 / (4 |z|)
+// far from it). Returns sp and r = sqrt(z^2 + eps^2), since sp'(z) = sp / r. The z <= 0 branch
+// is the same function written without the cancellation.
+template <class T>
+struct SoftPlusValue {
+  T sp, r;
+};
+template <class T>
+SoftPlusValue<T> SoftPlus(const T& z, double eps) {
+  using std::sqrt;
+  const T r = sqrt(z * z + eps * eps);
+  return {z > T(0.0) ? T(0.5 * (z + r)) : T(0.5 * eps * eps / (r - z)), r};
+}
+
+// The law's flow per c [m sqrt(Pa)] and its slope in x_v [sqrt(Pa)]:
+//   phi(x_v) = sp(x_v + d) rs - sp(d - x_v) rc,
+//   phi'(x_v) = sp'(x_v + d) rs + sp'(d - x_v) rc > 0,
+// i.e. eq. (3) / c with smoothed edges, at the roots rs = R(p_s - p_c), rc = R(p_c - p_t) > 0.
+template <class T>
+struct SmoothFlowPerC {
+  T phi, dphi;
+};
+template <class T>
+SmoothFlowPerC<T> SmoothFlow(const T& d, const T& rs, const T& rc, const T& xv, double eps) {
+  const SoftPlusValue<T> s = SoftPlus(T(xv + d), eps), c = SoftPlus(T(d - xv), eps);
+  return {s.sp * rs - c.sp * rc, s.sp / s.r * rs + c.sp / c.r * rc};
+}
+
+// Exact inverse of eq. (3) / c in x_v at fixed roots: the three linear pieces (as SpoolForFlow).
+template <class T>
+T PiecewiseSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c) {
+  if (q_per_c >= T(2.0) * d * rs) return q_per_c / rs - d;   // x_v > d
+  if (q_per_c <= T(-2.0) * d * rc) return q_per_c / rc + d;  // x_v < -d
+  return (q_per_c - d * (rs - rc)) / (rs + rc);              // underlap
+}
+
+// x_v with phi(x_v) = q_per_c [m]: Newton from the piecewise inverse, the primal in double, then
+// steps in T itself, so that nested duals carry the exact derivatives of the implicit function
+// (x' = (q' - phi_t) / phi', and so on). phi is strictly increasing: the root is unique.
+template <class T>
+T SmoothSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c, double eps) {
+  const double dv = Value(d), rsv = Value(rs), rcv = Value(rc), qv = Value(q_per_c);
+  double xv = PiecewiseSpoolForFlow(dv, rsv, rcv, qv);
+  for (int i = 0; i < kFlowNewtonSteps; ++i) {
+    const SmoothFlowPerC<double> f = SmoothFlow(dv, rsv, rcv, xv, eps);
+    xv -= (f.phi - qv) / f.dphi;
+  }
+  T x(xv);
+  for (int i = 0; i < kFlowNewtonDualSteps; ++i) {
+    const SmoothFlowPerC<T> f = SmoothFlow(d, rs, rc, x, eps);
+    x -= (f.phi - q_per_c) / f.dphi;
+  }
+  return x;
+}
+
 template <class T>
 struct Stage4 {
   T x3d, dx3d, x4d, g3;  // g3 = d(p_c')/d(x_v) at x4d [Pa/(s m)]
@@ -139,8 +234,14 @@ Stage4<T> SpoolDemand(const LawModel& m, const LawInput<T>& in, const T& x3d, co
   Stage4<T> s{x3d, dx3d, T(0.0), T(0.0)};
   if (m.flow == FlowVariant::kExact) {
     const T q_req = (target - f3) * V / beta;
-    s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);
-    s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, s.x4d);
+    const double eps = m.FlowSmoothing();
+    if (eps > 0.0) {
+      s.x4d = SmoothSpoolForFlow(p.underlap, rs, rc, T(q_req / p.flow_coefficient), eps);
+      s.g3 = beta / V * p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, s.x4d, eps).dphi;
+    } else {
+      s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);
+      s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, s.x4d);
+    }
   } else {
     s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, in.x[kXv]);
     s.x4d = (target - f3) / s.g3;

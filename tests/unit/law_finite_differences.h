@@ -1,0 +1,65 @@
+// An independent reference for the backstepping law's exact derivatives: Richardson-extrapolated
+// central differences along the model's flow, in long double, nested level by level. Shared by
+// backstepping_test.cpp and backstepping_smooth_test.cpp.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+
+#include "core/backstepping_law.h"
+
+namespace hydtune::law_fd {
+
+using LD = long double;
+
+inline LawInput<LD> ToLongDouble(const LawInput<double>& in) {
+  LawInput<LD> o;
+  for (std::size_t i = 0; i < kStateSize; ++i) o.x[i] = in.x[i];
+  for (int k = 0; k < 6; ++k) o.r[k] = in.r[k];
+  o.ps = in.ps;
+  return o;
+}
+
+// The input moved by s seconds along the tangent of the model's flow (and the reference along
+// its derivatives). Only the first derivative at s = 0 is used, which the tangent
+// gives exactly.
+inline LawInput<LD> Along(const LawModel& m, const LawInput<LD>& in, LD s) {
+  const auto& p = m.P<LD>();
+  const State<LD>& x = in.x;
+  LawInput<LD> o = in;
+  o.x[kX] += s * x[kV];
+  o.x[kV] += s * Acceleration(p, x[kX], x[kV], x[kPc], in.ps);
+  o.x[kPc] += s * PressureRate(p, x[kX], x[kV], x[kPc], x[kXv], in.ps);
+  o.x[kXv] += s * x[kXvDot];
+  for (int k = 0; k < 5; ++k) o.r[k] += s * in.r[k + 1];
+  return o;
+}
+
+using Fn = std::function<LD(const LawInput<LD>&)>;
+
+// d/dt g along the flow. order 4: Richardson on central differences at h and h/2 (error
+// O(h^4)); order 6: at h, h/2 and h/4 (O(h^6)), for the smooth law near its edges, where x4d
+// crosses the smoothing length eps in a few tens of microseconds.
+inline LD Rate(const LawModel& m, const Fn& g, const LawInput<LD>& in, LD h, int order) {
+  auto central = [&](LD hh) { return (g(Along(m, in, hh)) - g(Along(m, in, -hh))) / (2 * hh); };
+  if (order == 6) return (64 * central(h / 4) - 20 * central(h / 2) + central(h)) / 45;
+  return (4 * central(h / 2) - central(h)) / 3;
+}
+
+struct Reference {
+  LD dx3d, dx4d, dx5d;
+};
+
+inline Reference FiniteDifferences(const LawModel& m, const LawInput<LD>& in, LD h, int order = 4) {
+  const Fn x3d = [&](const LawInput<LD>& i) { return DesiredPressure(m, i); };
+  const Fn x4d = [&](const LawInput<LD>& i) {
+    return SpoolDemand(m, i, DesiredPressure(m, i), Rate(m, x3d, i, h, order)).x4d;
+  };
+  const Fn x5d = [&](const LawInput<LD>& i) {
+    const Stage4<LD> s4 = SpoolDemand(m, i, DesiredPressure(m, i), Rate(m, x3d, i, h, order));
+    return SpoolRateDemand(m, i, s4, Rate(m, x4d, i, h, order)).x5d;
+  };
+  return {Rate(m, x3d, in, h, order), Rate(m, x4d, in, h, order), Rate(m, x5d, in, h, order)};
+}
+
+}  // namespace hydtune::law_fd
