@@ -106,17 +106,20 @@ struct LawModel {
   }
 };
 
-// State, reference x^d with derivatives 0..5, supply pressure.
+// State, reference x^d with derivatives 0..5 [m, m/s, ...], supply pressure p_s [Pa] and its
+// derivatives p_s', p_s'', p_s''' [Pa/s^k] (0 unless the caller has a supply rate estimate).
+// u needs p_s''': x3d contains (a/A) p_s (eq. 9), and u contains x3d''' through x5d'.
 template <class T>
 struct LawInput {
   State<T> x;
   std::array<T, 6> r;
   T ps;
+  std::array<T, 3> dps{};
 };
 
-// d/dt seeded along the model's vector field; p_s is taken as constant over the derivative.
-// x5' (the only rate that needs u) is never needed: the virtual controls x3d..x5d depend on
-// x1..x4 only (strict-feedback form), so its seed is zero.
+// d/dt seeded along the model's vector field, the reference's derivatives and p_s's (p_s'''' = 0,
+// which no level reaches). x5' (the only rate that needs u) is never needed: the virtual
+// controls x3d..x5d depend on x1..x4 only (strict-feedback form), so its seed is zero.
 template <class T>
 LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
   const auto& p = m.P<T>();
@@ -126,7 +129,8 @@ LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
          Dual<T>(x[kPc], PressureRate(p, x[kX], x[kV], x[kPc], x[kXv], in.ps)),
          Dual<T>(x[kXv], x[kXvDot]), Dual<T>(x[kXvDot], T(0.0))};
   for (int k = 0; k < 6; ++k) o.r[k] = Dual<T>(in.r[k], k < 5 ? in.r[k + 1] : T(0.0));
-  o.ps = Dual<T>(in.ps, T(0.0));
+  o.ps = Dual<T>(in.ps, in.dps[0]);
+  for (int k = 0; k < 3; ++k) o.dps[k] = Dual<T>(in.dps[k], k < 2 ? in.dps[k + 1] : T(0.0));
   return o;
 }
 

@@ -28,6 +28,7 @@ int Region(double xv, double d) { return xv < -d ? 0 : (xv > d ? 2 : 1); }
 struct Variant {
   FlowVariant flow = FlowVariant::kExact;
   double flow_smoothing = 0.0;  // LawModel::flow_smoothing: 0 the default, < 0 off
+  bool supply_rates = false;    // random p_s rates instead of a constant supply
 };
 
 // AD against finite differences at random states: 5 in each valve region (of x4d for the exact
@@ -55,6 +56,7 @@ void CheckAllRegions(const Variant& v) {
     in.r = {in.x[kX] + 1e-4 * U(rng), in.x[kV] + 0.01 * U(rng), 20 * U(rng), 2e3 * U(rng),
             2e5 * U(rng), 2e7 * U(rng)};
     in.ps = p.supply_pressure;
+    if (v.supply_rates) in.dps = {1e8 * U(rng), 1e11 * U(rng), 1e14 * U(rng)};
     const LawOutput ad = AnalyticLaw(m, in);
     const double xr = exact ? ad.x4d : in.x[kXv];
     const double dist = std::min(std::abs(xr - p.underlap), std::abs(xr + p.underlap));
@@ -99,6 +101,30 @@ TEST(Backstepping, AnalyticDerivativesMatchFiniteDifferencesExactFlowUnsmoothed)
 
 TEST(Backstepping, AnalyticDerivativesMatchFiniteDifferencesPaperFlow) {
   CheckAllRegions({FlowVariant::kPaper});
+}
+
+// A moving supply: the p_s rates seeded in Lift reach x3d' (through a p_s' / A) up to x5d'.
+TEST(Backstepping, AnalyticDerivativesMatchFiniteDifferencesWithSupplyRates) {
+  CheckAllRegions({FlowVariant::kExact, 0.0, true});
+  CheckAllRegions({FlowVariant::kPaper, 0.0, true});
+}
+
+// Eq. (9): x3d carries (a / A) p_s, so a supply rate adds (a / A) p_s' to x3d'; the rates
+// default to zero (a constant supply, the law before they existed).
+TEST(Backstepping, SupplyRateEntersX3dRateThroughTheAnnulus) {
+  const auto p = Paper();
+  LawModel m;
+  m.SetPlant(p);
+  LawInput<double> in;
+  in.x = Equilibrium(p, p.retracted_length + 0.15, p.supply_pressure);
+  in.r = {in.x[kX], 0, 0, 0, 0, 0};
+  in.ps = p.supply_pressure;
+  EXPECT_EQ(in.dps, (std::array<double, 3>{0.0, 0.0, 0.0}));
+  const LawOutput still = AnalyticLaw(m, in);
+  in.dps = {-2e7, 0.0, 0.0};  // p_s falling by 2 MPa in 0.1 s
+  const LawOutput falling = AnalyticLaw(m, in);
+  EXPECT_NEAR(falling.dx3d - still.dx3d, p.annulus_area / p.piston_area * -2e7, 1e-6);
+  EXPECT_NE(falling.u, still.u);
 }
 
 // Eq. (22): with the plant equal to the model and exact derivatives, the continuous-time law

@@ -17,11 +17,12 @@ inline LawInput<LD> ToLongDouble(const LawInput<double>& in) {
   for (std::size_t i = 0; i < kStateSize; ++i) o.x[i] = in.x[i];
   for (int k = 0; k < 6; ++k) o.r[k] = in.r[k];
   o.ps = in.ps;
+  for (int k = 0; k < 3; ++k) o.dps[k] = in.dps[k];
   return o;
 }
 
-// The input moved by s seconds along the tangent of the model's flow (and the reference along
-// its derivatives). Only the first derivative at s = 0 is used, which the tangent
+// The input moved by s seconds along the tangent of the model's flow (and the reference and
+// p_s along their derivatives). Only the first derivative at s = 0 is used, which the tangent
 // gives exactly.
 inline LawInput<LD> Along(const LawModel& m, const LawInput<LD>& in, LD s) {
   const auto& p = m.P<LD>();
@@ -32,6 +33,8 @@ inline LawInput<LD> Along(const LawModel& m, const LawInput<LD>& in, LD s) {
   o.x[kPc] += s * PressureRate(p, x[kX], x[kV], x[kPc], x[kXv], in.ps);
   o.x[kXv] += s * x[kXvDot];
   for (int k = 0; k < 5; ++k) o.r[k] += s * in.r[k + 1];
+  o.ps += s * in.dps[0];
+  for (int k = 0; k < 2; ++k) o.dps[k] += s * in.dps[k + 1];
   return o;
 }
 
