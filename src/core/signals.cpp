@@ -1,8 +1,14 @@
 #include "core/signals.h"
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <utility>
 
 #include "core/errors.h"
@@ -112,22 +118,238 @@ class Held final : public Signal {
   std::vector<double> t_, v_;
 };
 
-// Linear interpolation of a sampled column; first derivative from the segment slope.
-class Interpolated final : public Signal {
+// Natural spline of odd degree p = 2m - 1 (m = 4: septic) with knots at the samples, in the
+// normalised time s = (t - t0) / h (h the mean spacing, so the system is well scaled),
+// interpolating or smoothing, stored per interval as the derivatives 0..p at its left end.
+//   Interpolating: through every sample, with the natural end conditions g^(m..2m-2) = 0; of all
+//   interpolants it minimises the integral of (f'''')^2.
+//   Smoothing (tau > 0): minimises sum_i (y_i - f(t_i))^2 + (tau^8 / h) integral (f'''')^2 dt,
+//   i.e. (tau / h)^8 integral (g'''')^2 ds; on uniform samples it is the zero-phase low-pass
+//   1 / (1 + (w tau)^8) (-3 dB at w = 1/tau). The minimiser over all functions is a natural
+//   spline with these knots, so the spline space holds it.
+// Fewer than 4 samples: m = n (degree 2n - 1), which leaves the polynomial of degree n - 1
+// through them (n = 2: the straight line).
+class Spline final : public Signal {
  public:
-  Interpolated(std::vector<double> t, std::vector<double> v) : t_(std::move(t)), v_(std::move(v)) {}
-  SignalSample Eval(double t) const override {
-    if (t <= t_.front()) return {v_.front(), 0, 0, 0, 0, 0};
-    if (t >= t_.back()) return {v_.back(), 0, 0, 0, 0, 0};
-    const std::size_t i =
-        static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin()) - 1;
-    const double slope = (v_[i + 1] - v_[i]) / (t_[i + 1] - t_[i]);
-    return {v_[i] + slope * (t - t_[i]), slope, 0, 0, 0, 0};
+  Spline(std::vector<double> t, std::vector<double> v, double tau) : t_(std::move(t)) {
+    const std::size_t n = t_.size();
+    if (n == 0 || n != v.size())
+      throw InputError("spline signal: needs as many times as values, at least one");
+    for (std::size_t i = 1; i < n; ++i)
+      if (!(t_[i] > t_[i - 1]))
+        throw InputError("spline signal: times must be strictly increasing (sample " +
+                         std::to_string(i) + ")");
+    if (n == 1) {
+      d_.assign(1, {});
+      d_[0][0] = v[0];
+      return;
+    }
+    const int m = static_cast<int>(std::min<std::size_t>(4, n));
+    p_ = 2 * m - 1;
+    h_ = (t_.back() - t_.front()) / static_cast<double>(n - 1);
+    std::vector<double> s(n);
+    for (std::size_t i = 0; i < n; ++i) s[i] = (t_[i] - t_.front()) / h_;
+    // Clamped knots: s0 and s_{n-1} p+1 times, the interior samples once; n + p - 1 B-splines.
+    knots_.assign(p_ + 1, s.front());
+    knots_.insert(knots_.end(), s.begin() + 1, s.end() - 1);
+    knots_.insert(knots_.end(), p_ + 1, s.back());
+    const int nb = static_cast<int>(n) + p_ - 1;
+    const Eigen::VectorXd c = tau > 0.0 ? Smooth(s, v, nb, m, std::pow(tau / h_, 2 * m))
+                                        : Interpolate(s, v, nb, m);
+    // Each interval's polynomial as its derivatives at the left end.
+    d_.resize(n - 1);
+    Basis b;
+    for (std::size_t j = 0; j + 1 < n; ++j) {
+      const int span = p_ + static_cast<int>(j);
+      Derivatives(span, s[j], p_, b);
+      for (int k = 0; k <= p_; ++k) {
+        double acc = 0.0;
+        for (int r = 0; r <= p_; ++r) acc += b[k][r] * c[span - p_ + r];
+        d_[j][k] = acc;
+      }
+    }
+    s_ = std::move(s);
+    knots_ = {};  // only the construction needs them
   }
-  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Interpolated>(*this); }
+
+  SignalSample Eval(double t) const override {
+    SignalSample out{};
+    if (s_.empty()) {  // one sample
+      out[0] = d_[0][0];
+      return out;
+    }
+    if (t <= t_.front()) return {d_.front()[0], 0, 0, 0, 0, 0};
+    if (t >= t_.back()) return {End(), 0, 0, 0, 0, 0};
+    const std::size_t j =
+        static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin()) - 1;
+    const double ds = (t - t_.front()) / h_ - s_[j];
+    const auto& d = d_[j];
+    double scale = 1.0;
+    for (int k = 0; k < kSignalOrder; ++k, scale /= h_) {
+      double acc = 0.0;  // sum_{i >= k} d_i ds^(i-k) / (i-k)!, by Horner
+      for (int i = p_; i >= k; --i) acc = acc * ds / (i - k + 1) + d[i];
+      out[k] = acc * scale;
+    }
+    return out;
+  }
+  double Value(double t) const override {
+    if (s_.empty()) return d_[0][0];
+    if (t <= t_.front()) return d_.front()[0];
+    if (t >= t_.back()) return End();
+    const std::size_t j =
+        static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin()) - 1;
+    const double ds = (t - t_.front()) / h_ - s_[j];
+    double acc = 0.0;
+    for (int i = p_; i >= 0; --i) acc = acc * ds / (i + 1) + d_[j][i];
+    return acc;
+  }
+  std::unique_ptr<Signal> Clone() const override { return std::make_unique<Spline>(*this); }
 
  private:
-  std::vector<double> t_, v_;
+  static constexpr int kMaxDegree = 7;
+  using Basis = std::array<std::array<double, kMaxDegree + 1>, kMaxDegree + 1>;  // [deriv][fn]
+
+  // The value at the last sample (the last interval's polynomial at its right end).
+  double End() const {
+    const auto& d = d_.back();
+    const double ds = s_.back() - s_[s_.size() - 2];
+    double acc = 0.0;
+    for (int i = p_; i >= 0; --i) acc = acc * ds / (i + 1) + d[i];
+    return acc;
+  }
+
+  int Span(double x) const {
+    const int nb = static_cast<int>(knots_.size()) - p_ - 1;
+    if (x >= knots_[nb]) return nb - 1;
+    const auto it = std::upper_bound(knots_.begin() + p_, knots_.begin() + nb, x);
+    return static_cast<int>(it - knots_.begin()) - 1;
+  }
+
+  // The p+1 B-splines nonzero on knot span `span` (N_{span-p} .. N_span) and their derivatives
+  // 0..nd at x: Piegl & Tiller, The NURBS Book, algorithm A2.3.
+  void Derivatives(int span, double x, int nd, Basis& ders) const {
+    const int p = p_;
+    const auto& U = knots_;
+    double ndu[kMaxDegree + 1][kMaxDegree + 1], left[kMaxDegree + 1], right[kMaxDegree + 1];
+    double a[2][kMaxDegree + 1];
+    ndu[0][0] = 1.0;
+    for (int j = 1; j <= p; ++j) {
+      left[j] = x - U[span + 1 - j];
+      right[j] = U[span + j] - x;
+      double saved = 0.0;
+      for (int r = 0; r < j; ++r) {
+        ndu[j][r] = right[r + 1] + left[j - r];
+        const double temp = ndu[r][j - 1] / ndu[j][r];
+        ndu[r][j] = saved + right[r + 1] * temp;
+        saved = left[j - r] * temp;
+      }
+      ndu[j][j] = saved;
+    }
+    for (auto& row : ders) row.fill(0.0);
+    for (int j = 0; j <= p; ++j) ders[0][j] = ndu[j][p];
+    for (int r = 0; r <= p; ++r) {
+      int s1 = 0, s2 = 1;
+      a[0][0] = 1.0;
+      for (int k = 1; k <= nd; ++k) {
+        double d = 0.0;
+        const int rk = r - k, pk = p - k;
+        if (r >= k) {
+          a[s2][0] = a[s1][0] / ndu[pk + 1][rk];
+          d = a[s2][0] * ndu[rk][pk];
+        }
+        const int j1 = rk >= -1 ? 1 : -rk;
+        const int j2 = r - 1 <= pk ? k - 1 : p - r;
+        for (int j = j1; j <= j2; ++j) {
+          a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][rk + j];
+          d += a[s2][j] * ndu[rk + j][pk];
+        }
+        if (r <= pk) {
+          a[s2][k] = -a[s1][k - 1] / ndu[pk + 1][r];
+          d += a[s2][k] * ndu[r][pk];
+        }
+        ders[k][r] = d;
+        std::swap(s1, s2);
+      }
+    }
+    double f = p;
+    for (int k = 1; k <= nd; ++k) {
+      for (int j = 0; j <= p; ++j) ders[k][j] *= f;
+      f *= p - k;
+    }
+  }
+
+  // Through every sample, with g^(m..2m-2) = 0 at both ends.
+  Eigen::VectorXd Interpolate(const std::vector<double>& s, const std::vector<double>& v, int nb,
+                              int m) const {
+    std::vector<Eigen::Triplet<double>> a;
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nb);
+    Basis b;
+    int row = 0;
+    auto end_conditions = [&](double x) {
+      const int span = Span(x);
+      Derivatives(span, x, p_, b);
+      for (int k = m; k <= 2 * m - 2; ++k, ++row)
+        for (int r = 0; r <= p_; ++r) a.emplace_back(row, span - p_ + r, b[k][r]);
+    };
+    end_conditions(s.front());
+    for (std::size_t i = 0; i < s.size(); ++i, ++row) {
+      const int span = Span(s[i]);
+      Derivatives(span, s[i], 0, b);
+      for (int r = 0; r <= p_; ++r) a.emplace_back(row, span - p_ + r, b[0][r]);
+      rhs[row] = v[i];
+    }
+    end_conditions(s.back());
+    Eigen::SparseMatrix<double> A(nb, nb);
+    A.setFromTriplets(a.begin(), a.end());
+    A.makeCompressed();
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(A);
+    if (lu.info() != Eigen::Success)
+      throw InputError("spline signal: the interpolation system is singular");
+    return lu.solve(rhs);
+  }
+
+  // (B'B + lambda G) c = B'y, G the Gram matrix of the m-th derivatives (4-point Gauss-Legendre
+  // per interval: exact for the degree 2 (p - m) integrand).
+  Eigen::VectorXd Smooth(const std::vector<double>& s, const std::vector<double>& v, int nb, int m,
+                         double lambda) const {
+    std::vector<Eigen::Triplet<double>> a;
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nb);
+    Basis b;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const int span = Span(s[i]);
+      Derivatives(span, s[i], 0, b);
+      for (int r = 0; r <= p_; ++r) {
+        rhs[span - p_ + r] += b[0][r] * v[i];
+        for (int q = 0; q <= p_; ++q) a.emplace_back(span - p_ + r, span - p_ + q, b[0][r] * b[0][q]);
+      }
+    }
+    static constexpr double kNode[4] = {-0.8611363115940526, -0.3399810435848563,
+                                        0.3399810435848563, 0.8611363115940526};
+    static constexpr double kWeight[4] = {0.3478548451374538, 0.6521451548625461,
+                                          0.6521451548625461, 0.3478548451374538};
+    for (std::size_t j = 0; j + 1 < s.size(); ++j) {
+      const int span = p_ + static_cast<int>(j);
+      const double mid = 0.5 * (s[j] + s[j + 1]), half = 0.5 * (s[j + 1] - s[j]);
+      for (int g = 0; g < 4; ++g) {
+        Derivatives(span, mid + half * kNode[g], m, b);
+        const double w = lambda * half * kWeight[g];
+        for (int r = 0; r <= p_; ++r)
+          for (int q = 0; q <= p_; ++q)
+            a.emplace_back(span - p_ + r, span - p_ + q, w * b[m][r] * b[m][q]);
+      }
+    }
+    Eigen::SparseMatrix<double> A(nb, nb);
+    A.setFromTriplets(a.begin(), a.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    if (ldlt.info() != Eigen::Success)
+      throw InputError("spline signal: the smoothing system is singular");
+    return ldlt.solve(rhs);
+  }
+
+  std::vector<double> t_, s_, knots_;
+  int p_ = 0;
+  double h_ = 1.0;
+  std::vector<std::array<double, kMaxDegree + 1>> d_;
 };
 
 // Derivatives 0..5 of a templated scalar function of time through five nested duals.
@@ -247,8 +469,12 @@ std::unique_ptr<Signal> MakeSum(std::vector<std::unique_ptr<Signal>> terms) {
 std::unique_ptr<Signal> MakeChirp(double a, double f0, double f1, double duration, double off) {
   return std::make_unique<Chirp>(a, f0, f1, duration, off);
 }
+std::unique_ptr<Signal> MakeSpline(std::vector<double> t, std::vector<double> v,
+                                   double smoothing_time) {
+  return std::make_unique<Spline>(std::move(t), std::move(v), smoothing_time);
+}
 std::unique_ptr<Signal> MakeInterpolated(std::vector<double> t, std::vector<double> v) {
-  return std::make_unique<Interpolated>(std::move(t), std::move(v));
+  return MakeSpline(std::move(t), std::move(v), 0.0);
 }
 
 }  // namespace hydtune

@@ -44,7 +44,20 @@ std::unique_ptr<Signal> MakeSum(std::vector<std::unique_ptr<Signal>> terms);
 // duration [s], then held at f1.
 std::unique_ptr<Signal> MakeChirp(double amplitude, double f0_hz, double f1_hz, double duration,
                                   double offset);
-// Samples (t[i], v[i]) with t strictly increasing, interpolated between them.
+// Samples (t[i], v[i]), t strictly increasing [s], through a natural spline of degree 7 with
+// knots at the samples: C^6 inside [t.front(), t.back()], so derivatives 1..5 (and 6) are
+// analytic and continuous; the 7th is piecewise constant. smoothing_time tau [s]:
+//   0: interpolating (through every sample; end conditions f'''' = f^(5) = f^(6) = 0);
+//   > 0: the smoothing spline minimising sum (v_i - f(t_i))^2 + (tau^8 / h) integral (f'''')^2
+//        dt (h the mean spacing): on uniform samples a zero-phase low-pass 1 / (1 + (w tau)^8),
+//        -3 dB at w = 1/tau. An interpolating spline passes the samples' noise to its
+//        derivatives amplified by about (1/h)^k: give noisy (measured) columns a tau.
+// Outside [t.front(), t.back()] the end values are held, with zero derivatives: derivatives
+// jump there unless the samples start and end at rest. Fewer than 4 samples: the polynomial
+// of degree n - 1 through them. Throws InputError unless t is strictly increasing.
+std::unique_ptr<Signal> MakeSpline(std::vector<double> t, std::vector<double> values,
+                                   double smoothing_time);
+// The interpolating spline (MakeSpline with smoothing_time 0): the "csv" signal.
 std::unique_ptr<Signal> MakeInterpolated(std::vector<double> t, std::vector<double> values);
 
 }  // namespace hydtune
