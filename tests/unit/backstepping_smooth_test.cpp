@@ -121,7 +121,9 @@ TEST(BacksteppingSmooth, HoldingStillNullSpoolShift) {
                 pc * 1e-6, exact * 1e6, frac, smooth * 1e6, (smooth - exact) * 1e6,
                 (smooth - exact) / d, predicted * 1e6);
     EXPECT_NEAR(smooth - exact, predicted, 0.02 * std::abs(predicted)) << frac;
-    if (frac == 0.5) EXPECT_LT(std::abs(smooth - exact), 0.005 * d);  // the default: 0.2 um
+    if (frac == 0.5) {
+      EXPECT_LT(std::abs(smooth - exact), 0.005 * d);  // the default: 0.2 um
+    }
   }
 }
 
