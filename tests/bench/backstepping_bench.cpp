@@ -37,10 +37,13 @@ const PlantParams<double>& Paper() {
   return p;
 }
 
+// flow 1: the exact flow with smoothed edges (the default; Newton for x4d), 2: the same
+// unsmoothed (piecewise inverse), 0: the paper's approximation.
 void BM_AnalyticControlStep(benchmark::State& state) {
   BacksteppingConfig c;
   c.model = Paper();
   c.flow = state.range(0) ? FlowVariant::kExact : FlowVariant::kPaper;
+  if (state.range(0) == 2) c.flow_smoothing = -1.0;
   auto ctl = MakeBackstepping(c);
   const auto& p = Paper();
   const State<double> s = Equilibrium(p, p.retracted_length + 0.15, p.supply_pressure);
@@ -54,7 +57,7 @@ void BM_AnalyticControlStep(benchmark::State& state) {
   }
   benchmark::DoNotOptimize(u);
 }
-BENCHMARK(BM_AnalyticControlStep)->Arg(1)->Arg(0)->ArgName("exact_flow");
+BENCHMARK(BM_AnalyticControlStep)->Arg(1)->Arg(2)->Arg(0)->ArgName("flow");
 
 // range(0): computation_delay (0 or 1).
 void BM_ObserverControlStep(benchmark::State& state) {
