@@ -235,7 +235,7 @@ class AdaptiveBackstepping final : public Backstepping {
     const double y1 = (p.leakage * (ps - s[kPc]) - p.piston_area * s[kV]) / V;
     double q_per_c;
     if (c_.flow == FlowVariant::kExact) {
-      q_per_c = Flow(p, s[kPc], s[kXv], ps) / p.flow_coefficient;
+      q_per_c = LawFlow(m_, s[kPc], s[kXv], ps) / p.flow_coefficient;
     } else {
       const double span = ps - p.tank_pressure;
       const double pcg = std::clamp(s[kPc], p.tank_pressure + c_.guard * span, ps - c_.guard * span);

@@ -24,7 +24,7 @@ struct BacksteppingConfig {
   FlowVariant flow = FlowVariant::kExact;
   double guard = 0.02;
   // Smoothing length of the exact flow model's metering edges [m] (LawModel::flow_smoothing):
-  // 0: the default (half the underlap), < 0: off (piecewise eq. (3); u jumps at x4d = +-d).
+  // 0: the default (the underlap d), < 0: off (piecewise eq. (3); u jumps at x4d = +-d).
   double flow_smoothing = 0.0;
   std::string filter = "alpha_beta";  // numerical mode: "alpha_beta" | "difference"
   double alpha = 0.5, beta = 0.1;     // alpha-beta filter constants

@@ -50,10 +50,15 @@ enum class FlowVariant { kPaper, kExact };
 
 // Default smoothing length of the law's metering edges: kFlowSmoothingFraction of the larger of
 // the underlap d and kMinLapForSmoothing times the spool limit, so that eps > 0 for a
-// critically lapped valve (d = 0) too. For the paper's rig, eps = d / 2 = 27.7 um. Its model
-// error against eq. (3) is at most c eps/2 max(rs, rc), at x_v = -+d; the null spool at rest
-// moves by 0.2 um (backstepping_smooth_test.cpp).
-inline constexpr double kFlowSmoothingFraction = 0.5;
+// critically lapped valve (d = 0) too; for the paper's rig, eps = d = 55.4 um.
+//   Cost: the model error against eq. (3) is at most c eps/2 max(rs, rc) (at x_v = -+d; 0.54 %
+//   of full scale), the underlap's centre gain is (1 + d/sqrt(d^2 + eps^2)) / 2 = 85 % of eq.
+//   (3)'s, and the null spool at rest moves by 0.70 um (backstepping_smooth_test.cpp).
+//   Why not smaller: the command's bend where x4d crosses an edge scales as x4d'^2 / eps, and
+//   at 1 kHz a d/2 bend still kicks the paper's gains into saturation bursts; at rest the
+//   sampled loop's spectral radius falls with eps (2 kHz: 1.027 unsmoothed, 1.000 at d/2, 0.968
+//   at d), and eps = d keeps every experiment claim's expected status where d/2 did not.
+inline constexpr double kFlowSmoothingFraction = 1.0;
 inline constexpr double kMinLapForSmoothing = 0.01;
 // SmoothSpoolForFlow's Newton steps from the piecewise inverse: kFlowNewtonSteps on the primal in
 // double (from anywhere in the guarded operating range it has converged to rounding after 6;
@@ -213,6 +218,18 @@ T SmoothSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c, dou
     x -= (f.phi - q_per_c) / f.dphi;
   }
   return x;
+}
+
+// The law's own flow model at (p_c, x_v, p_s) [m^3/s], unclamped: eq. (3) with the smoothed
+// edges (or eq. (3) itself when smoothing is off). For a regressor that must match the law's
+// model, as the adaptive law's Y2 of eq. (24).
+inline double LawFlow(const LawModel& m, double pc, double xv, double ps) {
+  const auto& p = m.P<double>();
+  const double eps = m.FlowSmoothing();
+  if (!(eps > 0.0)) return Flow(p, pc, xv, ps);
+  const double rs = SignedRoot(ps - pc, p.laminar_pressure);
+  const double rc = SignedRoot(pc - p.tank_pressure, p.laminar_pressure);
+  return p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, xv, eps).phi;
 }
 
 template <class T>

@@ -32,13 +32,13 @@ Roots RootsAt(const PlantParams<double>& p, double pc, double ps) {
   return {SignedRoot(ps - pc, p.laminar_pressure), SignedRoot(pc - p.tank_pressure, p.laminar_pressure)};
 }
 
-TEST(BacksteppingSmooth, DefaultSmoothingLengthIsHalfTheUnderlapAndPositiveWhenCriticallyLapped) {
+TEST(BacksteppingSmooth, DefaultSmoothingLengthIsTheUnderlapAndPositiveWhenCriticallyLapped) {
   auto p = Paper();
-  EXPECT_DOUBLE_EQ(Model(p, 0.0).FlowSmoothing(), 0.5 * p.underlap);
+  EXPECT_DOUBLE_EQ(Model(p, 0.0).FlowSmoothing(), p.underlap);
   EXPECT_DOUBLE_EQ(Model(p, 10e-6).FlowSmoothing(), 10e-6);
   EXPECT_EQ(Model(p, -1.0).FlowSmoothing(), 0.0);
   p.underlap = 0.0;
-  EXPECT_DOUBLE_EQ(Model(p, 0.0).FlowSmoothing(), 0.5 * 0.01 * p.valve.spool_limit);
+  EXPECT_DOUBLE_EQ(Model(p, 0.0).FlowSmoothing(), 0.01 * p.valve.spool_limit);
 }
 
 TEST(BacksteppingSmooth, SoftPlusIsPositiveConvexAndWithinHalfEpsOfMax) {
@@ -94,8 +94,11 @@ TEST(BacksteppingSmooth, SmoothFlowModelErrorAgainstEq3) {
               worst_outside_mid);
   EXPECT_LE(worst_bound, 1.0);
   EXPECT_GT(worst_bound, 0.9);  // the bound is attained (at x_v = -+d, where one edge opens)
-  EXPECT_LT(worst_fullscale, 3e-3);
-  EXPECT_LT(worst_outside, 3e-2);
+  // The default eps = d: 0.54 % of full scale; 4d from the edges the other edge's tail,
+  // eps^2 / (4 |z|) times rs / rc, is 10 % of the flow at 2 % of p_s, 2 % between 25 and 75 %.
+  EXPECT_LT(worst_fullscale, 6e-3);
+  EXPECT_LT(worst_outside, 0.12);
+  EXPECT_LT(worst_outside_mid, 0.02);
 }
 
 // Holding still: the law's null spool (q = -c_l (p_s - p_c), at rest at the static pressure) is
@@ -121,8 +124,8 @@ TEST(BacksteppingSmooth, HoldingStillNullSpoolShift) {
                 pc * 1e-6, exact * 1e6, frac, smooth * 1e6, (smooth - exact) * 1e6,
                 (smooth - exact) / d, predicted * 1e6);
     EXPECT_NEAR(smooth - exact, predicted, 0.02 * std::abs(predicted)) << frac;
-    if (frac == 0.5) {
-      EXPECT_LT(std::abs(smooth - exact), 0.005 * d);  // the default: 0.2 um
+    if (frac == 1.0) {
+      EXPECT_LT(std::abs(smooth - exact), 0.015 * d);  // the default: 0.7 um
     }
   }
 }
@@ -284,6 +287,23 @@ TEST(BacksteppingSmooth, SmoothingRemovesTheCommandJumpAtTheEdges) {
                 target * 1e6, jump[0] * 1e3, jump[1] * 1e3);
     EXPECT_GT(std::abs(jump[0]), 1e-4);  // the old law jumps by a tenth of a millimetre or more
     EXPECT_LT(std::abs(jump[1]), 1e-9);
+  }
+}
+
+// LawFlow is the model the law inverts (for the adaptive law's regressor): the spool the law
+// asks for a flow gives that flow back; with smoothing off it is the plant's eq. (3).
+TEST(BacksteppingSmooth, LawFlowIsTheModelTheLawInverts) {
+  const auto p = Paper();
+  const double ps = p.supply_pressure;
+  const LawModel smooth = Model(p, 0.0), off = Model(p, -1.0);
+  for (double g : {0.1, 0.53, 0.9}) {
+    const Roots r = RootsAt(p, g * ps, ps);
+    for (double xv = -4 * p.underlap; xv <= 4 * p.underlap; xv += 0.37 * p.underlap) {
+      const double q = LawFlow(smooth, g * ps, xv, ps);
+      EXPECT_NEAR(SmoothSpoolForFlow(p.underlap, r.rs, r.rc, q / p.flow_coefficient,
+                                     smooth.FlowSmoothing()), xv, 1e-15) << g << " " << xv;
+      EXPECT_EQ(LawFlow(off, g * ps, xv, ps), Flow(p, g * ps, xv, ps));
+    }
   }
 }
 

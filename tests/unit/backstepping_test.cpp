@@ -32,8 +32,9 @@ struct Variant {
 };
 
 // AD against finite differences at random states: 5 in each valve region (of x4d for the exact
-// flow, of the measured x_v for the paper's) and, for the smooth law, 5 more within eps of each
-// edge (categories 3 and 4), where the piecewise laws have kinks and are not checked.
+// flow, of the measured x_v for the paper's) and, for the smooth law, 5 more within
+// min(eps, d) / 2 of each edge (categories 3 and 4), where the piecewise laws have kinks and are
+// not checked.
 void CheckAllRegions(const Variant& v) {
   const auto p = Paper();
   LawModel m;
@@ -61,7 +62,7 @@ void CheckAllRegions(const Variant& v) {
     const double xr = exact ? ad.x4d : in.x[kXv];
     const double dist = std::min(std::abs(xr - p.underlap), std::abs(xr + p.underlap));
     int cat = Region(xr, p.underlap);
-    if (eps > 0.0 && dist < eps) cat = xr < 0.0 ? 3 : 4;
+    if (eps > 0.0 && dist < 0.5 * std::min(eps, p.underlap)) cat = xr < 0.0 ? 3 : 4;
     // Stay off the region boundaries of the piecewise laws, where eq. (3) has a kink.
     if (eps == 0.0 && dist < 0.05 * p.underlap) continue;
     if (count[cat] >= 5) continue;
@@ -81,10 +82,16 @@ void CheckAllRegions(const Variant& v) {
     }
     ++count[cat];
     const law_fd::Reference fd = law_fd::FiniteDifferences(m, law_fd::ToLongDouble(in), h, order);
-    auto rel = [](double a, LD b) { return static_cast<double>(std::abs(a - b) / std::abs(b)); };
+    auto rel = [](double a, LD b, double floor = 0.0) {
+      return static_cast<double>(std::abs(a - b) / std::max(std::abs(b), (LD)floor));
+    };
+    // x5d' = x4d'' - (gamma3/gamma4) (g3 e3)' - k4 e4' can cancel to near zero, below the
+    // reference's absolute accuracy (about 1e-6 m/s^2): it is compared relative to the larger of
+    // |x5d'| and its term k4 |e4'|.
+    const double k4e4 = m.g.k4 * std::abs(in.x[kXvDot] - ad.dx4d);
     EXPECT_LT(rel(ad.dx3d, fd.dx3d), 1e-8) << "category " << cat << " x3d' " << ad.dx3d << " vs " << static_cast<double>(fd.dx3d);
     EXPECT_LT(rel(ad.dx4d, fd.dx4d), 1e-8) << "category " << cat << " x4d' " << ad.dx4d << " vs " << static_cast<double>(fd.dx4d);
-    EXPECT_LT(rel(ad.dx5d, fd.dx5d), 1e-8) << "category " << cat << " x5d' " << ad.dx5d << " vs " << static_cast<double>(fd.dx5d);
+    EXPECT_LT(rel(ad.dx5d, fd.dx5d, k4e4), 1e-8) << "category " << cat << " x5d' " << ad.dx5d << " vs " << static_cast<double>(fd.dx5d);
   }
   for (int c = 0; c < categories; ++c) EXPECT_EQ(count[c], 5) << "category " << c;
 }
