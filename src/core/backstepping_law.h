@@ -41,19 +41,20 @@ struct BacksteppingGains {
 // "paper": eq. (6)'s approximation q ~ c x_v (sqrt(p_s - p_c) + sqrt(p_c)) with the region taken
 //          from the measured x_v; x4d jumps where x_v crosses +-d.
 // "exact": eq. (3) with its underlap offset terms, each metering edge's max(z, 0) replaced by the
-//          softplus SoftPlus(z, eps) (LawModel::flow_smoothing), so the law's q(x_v) is C-infinity
-//          and strictly increasing; x4d inverts it by Newton (SmoothSpoolForFlow) and g3 is its
-//          slope at x4d. u and x3d'..x5d' are then continuous along the closed loop where x4d
-//          crosses +-d. With flow_smoothing < 0: the piecewise-linear eq. (3) and its exact
-//          inverse (the law before smoothing; u jumps where x4d crosses +-d).
+//          softplus SoftPlus(z, eps) (LawModel::flow_smoothing), less its value at eq. (3)'s
+//          null spool (so both have the same null); the law's q(x_v) is C-infinity and strictly
+//          increasing, x4d inverts it by Newton (SmoothSpoolForFlow) and g3 is its slope at x4d.
+//          u and x3d'..x5d' are then continuous along the closed loop where x4d crosses +-d.
+//          With flow_smoothing < 0: the piecewise-linear eq. (3) and its exact inverse (the law
+//          before smoothing; u jumps where x4d crosses +-d).
 enum class FlowVariant { kPaper, kExact };
 
 // Default smoothing length of the law's metering edges: kFlowSmoothingFraction of the larger of
 // the underlap d and kMinLapForSmoothing times the spool limit, so that eps > 0 for a
 // critically lapped valve (d = 0) too; for the paper's rig, eps = d = 55.4 um.
-//   Cost: the model error against eq. (3) is at most c eps/2 max(rs, rc) (at x_v = -+d; 0.54 %
-//   of full scale), the underlap's centre gain is (1 + d/sqrt(d^2 + eps^2)) / 2 = 85 % of eq.
-//   (3)'s, and the null spool at rest moves by 0.70 um (backstepping_smooth_test.cpp).
+//   Cost: the model error against eq. (3) is 0.42 % of full scale at most (near x_v = -+d),
+//   and the underlap's centre gain is (1 + d/sqrt(d^2 + eps^2)) / 2 = 85 % of eq. (3)'s; the
+//   null spool is eq. (3)'s (SmoothFlowAtNull). See backstepping_smooth_test.cpp.
 //   Why not smaller: the command's bend where x4d crosses an edge scales as x4d'^2 / eps, and
 //   at 1 kHz a d/2 bend still kicks the paper's gains into saturation bursts; at rest the
 //   sampled loop's spectral radius falls with eps (2 kHz: 1.027 unsmoothed, 1.000 at d/2, 0.968
@@ -193,6 +194,15 @@ SmoothFlowPerC<T> SmoothFlow(const T& d, const T& rs, const T& rc, const T& xv, 
   return {s.sp * rs - c.sp * rc, s.sp / s.r * rs + c.sp / c.r * rc};
 }
 
+// phi at eq. (3)'s zero-flow spool x0 = d (rc - rs) / (rs + rc) (inside the underlap). The law's
+// model is phi - phi(x0): without it the smoothing would move the null spool (by 0.70 um at
+// eps = d and the static pressure), and a law holding still would hold the load off target,
+// by 7..23 um with the gains tuned for 1 kHz. C-infinity in the pressures, like phi.
+template <class T>
+T SmoothFlowAtNull(const T& d, const T& rs, const T& rc, double eps) {
+  return SmoothFlow(d, rs, rc, T(d * (rc - rs) / (rs + rc)), eps).phi;
+}
+
 // Exact inverse of eq. (3) / c in x_v at fixed roots: the three linear pieces (as SpoolForFlow).
 template <class T>
 T PiecewiseSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c) {
@@ -220,16 +230,17 @@ T SmoothSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c, dou
   return x;
 }
 
-// The law's own flow model at (p_c, x_v, p_s) [m^3/s], unclamped: eq. (3) with the smoothed
-// edges (or eq. (3) itself when smoothing is off). For a regressor that must match the law's
-// model, as the adaptive law's Y2 of eq. (24).
+// The law's own flow model at (p_c, x_v, p_s) [m^3/s], unclamped: c (phi(x_v) - phi(x0)), eq. (3)
+// with the smoothed edges and eq. (3)'s null (or eq. (3) itself when smoothing is off). For a
+// regressor that must match the law's model, as the adaptive law's Y2 of eq. (24).
 inline double LawFlow(const LawModel& m, double pc, double xv, double ps) {
   const auto& p = m.P<double>();
   const double eps = m.FlowSmoothing();
   if (!(eps > 0.0)) return Flow(p, pc, xv, ps);
   const double rs = SignedRoot(ps - pc, p.laminar_pressure);
   const double rc = SignedRoot(pc - p.tank_pressure, p.laminar_pressure);
-  return p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, xv, eps).phi;
+  return p.flow_coefficient * (SmoothFlow(p.underlap, rs, rc, xv, eps).phi -
+                               SmoothFlowAtNull(p.underlap, rs, rc, eps));
 }
 
 template <class T>
@@ -257,7 +268,8 @@ Stage4<T> SpoolDemand(const LawModel& m, const LawInput<T>& in, const T& x3d, co
     const T q_req = (target - f3) * V / beta;
     const double eps = m.FlowSmoothing();
     if (eps > 0.0) {
-      s.x4d = SmoothSpoolForFlow(p.underlap, rs, rc, T(q_req / p.flow_coefficient), eps);
+      const T phi0 = SmoothFlowAtNull(p.underlap, rs, rc, eps);
+      s.x4d = SmoothSpoolForFlow(p.underlap, rs, rc, T(q_req / p.flow_coefficient + phi0), eps);
       s.g3 = beta / V * p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, s.x4d, eps).dphi;
     } else {
       s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);

@@ -1,4 +1,5 @@
-// The smooth backstepping law (backstepping_law.h: SoftPlus, SmoothFlow, SmoothSpoolForFlow):
+// The smooth backstepping law (backstepping_law.h: SoftPlus, SmoothFlow, SmoothFlowAtNull,
+// SmoothSpoolForFlow, LawFlow):
 // its flow model against eq. (3), the Newton inverse, and continuity of u, g3 and x3d'..x5d'
 // where x4d crosses the underlap edges +-d, against the piecewise law it replaces.
 #include <gtest/gtest.h>
@@ -58,75 +59,82 @@ TEST(BacksteppingSmooth, SoftPlusIsPositiveConvexAndWithinHalfEpsOfMax) {
   EXPECT_NEAR(SoftPlus(-1.0, eps).sp / (eps * eps / 4.0), 1.0, 1e-9);
 }
 
-// The model error of the smoothed flow against eq. (3), over the operating range: |x_v| up to
-// the spool limit, p_c across the guard band [2 %, 98 %] of p_s. Each edge adds at most eps/2 of
-// opening, and the two edges' excesses have opposite signs, so |dq| <= c eps/2 max(rs, rc).
-TEST(BacksteppingSmooth, SmoothFlowModelErrorAgainstEq3) {
+// The model error of the law's flow (LawFlow: smoothed edges, eq. (3)'s null) against eq. (3),
+// over the operating range: |x_v| up to the spool limit, p_c across the guard band [2 %, 98 %]
+// of p_s. Each edge adds at most eps/2 of opening and the two edges' excesses have opposite
+// signs, so the smoothing alone errs by at most c eps/2 max(rs, rc); subtracting its value at
+// the null adds at most as much again.
+TEST(BacksteppingSmooth, LawFlowModelErrorAgainstEq3) {
   const auto p = Paper();
   const LawModel m = Model(p, 0.0);
   const double eps = m.FlowSmoothing(), d = p.underlap, c = p.flow_coefficient;
   const double ps = p.supply_pressure, xmax = p.valve.spool_limit;
   double worst_bound = 0.0, worst_fullscale = 0.0, worst_edge_flow = 0.0, worst_outside = 0.0,
-         worst_outside_mid = 0.0;
+         worst_outside_mid = 0.0, worst_fullscale_mid = 0.0;
   for (double g = m.guard; g <= 1.0 - m.guard + 1e-12; g += 0.005) {
     const double pc = g * ps;
     const Roots r = RootsAt(p, pc, ps);
     double prev = -1e300;
     for (double xv = -xmax; xv <= xmax; xv += 2e-7) {
-      const double q = c * SmoothFlow(d, r.rs, r.rc, xv, eps).phi;
+      const double q = LawFlow(m, pc, xv, ps);
       const double q3 = Flow(p, pc, xv, ps);
       const double err = std::abs(q - q3);
       EXPECT_GT(q, prev);  // strictly increasing
       prev = q;
+      const bool mid = g >= 0.25 && g <= 0.75;
       worst_bound = std::max(worst_bound, err / (c * 0.5 * eps * std::max(r.rs, r.rc)));
       worst_fullscale = std::max(worst_fullscale, err / (c * xmax * std::max(r.rs, r.rc)));
+      if (mid) worst_fullscale_mid = std::max(worst_fullscale_mid, err / (c * xmax * std::max(r.rs, r.rc)));
       worst_edge_flow = std::max(worst_edge_flow, err / (c * d * (r.rs + r.rc)));
       if (std::abs(xv) >= 4 * d) {
         worst_outside = std::max(worst_outside, err / std::abs(q3));
-        if (g >= 0.25 && g <= 0.75) worst_outside_mid = std::max(worst_outside_mid, err / std::abs(q3));
+        if (mid) worst_outside_mid = std::max(worst_outside_mid, err / std::abs(q3));
       }
     }
   }
-  std::printf("smoothed flow vs eq. (3), eps = %.3g um: max |dq| = %.3f of c eps/2 max(rs, rc), "
-              "%.2e of full scale c x_max max(rs, rc), %.3f of the underlap flow c d (rs + rc); "
-              "relative to q at |x_v| >= 4d: %.2e (p_c in 2..98 %%), %.2e (25..75 %%)\n",
-              eps * 1e6, worst_bound, worst_fullscale, worst_edge_flow, worst_outside,
-              worst_outside_mid);
-  EXPECT_LE(worst_bound, 1.0);
-  EXPECT_GT(worst_bound, 0.9);  // the bound is attained (at x_v = -+d, where one edge opens)
-  // The default eps = d: 0.54 % of full scale; 4d from the edges the other edge's tail,
-  // eps^2 / (4 |z|) times rs / rc, is 10 % of the flow at 2 % of p_s, 2 % between 25 and 75 %.
+  std::printf("law flow vs eq. (3), eps = %.3g um: max |dq| = %.3f of c eps/2 max(rs, rc); of full "
+              "scale c x_max max(rs, rc): %.2e (p_c in 2..98 %% of p_s), %.2e (25..75 %%); of the "
+              "underlap flow c d (rs + rc): %.3f; relative to q at |x_v| >= 4d: %.2e (2..98 %%), "
+              "%.2e (25..75 %%)\n",
+              eps * 1e6, worst_bound, worst_fullscale, worst_fullscale_mid, worst_edge_flow,
+              worst_outside, worst_outside_mid);
+  EXPECT_LE(worst_bound, 2.0);
+  EXPECT_GT(worst_bound, 0.5);
+  // The default eps = d (numbers printed above): 0.42 % of full scale. 4d from the edges the
+  // constant phi(x0) dominates: 3.5 % of the flow between 25 and 75 % of p_s, but 42 % on the
+  // small-flow side at the guard band's ends (x_v < -4d at p_c = 2 % of p_s, where rc is 1/7 of
+  // rs and x0 = -0.75 d).
   EXPECT_LT(worst_fullscale, 6e-3);
-  EXPECT_LT(worst_outside, 0.12);
-  EXPECT_LT(worst_outside_mid, 0.02);
+  EXPECT_LT(worst_outside, 0.5);
+  EXPECT_LT(worst_outside_mid, 0.05);
 }
 
-// Holding still: the law's null spool (q = -c_l (p_s - p_c), at rest at the static pressure) is
-// the smooth model's, not eq. (3)'s. Linearised about eq. (3)'s null x0 = d (rc - rs) / (rs + rc),
-// with each edge's excess e(z) = (sqrt(z^2 + eps^2) - |z|) / 2 over its opening z = d +- x0:
+// Holding still. The smoothing alone would move the null spool (linearised about eq. (3)'s null
+// x0 = d (rc - rs) / (rs + rc), with each edge's excess e(z) = (sqrt(z^2 + eps^2) - |z|) / 2 over
+// its opening z = d +- x0:
 //   shift = -(e(d) (rs - rc) + e'(d) x0 (rs + rc)) / (sp'(d) (rs + rc)),
-// second order in eps (e(d) ~ eps^2 / (4 d) = -d e'(d)), and proportional to rs - rc, which is
-// small at the static pressure (about 0.53 p_s).
-TEST(BacksteppingSmooth, HoldingStillNullSpoolShift) {
+// second order in eps, and proportional to rs - rc, small at the static pressure, 0.53 p_s);
+// the law subtracts phi(x0), so its null spool is eq. (3)'s.
+TEST(BacksteppingSmooth, HoldingStillNullSpool) {
   const auto p = Paper();
   const double ps = p.supply_pressure, pc = StaticPressure(p, ps), d = p.underlap;
   const Roots r = RootsAt(p, pc, ps);
   const double exact = NullSpool(p, pc, ps);
   for (double frac : {0.25, 0.5, 1.0, 2.0}) {
     const double eps = frac * d;
-    const double smooth = SmoothSpoolForFlow(
-        d, r.rs, r.rc, -p.leakage * (ps - pc) / p.flow_coefficient, eps);
+    const double q0 = -p.leakage * (ps - pc) / p.flow_coefficient;
+    const double unanchored = SmoothSpoolForFlow(d, r.rs, r.rc, q0, eps);
+    const double law =
+        SmoothSpoolForFlow(d, r.rs, r.rc, q0 + SmoothFlowAtNull(d, r.rs, r.rc, eps), eps);
     const double rd = std::hypot(d, eps);
     const double e = 0.5 * (rd - d), de = 0.5 * (d / rd - 1.0), dsp = 0.5 * (1.0 + d / rd);
     const double predicted = -(e * (r.rs - r.rc) + de * exact * (r.rs + r.rc)) / (dsp * (r.rs + r.rc));
-    std::printf("null spool at p_c = %.3f MPa: eq. (3) %.4f um, smoothed (eps = %.2f d) %.4f um, "
-                "shift %+.4f um (%.2e d; linearised %+.4f um)\n",
-                pc * 1e-6, exact * 1e6, frac, smooth * 1e6, (smooth - exact) * 1e6,
-                (smooth - exact) / d, predicted * 1e6);
-    EXPECT_NEAR(smooth - exact, predicted, 0.02 * std::abs(predicted)) << frac;
-    if (frac == 1.0) {
-      EXPECT_LT(std::abs(smooth - exact), 0.015 * d);  // the default: 0.7 um
-    }
+    std::printf("null spool at p_c = %.3f MPa: eq. (3) %.4f um; smoothed edges alone (eps = %.2f d) "
+                "%.4f um, shift %+.4f um (linearised %+.4f um); the law's %.4f um\n",
+                pc * 1e-6, exact * 1e6, frac, unanchored * 1e6, (unanchored - exact) * 1e6,
+                predicted * 1e6, law * 1e6);
+    EXPECT_NEAR(unanchored - exact, predicted, 0.02 * std::abs(predicted)) << frac;
+    EXPECT_NEAR(law, exact, 1e-15) << frac;
   }
 }
 
@@ -299,9 +307,10 @@ TEST(BacksteppingSmooth, LawFlowIsTheModelTheLawInverts) {
   for (double g : {0.1, 0.53, 0.9}) {
     const Roots r = RootsAt(p, g * ps, ps);
     for (double xv = -4 * p.underlap; xv <= 4 * p.underlap; xv += 0.37 * p.underlap) {
-      const double q = LawFlow(smooth, g * ps, xv, ps);
-      EXPECT_NEAR(SmoothSpoolForFlow(p.underlap, r.rs, r.rc, q / p.flow_coefficient,
-                                     smooth.FlowSmoothing()), xv, 1e-15) << g << " " << xv;
+      const double q = LawFlow(smooth, g * ps, xv, ps), eps = smooth.FlowSmoothing();
+      const double phi0 = SmoothFlowAtNull(p.underlap, r.rs, r.rc, eps);
+      EXPECT_NEAR(SmoothSpoolForFlow(p.underlap, r.rs, r.rc, q / p.flow_coefficient + phi0, eps),
+                  xv, 1e-15) << g << " " << xv;
       EXPECT_EQ(LawFlow(off, g * ps, xv, ps), Flow(p, g * ps, xv, ps));
     }
   }

@@ -138,7 +138,7 @@ TEST(Backstepping, SupplyRateEntersX3dRateThroughTheAnnulus) {
 // makes V4 decrease: checked on the closed-loop vector field at random states.
 //   Unsmoothed: the model is the plant's eq. (3); x4 sits in x4d's valve region, where eq. (3) is
 //   linear in x_v and the slope g3 equals the secant, so (14)-(18) hold exactly.
-//   Smoothed: the model's flow is the law's (SmoothFlow), which is not linear between x4d and x4,
+//   Smoothed: the model's flow is the law's (LawFlow), which is not linear between x4d and x4,
 //   so V4' = bound + gamma3 e3 R with the remainder R = (beta/V) c (phi(x4) - phi(x4d) - phi'(x4d) e4)
 //   (O(e4^2 / eps)), checked to the same tolerance.
 void CheckEq22(double flow_smoothing) {
@@ -173,7 +173,8 @@ void CheckEq22(double flow_smoothing) {
       const double k = EffectiveBulkModulus(p, in.x[kPc]) / ControlVolume(p, in.x[kX]);
       const auto at4 = SmoothFlow(p.underlap, rs, rc, in.x[kXv], eps);
       const auto at4d = SmoothFlow(p.underlap, rs, rc, o.x4d, eps);
-      f[kPc] = k * (p.flow_coefficient * at4.phi + p.leakage * (in.ps - in.x[kPc]) -
+      const double phi0 = SmoothFlowAtNull(p.underlap, rs, rc, eps);
+      f[kPc] = k * (p.flow_coefficient * (at4.phi - phi0) + p.leakage * (in.ps - in.x[kPc]) -
                     p.piston_area * in.x[kV]);
       remainder = g.gamma3 * e3 * k * p.flow_coefficient * (at4.phi - at4d.phi - at4d.dphi * e4);
     }
