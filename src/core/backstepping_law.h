@@ -58,7 +58,9 @@ enum class FlowVariant { kPaper, kExact };
 //   Why not smaller: the command's bend where x4d crosses an edge scales as x4d'^2 / eps, and
 //   at 1 kHz a d/2 bend still kicks the paper's gains into saturation bursts; at rest the
 //   sampled loop's spectral radius falls with eps (2 kHz: 1.027 unsmoothed, 1.000 at d/2, 0.968
-//   at d), and eps = d keeps every experiment claim's expected status where d/2 did not.
+//   at d). Why not larger: the model error grows with eps (the fig. 9 rig-conditions ratio to
+//   PD: 0.876 unsmoothed, 0.910 at d, 0.942 at 2d). The paper-gain experiments at 1 kHz and
+//   the adaptive case 1 are chaotic in eps (0.5 d and 0.6 d lose claims, d keeps them all).
 inline constexpr double kFlowSmoothingFraction = 1.0;
 inline constexpr double kMinLapForSmoothing = 0.01;
 // SmoothSpoolForFlow's Newton steps from the piecewise inverse: kFlowNewtonSteps on the primal in
