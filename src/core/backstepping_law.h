@@ -3,7 +3,7 @@
 //
 // The law's flow model (FlowVariant::kExact) is eq. (3) with its two metering edges smoothed
 // (SoftPlus), so that x4d, g3 and the command are C-infinity functions of the state where x4d
-// crosses +-d; eq. (3)'s piecewise-linear form made u jump there (by millimetres for a
+// crosses +-d; eq. (3)'s piecewise-linear form made u jump there (by up to millimetres for a
 // millipascal of p_c). The guard clamp of p_c (2 % and 98 % of p_s) remains a kink.
 //
 // Its virtual-control derivatives x3d', x4d', x5d' in "analytic" mode are exact time derivatives
@@ -197,9 +197,10 @@ SmoothFlowPerC<T> SmoothFlow(const T& d, const T& rs, const T& rc, const T& xv, 
 }
 
 // phi at eq. (3)'s zero-flow spool x0 = d (rc - rs) / (rs + rc) (inside the underlap). The law's
-// model is phi - phi(x0): without it the smoothing would move the null spool (by 0.70 um at
-// eps = d and the static pressure), and a law holding still would hold the load off target,
-// by 7..23 um with the gains tuned for 1 kHz. C-infinity in the pressures, like phi.
+// model is phi - phi(x0): without it the smoothing would move the null spool (at the static
+// pressure by 0.20 um at eps = d/2, 0.70 um at d), and a law holding still would hold the load
+// off target (0.92 um with the paper's gains at 5 kHz and eps = d; 7..23 um with the gains a
+// 1 kHz tune found at d/2). C-infinity in the pressures, like phi.
 template <class T>
 T SmoothFlowAtNull(const T& d, const T& rs, const T& rc, double eps) {
   return SmoothFlow(d, rs, rc, T(d * (rc - rs) / (rs + rc)), eps).phi;
