@@ -1,6 +1,11 @@
 // The backstepping law of Sirouspour & Salcudean, eqs. (9), (13), (17), (21), templated on the
 // scalar type, with the typo corrections of docs/paper_corrections.md.
 //
+// The law's flow model (FlowVariant::kExact) is eq. (3) with its two metering edges smoothed
+// (SoftPlus), so that x4d, g3 and the command are C-infinity functions of the state where x4d
+// crosses +-d; eq. (3)'s piecewise-linear form made u jump there (by up to millimetres for a
+// millipascal of p_c). The guard clamp of p_c (2 % and 98 % of p_s) remains a kink.
+//
 // Its virtual-control derivatives x3d', x4d', x5d' in "analytic" mode are exact time derivatives
 // along the model's vector field (and through the reference's derivatives): the same functions
 // evaluated on nested forward-mode duals. Lift() seeds each state's derivative with the model's
@@ -12,6 +17,7 @@
 // equivalence).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <tuple>
 
@@ -34,9 +40,36 @@ struct BacksteppingGains {
 
 // "paper": eq. (6)'s approximation q ~ c x_v (sqrt(p_s - p_c) + sqrt(p_c)) with the region taken
 //          from the measured x_v; x4d jumps where x_v crosses +-d.
-// "exact": eq. (3) with its underlap offset terms; x4d inverts eq. (3) for the required flow
-//          (continuous and monotone in x_v), so the region comes from the required flow.
+// "exact": eq. (3) with its underlap offset terms, each metering edge's max(z, 0) replaced by the
+//          softplus SoftPlus(z, eps) (LawModel::flow_smoothing), less its value at eq. (3)'s
+//          null spool (so both have the same null); the law's q(x_v) is C-infinity and strictly
+//          increasing, x4d inverts it by Newton (SmoothSpoolForFlow) and g3 is its slope at x4d.
+//          u and x3d'..x5d' are then continuous along the closed loop where x4d crosses +-d.
+//          With flow_smoothing < 0: the piecewise-linear eq. (3) and its exact inverse (the law
+//          before smoothing; u jumps where x4d crosses +-d).
 enum class FlowVariant { kPaper, kExact };
+
+// Default smoothing length of the law's metering edges: kFlowSmoothingFraction of the larger of
+// the underlap d and kMinLapForSmoothing times the spool limit, so that eps > 0 for a
+// critically lapped valve (d = 0) too; for the paper's rig, eps = d = 55.4 um.
+//   Cost: the model error against eq. (3) is 0.42 % of full scale at most (near x_v = -+d),
+//   and the underlap's centre gain is (1 + d/sqrt(d^2 + eps^2)) / 2 = 85 % of eq. (3)'s; the
+//   null spool is eq. (3)'s (SmoothFlowAtNull). See backstepping_smooth_test.cpp.
+//   Why not smaller: the command's bend where x4d crosses an edge scales as x4d'^2 / eps, and
+//   at 1 kHz a d/2 bend still kicks the paper's gains into saturation bursts; at rest the
+//   sampled loop's spectral radius falls with eps (2 kHz: 1.027 unsmoothed, 1.000 at d/2, 0.968
+//   at d). Why not larger: the model error grows with eps (the fig. 9 rig-conditions ratio to
+//   PD: 0.876 unsmoothed, 0.910 at d, 0.942 at 2d). The paper-gain experiments at 1 kHz and
+//   the adaptive case 1 are chaotic in eps (0.5 d and 0.6 d lose claims, d keeps them all).
+inline constexpr double kFlowSmoothingFraction = 1.0;
+inline constexpr double kMinLapForSmoothing = 0.01;
+// SmoothSpoolForFlow's Newton steps from the piecewise inverse: kFlowNewtonSteps on the primal in
+// double (from anywhere in the guarded operating range it has converged to rounding after 6;
+// backstepping_smooth_test.cpp), then kFlowNewtonDualSteps in T. From a converged primal, a
+// step in the dual algebra takes derivatives correct through order k to order 2k + 1 (0, 1, 3),
+// so two make the implicit function's derivatives exact through third order (D3 and below).
+inline constexpr int kFlowNewtonSteps = 6;
+inline constexpr int kFlowNewtonDualSteps = 2;
 
 using D1 = Dual<double>;
 using D2 = Dual<D1>;
@@ -53,6 +86,19 @@ struct LawModel {
   // [p_t + guard (p_s - p_t), p_s - guard (p_s - p_t)], so g3 > 0 stays bounded away from 0 as
   // p_c -> p_t or p_s (a vanishing g3 would divide by zero in eq. (13)).
   double guard = 0.02;
+  // eps [m]: smoothing length of the metering edges in the exact flow model (SoftPlus).
+  // 0: the default, kFlowSmoothingFraction * max(d, kMinLapForSmoothing * spool limit);
+  // < 0: off (the piecewise-linear eq. (3), whose g3 jumps at x_v = +-d).
+  double flow_smoothing = 0.0;
+
+  // The smoothing length in use [m]: > 0, or 0 when smoothing is off.
+  double FlowSmoothing() const {
+    if (flow_smoothing < 0.0) return 0.0;
+    if (flow_smoothing > 0.0) return flow_smoothing;
+    const auto& p = P<double>();
+    return kFlowSmoothingFraction *
+           std::max(p.underlap, kMinLapForSmoothing * p.valve.spool_limit);
+  }
 
   void SetPlant(const PlantParams<double>& p) {
     params = {p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(), p.Cast<long double>()};
@@ -68,17 +114,20 @@ struct LawModel {
   }
 };
 
-// State, reference x^d with derivatives 0..5, supply pressure.
+// State, reference x^d with derivatives 0..5 [m, m/s, ...], supply pressure p_s [Pa] and its
+// derivatives p_s', p_s'', p_s''' [Pa/s^k] (0 unless the caller has a supply rate estimate).
+// u needs p_s''': x3d contains (a/A) p_s (eq. 9), and u contains x3d''' through x5d'.
 template <class T>
 struct LawInput {
   State<T> x;
   std::array<T, 6> r;
   T ps;
+  std::array<T, 3> dps{};
 };
 
-// d/dt seeded along the model's vector field; p_s is taken as constant over the derivative.
-// x5' (the only rate that needs u) is never needed: the virtual controls x3d..x5d depend on
-// x1..x4 only (strict-feedback form), so its seed is zero.
+// d/dt seeded along the model's vector field, the reference's derivatives and p_s's (p_s'''' = 0,
+// which no level reaches). x5' (the only rate that needs u) is never needed: the virtual
+// controls x3d..x5d depend on x1..x4 only (strict-feedback form), so its seed is zero.
 template <class T>
 LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
   const auto& p = m.P<T>();
@@ -88,7 +137,8 @@ LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
          Dual<T>(x[kPc], PressureRate(p, x[kX], x[kV], x[kPc], x[kXv], in.ps)),
          Dual<T>(x[kXv], x[kXvDot]), Dual<T>(x[kXvDot], T(0.0))};
   for (int k = 0; k < 6; ++k) o.r[k] = Dual<T>(in.r[k], k < 5 ? in.r[k + 1] : T(0.0));
-  o.ps = Dual<T>(in.ps, T(0.0));
+  o.ps = Dual<T>(in.ps, in.dps[0]);
+  for (int k = 0; k < 3; ++k) o.dps[k] = Dual<T>(in.dps[k], k < 2 ? in.dps[k + 1] : T(0.0));
   return o;
 }
 
@@ -116,6 +166,86 @@ T SpoolGainPerC(const PlantParams<T>& p, const T& rs, const T& rc, const T& xv_r
   return rs + rc;
 }
 
+// Smooth positive part of the metering-edge opening z [m]: sp(z) = (z + sqrt(z^2 + eps^2)) / 2,
+// which is C-infinity, strictly positive, convex and increasing, with
+// max(z, 0) < sp(z) <= max(z, 0) + eps/2 (the excess is eps/2 at z = 0 and about eps^2 / (4 |z|)
+// far from it). Returns sp and r = sqrt(z^2 + eps^2), since sp'(z) = sp / r. The z <= 0 branch
+// is the same function written without the cancellation.
+template <class T>
+struct SoftPlusValue {
+  T sp, r;
+};
+template <class T>
+SoftPlusValue<T> SoftPlus(const T& z, double eps) {
+  using std::sqrt;
+  const T r = sqrt(z * z + eps * eps);
+  return {z > T(0.0) ? T(0.5 * (z + r)) : T(0.5 * eps * eps / (r - z)), r};
+}
+
+// The law's flow per c [m sqrt(Pa)] and its slope in x_v [sqrt(Pa)]:
+//   phi(x_v) = sp(x_v + d) rs - sp(d - x_v) rc,
+//   phi'(x_v) = sp'(x_v + d) rs + sp'(d - x_v) rc > 0,
+// i.e. eq. (3) / c with smoothed edges, at the roots rs = R(p_s - p_c), rc = R(p_c - p_t) > 0.
+template <class T>
+struct SmoothFlowPerC {
+  T phi, dphi;
+};
+template <class T>
+SmoothFlowPerC<T> SmoothFlow(const T& d, const T& rs, const T& rc, const T& xv, double eps) {
+  const SoftPlusValue<T> s = SoftPlus(T(xv + d), eps), c = SoftPlus(T(d - xv), eps);
+  return {s.sp * rs - c.sp * rc, s.sp / s.r * rs + c.sp / c.r * rc};
+}
+
+// phi at eq. (3)'s zero-flow spool x0 = d (rc - rs) / (rs + rc) (inside the underlap). The law's
+// model is phi - phi(x0): without it the smoothing would move the null spool (at the static
+// pressure by 0.20 um at eps = d/2, 0.70 um at d), and a law holding still would hold the load
+// off target (0.92 um with the paper's gains at 5 kHz and eps = d; 7..23 um with the gains a
+// 1 kHz tune found at d/2). C-infinity in the pressures, like phi.
+template <class T>
+T SmoothFlowAtNull(const T& d, const T& rs, const T& rc, double eps) {
+  return SmoothFlow(d, rs, rc, T(d * (rc - rs) / (rs + rc)), eps).phi;
+}
+
+// Exact inverse of eq. (3) / c in x_v at fixed roots: the three linear pieces (as SpoolForFlow).
+template <class T>
+T PiecewiseSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c) {
+  if (q_per_c >= T(2.0) * d * rs) return q_per_c / rs - d;   // x_v > d
+  if (q_per_c <= T(-2.0) * d * rc) return q_per_c / rc + d;  // x_v < -d
+  return (q_per_c - d * (rs - rc)) / (rs + rc);              // underlap
+}
+
+// x_v with phi(x_v) = q_per_c [m]: Newton from the piecewise inverse, the primal in double, then
+// steps in T itself, so that nested duals carry the exact derivatives of the implicit function
+// (x' = (q' - phi_t) / phi', and so on). phi is strictly increasing: the root is unique.
+template <class T>
+T SmoothSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c, double eps) {
+  const double dv = Value(d), rsv = Value(rs), rcv = Value(rc), qv = Value(q_per_c);
+  double xv = PiecewiseSpoolForFlow(dv, rsv, rcv, qv);
+  for (int i = 0; i < kFlowNewtonSteps; ++i) {
+    const SmoothFlowPerC<double> f = SmoothFlow(dv, rsv, rcv, xv, eps);
+    xv -= (f.phi - qv) / f.dphi;
+  }
+  T x(xv);
+  for (int i = 0; i < kFlowNewtonDualSteps; ++i) {
+    const SmoothFlowPerC<T> f = SmoothFlow(d, rs, rc, x, eps);
+    x -= (f.phi - q_per_c) / f.dphi;
+  }
+  return x;
+}
+
+// The law's own flow model at (p_c, x_v, p_s) [m^3/s], unclamped: c (phi(x_v) - phi(x0)), eq. (3)
+// with the smoothed edges and eq. (3)'s null (or eq. (3) itself when smoothing is off). For a
+// regressor that must match the law's model, as the adaptive law's Y2 of eq. (24).
+inline double LawFlow(const LawModel& m, double pc, double xv, double ps) {
+  const auto& p = m.P<double>();
+  const double eps = m.FlowSmoothing();
+  if (!(eps > 0.0)) return Flow(p, pc, xv, ps);
+  const double rs = SignedRoot(ps - pc, p.laminar_pressure);
+  const double rc = SignedRoot(pc - p.tank_pressure, p.laminar_pressure);
+  return p.flow_coefficient * (SmoothFlow(p.underlap, rs, rc, xv, eps).phi -
+                               SmoothFlowAtNull(p.underlap, rs, rc, eps));
+}
+
 template <class T>
 struct Stage4 {
   T x3d, dx3d, x4d, g3;  // g3 = d(p_c')/d(x_v) at x4d [Pa/(s m)]
@@ -139,8 +269,15 @@ Stage4<T> SpoolDemand(const LawModel& m, const LawInput<T>& in, const T& x3d, co
   Stage4<T> s{x3d, dx3d, T(0.0), T(0.0)};
   if (m.flow == FlowVariant::kExact) {
     const T q_req = (target - f3) * V / beta;
-    s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);
-    s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, s.x4d);
+    const double eps = m.FlowSmoothing();
+    if (eps > 0.0) {
+      const T phi0 = SmoothFlowAtNull(p.underlap, rs, rc, eps);
+      s.x4d = SmoothSpoolForFlow(p.underlap, rs, rc, T(q_req / p.flow_coefficient + phi0), eps);
+      s.g3 = beta / V * p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, s.x4d, eps).dphi;
+    } else {
+      s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);
+      s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, s.x4d);
+    }
   } else {
     s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, in.x[kXv]);
     s.x4d = (target - f3) / s.g3;
