@@ -147,14 +147,20 @@ TEST(Stability, ValveDelayStatesAgreeWithTheDelayMarginAndSimulation) {
     const PointReport r = CheckEquilibrium(q, *c, 0.15, rate, o, "delayed");
     Print(r);
     EXPECT_TRUE(r.error.empty()) << r.error;
-    EXPECT_EQ(r.delay_states, 1);  // under one sample: one state, switched within the sample
+    // A fractional delay: its whole samples plus one state switched within the sample.
+    EXPECT_EQ(r.delay_states, static_cast<int>(std::floor(q.valve.delay * rate)) + 1);
     const RunMetrics m = HoldStill(q, *c, 0.15, rate);
+    std::printf("  delay %.3g ms: residual motion %.3g m, saturated %.3g\n", 1e3 * q.valve.delay,
+                m.residual_motion_m, m.saturation_fraction);
     if (f < 1.0) {
       EXPECT_LT(r.spectral_radius, 1.0);
-      EXPECT_LT(m.residual_motion_m, 1e-5);
+      EXPECT_LT(m.residual_motion_m, 1e-6);
+      EXPECT_LT(m.saturation_fraction, 0.01);
     } else {
+      // A limit cycle: the spool bangs between its limits (the smooth law keeps the position
+      // cycle to micrometres).
       EXPECT_GT(r.spectral_radius, 1.0);
-      EXPECT_GT(m.residual_motion_m, 1e-4);
+      EXPECT_GT(m.saturation_fraction, 0.3);
     }
   }
   // Longer than a sample: whole-sample states plus the fractional one.
