@@ -24,12 +24,6 @@ foreach(case_file ${HYDTUNE_CASES})
   get_filename_component(case_name ${case_file} NAME_WE)
   add_test(NAME case.${case_name} COMMAND hydtune_case_runner ${case_file})
   set_tests_properties(case.${case_name} PROPERTIES TIMEOUT 600)
-  # The full worked tunes that keep experiments/tuned/ current: about 30 s in Release, 4-5 min
-  # under the sanitizers, where the tunes' maxtime safety stop can cut them short. Labelled so
-  # that scripts/sanitize.sh leaves them to the Release suite.
-  if(case_name MATCHES "^tuned_.*_current$")
-    set_tests_properties(case.${case_name} PROPERTIES LABELS regen)
-  endif()
 endforeach()
 
 # Benchmarks: built, not run by CTest.

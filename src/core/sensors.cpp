@@ -47,8 +47,11 @@ double Sensors::Velocity(const VelocityConfig& c, double true_value, double z, d
                          RateEstimator& est) {
   // The estimators always see the position, so that they start from the first measurement.
   const double rate = est.Update(z, dt);
+  // One draw whatever the source, so that choosing an estimate (or none) does not shift the
+  // noise of every later sample under the same seed.
+  const double sensed = Channel(c.channel, true_value);
   if (c.source == "none") return std::numeric_limits<double>::quiet_NaN();
-  return c.source == "true" ? Channel(c.channel, true_value) : rate;
+  return c.source == "true" ? sensed : rate;
 }
 
 Measurement Sensors::Measure(const State<double>& s, double ps, double dt) {

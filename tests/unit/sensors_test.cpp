@@ -138,20 +138,23 @@ TEST(Sensors, EnablingOneChannelDoesNotShiftAnothersNoise) {
   }
 }
 
-// BUG (reported, not fixed here): the same promise for the velocity source. A "true" velocity
-// draws a noise sample, an estimated one ("alpha_beta", "difference") does not
-// (Sensors::Velocity), so switching v.source changes the position noise of every later sample
-// under the same seed: a comparison "true velocity vs alpha-beta estimate" sees different
-// position noise. Enable when Velocity draws for every source.
-TEST(Sensors, DISABLED_ChoosingAVelocityEstimateDoesNotShiftThePositionNoise) {
+// The same promise for the velocity source: a "true" velocity, an estimate ("alpha_beta",
+// "difference") and "none" each take one draw, so switching v.source leaves the position and
+// pressure noise of every later sample unchanged under the same seed.
+TEST(Sensors, ChoosingAVelocityEstimateDoesNotShiftThePositionNoise) {
   SensorsConfig sensed;
   sensed.x.noise = 1e-6;
-  SensorsConfig estimated = sensed;
-  estimated.v.source = "alpha_beta";
-  Sensors a(sensed, 5), b(estimated, 5);
-  for (int i = 0; i < 50; ++i) {
-    const Measurement ma = a.Measure(Rest(), 10e6, kDt), mb = b.Measure(Rest(), 10e6, kDt);
-    ASSERT_EQ(ma.x, mb.x) << "sample " << i;
+  sensed.pc.noise = 1e4;
+  for (const char* source : {"alpha_beta", "difference", "none"}) {
+    SensorsConfig estimated = sensed;
+    estimated.v.source = source;
+    estimated.xv_dot.source = source;
+    Sensors a(sensed, 5), b(estimated, 5);
+    for (int i = 0; i < 50; ++i) {
+      const Measurement ma = a.Measure(Rest(), 10e6, kDt), mb = b.Measure(Rest(), 10e6, kDt);
+      ASSERT_EQ(ma.x, mb.x) << source << " sample " << i;
+      ASSERT_EQ(ma.pc, mb.pc) << source << " sample " << i;
+    }
   }
 }
 
