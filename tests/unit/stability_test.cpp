@@ -50,6 +50,25 @@ RunMetrics HoldStill(const PlantParams<double>& p, Controller& c, double ext, do
   return ComputeMetrics("hold", tr, p, s, std::nullopt);
 }
 
+// Holding still as a rig would: noise on x (1 um), p_c (10 kPa), x_v (0.1 um), no velocity
+// channels.
+RunMetrics RigHoldStill(const PlantParams<double>& p, Controller& c, double ext, double rate) {
+  RunSettings s;
+  s.duration = 2.0;
+  s.sample_rate = rate;
+  s.integrator.substeps = 4;
+  s.supply = MakeConstant(p.supply_pressure);
+  s.reference = MakeConstant(p.retracted_length + ext);
+  s.initial = Equilibrium(p, p.retracted_length + ext + 1e-3, p.supply_pressure);
+  s.sensors.x.noise = 1e-6;
+  s.sensors.pc.noise = 1e4;
+  s.sensors.xv.noise = 1e-7;
+  s.sensors.v.source = "none";
+  s.sensors.xv_dot.source = "none";
+  const RunTrace tr = SimulateRun(p, c, s);
+  return ComputeMetrics("hold", tr, p, s, std::nullopt);
+}
+
 // The damping criterion: the check's judgement of the paper's comparisons, which are about
 // stability and not robustness (the default, margins, fails most of them on the delay margin).
 StabilityOptions Damping() {
@@ -169,6 +188,51 @@ TEST(Stability, ValveDelayStatesAgreeWithTheDelayMarginAndSimulation) {
   EXPECT_EQ(CheckEquilibrium(q, *c, 0.15, rate, o, "").delay_states, 3);
   q.valve.delay = 2.0 / rate;
   EXPECT_EQ(CheckEquilibrium(q, *c, 0.15, rate, o, "").delay_states, 2);
+}
+
+// The check agrees with a rig-like simulation in both directions, for an observer law on what a
+// rig measures with an unmodelled 0.5 ms valve delay: the gains of the first worked-example tune
+// (tuned on true velocities at 0.05-0.25 m) hold still at mid-stroke, where the check finds the
+// loop stable; 2 cm from full retraction with a valve 20 % faster and 10 % more mass the check
+// finds it unstable, and the simulation saturates the spool.
+TEST(Stability, ObserverLawCheckAgreesWithRigSimulationAcrossTheStroke) {
+  const auto p = Paper();
+  BacksteppingConfig bc;
+  bc.model = p;
+  bc.gains.k1 = 6.2146e6;
+  bc.gains.k2 = 9046.9;
+  bc.gains.k3 = 135.59;
+  bc.gains.k4 = 996.44;
+  bc.gains.k5 = 314.90;
+  bc.gains.gamma4 = 5.9907e11;
+  bc.gains.gamma5 = 4.4872e7;
+  bc.observer = ObserverConfig{};
+  auto c = MakeBackstepping(bc);
+  auto q = p;
+  q.valve.delay = 5e-4;
+  const PointReport mid = CheckEquilibrium(q, *c, 0.15, 1000.0, Damping(), "mid");
+  const RunMetrics hm = RigHoldStill(q, *c, 0.15, 1000.0);
+  auto end = q;
+  end.valve.natural_frequency *= 1.2;
+  end.mass *= 1.1;
+  const PointReport low = CheckEquilibrium(end, *c, 0.02, 1000.0, Damping(), "2 cm");
+  // Unstable there: it limit-cycles or runs into the retracted end (a NumericalError).
+  std::string low_run = "held";
+  try {
+    const RunMetrics hl = RigHoldStill(end, *c, 0.02, 1000.0);
+    if (hl.saturation_fraction > 0.1 || hl.residual_motion_m > 1e-3) low_run = "limit cycle";
+  } catch (const NumericalError& e) {
+    low_run = e.what();
+  }
+  Print(mid);
+  Print(low);
+  std::printf("  mid: residual %.3g m, saturated %.3g; 2 cm: %s\n", hm.residual_motion_m,
+              hm.saturation_fraction, low_run.c_str());
+  EXPECT_LT(mid.spectral_radius, 1.0);
+  EXPECT_LT(hm.residual_motion_m, 2e-5);
+  EXPECT_LT(hm.saturation_fraction, 0.01);
+  EXPECT_GT(low.spectral_radius, 1.0);
+  EXPECT_NE(low_run, "held");
 }
 
 // Output feedback: an observer-based law reads no velocity channel, so the check gives it NaN
