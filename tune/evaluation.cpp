@@ -10,37 +10,10 @@
 #include <thread>
 
 #include "core/errors.h"
+#include "tune/parallel.h"
 
 namespace hydtune::tune {
 namespace {
-
-// Runs fn(i) for i in [0, n) on `threads` threads; results are placed by index, so the outcome
-// does not depend on the thread count. The first exception is rethrown after the join.
-template <class F>
-void ParallelFor(std::size_t n, int threads, const F& fn) {
-  const int t = std::max(1, std::min<int>(threads, static_cast<int>(n)));
-  if (t == 1) {
-    for (std::size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr err;
-  std::mutex mu;
-  auto work = [&] {
-    for (std::size_t i; (i = next.fetch_add(1)) < n;) {
-      try {
-        fn(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!err) err = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < t; ++k) pool.emplace_back(work);
-  for (auto& th : pool) th.join();
-  if (err) std::rethrow_exception(err);
-}
 
 double Clamp(double v) {
   if (!std::isfinite(v)) return kMaxViolation;
@@ -61,6 +34,8 @@ double RmsCommand(const RunTrace& tr, const RunMetrics& m) {
   }
   return nu ? std::sqrt(su / nu) : 0.0;
 }
+
+}  // namespace
 
 ScenarioResult RunScenario(const TuneConfig& c, const Scenario& s, const Controller& proto) {
   ScenarioResult r;
@@ -88,8 +63,6 @@ ScenarioResult RunScenario(const TuneConfig& c, const Scenario& s, const Control
   }
   return r;
 }
-
-}  // namespace
 
 std::vector<double> StartGains(const ControllerSpec& spec) {
   std::vector<double> g;

@@ -40,6 +40,12 @@ struct Evaluation {
 // the figures; "" if nothing is violated. For a failed search's report.
 std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, double sample_rate);
 
+// One scenario simulated with a clone of `proto` on the scenario's plant: its cost (c.cost's
+// weights), metrics and violation of the scenario's limits. A NumericalError (including a
+// channel the controller reads that the scenario's sensors do not provide) is caught: the
+// result is not simulated, with the error text and the maximum violation.
+ScenarioResult RunScenario(const TuneConfig& c, const Scenario& s, const Controller& proto);
+
 // The free gains' start values, in the order of spec.free.
 std::vector<double> StartGains(const ControllerSpec& spec);
 // The spec's config with its free gains set to `gains` (in the order of spec.free).
