@@ -1,5 +1,6 @@
 #include "tune/plant_variation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -135,6 +136,100 @@ std::vector<PlantParams<double>> DrawParameterSamples(const IdentifiedCovariance
         out.push_back(q);
         break;
       }
+    }
+  }
+  return out;
+}
+
+namespace {
+
+std::uint64_t SplitMix64(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t k) {
+  return SplitMix64(SplitMix64(seed) ^ SplitMix64(k + 0x632be59bd9b4e019ULL));
+}
+
+double RangeValue(const ParameterRange& r, const RangeBound& b, const PlantParams<double>& nominal) {
+  if (!b.relative) return b.value;
+  const double* v = ScalarField(nominal, r.name);
+  HYDTUNE_CHECK(v != nullptr, "range of an unknown field " + r.name);
+  return *v * (1.0 + b.value);
+}
+
+std::vector<ParameterRange> DefaultRanges() {
+  return {{"valve.natural_frequency", {-0.2, true}, {0.2, true}},
+          {"mass", {0.0, true}, {0.1, true}},
+          {"bulk_modulus", {-0.2, true}, {0.0, true}},
+          {"friction.coulomb", {0.0, false}, {60.0, false}},
+          {"valve.delay", {0.0, false}, {5e-4, false}}};
+}
+
+std::optional<PlantIssue> CheckRange(const ParameterRange& r, const PlantParams<double>& nominal) {
+  const auto field = FindField(r.name);
+  if (!field || !field->variable) return PlantIssue{r.name, "not a variable plant parameter"};
+  const double nom = *ScalarField(nominal, r.name);
+  if ((r.low.relative || r.high.relative) && nom == 0.0)
+    return PlantIssue{r.name, "the nominal value is 0, which no percentage moves: give absolute "
+                              "values with units (e.g. [\"0 " + std::string(field->unit) +
+                                  "\", ...])"};
+  const double lo = RangeValue(r, r.low, nominal), hi = RangeValue(r, r.high, nominal);
+  if (!(std::isfinite(lo) && std::isfinite(hi)))
+    return PlantIssue{r.name, "expected finite bounds"};
+  if (lo > hi) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the low bound %g %s is above the high bound %g %s", lo,
+                  std::string(field->unit).c_str(), hi, std::string(field->unit).c_str());
+    return PlantIssue{r.name, buf};
+  }
+  for (const double v : {lo, hi}) {
+    PlantParams<double> q;
+    if (auto issue = SetPlant(nominal, {{r.name, v}}, &q)) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "the bound %g %s leaves the physical domain: ", v,
+                    std::string(field->unit).c_str());
+      return PlantIssue{r.name, buf + issue->message};
+    }
+  }
+  return std::nullopt;
+}
+
+std::vector<DrawnPlant> DrawRangeSamples(const std::vector<ParameterRange>& ranges,
+                                         const PlantParams<double>& nominal, int count,
+                                         std::uint64_t seed, const std::string& file,
+                                         const std::string& key) {
+  std::vector<double> lo, hi;
+  for (const ParameterRange& r : ranges) {
+    if (auto issue = CheckRange(r, nominal))
+      throw InputError(PlantIssueText(*issue, file, key));
+    lo.push_back(RangeValue(r, r.low, nominal));
+    hi.push_back(RangeValue(r, r.high, nominal));
+  }
+  std::vector<DrawnPlant> out(static_cast<std::size_t>(std::max(count, 0)));
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    std::mt19937_64 rng(StreamSeed(seed, k));
+    for (int attempt = 0;; ++attempt) {
+      std::vector<FieldValue> values;
+      for (std::size_t i = 0; i < ranges.size(); ++i) {
+        const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;  // [0, 1)
+        values.push_back({ranges[i].name, lo[i] + u * (hi[i] - lo[i])});
+      }
+      PlantParams<double> q;
+      const auto issue = SetPlant(nominal, values, &q);
+      if (!issue) {
+        out[k] = {q, std::move(values)};
+        break;
+      }
+      if (attempt == 99)
+        throw InputError(file + ": key '" + key + "': 100 draws in a row left the physical " +
+                         "domain (last: '" + issue->key + "': " + issue->message +
+                         "): narrow the ranges");
     }
   }
   return out;

@@ -68,4 +68,50 @@ std::vector<PlantParams<double>> DrawParameterSamples(const IdentifiedCovariance
                                                       double sigma_scale, const std::string& file,
                                                       const std::string& key);
 
+// One parameter of a Monte Carlo run (a tune file's "ranges"): a variable field drawn uniformly
+// between its low and high bound, each either relative to the nominal value (a fraction:
+// -0.2 for "-20 %") or absolute [SI].
+struct RangeBound {
+  double value = 0.0;
+  bool relative = false;
+};
+struct ParameterRange {
+  std::string name;  // a variable plant-file key ("valve.natural_frequency")
+  RangeBound low, high;
+};
+// The bound's value [SI] on `nominal`.
+double RangeValue(const ParameterRange& r, const RangeBound& b, const PlantParams<double>& nominal);
+
+// The ranges check uses without a tune file (issue 11's rig conditions): valve natural frequency
+// -20..+20 %, mass 0..+10 %, bulk modulus -20..0 %, Coulomb friction 0..60 N, valve delay
+// 0..0.5 ms.
+std::vector<ParameterRange> DefaultRanges();
+
+// What is wrong with `r` on `nominal`, or nothing: not a variable field; a percentage of a
+// nominal 0 (which no percentage moves); low above high; a bound the plant cannot take alone
+// (CheckPlant with only that field moved). The issue's key is the range's name.
+std::optional<PlantIssue> CheckRange(const ParameterRange& r, const PlantParams<double>& nominal);
+
+// A drawn plant and the values its drawn fields took [SI], in the order of the ranges (or of
+// the identified parameters).
+struct DrawnPlant {
+  PlantParams<double> plant;
+  std::vector<FieldValue> values;
+};
+
+// `count` plants, every range's field drawn uniformly and independently in [low, high] (a
+// 53-bit uniform from std::mt19937_64). Plant k has its own generator, seeded from `seed` and k
+// only, so plant k is the same whatever the count (and the thread count of its use). A plant
+// CheckPlant refuses is drawn again; InputError "file: key 'key': ..." after 100 in a row, or if
+// a range fails CheckRange.
+std::vector<DrawnPlant> DrawRangeSamples(const std::vector<ParameterRange>& ranges,
+                                         const PlantParams<double>& nominal, int count,
+                                         std::uint64_t seed, const std::string& file,
+                                         const std::string& key);
+
+// A well-mixed 64-bit seed for stream `k` of `seed` (SplitMix64 of both): the per-sample
+// generators of DrawRangeSamples and the per-sample, per-scenario sensor noise of a Monte Carlo
+// run.
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t k);
+
 }  // namespace hydtune::tune

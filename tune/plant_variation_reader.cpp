@@ -1,6 +1,10 @@
 #include "tune/plant_variation_reader.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
 
@@ -123,6 +127,72 @@ std::vector<NamedPlant> ReadCornerPlants(const PlantParams<double>& nominal,
   std::vector<NamedPlant> out;
   if (const auto issue = CornerPlants(nominal, axes, &out))
     throw InputError(PlantIssueText(*issue, stability.file(), corners.path()));
+  return out;
+}
+
+namespace {
+
+// "-20 %", "+20%", "0 %": the fraction (-0.2, 0.2, 0); nullopt if `text` is not a percentage.
+std::optional<double> ParsePercent(const std::string& text) {
+  const auto pct = text.find_last_not_of(" \t");
+  if (pct == std::string::npos || text[pct] != '%') return std::nullopt;
+  const std::string num = text.substr(0, pct);
+  const char* begin = num.c_str();
+  while (*begin == ' ' || *begin == '\t') ++begin;
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(begin, &end);
+  if (end == begin || errno == ERANGE) return std::nullopt;
+  for (; *end; ++end)
+    if (*end != ' ' && *end != '\t') return std::nullopt;
+  if (!std::isfinite(v)) return std::nullopt;
+  return v / 100.0;
+}
+
+}  // namespace
+
+std::vector<ParameterRange> ReadParameterRanges(const PlantParams<double>& nominal, ObjectReader& r,
+                                                const std::string& key) {
+  const Json* rj = r.OptionalRaw(key);
+  if (rj == nullptr) return {};
+  const char* expected =
+      "expected [low, high]: percentages of the nominal value (\"-20 %\", \"+20 %\") or values "
+      "(numbers in SI, or with units: \"0 N\", \"60 N\")";
+  if (!rj->is_object() || rj->empty())
+    r.Fail(key, "expected {parameter: [low, high], ...} with at least one parameter");
+  const ObjectReader ranges(*rj, r.file(), r.KeyPath(key));
+  std::vector<ParameterRange> out;
+  for (const auto& [name, v] : rj->items()) {
+    RequireVariableField(ranges, name);
+    if (!v.is_array() || v.size() != 2) ranges.Fail(name, expected);
+    const FieldInfo field = *FindField(name);
+    ParameterRange range{name, {}, {}};
+    RangeBound* bounds[2] = {&range.low, &range.high};
+    for (int i = 0; i < 2; ++i) {
+      const Json& b = v[i];
+      if (b.is_number()) {
+        *bounds[i] = {b.get<double>(), false};
+      } else if (b.is_string()) {
+        const std::string text = b.get<std::string>();
+        if (const auto f = ParsePercent(text)) {
+          *bounds[i] = {*f, true};
+        } else {
+          try {
+            *bounds[i] = {ParseQuantity(text, field.dimension), false};
+          } catch (const std::invalid_argument& e) {
+            ranges.Fail(name, std::string(i == 0 ? "low" : "high") + " bound: " + e.what() +
+                                  " (or a percentage of the nominal value, \"-20 %\")");
+          }
+        }
+      } else {
+        ranges.Fail(name, expected);
+      }
+      if (!std::isfinite(bounds[i]->value)) ranges.Fail(name, "expected finite bounds");
+    }
+    if (auto issue = CheckRange(range, nominal))
+      throw InputError(PlantIssueText(*issue, ranges.file(), ranges.path()));
+    out.push_back(std::move(range));
+  }
   return out;
 }
 

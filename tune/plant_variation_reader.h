@@ -25,4 +25,12 @@ PlantParams<double> SetPlantFields(const PlantParams<double>& nominal, ObjectRea
 std::vector<NamedPlant> ReadCornerPlants(const PlantParams<double>& nominal,
                                          ObjectReader& stability, const std::string& key);
 
+// The tune file's `key` ("ranges": {"valve.natural_frequency": ["-20 %", "+20 %"],
+// "valve.delay": [0, "0.5 ms"], ...}) at `r`: each bound a percentage of the nominal value
+// ("<number> %") or an absolute value (a number in SI, or a quantity with the field's units);
+// every range checked on `nominal` (CheckRange). None when the key is absent. InputError naming
+// the file and key ("ranges.mass") otherwise.
+std::vector<ParameterRange> ReadParameterRanges(const PlantParams<double>& nominal, ObjectReader& r,
+                                                const std::string& key);
+
 }  // namespace hydtune::tune

@@ -1,6 +1,6 @@
 // TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig: one reader per block, in the order the
 // blocks are checked (plant, controller specs, defaults and scenarios, cost, parameter samples,
-// stability, algorithm).
+// stability, Monte Carlo ranges, algorithm).
 #include "tune/tune_config.h"
 
 #include <algorithm>
@@ -272,13 +272,6 @@ void ExpandOnSamples(ObjectReader& r, const std::vector<PlantParams<double>>& sa
   c.scenarios = std::move(expanded);
 }
 
-// Both stroke ends (1 % of the stroke inside the cushions, where a chamber is smallest and its
-// hydraulic mode fastest) and mid-stroke.
-std::vector<double> DefaultRestPoints(const PlantParams<double>& p) {
-  const double cushion = p.end_stops.cushion, margin = 0.01 * p.stroke;
-  return {cushion + margin, 0.5 * p.stroke, p.stroke - cushion - margin};
-}
-
 // "stability": the check's options, the stroke points ("extensions") and parameter corners.
 void ReadStability(ObjectReader& r, TuneConfig& c) {
   if (auto o = r.OptionalObject("stability")) {
@@ -326,6 +319,11 @@ void ReadAlgorithm(ObjectReader& r, TuneConfig& c) {
 
 }  // namespace
 
+std::vector<double> DefaultRestPoints(const PlantParams<double>& p) {
+  const double cushion = p.end_stops.cushion, margin = 0.01 * p.stroke;
+  return {cushion + margin, 0.5 * p.stroke, p.stroke - cushion - margin};
+}
+
 StabilityOptions ReadStabilityOptions(ObjectReader& o, StabilityOptions s) {
   if (o.Has("margin"))
     o.Fail("margin", "the radius limit is now a decay rate: use \"min_decay_rate\" [1/s] "
@@ -368,6 +366,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   const std::vector<PlantParams<double>> samples = ReadParameterSamples(r, c);
   ExpandOnSamples(r, samples, on_samples, c);
   ReadStability(r, c);
+  c.ranges = ReadParameterRanges(c.plant.params, r, "ranges");
   ApplySpecStability(path, controller_stability, c.controller, c.stability);
   ApplySpecStability(path, pd_stability, c.pd, c.stability);
   ReadAlgorithm(r, c);

@@ -13,6 +13,7 @@
 #include "core/metrics.h"
 #include "core/simulate.h"
 #include "io/plant_config.h"
+#include "tune/plant_variation.h"
 #include "tune/stability.h"
 
 namespace hydtune::tune {
@@ -68,6 +69,9 @@ struct TuneConfig {
   StabilityOptions stability;
   std::vector<double> extensions;  // equilibria checked across the stroke [m]
   std::vector<std::pair<std::string, PlantParams<double>>> corners;  // nominal first
+  // "ranges": the parameters `hydtune check --samples` draws plants within (uniformly);
+  // empty: the plant's identification covariance, if any.
+  std::vector<ParameterRange> ranges;
   StageSpec global, local;
   std::uint64_t seed = 1;
   double maxtime = 600.0;  // [s] safety stop
@@ -77,6 +81,10 @@ struct TuneConfig {
 // The check's options in a "stability" object (margin, criterion, min_damping, min_gain_margin,
 // min_delay_margin, substeps) over `base`; other keys are left to the caller.
 StabilityOptions ReadStabilityOptions(ObjectReader& r, StabilityOptions base);
+
+// The default stroke points of the check: both ends, 1 % of the stroke inside the cushions
+// (where a chamber is smallest and its hydraulic mode fastest), and mid-stroke [m].
+std::vector<double> DefaultRestPoints(const PlantParams<double>& p);
 
 // Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
 // `plant_file` (optional, from the working directory) replaces the tune's "plant": the same
