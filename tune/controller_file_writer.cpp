@@ -19,6 +19,8 @@ namespace {
 // both are written as null ("stable" tells them apart).
 Json Finite(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
+}  // namespace
+
 Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
                    const std::vector<PointReport>& pts) {
   Json j;
@@ -62,6 +64,22 @@ Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
   return j;
 }
 
+Json ScenarioJson(const ScenarioResult& s) {
+  Json o;
+  o["name"] = s.name;
+  o["cost"] = s.cost;
+  o["rms_error_m"] = s.metrics.rms_error_m;
+  o["max_error_m"] = s.metrics.max_error_m;
+  o["saturation_fraction"] = s.metrics.saturation_fraction;
+  o["residual_motion_m"] = s.metrics.residual_motion_m;
+  if (s.metrics.force_rms_error_N) o["force_rms_error_N"] = *s.metrics.force_rms_error_N;
+  o["violation"] = s.violation;
+  if (!s.error.empty()) o["error"] = s.error;
+  return o;
+}
+
+namespace {
+
 Json CostJson(const Evaluation& e) {
   Json j;
   // The sum of scenario costs, also for an infeasible baseline (whose objective was a penalty).
@@ -69,19 +87,7 @@ Json CostJson(const Evaluation& e) {
   for (const auto& s : e.scenarios) total += s.cost;
   j["total"] = e.scenarios.empty() ? e.cost : total;
   Json arr = Json::array();
-  for (const auto& s : e.scenarios) {
-    Json o;
-    o["name"] = s.name;
-    o["cost"] = s.cost;
-    o["rms_error_m"] = s.metrics.rms_error_m;
-    o["max_error_m"] = s.metrics.max_error_m;
-    o["saturation_fraction"] = s.metrics.saturation_fraction;
-    o["residual_motion_m"] = s.metrics.residual_motion_m;
-    if (s.metrics.force_rms_error_N) o["force_rms_error_N"] = *s.metrics.force_rms_error_N;
-    o["violation"] = s.violation;
-    if (!s.error.empty()) o["error"] = s.error;
-    arr.push_back(o);
-  }
+  for (const auto& s : e.scenarios) arr.push_back(ScenarioJson(s));
   j["scenarios"] = arr;
   return j;
 }

@@ -55,6 +55,14 @@ struct TuneResult {
 };
 
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o);
+// A controller block's "margin" report: pass, criterion and floors, worst violation, and
+// "points" (name, spectral_radius, decay_rate_per_s, stable, min_damping, radius_margin,
+// damping_margin, the loop margins when reported (null: none or unstable), pass, error).
+Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
+                   const std::vector<PointReport>& pts);
+// One scenario's cost, metrics and violation, as in a controller block's "cost.scenarios".
+Json ScenarioJson(const ScenarioResult& s);
+
 // CONTROLLER.json ("schema": "hydtune.controller/1"); NumericalError if nothing was feasible.
 // "complete" is false (with "incomplete_reason") when the run was interrupted.
 Json ControllerFileJson(const TuneConfig& c, const TuneResult& r);
