@@ -11,5 +11,6 @@ using Action = std::function<int()>;
 Action AddSimulate(CLI::App& app);
 Action AddOptimize(CLI::App& app);
 Action AddIdentify(CLI::App& app);
+Action AddCheck(CLI::App& app);
 
 }  // namespace hydtune::cli

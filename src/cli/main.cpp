@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   hydtune::cli::Action simulate = hydtune::cli::AddSimulate(app);
   hydtune::cli::Action optimize = hydtune::cli::AddOptimize(app);
   hydtune::cli::Action identify = hydtune::cli::AddIdentify(app);
+  hydtune::cli::Action check = hydtune::cli::AddCheck(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("simulate")) return simulate();
     if (app.got_subcommand("optimize")) return optimize();
     if (app.got_subcommand("identify")) return identify();
+    if (app.got_subcommand("check")) return check();
     return hydtune::kExitInputError;
   } catch (const hydtune::InputError& e) {
     std::fprintf(stderr, "hydtune: error: %s\n", e.what());

@@ -1,0 +1,316 @@
+// hydtune check CONTROLLER.json [--use controller|pd_baseline] [--tune TUNE.json] [--plant P]
+//                [--samples N] [--seed S] [--threads T] [--out CHECK.json] [--quiet]
+// The file's gains with no search: the stability check and the scenarios, and with --samples a
+// Monte Carlo run over drawn plants. Exit 0 whether or not it passes ("pass" in CHECK.json and a
+// "FAIL: ..." line say which); 2 for bad input, 3 for a numerical failure outside a scenario.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "hydtune/plant_fields.h"
+#include "io/controller_reader.h"
+#include "io/experiment.h"
+#include "tune/check_file.h"
+#include "tune/robustness.h"
+#include "tune/tune_config.h"
+
+namespace hydtune::cli {
+namespace {
+
+struct CheckArgs {
+  std::string controller, use = "controller", tune, plant, out;
+  int samples = 0;
+  long long seed = 1;
+  int threads = 0;
+  bool quiet = false;
+};
+
+// The controller file's block `use`, its sample rate, and the plant the check runs on: the
+// tune's (LoadTune, with --plant over it), --plant, or else the "controller" block's inline law
+// model (the plant the law was designed for).
+struct Inputs {
+  ControllerConfig controller;
+  double sample_rate = 0.0;
+  std::optional<tune::TuneConfig> tune;
+  PlantConfig plant;
+};
+
+Inputs ReadInputs(const CheckArgs& a) {
+  Inputs in;
+  const std::string file = AbsolutePath(a.controller, "controller file");
+  const Json j = LoadJsonFile(file);
+  ObjectReader root(j, a.controller, "");
+  root.RequireSchema("hydtune.controller/1");
+  in.sample_rate = root.Positive("sample_rate", Dimension::kCyclicFrequency);
+  const ObjectReader main_block = root.Object("controller");
+  if (a.use == "pd_baseline") root.Object("pd_baseline").Object("controller");
+  if (!a.tune.empty()) {
+    in.tune = tune::LoadTune(a.tune, a.plant);
+    in.plant = in.tune->plant;
+    if (in.tune->sample_rate != in.sample_rate)
+      throw InputError(a.controller + ": key 'sample_rate': " + std::to_string(in.sample_rate) +
+                       " Hz, but " + a.tune + " runs at " + std::to_string(in.tune->sample_rate) +
+                       " Hz: a controller is checked at the rate it was tuned for");
+  } else if (!a.plant.empty()) {
+    in.plant = PlantFromReference(Json(AbsolutePath(a.plant, "plant file")), ".", a.plant, "plant");
+  } else {
+    const Json* model = main_block.json().contains("model") ? &main_block.json()["model"] : nullptr;
+    if (!model)
+      throw InputError(a.controller + ": key 'controller.model': missing: the check runs on the "
+                       "law's inline model unless --plant or --tune gives a plant");
+    in.plant = PlantFromReference(*model, DirName(file), a.controller, "controller.model");
+  }
+  const Json ref = {{"file", file}, {"use", a.use}};
+  in.controller = ControllerConfigFromJson(ObjectReader(ref, a.controller, ""), in.plant.params, ".");
+  return in;
+}
+
+// The Monte Carlo plants: the tune's "ranges", else its plant's identification covariance;
+// without a tune, the default ranges (tune::DefaultRanges) on the plant.
+tune::MonteCarloRun DrawPlants(const CheckArgs& a, const Inputs& in) {
+  tune::MonteCarloRun mc;
+  mc.seed = static_cast<std::uint64_t>(a.seed);
+  const PlantParams<double>& nominal = in.plant.params;
+  if (in.tune && in.tune->ranges.empty()) {
+    if (!in.plant.covariance)
+      throw InputError(a.tune + ": key 'ranges': missing: --samples draws plants within a "
+                       "\"ranges\" block ({\"mass\": [\"0 %\", \"+10 %\"], ...}) or from an "
+                       "identified plant's covariance (" + in.plant.no_covariance_reason + ")");
+    mc.source = "identification covariance";
+    const auto& cov = RequireCovariance(in.plant, a.tune, "plant.identification");
+    const auto plants = tune::DrawParameterSamples(cov, nominal, a.samples, mc.seed, 1.0, a.tune,
+                                                   "plant.identification");
+    for (const auto& p : plants) {
+      tune::DrawnPlant d{p, {}};
+      for (const std::string& name : cov.names) d.values.push_back({name, *ScalarField(p, name)});
+      mc.plants.push_back(std::move(d));
+    }
+    return mc;
+  }
+  mc.source = "ranges";
+  mc.ranges = in.tune ? in.tune->ranges : tune::DefaultRanges();
+  mc.plants = tune::DrawRangeSamples(mc.ranges, nominal, a.samples, mc.seed,
+                                     in.tune ? a.tune : "check default ranges", "ranges");
+  return mc;
+}
+
+std::string Num(double v, const char* fmt) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return "inf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+void PrintNominal(const tune::CheckRun& run, const ControllerConfig& k) {
+  const tune::Evaluation& e = run.nominal.evaluation;
+  std::printf("%s (%s) on %s at %g Hz, %s\n", run.controller_file.c_str(), run.use.c_str(),
+              run.config->plant.name.c_str(), run.config->sample_rate,
+              run.setup == "defaults" ? "default scenarios" : run.setup.c_str());
+  std::printf("  %s:", k.type.c_str());
+  for (const std::string& g : GainNames(k)) std::printf(" %s %.6g", g.c_str(), GainValue(k, g));
+  std::printf("\n  %-26s %12s %8s %12s %6s\n", "scenario", "rms err [m]", "sat [%]",
+              "residual [m]", "pass");
+  for (const auto& s : e.scenarios) {
+    if (!s.simulated) {
+      std::printf("  %-26s not simulated: %s\n", s.name.c_str(), s.error.c_str());
+      continue;
+    }
+    std::printf("  %-26s %12.4g %8.2f %12.4g %6s\n", s.name.c_str(), s.metrics.rms_error_m,
+                100.0 * s.metrics.saturation_fraction, s.metrics.residual_motion_m,
+                s.violation <= 0.0 ? "yes" : "NO");
+  }
+  const tune::StabilityOptions& o = run.stability;
+  std::printf("  stability (%s): decay rate >= %.3g 1/s", tune::CriterionName(o.criterion),
+              o.min_decay_rate);
+  if (o.criterion != tune::Criterion::kMargins) std::printf(", zeta >= %.3g", o.min_damping);
+  if (o.criterion != tune::Criterion::kDamping)
+    std::printf(", GM >= %.3g, DM >= %.3g ms", o.min_gain_margin,
+                1e3 * (o.min_delay_margin > 0.0 ? o.min_delay_margin
+                                                 : 1.0 / run.config->sample_rate));
+  std::printf("\n  %-40s %9s %10s %7s %9s %6s\n", "point", "radius", "decay 1/s", "GM", "DM [ms]",
+              "pass");
+  for (const auto& p : e.stability) {
+    if (!p.error.empty()) {
+      std::printf("  %-40s %9s %10s %7s %9s %6s  (%s)\n", p.name.c_str(), "-", "-", "-", "-", "NO",
+                  p.error.c_str());
+      continue;
+    }
+    const bool stable = p.spectral_radius < 1.0;
+    std::printf("  %-40s %9.5f %10.4g %7s %9s %6s\n", p.name.c_str(), p.spectral_radius,
+                p.decay_rate, stable ? Num(p.gain_margin, "%.3g").c_str() : "unst.",
+                stable ? Num(1e3 * p.delay_margin_s, "%.3g").c_str() : "-",
+                p.pass ? "yes" : "NO");
+  }
+}
+
+void PrintSamples(const tune::CheckRun& run) {
+  const tune::MonteCarloRun& mc = *run.samples;
+  const tune::MonteCarloSummary& m = mc.summary;
+  std::printf("\nMonte Carlo: %zu plants from the %s (seed %llu): %.1f %% pass (stability %.1f %%, "
+              "scenarios %.1f %%)\n", m.count, mc.source.c_str(),
+              static_cast<unsigned long long>(mc.seed), 100.0 * m.pass_fraction,
+              100.0 * m.stability_pass_fraction, 100.0 * m.scenarios_pass_fraction);
+  for (const tune::ParameterRange& r : mc.ranges) {
+    const auto f = FindField(r.name);
+    std::printf("  %-26s %.4g .. %.4g %s\n", r.name.c_str(),
+                tune::RangeValue(r, r.low, run.config->plant.params),
+                tune::RangeValue(r, r.high, run.config->plant.params),
+                f ? std::string(f->unit).c_str() : "");
+  }
+  std::printf("  %-18s %-28s %-24s %-28s %6s\n", "scenario", "rms err [m] med/p95/max",
+              "sat [%] med/p95/max", "residual [m] med/p95/max", "pass");
+  for (const auto& s : m.scenarios) {
+    if (s.rms_error_m.count == 0) {
+      std::printf("  %-18s none of the plants simulated\n", s.name.c_str());
+      continue;
+    }
+    char a[40], b[40], c[40];
+    std::snprintf(a, sizeof a, "%.3g/%.3g/%.3g", s.rms_error_m.median, s.rms_error_m.p95,
+                  s.rms_error_m.max);
+    std::snprintf(b, sizeof b, "%.2f/%.2f/%.2f", 100 * s.saturation_fraction.median,
+                  100 * s.saturation_fraction.p95, 100 * s.saturation_fraction.max);
+    std::snprintf(c, sizeof c, "%.3g/%.3g/%.3g", s.residual_motion_m.median,
+                  s.residual_motion_m.p95, s.residual_motion_m.max);
+    std::printf("  %-18s %-28s %-24s %-28s %5.1f%%%s\n", s.name.c_str(), a, b, c,
+                100.0 * s.pass_fraction,
+                s.failed ? (" (" + std::to_string(s.failed) + " not simulated)").c_str() : "");
+  }
+  std::printf("  %-18s %-28s %-24s %-28s %6s\n", "point", "decay 1/s med/p5/min",
+              "GM med/p5/min", "DM [ms] med/p5/min", "pass");
+  for (const auto& p : m.points) {
+    char a[40], b[40], c[40];
+    std::snprintf(a, sizeof a, "%.4g/%.4g/%.4g", p.decay_rate_per_s.median, p.decay_rate_per_s.p5,
+                  p.decay_rate_per_s.min);
+    std::snprintf(b, sizeof b, "%s/%s/%s", Num(p.gain_margin.median, "%.3g").c_str(),
+                  Num(p.gain_margin.p5, "%.3g").c_str(), Num(p.gain_margin.min, "%.3g").c_str());
+    std::snprintf(c, sizeof c, "%s/%s/%s", Num(1e3 * p.delay_margin_s.median, "%.3g").c_str(),
+                  Num(1e3 * p.delay_margin_s.p5, "%.3g").c_str(),
+                  Num(1e3 * p.delay_margin_s.min, "%.3g").c_str());
+    std::printf("  %-18s %-28s %-24s %-28s %5.1f%%\n", p.name.c_str(), a, b, c,
+                100.0 * p.pass_fraction);
+  }
+  const std::size_t k = mc.result.worst;
+  const tune::Evaluation& w = mc.result.samples[k];
+  std::printf("  worst plant: #%zu (%s, violation %.4g):", k, w.feasible ? "passes" : "FAILS",
+              w.violation);
+  for (const tune::FieldValue& v : mc.plants[k].values) {
+    const auto f = FindField(v.name);
+    std::printf(" %s %.5g %s;", v.name.c_str(), v.value, f ? std::string(f->unit).c_str() : "");
+  }
+  std::printf("\n");
+}
+
+int Run(const CheckArgs& a) {
+  const Inputs in = ReadInputs(a);
+  std::vector<std::string> inputs = {a.controller};
+  if (!a.tune.empty()) inputs.push_back(a.tune);
+  if (!a.plant.empty()) inputs.push_back(a.plant);
+  if (!in.plant.source.empty()) inputs.push_back(in.plant.source);
+  if (!a.out.empty()) RefuseOverwrite({a.out}, inputs);
+  const int threads =
+      a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+
+  const tune::TuneConfig config =
+      in.tune ? *in.tune
+              : tune::DefaultCheckTune(in.plant, in.sample_rate, static_cast<std::uint64_t>(a.seed));
+  tune::CheckRun run;
+  run.controller_file = a.controller;
+  run.use = a.use;
+  run.controller_type = in.controller.type;
+  run.setup = in.tune ? a.tune : "defaults";
+  run.config = &config;
+  run.stability = in.tune ? (a.use == "controller" ? in.tune->controller.stability
+                                                   : in.tune->pd.stability)
+                          : config.stability;
+  const auto law = MakeController(in.controller);
+  const auto t0 = std::chrono::steady_clock::now();
+  run.nominal = tune::CheckController(config, *law, run.stability, threads);
+  const double t_nominal =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double t_mc = 0.0;
+  if (a.samples > 0) {
+    tune::MonteCarloRun mc = DrawPlants(a, in);
+    const bool tty = isatty(fileno(stderr));
+    double last = -1.0;
+    const auto t1 = std::chrono::steady_clock::now();
+    auto progress = [&](std::size_t done, std::size_t total) {
+      if (a.quiet) return;
+      const double el =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      if (el - last < (tty ? 0.5 : 10.0) && done < total) return;
+      last = el;
+      std::fprintf(stderr, "%splants %zu/%zu  elapsed %6.1f s%s", tty ? "\r" : "", done, total, el,
+                   tty ? "" : "\n");
+      std::fflush(stderr);
+    };
+    mc.result = tune::MonteCarlo(config, *law, run.stability, mc.plants, mc.seed, threads, progress);
+    t_mc = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    if (!a.quiet && tty) std::fprintf(stderr, "\n");
+    mc.summary = tune::SummarizeMonteCarlo(mc.result);
+    run.samples = std::move(mc);
+  }
+  if (!a.out.empty()) {
+    EnsureDirectory(DirName(a.out));
+    WriteFileAtomic(a.out, DumpJson(tune::CheckFileJson(run)));
+  }
+  if (!a.quiet) {
+    PrintNominal(run, in.controller);
+    if (run.samples) PrintSamples(run);
+    std::printf("\nnominal check %.2f s", t_nominal);
+    if (run.samples)
+      std::printf(", Monte Carlo %.2f s (%zu plants, %d threads)", t_mc, run.samples->plants.size(),
+                  threads);
+    std::printf("\n");
+  }
+  if (!run.nominal.pass) std::printf("FAIL: %s\n", run.nominal.why.c_str());
+  if (run.samples && run.samples->summary.pass_fraction < 1.0) {
+    const tune::MonteCarloRun& mc = *run.samples;
+    const tune::Evaluation& w = mc.result.samples[mc.result.worst];
+    std::printf("FAIL: %zu of %zu drawn plants fail; worst plant #%zu: %s\n",
+                static_cast<std::size_t>(std::lround((1.0 - mc.summary.pass_fraction) *
+                                                     static_cast<double>(mc.plants.size()))),
+                mc.plants.size(), mc.result.worst,
+                tune::DescribeViolation(w, run.stability, config.sample_rate).c_str());
+  }
+  if (run.pass()) std::printf("PASS\n");
+  if (!a.out.empty()) std::printf("written: %s\n", a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+Action AddCheck(CLI::App& app) {
+  auto args = std::make_shared<CheckArgs>();
+  CLI::App* s = app.add_subcommand(
+      "check", "Check a controller file's gains with no search: stability and scenarios, "
+               "optionally over Monte Carlo plants");
+  s->add_option("controller", args->controller, "controller file (hydtune.controller/1)")
+      ->required();
+  s->add_option("--use", args->use, "which block: controller (default) or pd_baseline")
+      ->check(CLI::IsMember({"controller", "pd_baseline"}));
+  s->add_option("--tune", args->tune,
+                "tune file: its scenarios, stroke points, corners, stability options, ranges");
+  s->add_option("--plant", args->plant,
+                "plant file to check on (default: the tune's, else the law's inline model)");
+  s->add_option("--samples", args->samples, "Monte Carlo: this many drawn plants")
+      ->check(CLI::Range(0, 1000000));
+  s->add_option("--seed", args->seed, "seed of the draws (and of the default scenarios' noise)")
+      ->check(CLI::Range(0LL, (1LL << 62)));
+  s->add_option("--threads", args->threads, "threads (default: all cores)")
+      ->check(CLI::Range(1, 256));
+  s->add_option("--out", args->out, "CHECK.json to write (hydtune.check/1)");
+  s->add_flag("--quiet", args->quiet, "no table or progress: only the verdict lines");
+  return [args] { return Run(*args); };
+}
+
+}  // namespace hydtune::cli
