@@ -51,6 +51,8 @@ Inputs ReadInputs(const CheckArgs& a) {
   ObjectReader root(j, a.controller, "");
   root.RequireSchema("hydtune.controller/1");
   in.sample_rate = root.Positive("sample_rate", Dimension::kCyclicFrequency);
+  if (!(in.sample_rate >= 10.0 && in.sample_rate <= 1e6))
+    root.Fail("sample_rate", "expected a controller rate from 10 Hz to 1 MHz");
   const ObjectReader main_block = root.Object("controller");
   if (a.use == "pd_baseline") root.Object("pd_baseline").Object("controller");
   if (!a.tune.empty()) {
