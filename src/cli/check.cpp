@@ -278,9 +278,9 @@ int Run(const CheckArgs& a) {
   if (run.samples && run.samples->summary.pass_fraction < 1.0) {
     const tune::MonteCarloRun& mc = *run.samples;
     const tune::Evaluation& w = mc.result.samples[mc.result.worst];
-    std::printf("FAIL: %zu of %zu drawn plants fail; worst plant #%zu: %s\n",
-                static_cast<std::size_t>(std::lround((1.0 - mc.summary.pass_fraction) *
-                                                     static_cast<double>(mc.plants.size()))),
+    std::size_t failing = 0;
+    for (const tune::Evaluation& e : mc.result.samples) failing += !e.feasible;
+    std::printf("FAIL: %zu of %zu drawn plants fail; worst plant #%zu: %s\n", failing,
                 mc.plants.size(), mc.result.worst,
                 tune::DescribeViolation(w, run.stability, config.sample_rate).c_str());
   }
