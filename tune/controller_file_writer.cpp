@@ -32,7 +32,7 @@ Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
     e["name"] = p.name;
     e["spectral_radius"] = p.spectral_radius;
     e["decay_rate_per_s"] = Finite(p.decay_rate);
-    e["stable"] = p.spectral_radius < 1.0;
+    e["stable"] = p.error.empty() && p.spectral_radius < 1.0;  // a failed linearisation: not shown stable
     if (p.delay_states > 0) e["delay_states"] = p.delay_states;
     e["min_damping"] = p.min_damping;
     e["radius_margin"] = p.radius_margin;
