@@ -32,6 +32,7 @@ struct CheckArgs {
   long long seed = 1;
   int threads = 0;
   bool quiet = false;
+  bool as_deployed = false;  // --as-deployed: the output-feedback options a rig needs
 };
 
 // The controller file's block `use`, its sample rate, and the plant the check runs on: the
@@ -73,6 +74,14 @@ Inputs ReadInputs(const CheckArgs& a) {
   }
   const Json ref = {{"file", file}, {"use", a.use}};
   in.controller = ControllerConfigFromJson(ObjectReader(ref, a.controller, ""), in.plant.params, ".");
+  if (a.as_deployed) {
+    // What the runtime needs of a file tuned on true velocities: a backstepping law on the
+    // default observer, a PD that differentiates x (its default 1 ms filter).
+    ControllerConfig& k = in.controller;
+    const bool backstepping = k.type == "backstepping" || k.type == "adaptive_backstepping";
+    if (backstepping && !k.backstepping.observer) k.backstepping.observer = ObserverConfig{};
+    if (k.type == "pd" && k.pd.velocity == PdVelocity::kMeasured) k.pd.velocity = PdVelocity::kFilter;
+  }
   return in;
 }
 
@@ -312,6 +321,9 @@ Action AddCheck(CLI::App& app) {
       ->check(CLI::Range(1, 256));
   s->add_option("--out", args->out, "CHECK.json to write (hydtune.check/1)");
   s->add_flag("--quiet", args->quiet, "no table or progress: only the verdict lines");
+  s->add_flag("--as-deployed", args->as_deployed,
+              "check a file tuned on true velocities as a rig would run it: backstepping on the "
+              "default observer, PD on its x filter (velocity_filter)");
   return [args] { return Run(*args); };
 }
 
