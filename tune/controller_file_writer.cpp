@@ -142,36 +142,39 @@ Json Provenance(const TuneConfig& c) {
 
 }  // namespace
 
-Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
-  if (!r.controller.best) {
-    // Say what limits the least-violating candidate, and give its gains.
-    const Evaluation& lv = r.controller.least_violating;
-    const Evaluation e = lv.scenarios.empty() && !lv.gains.empty()
-                             ? EvaluateCandidate(c, r.controller.spec, lv.gains, 1, true)
-                             : lv;
-    std::string gains;
-    for (std::size_t i = 0; i < r.controller.spec.free.size() && i < e.gains.size(); ++i) {
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "%s%s %.4g", gains.empty() ? "" : ", ",
-                    r.controller.spec.free[i].key.c_str(), e.gains[i]);
-      gains += buf;
-    }
-    const std::string why = DescribeViolation(e, r.controller.spec.stability, c.sample_rate);
-    throw NumericalError(
-        "optimize: no feasible " + c.controller.base.type + " gains in " +
-            std::to_string(r.controller.evaluations) + " evaluations (least violation " +
-            std::to_string(lv.violation) + ", at " + gains + "). Most violated: " +
-            (why.empty() ? "nothing (interrupted before a feasible point)" : why) +
-            ". A margin or decay-rate floor that no gain meets points at the sample rate or "
-            "the requirement; a scenario limit may need more budget or wider bounds",
-        0.0);
+std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r) {
+  if (r.controller.best) return "";
+  // What limits the least-violating candidate, and its gains.
+  const Evaluation& lv = r.controller.least_violating;
+  const Evaluation e = lv.scenarios.empty() && !lv.gains.empty()
+                           ? EvaluateCandidate(c, r.controller.spec, lv.gains, 1, true)
+                           : lv;
+  std::string gains;
+  for (std::size_t i = 0; i < r.controller.spec.free.size() && i < e.gains.size(); ++i) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%s %.4g", gains.empty() ? "" : ", ",
+                  r.controller.spec.free[i].key.c_str(), e.gains[i]);
+    gains += buf;
   }
+  const std::string why = DescribeViolation(e, r.controller.spec.stability, c.sample_rate);
+  return "no feasible " + c.controller.base.type + " gains in " +
+         std::to_string(r.controller.evaluations) + " evaluations (least violation " +
+         std::to_string(lv.violation) + ", at " + gains + "). Most violated: " +
+         (why.empty() ? "nothing (interrupted before a feasible point)" : why) +
+         ". A margin or decay-rate floor that no gain meets points at the sample rate or the "
+         "requirement; a scenario limit may need more budget or wider bounds";
+}
+
+Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   Json j;
   j["schema"] = "hydtune.controller/1";
   j["name"] = c.name;
   // The tuned controller's block at the top level, the baseline's under "pd_baseline".
   const Json main = Block(c, r.controller);
   for (const char* k : {"controller", "feasible", "cost", "margin", "optimizer"}) j[k] = main[k];
+  // A failed search keeps its least-violating gains (for diagnosis; the runtime refuses them)
+  // and the PD baseline, which is not lost.
+  if (!r.controller.best) j["diagnosis"] = FailedSearchDiagnosis(c, r);
   const bool interrupted = r.controller.interrupted || r.pd.interrupted;
   j["complete"] = !interrupted;
   if (interrupted)

@@ -63,7 +63,12 @@ Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
 // One scenario's cost, metrics and violation, as in a controller block's "cost.scenarios".
 Json ScenarioJson(const ScenarioResult& s);
 
-// CONTROLLER.json ("schema": "hydtune.controller/1"); NumericalError if nothing was feasible.
+// What limits a search that found no feasible gains for the main controller (its least-
+// violating gains and most violated point or scenario, in words); "" if it found some.
+std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r);
+// CONTROLLER.json ("schema": "hydtune.controller/1"). If the main controller found no feasible
+// gains, its block holds the least-violating ones with "feasible": false and "diagnosis", and
+// the PD baseline is kept.
 // "complete" is false (with "incomplete_reason") when the run was interrupted.
 Json ControllerFileJson(const TuneConfig& c, const TuneResult& r);
 

@@ -114,6 +114,13 @@ int Run(const OptimizeArgs& a) {
               wall > 0.0 ? n / wall : 0.0, o.threads);
   std::printf("written: %s%s\n", a.out.c_str(),
               interrupted ? " (incomplete: interrupted by SIGINT)" : "");
+  if (!r.controller.best) {
+    // The file keeps the PD baseline and the least-violating gains ("feasible": false, which
+    // the deploy runtime refuses); the search itself failed.
+    std::fprintf(stderr, "hydtune: optimize: %s\n",
+                 j.value("diagnosis", std::string("no feasible gains")).c_str());
+    return 3;
+  }
   return interrupted ? 130 : 0;
 }
 

@@ -59,6 +59,13 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   // plant, with the spool limit from "saturation". Each block is parsed once, into a typed config.
   if (use != "controller" && use != "pd_baseline")
     throw InputError(file + ": use '" + use + "': expected \"controller\" or \"pd_baseline\"");
+  // A failed search's least-violating gains are there for diagnosis, not for a rig.
+  const ObjectReader block = use == "controller" ? root : root.Object("pd_baseline");
+  if (block.json().contains("feasible") && block.json()["feasible"] == false)
+    throw InputError(file + ": key '" + (use == "controller" ? std::string("feasible")
+                                                              : std::string("pd_baseline.feasible")) +
+                     "': false: the search found no gains that pass its checks (see \"diagnosis\"); "
+                     "refusing to run them on a rig");
   const auto slash = file.find_last_of('/');
   const std::string dir = slash == std::string::npos || slash == 0 ? "." : file.substr(0, slash);
   // Missing or non-object blocks are InputErrors naming the key (ObjectReader::Object).

@@ -206,6 +206,27 @@ TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
   }
 }
 
+// A failed search writes its least-violating gains with "feasible": false (optimize exits 3):
+// the runtime refuses that block, naming the key, and still runs the feasible PD baseline.
+TEST(Deploy, InfeasibleBlockIsRefusedAndThePdBaselineStillLoads) {
+  Json j = LoadJsonFile(WriteControllerFile());
+  j["feasible"] = false;
+  j["pd_baseline"]["feasible"] = true;
+  const std::string path = ::testing::TempDir() + "/deploy_test_infeasible.json";
+  WriteFileAtomic(path, DumpJson(j));
+  try {
+    Runtime::Load(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'feasible'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("refusing"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(Runtime::Load(path, "pd_baseline"));
+  j["pd_baseline"]["feasible"] = false;
+  WriteFileAtomic(path, DumpJson(j));
+  EXPECT_THROW(Runtime::Load(path, "pd_baseline"), InputError);
+}
+
 TEST(Deploy, BadPrefilterOptionsAreRejected) {
   const std::string file = WriteControllerFile();
   const auto load = [&](double w, int n) {
