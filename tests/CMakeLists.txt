@@ -62,12 +62,28 @@ endif()
 # plant: it must run fault-free and settle both steps. A rig measures no velocities, so the
 # runtime refuses the committed tuned files (their laws read v); tests/data's hand-written file
 # has the same tuned gains and identified model on an observer.
+# The demo on the rig defaults (sensor noise, an unmodelled 0.5 ms valve delay): the PD
+# baseline settles; the backstepping on its observer settles only with exact sensors and no
+# delay (deploy_demo_ideal), and does not on the rig defaults (deploy_demo_rig_backstepping,
+# README: Worked example 2).
 add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
-         ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
+         ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5
+         --use pd_baseline)
 set_tests_properties(deploy_demo PROPERTIES
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
+add_test(NAME deploy_demo_ideal COMMAND hydtune_deploy_demo
+         ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
+         ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5
+         --noise 0 --delay 0)
+set_tests_properties(deploy_demo_ideal PROPERTIES
+  PASS_REGULAR_EXPRESSION "faults 0,"
+  FAIL_REGULAR_EXPRESSION "never")
+add_test(NAME deploy_demo_rig_backstepping COMMAND hydtune_deploy_demo
+         ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
+         ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
+set_tests_properties(deploy_demo_rig_backstepping PROPERTIES PASS_REGULAR_EXPRESSION "never")
 
 # Every committed output, regenerated and compared byte for byte (scripts/golden.sh): each
 # experiment's metrics.json and run CSVs, identified.json and the tuned controllers. Release only

@@ -1,14 +1,18 @@
 // hydtune_deploy_demo: the deploy runtime in a closed loop, as a rig would run it. Loads
 // CONTROLLER.json through deploy::Runtime, starts bumplessly from the rig at rest, and feeds a
 // set-point stream (steps) through StepSetpoint; the "rig" is a plant file simulated with RK4
-// under the held command. Prints per-step settling and overshoot, faults, and the median Step
-// time. InputError -> exit 2, a rig leaving its domain -> exit 3 with the time.
+// under the held command, by default with a rig's sensor noise (x 1 um, p_c and p_s 10 kPa,
+// x_v 0.1 um; --noise scales it, 0 = none) and a 0.5 ms valve delay the law does not know
+// (--delay). Prints per-step settling and overshoot, faults, and the median Step time.
+// InputError -> exit 2, a rig leaving its domain -> exit 3 with the time.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
+#include <random>
 #include <vector>
 
 #include "core/errors.h"
@@ -21,6 +25,9 @@ namespace {
 struct Args {
   std::string controller, plant, use = "controller";
   double rate_limit = 0.0, start = 0.10;
+  double noise = 1.0;     // scale of the rig's sensor noise (0: exact sensors)
+  double delay = 5e-4;    // valve delay [s] the law does not model
+  unsigned long long seed = 1;
   std::vector<double> steps = {0.15, 0.12};  // set-points [m extension], 1.5 s each
 };
 
@@ -38,13 +45,27 @@ int Run(const Args& a) {
     if (!(e > 0.0 && e < p.stroke))
       throw InputError("--steps: " + std::to_string(e) + " m lies outside the stroke (0, " +
                        std::to_string(p.stroke) + ") of " + a.plant);
+  if (!(std::isfinite(a.noise) && a.noise >= 0.0 && a.noise <= 1e3))
+    throw InputError("--noise: expected a scale from 0 to 1000, got " + std::to_string(a.noise));
+  if (!(std::isfinite(a.delay) && a.delay >= 0.0 && a.delay <= 0.1))
+    throw InputError("--delay: expected 0 to 0.1 s, got " + std::to_string(a.delay));
   State<double> y = Equilibrium(p, L + a.start, ps);
-  // What a rig measures: no velocities (the law's observer estimates them).
-  auto measure = [&] { return deploy::RigMeasurement{y[kX], y[kPc], ps, y[kXv]}; };
+  // What a rig measures: no velocities (the law's observer estimates them), with noise.
+  std::mt19937_64 rng(a.seed);
+  std::normal_distribution<double> n01;
+  auto measure = [&] {
+    const double k = a.noise;
+    return deploy::RigMeasurement{y[kX] + k * 1e-6 * n01(rng), y[kPc] + k * 1e4 * n01(rng),
+                                  ps + k * 1e4 * n01(rng), y[kXv] + k * 1e-7 * n01(rng)};
+  };
+  // The valve sees each command `delay` later: (time it takes effect, u), as SimulateRun.
+  std::deque<std::pair<double, double>> pending;
+  double applied = y[kXv];
   rt.Start(measure());
-  std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m\n",
+  std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m, sensor noise "
+              "x%g, valve delay %.3g ms\n",
               a.controller.c_str(), a.use.c_str(), a.plant.c_str(), 1.0 / dt, a.start,
-              rt.safe_command());
+              rt.safe_command(), a.noise, 1e3 * a.delay);
   std::printf("%10s %10s %14s %14s %12s\n", "set-point", "from [s]", "settle 0.1mm [s]",
               "overshoot [mm]", "final [um]");
   const long per = std::lround(1.5 / dt);
@@ -64,9 +85,21 @@ int Run(const Args& a) {
       if (c.faults) ++faults;
       max_du = std::max(max_du, std::abs(c.u - last_u));
       last_u = c.u;
-      const double u = SaturateCommand(p, c.u);
-      auto f = [&](double, const State<double>& x) { return Derivatives(p, x, u, ps); };
-      y = Rk4Integrate(f, t, t + dt, y, 10);
+      pending.emplace_back(t + a.delay, SaturateCommand(p, c.u));
+      double ta = t;
+      auto advance = [&](double t1) {
+        if (t1 <= ta) return;
+        const double u = applied;
+        auto f = [&](double, const State<double>& x) { return Derivatives(p, x, u, ps); };
+        y = Rk4Integrate(f, ta, t1, y, 10);
+        ta = t1;
+      };
+      while (!pending.empty() && pending.front().first < t + dt - 1e-12 * dt) {
+        advance(std::max(pending.front().first, t));
+        applied = pending.front().second;
+        pending.pop_front();
+      }
+      advance(t + dt);
       if (CheckDomain(p, y) != DomainStatus::kOk)
         throw NumericalError(std::string("rig left its domain: ") + DomainStatusName(CheckDomain(p, y)), t + dt);
       const double e = y[kX] - (L + sp);
@@ -96,6 +129,9 @@ int main(int argc, char** argv) {
   app.add_option("--rate-limit", a.rate_limit, "command rate limit [m/s] (0: none)")->check(CLI::NonNegativeNumber);
   app.add_option("--start", a.start, "start at rest at this extension [m]");
   app.add_option("--steps", a.steps, "set-points [m extension], 1.5 s each");
+  app.add_option("--noise", a.noise, "sensor noise scale: 1 = x 1 um, p 10 kPa, x_v 0.1 um (default); 0 = none");
+  app.add_option("--delay", a.delay, "valve delay the law does not model [s] (default 0.5e-3)");
+  app.add_option("--seed", a.seed, "seed of the sensor noise");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,5 +1,8 @@
 #include "deploy/runtime.h"
 
+#include <algorithm>
+#include <iterator>
+
 #include <cmath>
 #include <limits>
 #include <string>
@@ -92,6 +95,18 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
                      ", which a rig does not measure: " + ChannelRemedy(type));
   }
   r.null_ = NullSpool(model, StaticPressure(model, model.supply_pressure), model.supply_pressure);
+  if (!(options.min_supply_fraction >= 0.0 && options.min_supply_fraction < 1.0))
+    throw InputError("RuntimeOptions.min_supply_fraction: expected 0 <= fraction < 1, got " +
+                     std::to_string(options.min_supply_fraction));
+  if (options.frozen_samples < 0)
+    throw InputError("RuntimeOptions.frozen_samples: expected >= 0 (0: off), got " +
+                     std::to_string(options.frozen_samples));
+  const double v_max = model.flow_coefficient * model.valve.spool_limit *
+                       std::sqrt(std::max(model.supply_pressure - model.tank_pressure, 0.0)) /
+                       std::min(model.piston_area, model.annulus_area);
+  r.max_step_ = options.max_position_step < 0.0 ? 1.25 * v_max * r.dt_ : options.max_position_step;
+  r.spool_open_ = options.frozen_spool_open < 0.0 ? 0.02 * model.valve.spool_limit
+                                                  : options.frozen_spool_open;
   r.Reset();
   return r;
 }
@@ -100,6 +115,34 @@ void Runtime::Reset() noexcept {
   law_->Reset();
   last_u_ = null_;
   primed_ = false;
+  have_x_ = frozen_ = false;
+  same_x_ = 0;
+}
+
+std::string FaultNames(unsigned faults) {
+  static const char* const kNames[] = {"nonfinite",     "out_of_range",    "bad_command",
+                                       "position_jump", "frozen_position", "supply_loss"};
+  std::string out;
+  for (unsigned i = 0; i < std::size(kNames); ++i)
+    if (faults & (1u << i)) out += (out.empty() ? "" : ",") + std::string(kNames[i]);
+  return out;
+}
+
+unsigned Runtime::SensorFaults(const RigMeasurement& m) noexcept {
+  unsigned f = kFaultNone;
+  if (o_.min_supply_fraction > 0.0 && m.ps < o_.min_supply_fraction * model_.supply_pressure)
+    f |= kFaultSupplyLoss;
+  if (have_x_ && max_step_ > 0.0 && std::fabs(m.x - last_x_) > max_step_) {
+    f |= kFaultPositionJump;  // not accepted: the next sample is compared with the last good x
+  } else {
+    const bool open = std::fabs(m.xv - null_) > spool_open_;
+    same_x_ = (have_x_ && m.x == last_x_ && open) ? same_x_ + 1 : 0;
+    if (o_.frozen_samples > 0 && same_x_ >= o_.frozen_samples) frozen_ = true;
+    last_x_ = m.x;
+    have_x_ = true;
+  }
+  if (frozen_) f |= kFaultFrozenPosition;
+  return f;
 }
 
 void Runtime::Start(const RigMeasurement& m) noexcept {
@@ -134,6 +177,7 @@ unsigned Runtime::Check(const RigMeasurement& m, const SignalSample& ref) const 
 Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref) noexcept {
   Command c;
   c.faults = Check(m, ref);
+  if (!c.faults) c.faults |= SensorFaults(m);
   double u = null_;
   bool stepped = false, replaced = false;
   if (!c.faults) {

@@ -17,7 +17,19 @@ enum Fault : unsigned {
   kFaultNonFinite = 1u << 0,    // a NaN/inf measurement, reference or set-point
   kFaultOutOfRange = 1u << 1,   // x outside the stroke, p_c or p_s outside [p_cav, 2 p_s]
   kFaultBadCommand = 1u << 2,   // the law returned a non-finite command
+  // x jumped further in one sample than the actuator can move (RuntimeOptions::
+  // max_position_step): a spike or a dropped encoder count. The sample is skipped.
+  kFaultPositionJump = 1u << 3,
+  // x has not changed for RuntimeOptions::frozen_samples samples while the measured spool was
+  // open: a frozen sensor. Latched until Reset or Start.
+  kFaultFrozenPosition = 1u << 4,
+  // p_s below RuntimeOptions::min_supply_fraction of the model's supply: the law's model (and
+  // its authority) is gone. Clears when the supply recovers.
+  kFaultSupplyLoss = 1u << 5,
 };
+// "nonfinite", "out_of_range", "bad_command", "position_jump", "frozen_position",
+// "supply_loss", comma-separated, for a fault mask.
+std::string FaultNames(unsigned faults);
 
 // What a rig measures at a sample (SI). No velocities: a deployable law estimates them (an
 // "observer"), and Load refuses one that reads v or x_v'.
@@ -40,6 +52,16 @@ struct RuntimeOptions {
   // StepSetpoint's prefilter (w/(s+w))^order: the filter of a "step" reference (MakeSmoothStep).
   double prefilter_bandwidth = kSmoothStepBandwidth;  // w [rad/s], > 0
   int prefilter_order = kSmoothStepOrder;             // 6..12 (C^5 reference)
+  // Sensor-fault detection (0 switches a check off).
+  // Largest plausible |x_k - x_{k-1}| [m]; < 0: 1.25 v_max T, with v_max the model's no-load
+  // speed at full spool into the smaller area (c x_max sqrt(p_s - p_t) / a).
+  double max_position_step = -1.0;
+  // Samples of bit-identical x while |x_v - null| > frozen_spool_open before a frozen sensor
+  // is declared (20: 20 ms at 1 kHz, in which an open spool moves the load millimetres);
+  // frozen_spool_open < 0: 2 % of the spool limit.
+  int frozen_samples = 20;
+  double frozen_spool_open = -1.0;
+  double min_supply_fraction = 0.5;  // p_s below this fraction of the model's: supply loss
 };
 
 class Runtime {
@@ -79,10 +101,17 @@ class Runtime {
   unsigned Check(const RigMeasurement& m, const SignalSample& ref) const noexcept;
   void RestPrefilter(double x) noexcept;
 
+  // The sensor-fault checks of the latest sample (updates the history they need).
+  unsigned SensorFaults(const RigMeasurement& m) noexcept;
+
   std::unique_ptr<Controller> law_;
   PlantParams<double> model_;
   RuntimeOptions o_;
   double dt_ = 1e-3, null_ = 0.0, last_u_ = 0.0;
+  double max_step_ = 0.0, spool_open_ = 0.0;  // resolved fault thresholds [m]
+  double last_x_ = 0.0;                        // the latest accepted x [m]
+  bool have_x_ = false, frozen_ = false;
+  int same_x_ = 0;                             // samples with x unchanged and the spool open
   // Prefilter state: the gaps d_i = z_{i-1} - z_i between the lag stages z_1..z_n (z_0 the
   // held set-point), then y = z_n. The gaps decay to 0, so late derivatives keep their relative
   // precision instead of being differences of nearly equal lengths.

@@ -11,9 +11,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <new>
+#include <vector>
 
 #include "core/controller.h"
 #include "core/errors.h"
@@ -23,6 +25,7 @@
 #include "deploy/runtime.h"
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
+#include "hydtune/rk.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -305,6 +308,111 @@ TEST(Deploy, StartIsBumplessAndTheLoopReachesTheSetpoint) {
   EXPECT_EQ(faults, 0);
   EXPECT_LT(std::fabs(y[kX] - target), 1e-4);
   EXPECT_LE(saturated, 20);  // at most 20 ms at the spool limit
+}
+
+// Sensor faults injected into a closed loop on the paper's plant (observer law, 1 kHz): a NaN
+// burst, a 5 mm spike on x, a frozen x, the supply falling to 20 %. Within the sample the
+// fault arrives the command is the safe null and the fault is reported; the actuator stays
+// inside the stroke; a transient fault clears and the loop holds again.
+struct FaultRun {
+  std::vector<unsigned> faults;  // per sample
+  std::vector<double> u;
+  double min_ext = 1e9, max_ext = -1e9, final_error = 0.0;
+};
+FaultRun RunWithFault(const std::function<void(int, RigMeasurement&, double&, double&)>& inject) {
+  const auto p = PaperRig();
+  Runtime rt = Runtime::Load(WriteControllerFile());
+  const double dt = rt.sample_period(), target = p.retracted_length + 0.15;
+  State<double> y = Equilibrium(p, target, p.supply_pressure);
+  const auto supply = MakeConstant(p.supply_pressure);
+  auto plant = MakeIntegrator(IntegratorConfig{}, p, *supply);
+  rt.Start(Rig(y, p.supply_pressure));
+  FaultRun r;
+  for (int k = 0; k < 1500; ++k) {
+    RigMeasurement m = Rig(y, p.supply_pressure);
+    double ps = p.supply_pressure, sp = target;  // the plant's supply, the set-point
+    inject(k, m, ps, sp);
+    const Command c = rt.StepSetpoint(k * dt, m, sp);
+    r.faults.push_back(c.faults);
+    r.u.push_back(c.u);
+    auto rhs = [&](double, const State<double>& s) { return Derivatives(p, s, c.u, ps); };
+    y = Rk4Integrate(rhs, k * dt, (k + 1) * dt, y, 10);
+    const double ext = y[kX] - p.retracted_length;
+    r.min_ext = std::min(r.min_ext, ext);
+    r.max_ext = std::max(r.max_ext, ext);
+  }
+  r.final_error = y[kX] - target;
+  (void)plant;
+  return r;
+}
+
+TEST(Deploy, SensorFaultsGiveTheSafeNullWithinOneSampleAndAreReported) {
+  const auto p = PaperRig();
+  const double null = Runtime::Load(WriteControllerFile()).safe_command();
+  const double stroke = p.stroke;
+  // Each fault from sample 500 on for 50 samples (the frozen x and the supply loss for the rest
+  // of the run), with the bit that must be reported and whether the loop holds again after it.
+  struct Case {
+    const char* name;
+    unsigned bit;
+    std::function<void(int, RigMeasurement&, double&, double&)> inject;
+    int last;  // last faulted sample expected (-1: to the end)
+  };
+  double frozen_x = 0.0;
+  const std::vector<Case> cases = {
+      {"NaN burst", kFaultNonFinite,
+       [](int k, RigMeasurement& m, double&, double&) { if (k >= 500 && k < 550) m.x = std::nan(""); },
+       549},
+      {"5 mm spike", kFaultPositionJump,
+       [](int k, RigMeasurement& m, double&, double&) { if (k == 500) m.x += 5e-3; }, 500},
+      {"frozen x", kFaultFrozenPosition,
+       [&](int k, RigMeasurement& m, double&, double& sp) {
+         // The sensor sticks at sample 400, when a 20 mm set-point step makes the law open the
+         // spool: the load moves, x does not.
+         if (k == 400) frozen_x = m.x;
+         if (k >= 400) {
+           m.x = frozen_x;
+           sp += 0.02;
+         }
+       },
+       -1},
+      {"supply to 20 %", kFaultSupplyLoss,
+       [&](int k, RigMeasurement& m, double& ps, double&) {
+         if (k >= 500) ps = m.ps = 0.2 * p.supply_pressure;
+       },
+       -1},
+  };
+  for (const Case& c : cases) {
+    const FaultRun r = RunWithFault(c.inject);
+    int first = -1, last = -1;
+    for (int k = 0; k < static_cast<int>(r.faults.size()); ++k)
+      if (r.faults[k] & c.bit) {
+        if (first < 0) first = k;
+        last = k;
+        EXPECT_EQ(r.u[k], null) << c.name << " sample " << k;  // the safe null at once
+      }
+    std::printf("%-16s faults %s at samples %d..%d, stroke used %.4f..%.4f m, final error %.3g m\n",
+                c.name, FaultNames(c.bit).c_str(), first, last, r.min_ext, r.max_ext,
+                r.final_error);
+    if (c.bit == kFaultFrozenPosition) {
+      // Declared after frozen_samples (20) samples with the spool open (> 2 % of its limit),
+      // before the load has moved 5 mm on the sensor's blind side.
+      EXPECT_GT(first, 400) << c.name;
+      EXPECT_LT(first, 400 + 100) << c.name;
+      EXPECT_LT(r.max_ext - 0.15, 5e-3) << c.name;
+    } else {
+      EXPECT_EQ(first, 500) << c.name;
+    }
+    EXPECT_GT(r.min_ext, 0.0) << c.name;
+    EXPECT_LT(r.max_ext, stroke) << c.name;
+    if (c.last >= 0) {
+      EXPECT_EQ(last, c.last) << c.name;
+      EXPECT_LT(std::fabs(r.final_error), 1e-4) << c.name << ": the loop holds again";
+    } else {
+      EXPECT_EQ(last, 1499) << c.name << ": latched or persisting to the end";
+    }
+  }
+  EXPECT_EQ(FaultNames(kFaultPositionJump | kFaultSupplyLoss), "position_jump,supply_loss");
 }
 
 TEST(Deploy, NanSetpointGivesTheSafeNullWithAFault) {
