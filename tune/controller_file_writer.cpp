@@ -111,7 +111,11 @@ Json OptimizerJson(const TunedController& t) {
 // the search).
 Json Block(const TuneConfig& c, const TunedController& t) {
   const Evaluation& e0 = t.best ? *t.best : t.least_violating;
-  const Evaluation e = e0.scenarios.empty() ? EvaluateCandidate(c, t.spec, e0.gains, 1, true) : e0;
+  // A search interrupted before its first evaluation reports its start gains.
+  const std::vector<double> gains = e0.gains.empty() ? StartGains(t.spec) : e0.gains;
+  const Evaluation e = e0.scenarios.empty() || e0.gains.empty()
+                           ? EvaluateCandidate(c, t.spec, gains, 1, true)
+                           : e0;
   const ControllerConfig k = CandidateConfig(t.spec, e.gains);
   Json b;
   b["controller"] = ControllerConfigToJson(k, t.spec.model);
@@ -180,7 +184,8 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   if (interrupted)
     j["incomplete_reason"] = "interrupted (SIGINT) after " +
                              std::to_string(r.controller.evaluations + r.pd.evaluations) +
-                             " evaluations: best feasible gains so far";
+                             (r.controller.best ? " evaluations: best feasible gains so far"
+                                                : " evaluations, before any feasible gains");
   j["sample_rate"] = c.sample_rate;
   j["saturation"] = {{"spool_limit", c.plant.params.valve.spool_limit}};
   j["pd_baseline"] = Block(c, r.pd);

@@ -98,11 +98,6 @@ int Run(const OptimizeArgs& a) {
   RestoreSigint();
   if (!a.quiet && tty) std::fprintf(stderr, "\n");
   const bool interrupted = SigintReceived();
-  if (interrupted && !r.controller.best) {
-    std::fprintf(stderr, "hydtune: interrupted before any feasible controller was found; "
-                         "nothing written\n");
-    return 130;
-  }
   const Json j = tune::ControllerFileJson(c, r);
   EnsureDirectory(DirName(a.out));
   WriteFileAtomic(a.out, DumpJson(j));
@@ -116,10 +111,11 @@ int Run(const OptimizeArgs& a) {
               interrupted ? " (incomplete: interrupted by SIGINT)" : "");
   if (!r.controller.best) {
     // The file keeps the PD baseline and the least-violating gains ("feasible": false, which
-    // the deploy runtime refuses); the search itself failed.
+    // the deploy runtime refuses); the search itself failed, or was interrupted before it
+    // found a feasible point.
     std::fprintf(stderr, "hydtune: optimize: %s\n",
                  j.value("diagnosis", std::string("no feasible gains")).c_str());
-    return 3;
+    return interrupted ? 130 : 3;
   }
   return interrupted ? 130 : 0;
 }
