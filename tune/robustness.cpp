@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "core/errors.h"
+#include "core/sensors.h"
 #include "core/signals.h"
 #include "tune/parallel.h"
 
@@ -61,11 +62,7 @@ TuneConfig DefaultCheckTune(const PlantConfig& plant, double sample_rate, std::u
   base.seed = seed;
   base.integrator.type = "rk";
   base.integrator.substeps = 4;
-  base.sensors.x.noise = 1e-6;
-  base.sensors.pc.noise = 10e3;
-  base.sensors.xv.noise = 0.1e-6;
-  base.sensors.v.source = "none";
-  base.sensors.xv_dot.source = "none";
+  base.sensors = RigSensors();
   base.supply = MakeConstant(p.supply_pressure);
   base.wall_budget_s = c.scenario_wall_budget;
   const double mid = 0.5 * p.stroke;

@@ -16,6 +16,16 @@ bool SensorsConfig::any() const {
          AnyChannel(xv_dot.channel);
 }
 
+SensorsConfig RigSensors() {
+  SensorsConfig s;
+  s.x.noise = 1e-6;
+  s.pc.noise = 1e4;
+  s.xv.noise = 1e-7;
+  s.v.source = "none";
+  s.xv_dot.source = "none";
+  return s;
+}
+
 unsigned ProvidedChannels(const SensorsConfig& c) {
   return (c.v.source == "none" ? 0u : unsigned{kChannelV}) |
          (c.xv_dot.source == "none" ? 0u : unsigned{kChannelXvDot});

@@ -35,6 +35,10 @@ struct SensorsConfig {
 // The optional channels (Channel bits, controller.h) these sensors provide: those whose source
 // is not "none".
 unsigned ProvidedChannels(const SensorsConfig& c);
+
+// What a rig measures, as the output-feedback requirements state it: noise (one-sample standard
+// deviations) x 1 um, p_c 10 kPa, x_v 0.1 um; no velocity channels (v, x_v' "none").
+SensorsConfig RigSensors();
 // Refuses, before a run, a controller that reads a channel these sensors do not provide:
 // NumericalError at t = 0 naming the channel, the sensors key and the remedy.
 void RequireSensorChannels(const Controller& controller, const SensorsConfig& c);

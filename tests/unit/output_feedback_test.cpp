@@ -31,16 +31,6 @@ PlantParams<double> Paper() {
 }
 
 // The rig's sensors: noisy x, p_c, x_v; no velocity channels.
-SensorsConfig RigSensors() {
-  SensorsConfig s;
-  s.x.noise = 1e-6;
-  s.pc.noise = 1e4;
-  s.xv.noise = 1e-7;
-  s.v.source = "none";
-  s.xv_dot.source = "none";
-  return s;
-}
-
 RunSettings SineRun(const PlantParams<double>& p, double amplitude, double hz, double duration,
                 double start_offset = 0.0) {
   RunSettings s;

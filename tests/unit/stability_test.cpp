@@ -10,6 +10,7 @@
 #include "core/controller.h"
 #include "core/errors.h"
 #include "core/metrics.h"
+#include "core/sensors.h"
 #include "io/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
@@ -37,34 +38,17 @@ std::unique_ptr<Signal> Sine(const PlantParams<double>& p, double hz) {
   return MakeSum(std::move(t));
 }
 
-// Holding still from 1 mm away, 2 s, metrics over the second half.
-RunMetrics HoldStill(const PlantParams<double>& p, Controller& c, double ext, double rate) {
+// Holding still from 1 mm away, 2 s, metrics over the second half; exact sensors unless given.
+RunMetrics HoldStill(const PlantParams<double>& p, Controller& c, double ext, double rate,
+                     const SensorsConfig& sensors = {}) {
   RunSettings s;
+  s.sensors = sensors;
   s.duration = 2.0;
   s.sample_rate = rate;
   s.integrator.substeps = 4;
   s.supply = MakeConstant(p.supply_pressure);
   s.reference = MakeConstant(p.retracted_length + ext);
   s.initial = Equilibrium(p, p.retracted_length + ext + 1e-3, p.supply_pressure);
-  const RunTrace tr = SimulateRun(p, c, s);
-  return ComputeMetrics("hold", tr, p, s, std::nullopt);
-}
-
-// Holding still as a rig would: noise on x (1 um), p_c (10 kPa), x_v (0.1 um), no velocity
-// channels.
-RunMetrics RigHoldStill(const PlantParams<double>& p, Controller& c, double ext, double rate) {
-  RunSettings s;
-  s.duration = 2.0;
-  s.sample_rate = rate;
-  s.integrator.substeps = 4;
-  s.supply = MakeConstant(p.supply_pressure);
-  s.reference = MakeConstant(p.retracted_length + ext);
-  s.initial = Equilibrium(p, p.retracted_length + ext + 1e-3, p.supply_pressure);
-  s.sensors.x.noise = 1e-6;
-  s.sensors.pc.noise = 1e4;
-  s.sensors.xv.noise = 1e-7;
-  s.sensors.v.source = "none";
-  s.sensors.xv_dot.source = "none";
   const RunTrace tr = SimulateRun(p, c, s);
   return ComputeMetrics("hold", tr, p, s, std::nullopt);
 }
@@ -211,7 +195,7 @@ TEST(Stability, ObserverLawCheckAgreesWithRigSimulationAcrossTheStroke) {
   auto q = p;
   q.valve.delay = 5e-4;
   const PointReport mid = CheckEquilibrium(q, *c, 0.15, 1000.0, Damping(), "mid");
-  const RunMetrics hm = RigHoldStill(q, *c, 0.15, 1000.0);
+  const RunMetrics hm = HoldStill(q, *c, 0.15, 1000.0, RigSensors());
   auto end = q;
   end.valve.natural_frequency *= 1.2;
   end.mass *= 1.1;
@@ -219,7 +203,7 @@ TEST(Stability, ObserverLawCheckAgreesWithRigSimulationAcrossTheStroke) {
   // Unstable there: it limit-cycles or runs into the retracted end (a NumericalError).
   std::string low_run = "held";
   try {
-    const RunMetrics hl = RigHoldStill(end, *c, 0.02, 1000.0);
+    const RunMetrics hl = HoldStill(end, *c, 0.02, 1000.0, RigSensors());
     if (hl.saturation_fraction > 0.1 || hl.residual_motion_m > 1e-3) low_run = "limit cycle";
   } catch (const NumericalError& e) {
     low_run = e.what();
