@@ -4,10 +4,10 @@
 #include <chrono>
 #include <iterator>
 #include <cmath>
-#include <deque>
 #include <stdexcept>
 
 #include "core/errors.h"
+#include "core/valve_delay.h"
 
 namespace hydtune {
 
@@ -37,10 +37,8 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
   const bool measured = s.sensors.any();
   if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * kMeasuredColumns.size());
 
-  // The valve sees the held command `delay` later: a queue of (time it takes effect, u).
-  const double delay = plant.valve.delay;
-  std::deque<std::pair<double, double>> pending;
-  double applied = 0.0;  // before the first delayed command arrives, the spool is commanded to 0
+  // The valve sees the held command valve.delay later; before the first one arrives, 0.
+  ValveDelay valve(plant.valve.delay, 0.0);
 
   State<double> y = s.initial;
   std::vector<double> extra(ncol - base, 0.0);
@@ -76,23 +74,8 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
       tr.measured.insert(tr.measured.end(), mrow, mrow + 6);
     }
 
-    const double t1 = (i + 1) * dt;
-    if (delay <= 0.0) {
-      integrator->Advance(t, t1, u, y);
-      continue;
-    }
-    pending.emplace_back(t + delay, u);
-    double ta = t;
-    while (!pending.empty() && pending.front().first < t1 - 1e-12 * dt) {
-      const double ts = std::max(pending.front().first, t);
-      if (ts > ta + 1e-12 * dt) {
-        integrator->Advance(ta, ts, applied, y);
-        ta = ts;
-      }
-      applied = pending.front().second;
-      pending.pop_front();
-    }
-    integrator->Advance(ta, t1, applied, y);
+    valve.Sample(t, (i + 1) * dt, dt, u,
+                 [&](double ta, double tb, double uv) { integrator->Advance(ta, tb, uv, y); });
   }
   return tr;
 }

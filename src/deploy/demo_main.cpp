@@ -11,11 +11,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <random>
 #include <vector>
 
 #include "core/errors.h"
+#include "core/valve_delay.h"
 #include "io/plant_config.h"
 #include "deploy/runtime.h"
 #include "hydtune/rk.h"
@@ -58,9 +58,8 @@ int Run(const Args& a) {
     return deploy::RigMeasurement{y[kX] + k * 1e-6 * n01(rng), y[kPc] + k * 1e4 * n01(rng),
                                   ps + k * 1e4 * n01(rng), y[kXv] + k * 1e-7 * n01(rng)};
   };
-  // The valve sees each command `delay` later: (time it takes effect, u), as SimulateRun.
-  std::deque<std::pair<double, double>> pending;
-  double applied = y[kXv];
+  // The valve sees each command `delay` later, as in SimulateRun; until then, the spool's.
+  ValveDelay valve(a.delay, y[kXv]);
   rt.Start(measure());
   std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m, sensor noise "
               "x%g, valve delay %.3g ms\n",
@@ -85,21 +84,10 @@ int Run(const Args& a) {
       if (c.faults) ++faults;
       max_du = std::max(max_du, std::abs(c.u - last_u));
       last_u = c.u;
-      pending.emplace_back(t + a.delay, SaturateCommand(p, c.u));
-      double ta = t;
-      auto advance = [&](double t1) {
-        if (t1 <= ta) return;
-        const double u = applied;
+      valve.Sample(t, t + dt, dt, SaturateCommand(p, c.u), [&](double ta, double tb, double u) {
         auto f = [&](double, const State<double>& x) { return Derivatives(p, x, u, ps); };
-        y = Rk4Integrate(f, ta, t1, y, 10);
-        ta = t1;
-      };
-      while (!pending.empty() && pending.front().first < t + dt - 1e-12 * dt) {
-        advance(std::max(pending.front().first, t));
-        applied = pending.front().second;
-        pending.pop_front();
-      }
-      advance(t + dt);
+        y = Rk4Integrate(f, ta, tb, y, 10);
+      });
       if (CheckDomain(p, y) != DomainStatus::kOk)
         throw NumericalError(std::string("rig left its domain: ") + DomainStatusName(CheckDomain(p, y)), t + dt);
       const double e = y[kX] - (L + sp);
