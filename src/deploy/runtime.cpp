@@ -124,7 +124,10 @@ std::string FaultNames(unsigned faults) {
                                        "position_jump", "frozen_position", "supply_loss"};
   std::string out;
   for (unsigned i = 0; i < std::size(kNames); ++i)
-    if (faults & (1u << i)) out += (out.empty() ? "" : ",") + std::string(kNames[i]);
+    if (faults & (1u << i)) {
+      if (!out.empty()) out += ',';
+      out += kNames[i];
+    }
   return out;
 }
 
