@@ -1,6 +1,6 @@
 // TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig: one reader per block, in the order the
 // blocks are checked (plant, controller specs, defaults and scenarios, cost, parameter samples,
-// stability, Monte Carlo ranges, algorithm).
+// stability, Monte Carlo ranges, algorithm, Pareto sweep).
 #include "tune/tune_config.h"
 
 #include <algorithm>
@@ -317,7 +317,47 @@ void ReadAlgorithm(ObjectReader& r, TuneConfig& c) {
   }
 }
 
+// "pareto": the delay-margin floors (positive, distinct; sorted here) and the optional "choose",
+// which must be one of them. Read after the specs' stability blocks: the main controller's
+// criterion must judge the delay margin.
+void ReadPareto(ObjectReader& r, TuneConfig& c) {
+  auto o = r.OptionalObject("pareto");
+  if (!o) return;
+  ParetoSpec p;
+  p.floors = o->NumberArray("min_delay_margin", Dimension::kTime);
+  if (p.floors.empty()) o->Fail("min_delay_margin", "expected at least one delay-margin floor");
+  if (p.floors.size() > 64) o->Fail("min_delay_margin", "at most 64 floors");
+  for (double f : p.floors)
+    if (!(f > 0.0) || !std::isfinite(f))
+      o->Fail("min_delay_margin", "every floor must be a positive time (e.g. \"0.5 ms\")");
+  std::sort(p.floors.begin(), p.floors.end());
+  for (std::size_t i = 1; i < p.floors.size(); ++i)
+    if (!(p.floors[i] > p.floors[i - 1] * (1.0 + 1e-9)))
+      o->Fail("min_delay_margin", "duplicate floor " + DelayFloorLabel(p.floors[i]));
+  std::string allowed;
+  for (double f : p.floors) allowed += (allowed.empty() ? "" : ", ") + DelayFloorLabel(f);
+  if (o->Has("choose")) {
+    const double want = o->Number("choose", Dimension::kTime);
+    for (std::size_t i = 0; i < p.floors.size(); ++i)
+      if (std::abs(want - p.floors[i]) <= 1e-9 * p.floors[i]) p.choose = i;
+    if (!p.choose)
+      o->Fail("choose", "must be one of the floors in min_delay_margin: " + allowed);
+  }
+  o->Finish();
+  if (c.controller.stability.criterion == Criterion::kDamping)
+    r.Fail("pareto", "a delay-margin floor constrains nothing under the damping criterion of " +
+                         c.controller.path + ": set its \"stability\": {\"criterion\": "
+                         "\"margins\"} (or \"both\")");
+  c.pareto = std::move(p);
+}
+
 }  // namespace
+
+std::string DelayFloorLabel(double floor_s) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%g ms", 1e3 * floor_s);
+  return buf;
+}
 
 std::vector<double> DefaultRestPoints(const PlantParams<double>& p) {
   const double cushion = p.end_stops.cushion, margin = 0.01 * p.stroke;
@@ -370,6 +410,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   ApplySpecStability(path, controller_stability, c.controller, c.stability);
   ApplySpecStability(path, pd_stability, c.pd, c.stability);
   ReadAlgorithm(r, c);
+  ReadPareto(r, c);
   for (auto& s : c.scenarios) s.settings.wall_budget_s = c.scenario_wall_budget;
   r.Finish();
   return c;

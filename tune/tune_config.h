@@ -58,6 +58,19 @@ struct StageSpec {
   long population = 0;    // GN_ISRES / GN_CRS2_LM; 0 = NLopt's default (ISRES: 20 (n + 1))
 };
 
+// "pareto": {"min_delay_margin": ["0.25 ms", "0.5 ms", ...], "choose": "0.5 ms"}: the main
+// controller is tuned once per delay-margin floor (the floors replace its stability block's
+// min_delay_margin; the PD baseline is tuned once, as without "pareto"), strictest floor first,
+// each floor's search warm-started from the previous floor's best (tune/search.cpp). The
+// controller block of CONTROLLER.json is the point "choose" names. Without "choose": the largest
+// floor (the most robust); if it has no feasible gains, the largest floor that has, and the file
+// says so ("pareto.chosen_by"). Needs a criterion that judges the delay margin ("margins" or
+// "both"): with "damping", a floor would not constrain anything, and the tune is refused.
+struct ParetoSpec {
+  std::vector<double> floors;         // [s], > 0, strictly increasing
+  std::optional<std::size_t> choose;  // index into floors; empty: the default above
+};
+
 struct TuneConfig {
   std::string file, name;
   PlantConfig plant;
@@ -76,6 +89,7 @@ struct TuneConfig {
   std::uint64_t seed = 1;
   double maxtime = 600.0;  // [s] safety stop
   double scenario_wall_budget = 60.0;  // [s] per scenario simulation; past it: infeasible
+  std::optional<ParetoSpec> pareto;    // "pareto": a sweep over the delay-margin floor
 };
 
 // The check's options in a "stability" object (margin, criterion, min_damping, min_gain_margin,
@@ -85,6 +99,9 @@ StabilityOptions ReadStabilityOptions(ObjectReader& r, StabilityOptions base);
 // The default stroke points of the check: both ends, 1 % of the stroke inside the cushions
 // (where a chamber is smallest and its hydraulic mode fastest), and mid-stroke [m].
 std::vector<double> DefaultRestPoints(const PlantParams<double>& p);
+
+// A delay-margin floor as the tables and files name it: "0.5 ms" (%g of the milliseconds).
+std::string DelayFloorLabel(double floor_s);
 
 // Parses "schema": "hydtune.tune/1"; InputError naming the file and key.
 // `plant_file` (optional, from the working directory) replaces the tune's "plant": the same
