@@ -144,6 +144,38 @@ Json Provenance(const TuneConfig& c) {
   return prov;
 }
 
+// The sweep: every floor (ascending) with its feasibility, cost, smallest margins, gains and
+// evaluations, and which point the controller block is.
+Json ParetoJson(const TuneResult& r) {
+  Json pts = Json::array();
+  const std::vector<ParetoRow> rows = ParetoRows(r);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const ParetoRow& row = rows[i];
+    const TunedController& t = r.pareto[i].tuned;
+    Json p;
+    p["floor"] = DelayFloorLabel(row.min_delay_margin);
+    p["min_delay_margin_s"] = row.min_delay_margin;
+    p["feasible"] = row.feasible;
+    p["cost"] = Finite(row.cost);
+    p["delay_margin_s"] = Finite(row.delay_margin_s);
+    p["gain_margin"] = Finite(row.gain_margin);
+    Json g = Json::object();
+    for (std::size_t k = 0; k < t.spec.free.size() && k < row.gains.size(); ++k)
+      g[t.spec.free[k].key] = row.gains[k];
+    p["gains"] = g;
+    p["evaluations"] = row.evaluations;
+    p["stopped_by_maxtime"] = t.stopped_by_maxtime;
+    p["interrupted"] = t.interrupted;
+    pts.push_back(p);
+  }
+  Json j;
+  j["parameter"] = "min_delay_margin";
+  j["points"] = pts;
+  j["chosen"] = DelayFloorLabel(r.pareto[r.chosen].min_delay_margin);
+  j["chosen_by"] = r.chosen_by;
+  return j;
+}
+
 }  // namespace
 
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r) {
@@ -182,13 +214,13 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   const bool interrupted = r.controller.interrupted || r.pd.interrupted;
   j["complete"] = !interrupted;
   if (interrupted)
-    j["incomplete_reason"] = "interrupted (SIGINT) after " +
-                             std::to_string(r.controller.evaluations + r.pd.evaluations) +
+    j["incomplete_reason"] = "interrupted (SIGINT) after " + std::to_string(TotalEvaluations(r)) +
                              (r.controller.best ? " evaluations: best feasible gains so far"
                                                 : " evaluations, before any feasible gains");
   j["sample_rate"] = c.sample_rate;
   j["saturation"] = {{"spool_limit", c.plant.params.valve.spool_limit}};
   j["pd_baseline"] = Block(c, r.pd);
+  if (!r.pareto.empty()) j["pareto"] = ParetoJson(r);
   j["provenance"] = Provenance(c);
   return j;
 }

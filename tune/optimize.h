@@ -5,6 +5,7 @@
 //   tune/evaluation.h    one candidate: stability points, scenario simulations, cost
 //   tune/search.cpp      the NLopt stages and the grid (RunTune)
 //   tune/controller_file_writer.cpp   CONTROLLER.json (ControllerFileJson)
+//   tune/pareto.cpp      the Pareto sweep's rows and CSV (ParetoRows, ParetoCsv)
 #pragma once
 
 #include <atomic>
@@ -50,11 +51,49 @@ struct TunedController {
   bool interrupted = false;
 };
 
-struct TuneResult {
-  TunedController controller, pd;
+// One floor of the Pareto sweep: the main controller's search with that delay-margin floor.
+// Its `best` may be the incumbent carried over from a stricter floor (feasible there, so here).
+struct ParetoPoint {
+  double min_delay_margin = 0.0;  // the floor [s]
+  TunedController tuned;          // spec.stability.min_delay_margin = the floor
 };
 
+struct TuneResult {
+  // With "pareto": the chosen point's search (a copy of pareto[chosen].tuned).
+  TunedController controller, pd;
+  std::vector<ParetoPoint> pareto;  // ascending floor; empty without "pareto"
+  std::size_t chosen = 0;           // index into pareto
+  std::string chosen_by;            // why that point, in words
+};
+
+// Without "pareto": the main controller, then the PD baseline, each by the tune's stages
+// (global, then local from the best point so far). With "pareto": the main controller once per
+// floor, from the strictest to the loosest, each floor with the tune's full stage budget
+// (global + local), starting from the previous floor's best feasible gains and keeping them
+// unless its own search beats them, so the best cost cannot rise as the floor loosens (with no
+// feasible gains at the previous floor, from the spec's start gains, as a tune of that floor
+// alone); then the PD baseline once. SIGINT and "maxtime" (over the whole run)
+// stop the sweep as they stop a search: floors not searched keep the incumbent.
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o);
+// Evaluations of the whole run (every floor of a sweep, and the PD baseline).
+long TotalEvaluations(const TuneResult& r);
+
+// A sweep point in numbers: the floor, whether it has feasible gains, their cost, and the
+// smallest delay and gain margins over the stability points of its best gains (feasible) or
+// least-violating gains (NaN: not computed or an unstable point; inf: no crossing).
+struct ParetoRow {
+  double min_delay_margin = 0.0;  // [s]
+  bool feasible = false;
+  double cost = 0.0;              // NaN if not feasible
+  double delay_margin_s = 0.0, gain_margin = 0.0;
+  long evaluations = 0;
+  std::vector<double> gains;      // in the order of the spec's free gains
+};
+std::vector<ParetoRow> ParetoRows(const TuneResult& r);
+// `<out stem>_pareto.csv`: a header with units
+// (min_delay_margin_s,feasible,cost,delay_margin_s,gain_margin,evaluations), one row per floor in
+// ascending order; feasible is 1 or 0; a missing number (no feasible cost, no margin) is empty.
+std::string ParetoCsv(const TuneResult& r);
 // A controller block's "margin" report: pass, criterion and floors, worst violation, and
 // "points" (name, spectral_radius, decay_rate_per_s, stable, min_damping, radius_margin,
 // damping_margin, the loop margins when reported (null: none or unstable), pass, error).
@@ -70,6 +109,9 @@ std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r);
 // gains, its block holds the least-violating ones with "feasible": false and "diagnosis", and
 // the PD baseline is kept.
 // "complete" is false (with "incomplete_reason") when the run was interrupted.
+// With "pareto": a "pareto" block (every point: floor, feasibility, cost, margins, gains,
+// evaluations; "chosen" and "chosen_by"), and the controller block is the chosen point's, its
+// stability report judged at that point's floor.
 Json ControllerFileJson(const TuneConfig& c, const TuneResult& r);
 
 }  // namespace hydtune::tune

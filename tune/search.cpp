@@ -1,6 +1,7 @@
 // The search: NLopt stages (a global one, then a local one from the best point so far) or the
 // deterministic log grid, over the free gains in log10, with the objective and the constraint
-// of each point taken from one evaluation (tune/evaluation.h).
+// of each point taken from one evaluation (tune/evaluation.h); and the Pareto sweep over the
+// delay-margin floor (RunTune, tune/optimize.h).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -246,13 +247,23 @@ std::vector<double> Log10(const std::vector<double>& g) {
   return x;
 }
 
+// One controller's stages. `warm` (the Pareto sweep): a stricter floor's search, whose best
+// feasible gains, if any, are the start and the incumbent (feasible under a looser floor, at the
+// same cost: only a better feasible point replaces them); without any, the search is the one a
+// tune with this floor alone would run (from the spec's start gains). Progress names the stages
+// `label` + algorithm.
 TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
-                     std::chrono::steady_clock::time_point start, long budget, long& done) {
+                     std::chrono::steady_clock::time_point start, long budget, long& done,
+                     const std::string& label, const TunedController* warm = nullptr) {
   TunedController out;
   out.spec = spec;
   out.least_violating.violation = std::numeric_limits<double>::infinity();
   Evaluator ev(c, spec, o, out, budget, start);
   std::vector<double> x = Log10(StartGains(spec));
+  if (warm && warm->best) {
+    out.best = warm->best;
+    x = Log10(warm->best->gains);
+  }
   for (const StageSpec* st : {&c.global, &c.local}) {
     if (o.interrupt && o.interrupt->load()) {
       out.interrupted = true;
@@ -265,7 +276,7 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
       out.stopped_by_maxtime = true;
       break;
     }
-    ev.SetStage(spec.base.type + " " + st->algorithm, done);
+    ev.SetStage(label + " " + st->algorithm, done);
     // The local stage starts from the best feasible point so far (or the least violating).
     // (Without a global stage, from the start gains.)
     if (st == &c.local && out.evaluations > 0)
@@ -281,6 +292,29 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
   return out;
 }
 
+// The chosen point of a sweep: "choose", else the largest floor, else the largest feasible one.
+void ChoosePoint(const TuneConfig& c, TuneResult& r) {
+  const std::size_t last = r.pareto.size() - 1;
+  if (c.pareto->choose) {
+    r.chosen = *c.pareto->choose;
+    r.chosen_by = "\"choose\" in the tune file";
+    return;
+  }
+  r.chosen = last;
+  r.chosen_by = "the default: the largest floor (the most robust)";
+  if (r.pareto[last].tuned.best) return;
+  for (std::size_t k = last; k-- > 0;) {
+    if (r.pareto[k].tuned.best) {
+      r.chosen = k;
+      r.chosen_by = "the default: the largest floor (" +
+                    DelayFloorLabel(r.pareto[last].min_delay_margin) +
+                    ") has no feasible gains; the largest floor that has";
+      return;
+    }
+  }
+  r.chosen_by += "; no floor has feasible gains";
+}
+
 }  // namespace
 
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
@@ -289,14 +323,40 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
                    (c.local.algorithm.empty() ? 0 : c.local.maxeval);
   long done = 0;
   TuneResult r;
-  r.controller = Tune(c, c.controller, o, start, 2 * per, done);
-  r.pd = Tune(c, c.pd, o, start, 2 * per, done);
+  if (c.pareto) {
+    // Strictest floor first: each floor's best feasible gains are feasible at the next one.
+    const std::vector<double>& floors = c.pareto->floors;
+    const long budget = static_cast<long>(floors.size() + 1) * per;
+    r.pareto.resize(floors.size());
+    const TunedController* warm = nullptr;
+    for (std::size_t k = floors.size(); k-- > 0;) {
+      ControllerSpec spec = c.controller;
+      spec.stability.min_delay_margin = floors[k];
+      r.pareto[k].min_delay_margin = floors[k];
+      r.pareto[k].tuned = Tune(c, spec, o, start, budget, done,
+                               spec.base.type + " DM " + DelayFloorLabel(floors[k]), warm);
+      warm = &r.pareto[k].tuned;
+    }
+    ChoosePoint(c, r);
+    r.controller = r.pareto[r.chosen].tuned;
+    r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
+  } else {
+    r.controller = Tune(c, c.controller, o, start, 2 * per, done, c.controller.base.type);
+    r.pd = Tune(c, c.pd, o, start, 2 * per, done, c.pd.base.type);
+  }
   if (r.pd.evaluations == 0) {
     // Interrupted before the baseline was tuned: report it at its starting gains.
     r.pd.spec = c.pd;
     r.pd.least_violating = EvaluateCandidate(c, c.pd, StartGains(c.pd), o.threads, true);
   }
   return r;
+}
+
+long TotalEvaluations(const TuneResult& r) {
+  long n = r.pd.evaluations;
+  if (r.pareto.empty()) return n + r.controller.evaluations;
+  for (const ParetoPoint& p : r.pareto) n += p.tuned.evaluations;
+  return n;
 }
 
 }  // namespace hydtune::tune

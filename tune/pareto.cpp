@@ -1,0 +1,72 @@
+// The Pareto sweep in numbers: one row per delay-margin floor (ParetoRows), written as
+// `<out stem>_pareto.csv` (ParetoCsv); the sweep itself is RunTune's (tune/search.cpp), its
+// block in CONTROLLER.json the controller file writer's.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+#include "tune/optimize.h"
+
+namespace hydtune::tune {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The smallest of `field` over the points; NaN if none has the loop or one is NaN (unstable).
+double Smallest(const std::vector<PointReport>& pts, double PointReport::*field) {
+  double m = INFINITY;
+  bool any = false;
+  for (const PointReport& p : pts) {
+    if (!p.has_loop) continue;
+    if (std::isnan(p.*field)) return kNaN;
+    m = std::min(m, p.*field);
+    any = true;
+  }
+  return any ? m : kNaN;
+}
+
+// A number for the CSV: %.12g, inf as "inf", NaN (missing) as an empty field.
+std::string Field(double v) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<ParetoRow> ParetoRows(const TuneResult& r) {
+  std::vector<ParetoRow> rows;
+  for (const ParetoPoint& p : r.pareto) {
+    const TunedController& t = p.tuned;
+    const Evaluation& e = t.best ? *t.best : t.least_violating;
+    ParetoRow row;
+    row.min_delay_margin = p.min_delay_margin;
+    row.feasible = t.best.has_value();
+    // As the controller block's "cost.total": the sum of the scenario costs.
+    double total = 0.0;
+    for (const ScenarioResult& s : e.scenarios) total += s.cost;
+    row.cost = row.feasible ? total : kNaN;
+    // The search's own check of these gains: with a margins criterion, every point's loop.
+    row.delay_margin_s = Smallest(e.stability, &PointReport::delay_margin_s);
+    row.gain_margin = Smallest(e.stability, &PointReport::gain_margin);
+    row.evaluations = t.evaluations;
+    row.gains = e.gains.empty() ? StartGains(t.spec) : e.gains;
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::string ParetoCsv(const TuneResult& r) {
+  std::string out = "min_delay_margin_s,feasible,cost,delay_margin_s,gain_margin,evaluations\n";
+  for (const ParetoRow& row : ParetoRows(r))
+    out += Field(row.min_delay_margin) + "," + (row.feasible ? "1" : "0") + "," + Field(row.cost) +
+           "," + Field(row.delay_margin_s) + "," + Field(row.gain_margin) + "," +
+           std::to_string(row.evaluations) + "\n";
+  return out;
+}
+
+}  // namespace hydtune::tune
