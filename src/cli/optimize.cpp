@@ -1,18 +1,23 @@
 // hydtune optimize TUNE.json --out CONTROLLER.json [--threads N] [--quiet]
+// With "pareto" in the tune: also <out stem>_pareto.csv and <out stem>_pareto.svg (the stem is
+// --out without ".json").
 #include <unistd.h>
 
 #include <atomic>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/interrupt.h"
 #include "core/errors.h"
 #include "io/experiment.h"
+#include "io/plot.h"
 #include "tune/optimize.h"
 
 namespace hydtune::cli {
@@ -68,9 +73,47 @@ void PrintBlock(const char* title, const Json& b) {
   }
 }
 
+// The Pareto sweep as a table: per floor, feasibility, best cost, the best gains' smallest
+// delay and gain margins, and the evaluations.
+void PrintPareto(const tune::TuneResult& r, const std::string& type) {
+  std::printf("\npareto sweep of %s over the delay-margin floor (strictest searched first):\n",
+              type.c_str());
+  std::printf("  %10s %8s %12s %12s %8s %11s\n", "floor [ms]", "feasible", "best cost",
+              "DM [ms]", "GM", "evaluations");
+  const std::vector<tune::ParetoRow> rows = tune::ParetoRows(r);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const tune::ParetoRow& p = rows[i];
+    char cost[32] = "-", dm[32] = "-", gm[32] = "-";
+    if (p.feasible) std::snprintf(cost, sizeof cost, "%.6g", p.cost);
+    if (!std::isnan(p.delay_margin_s)) std::snprintf(dm, sizeof dm, "%.4g", 1e3 * p.delay_margin_s);
+    if (!std::isnan(p.gain_margin)) std::snprintf(gm, sizeof gm, "%.4g", p.gain_margin);
+    std::printf("  %10g %8s %12s %12s %8s %11ld%s\n", 1e3 * p.min_delay_margin,
+                p.feasible ? "yes" : "NO", cost, dm, gm, p.evaluations,
+                i == r.chosen ? "  <- chosen" : "");
+  }
+  std::printf("  chosen: %s (%s)\n",
+              tune::DelayFloorLabel(r.pareto[r.chosen].min_delay_margin).c_str(),
+              r.chosen_by.c_str());
+}
+
+// `--out` without ".json": the stem of the sweep's CSV and SVG.
+std::string OutStem(const std::string& out) {
+  const std::string ext = ".json";
+  if (out.size() > ext.size() && out.compare(out.size() - ext.size(), ext.size(), ext) == 0)
+    return out.substr(0, out.size() - ext.size());
+  return out;
+}
+
 int Run(const OptimizeArgs& a) {
   const tune::TuneConfig c = tune::LoadTune(a.tune, a.plant);
-  RefuseOverwrite({a.out}, {a.tune, c.plant_file});
+  const std::string pareto_csv = OutStem(a.out) + "_pareto.csv";
+  const std::string pareto_svg = OutStem(a.out) + "_pareto.svg";
+  std::vector<std::string> outs = {a.out};
+  if (c.pareto) {
+    outs.push_back(pareto_csv);
+    outs.push_back(pareto_svg);
+  }
+  RefuseOverwrite(outs, {a.tune, c.plant_file});
   tune::TuneOptions o;
   o.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   const bool tty = isatty(fileno(stderr));
@@ -101,13 +144,35 @@ int Run(const OptimizeArgs& a) {
   const Json j = tune::ControllerFileJson(c, r);
   EnsureDirectory(DirName(a.out));
   WriteFileAtomic(a.out, DumpJson(j));
-  PrintBlock("tuned", j);
+  std::vector<std::string> written = {a.out};
+  if (c.pareto) {
+    WriteFileAtomic(pareto_csv, tune::ParetoCsv(r));
+    written.push_back(pareto_csv);
+    std::vector<double> infeasible;
+    for (const auto& p : r.pareto)
+      if (!p.tuned.best) infeasible.push_back(p.min_delay_margin);
+    if (auto warn = PlotPareto(pareto_csv, pareto_svg,
+                               c.name + ": " + c.controller.base.type +
+                                   ", best feasible cost against the delay-margin floor",
+                               c.pareto->floors, infeasible))
+      std::fprintf(stderr, "hydtune: optimize: %s\n", warn->c_str());
+    else
+      written.push_back(pareto_svg);
+  }
+  PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j);
   PrintBlock("pd baseline", j["pd_baseline"]);
-  const long n = r.controller.evaluations + r.pd.evaluations;
+  if (c.pareto) PrintPareto(r, c.controller.base.type);
+  const long n = tune::TotalEvaluations(r);
+  long infeasible = r.pd.infeasible;
+  if (c.pareto)
+    for (const auto& p : r.pareto) infeasible += p.tuned.infeasible;
+  else
+    infeasible += r.controller.infeasible;
   std::printf("\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
-              "%d threads\n", n, r.controller.infeasible + r.pd.infeasible, wall,
-              wall > 0.0 ? n / wall : 0.0, o.threads);
-  std::printf("written: %s%s\n", a.out.c_str(),
+              "%d threads\n", n, infeasible, wall, wall > 0.0 ? n / wall : 0.0, o.threads);
+  std::string names;
+  for (const auto& w : written) names += (names.empty() ? "" : ", ") + w;
+  std::printf("written: %s%s\n", names.c_str(),
               interrupted ? " (incomplete: interrupted by SIGINT)" : "");
   if (!r.controller.best) {
     // The file keeps the PD baseline and the least-violating gains ("feasible": false, which

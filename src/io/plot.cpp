@@ -39,7 +39,65 @@ std::string Quote(const std::string& s) {  // gnuplot single-quoted string
   }
   return o + "'";
 }
+// Runs gnuplot on `script_text` (written next to `svg`), which writes `tmp_svg`; renamed to `svg`
+// on success. A warning (nothing written) otherwise.
+std::optional<std::string> RunGnuplot(const std::string& script_text, const std::string& tmp_svg,
+                                      const std::string& svg) {
+  const std::string script = svg + ".tmp." + std::to_string(getpid()) + ".gp";
+  {
+    std::ofstream f(script);
+    f << script_text;
+    if (!f) return "plot skipped: cannot write " + script;
+  }
+  const int rc = RunProgram({"gnuplot", script});
+  std::remove(script.c_str());
+  if (rc != 0) {
+    std::remove(tmp_svg.c_str());
+    return rc < 0 ? "plot skipped: gnuplot is not installed (apt-get install gnuplot-nox)"
+                  : "plot skipped: gnuplot failed on " + svg;
+  }
+  if (std::rename(tmp_svg.c_str(), svg.c_str()) != 0) {
+    std::remove(tmp_svg.c_str());
+    return "plot skipped: cannot rename to " + svg;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
+
+std::optional<std::string> PlotPareto(const std::string& csv, const std::string& svg,
+                                      const std::string& title,
+                                      const std::vector<double>& floors_s,
+                                      const std::vector<double>& infeasible_s) {
+  const std::string tmp_svg = svg + ".tmp." + std::to_string(getpid()) + ".svg";
+  std::ostringstream g;
+  g.precision(12);
+  g << "set terminal svg size 800,500 dynamic noenhanced font 'sans,11'\n"
+    << "set output " << Quote(tmp_svg) << "\n"
+    << "set datafile separator ','\n"
+    << "set title " << Quote(title) << "\n"
+    << "set grid\nset key top left\nset logscale x\n";
+  if (!floors_s.empty()) {
+    g << "set xrange [" << 1e3 * floors_s.front() / 1.4 << ":" << 1e3 * floors_s.back() * 1.4
+      << "]\nset xtics (";
+    for (std::size_t i = 0; i < floors_s.size(); ++i)
+      g << (i ? ", " : "") << 1e3 * floors_s[i];
+    g << ")\n";
+  }
+  for (double f : infeasible_s)
+    g << "set arrow from " << 1e3 * f << ", graph 0 to " << 1e3 * f
+      << ", graph 1 nohead dt 3 lw 1.5 lc rgb 'red'\nset label 'no feasible gains' at " << 1e3 * f
+      << ", graph 0.5 center rotate by 90 offset -1,0 tc rgb 'red'\n";
+  g << "set xlabel 'delay-margin floor min_delay_margin [ms]'\n"
+    << "set ylabel 'best feasible cost'\n"
+    << "set y2label 'achieved delay margin [ms]'\nset y2tics\nset ytics nomirror\n"
+    << "plot " << Quote(csv) << " every ::1 using ($1*1e3):($2 > 0.5 ? $3 : 1/0) "
+    << "with linespoints lw 2 pt 7 title 'best feasible cost', '' every ::1 using "
+    << "($1*1e3):($2 > 0.5 ? $4*1e3 : 1/0) axes x1y2 with linespoints dt 2 pt 6 "
+    << "title 'achieved delay margin (right axis)'\n"
+    << "set output\n";
+  return RunGnuplot(g.str(), tmp_svg, svg);
+}
 
 std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>& plant,
                                    const std::string& csv, const std::string& svg,
@@ -67,24 +125,7 @@ std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>
     << "*1e3) axes x1y2 with lines title 'x_v', '' every ::1 using 1:($" << col("u")
     << "*1e3) axes x1y2 with lines dt 2 title 'u (saturated)'\n"
     << "unset multiplot\nset output\n";
-  const std::string script = svg + ".tmp." + std::to_string(getpid()) + ".gp";
-  {
-    std::ofstream f(script);
-    f << g.str();
-    if (!f) return "plot skipped: cannot write " + script;
-  }
-  const int rc = RunProgram({"gnuplot", script});
-  std::remove(script.c_str());
-  if (rc != 0) {
-    std::remove(tmp_svg.c_str());
-    return rc < 0 ? "plot skipped: gnuplot is not installed (apt-get install gnuplot-nox)"
-                  : "plot skipped: gnuplot failed on " + svg;
-  }
-  if (std::rename(tmp_svg.c_str(), svg.c_str()) != 0) {
-    std::remove(tmp_svg.c_str());
-    return "plot skipped: cannot rename to " + svg;
-  }
-  return std::nullopt;
+  return RunGnuplot(g.str(), tmp_svg, svg);
 }
 
 }  // namespace hydtune

@@ -3,6 +3,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/simulate.h"
 
@@ -13,6 +14,16 @@ namespace hydtune {
 std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>& plant,
                                    const std::string& csv, const std::string& svg,
                                    const std::string& title);
+
+// Renders `svg` from a Pareto sweep's CSV (min_delay_margin_s,feasible,cost,delay_margin_s,...):
+// the best feasible cost against the delay-margin floor (log x, in ms, ticks at `floors_s`) and
+// the achieved delay margin on the right axis; the floors in `infeasible_s` (no feasible gains)
+// are marked by a dotted line. Plain text (no enhanced mode: underscores stay underscores). A
+// warning instead, as PlotRun.
+std::optional<std::string> PlotPareto(const std::string& csv, const std::string& svg,
+                                      const std::string& title,
+                                      const std::vector<double>& floors_s,
+                                      const std::vector<double>& infeasible_s);
 
 // Runs a program with arguments, no shell; returns its exit status (-1 if it cannot start).
 int RunProgram(const std::vector<std::string>& argv);
