@@ -379,12 +379,14 @@ LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<d
   return m;
 }
 
-PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller& controller,
-                             double extension, double sample_rate, const StabilityOptions& o,
-                             const std::string& name) {
-  PointReport r;
+RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Controller& controller,
+                                  double extension, double sample_rate, const StabilityOptions& o,
+                                  const std::string& name, bool for_analysis) {
+  RestLinearization out;
+  PointReport& r = out.report;
   r.name = name;
   const double dt = 1.0 / sample_rate;
+  out.dt = dt;
   const SampledMap f(plant, dt, o.substeps);
   r.delay_states = f.delay_states();
   const double xr = plant.retracted_length + extension;
@@ -435,16 +437,50 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
     const ModeSummary s = SummarizeModes(J, static_cast<int>(n), dt);
     r.spectral_radius = s.radius;
     r.min_damping = s.min_damping;
-    if (UsesMargins(o) || o.report_loop) {
+    if (UsesMargins(o) || o.report_loop || for_analysis) {
       std::vector<double> Aw, Bw, Kw;
-      if (f.Loop(*c, z, 0.0, ref, o.fd_step, scale, Aw, Bw, Kw))
+      if (f.Loop(*c, z, 0.0, ref, o.fd_step, scale, Aw, Bw, Kw)) {
         AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, static_cast<int>(n), dt));
-      else if (UsesMargins(o))
+        if (for_analysis) {
+          out.loop_a = std::move(Aw);
+          out.loop_b = std::move(Bw);
+          out.loop_k = std::move(Kw);
+        }
+      } else if (UsesMargins(o) || for_analysis) {
         r.error = "non-finite loop linearisation at the valve command";
+      }
+    }
+    if (for_analysis && r.error.empty()) {
+      // The reference enters through its value and derivatives: w+ = J w + sum_k B_k r^(k).
+      out.n = static_cast<int>(n);
+      out.z = z;
+      out.scale = scale;
+      out.a = J;
+      constexpr std::size_t kr = kSignalOrder;
+      out.b.assign(n * kr, 0.0);
+      for (std::size_t k = 0; k < kr; ++k) {
+        // Steps of a 1 um sine at 100 rad/s in each derivative.
+        const double h = 1e-6 * std::pow(100.0, static_cast<double>(k));
+        SignalSample rp = ref, rm = ref;
+        rp[k] += h;
+        rm[k] -= h;
+        const auto fp = f.Apply(*c, z, 0.0, rp), fm = f.Apply(*c, z, 0.0, rm);
+        for (std::size_t i = 0; i < n; ++i)
+          out.b[i * kr + k] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
+      }
+      for (double v : out.b)
+        if (!std::isfinite(v)) r.error = "non-finite linearisation in the reference";
     }
   }
   Judge(r, o, true, dt);
-  return r;
+  if (!r.error.empty()) out.n = 0;
+  return out;
+}
+
+PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller& controller,
+                             double extension, double sample_rate, const StabilityOptions& o,
+                             const std::string& name) {
+  return LinearizeAtRest(plant, controller, extension, sample_rate, o, name, false).report;
 }
 
 PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,

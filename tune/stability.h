@@ -89,6 +89,26 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
                              double extension, double sample_rate, const StabilityOptions& o,
                              const std::string& name);
 
+// CheckEquilibrium's fixed point with its linearisations, for `hydtune analyze`. In scaled
+// coordinates w = z / scale (z = [plant (5), valve delay line, controller state] in SI):
+//   w+ = A w + B r,  r = [x^d, x^d', ..., x^d(5)] (the reference's value and derivatives at the
+//   sample [m, m/s, ..., m/s^5]), true position x - x_rest = scale[0] w[0];
+//   the loop broken at the law's command u [m]: w+ = loop_a w + loop_b u, u = loop_k w
+//   (ComputeLoopMargins' negative-feedback L = -loop_k (zI - loop_a)^-1 loop_b).
+// With for_analysis false it is CheckEquilibrium (matrices left empty).
+struct RestLinearization {
+  PointReport report;  // as CheckEquilibrium judges it, with the loop margins
+  int n = 0;           // state size; 0 when report.error is set
+  double dt = 0.0;     // [s]
+  std::vector<double> z, scale;         // the fixed point [SI] and the state scales
+  std::vector<double> a;                // n x n, row-major
+  std::vector<double> b;                // n x kSignalOrder, row-major
+  std::vector<double> loop_a, loop_b, loop_k;  // n x n, n, n
+};
+RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Controller& controller,
+                                  double extension, double sample_rate, const StabilityOptions& o,
+                                  const std::string& name, bool for_analysis);
+
 // Along a reference (absolute length) from `initial`: the noise-free closed loop is simulated
 // for `duration`; Jacobians are frozen at points of the second half; a single-sine reference
 // also gets the monodromy matrix over its last full period.

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/controller_inputs.h"
 #include "core/errors.h"
 #include "hydtune/plant_fields.h"
 #include "io/controller_reader.h"
@@ -35,59 +36,9 @@ struct CheckArgs {
   bool as_deployed = false;  // --as-deployed: the output-feedback options a rig needs
 };
 
-// The controller file's block `use`, its sample rate, and the plant the check runs on: the
-// tune's (LoadTune, with --plant over it), --plant, or else the "controller" block's inline law
-// model (the plant the law was designed for).
-struct Inputs {
-  ControllerConfig controller;
-  double sample_rate = 0.0;
-  std::optional<tune::TuneConfig> tune;
-  PlantConfig plant;
-};
-
-Inputs ReadInputs(const CheckArgs& a) {
-  Inputs in;
-  const std::string file = AbsolutePath(a.controller, "controller file");
-  const Json j = LoadJsonFile(file);
-  ObjectReader root(j, a.controller, "");
-  root.RequireSchema("hydtune.controller/1");
-  in.sample_rate = root.Positive("sample_rate", Dimension::kCyclicFrequency);
-  if (!(in.sample_rate >= 10.0 && in.sample_rate <= 1e6))
-    root.Fail("sample_rate", "expected a controller rate from 10 Hz to 1 MHz");
-  const ObjectReader main_block = root.Object("controller");
-  if (a.use == "pd_baseline") root.Object("pd_baseline").Object("controller");
-  if (!a.tune.empty()) {
-    in.tune = tune::LoadTune(a.tune, a.plant);
-    in.plant = in.tune->plant;
-    if (in.tune->sample_rate != in.sample_rate)
-      throw InputError(a.controller + ": key 'sample_rate': " + std::to_string(in.sample_rate) +
-                       " Hz, but " + a.tune + " runs at " + std::to_string(in.tune->sample_rate) +
-                       " Hz: a controller is checked at the rate it was tuned for");
-  } else if (!a.plant.empty()) {
-    in.plant = PlantFromReference(Json(AbsolutePath(a.plant, "plant file")), ".", a.plant, "plant");
-  } else {
-    const Json* model = main_block.json().contains("model") ? &main_block.json()["model"] : nullptr;
-    if (!model)
-      throw InputError(a.controller + ": key 'controller.model': missing: the check runs on the "
-                       "law's inline model unless --plant or --tune gives a plant");
-    in.plant = PlantFromReference(*model, DirName(file), a.controller, "controller.model");
-  }
-  const Json ref = {{"file", file}, {"use", a.use}};
-  in.controller = ControllerConfigFromJson(ObjectReader(ref, a.controller, ""), in.plant.params, ".");
-  if (a.as_deployed) {
-    // What the runtime needs of a file tuned on true velocities: a backstepping law on the
-    // default observer, a PD that differentiates x (its default 1 ms filter).
-    ControllerConfig& k = in.controller;
-    const bool backstepping = k.type == "backstepping" || k.type == "adaptive_backstepping";
-    if (backstepping && !k.backstepping.observer) k.backstepping.observer = ObserverConfig{};
-    if (k.type == "pd" && k.pd.velocity == PdVelocity::kMeasured) k.pd.velocity = PdVelocity::kFilter;
-  }
-  return in;
-}
-
 // The Monte Carlo plants: the tune's "ranges", else its plant's identification covariance;
 // without a tune, the default ranges (tune::DefaultRanges) on the plant.
-tune::MonteCarloRun DrawPlants(const CheckArgs& a, const Inputs& in) {
+tune::MonteCarloRun DrawPlants(const CheckArgs& a, const ControllerInputs& in) {
   tune::MonteCarloRun mc;
   mc.seed = static_cast<std::uint64_t>(a.seed);
   const PlantParams<double>& nominal = in.plant.params;
@@ -222,7 +173,7 @@ void PrintSamples(const tune::CheckRun& run) {
 }
 
 int Run(const CheckArgs& a) {
-  const Inputs in = ReadInputs(a);
+  const ControllerInputs in = ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
   std::vector<std::string> inputs = {a.controller};
   if (!a.tune.empty()) inputs.push_back(a.tune);
   if (!a.plant.empty()) inputs.push_back(a.plant);

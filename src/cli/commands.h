@@ -12,5 +12,6 @@ Action AddSimulate(CLI::App& app);
 Action AddOptimize(CLI::App& app);
 Action AddIdentify(CLI::App& app);
 Action AddCheck(CLI::App& app);
+Action AddAnalyze(CLI::App& app);
 
 }  // namespace hydtune::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   hydtune::cli::Action optimize = hydtune::cli::AddOptimize(app);
   hydtune::cli::Action identify = hydtune::cli::AddIdentify(app);
   hydtune::cli::Action check = hydtune::cli::AddCheck(app);
+  hydtune::cli::Action analyze = hydtune::cli::AddAnalyze(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("optimize")) return optimize();
     if (app.got_subcommand("identify")) return identify();
     if (app.got_subcommand("check")) return check();
+    if (app.got_subcommand("analyze")) return analyze();
     return hydtune::kExitInputError;
   } catch (const hydtune::InputError& e) {
     std::fprintf(stderr, "hydtune: error: %s\n", e.what());

@@ -21,7 +21,11 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
                      const RunSettings& s) {
   const double dt = 1.0 / s.sample_rate;
   const long n = std::lround(s.duration * s.sample_rate);
-  const Signal& supply = *s.supply;
+  // No supply signal: the plant's nominal supply pressure.
+  const std::shared_ptr<const Signal> nominal_supply =
+      s.supply ? nullptr : std::shared_ptr<const Signal>(MakeConstant(plant.supply_pressure));
+  const Signal& supply = s.supply ? *s.supply : *nominal_supply;
+  if (!s.reference) throw std::invalid_argument("SimulateRun: no reference signal");
   auto integrator = MakeIntegrator(s.integrator, plant, supply);
   RequireSensorChannels(controller, s.sensors);  // a law reading a missing channel: refused
   Sensors sensors(s.sensors, s.seed);

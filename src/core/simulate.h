@@ -24,7 +24,7 @@ struct RunSettings {
   std::uint64_t seed = 1;
   State<double> initial{};                 // plant state at t = 0
   std::shared_ptr<const Signal> reference;  // absolute length x^d(t) [m] and derivatives
-  std::shared_ptr<const Signal> supply;     // p_s(t) [Pa]
+  std::shared_ptr<const Signal> supply;     // p_s(t) [Pa]; null: the plant's supply_pressure
   std::shared_ptr<const Signal> dither;     // optional spool signal [m] added to the command
                                             // (identification excitation); null = none
   std::optional<std::pair<double, double>> metrics_window;  // [s]; default: second half

@@ -28,4 +28,22 @@ std::optional<std::string> PlotPareto(const std::string& csv, const std::string&
 // Runs a program with arguments, no shell; returns its exit status (-1 if it cannot start).
 int RunProgram(const std::vector<std::string>& argv);
 
+// Stacked panels sharing a layout (one figure), for analyze's Bode, margin and pole plots.
+// Data go inline (gnuplot datablocks); `extra` holds raw gnuplot `set` lines for one panel
+// (reset after it). Plain text. A warning instead, as PlotRun.
+struct PlotLine {
+  std::string title;
+  std::vector<double> x, y;
+  std::string style = "lines";  // gnuplot "with" style: lines, linespoints, points
+};
+struct PlotPanel {
+  std::string xlabel, ylabel;
+  bool logx = false;
+  std::vector<PlotLine> lines;
+  std::vector<std::string> extra;
+};
+std::optional<std::string> PlotPanels(const std::string& svg, const std::string& title,
+                                      const std::vector<PlotPanel>& panels, int width = 900,
+                                      int height = 0);
+
 }  // namespace hydtune

@@ -25,6 +25,9 @@
 //               std: how many of the files have the true value within 2 and 4 sigma)
 //              {"estimates_a": "...", "estimates_b": "...", "path": "...", "sigmas": k}
 //              (two {value, std} estimates agree within k combined sigmas)
+//              {"response": "{tmp}/a/analysis.json", "point": "x0.150_nominal", "metrics":
+//               "{tmp}/s/metrics.json", "run": "pd_6hz", "frequency_hz": 6, "max_db": 1,
+//               "max_deg": 5}  (analyze's closed loop against simulate's sine fit)
 // Placeholders: {tmp} (the case's folder), {source} (the source tree).
 #include <spawn.h>
 #include <fcntl.h>
@@ -172,7 +175,40 @@ std::vector<double> CsvColumn(const std::string& path, const std::string& name) 
   return out;
 }
 
+// analyze's closed loop x / x^d at one frequency against simulate's sine fit of the same run:
+// {"response": analysis.json, "point": label, "metrics": metrics.json, "run": name,
+//  "frequency_hz": f, "max_db": 1, "max_deg": 5}.
+void CheckResponse(const Json& c) {
+  Json ja, jm;
+  const std::string a = Expand(c["response"]), m = Expand(c["metrics"]);
+  if (!ReadJson(a, &ja) || !ReadJson(m, &jm)) return;
+  const Json* pt = Select(ja, "points/label=" + c["point"].get<std::string>());
+  const Json* run = Select(jm, "runs/name=" + c["run"].get<std::string>());
+  if (!pt || !pt->contains("closed_loop")) return Fail(a + ": no point " + c["point"].dump());
+  if (!run || !run->contains("amplitude_ratio") || !run->contains("phase_lag_deg"))
+    return Fail(m + ": no sine fit for run " + c["run"].dump());
+  const double f = c["frequency_hz"].get<double>();
+  const Json* best = nullptr;
+  for (const auto& q : (*pt)["closed_loop"])
+    if (!best || std::abs(q["frequency_hz"].get<double>() - f) <
+                     std::abs((*best)["frequency_hz"].get<double>() - f))
+      best = &q;
+  if (!best || std::abs((*best)["frequency_hz"].get<double>() - f) > 1e-9 * f)
+    return Fail(a + ": no response at " + std::to_string(f) + " Hz (analyze --frequencies)");
+  const double db_a = (*best)["magnitude_db"].get<double>(),
+               db_s = 20.0 * std::log10((*run)["amplitude_ratio"].get<double>());
+  const double lag_a = -(*best)["phase_deg"].get<double>(),
+               lag_s = (*run)["phase_lag_deg"].get<double>();
+  std::cout << c["run"].get<std::string>() << " at " << f << " Hz: analyze " << db_a << " dB, lag "
+            << lag_a << " deg; simulate " << db_s << " dB, lag " << lag_s << " deg\n";
+  if (!(std::abs(db_a - db_s) <= c["max_db"].get<double>()))
+    Fail("magnitudes differ by " + std::to_string(db_a - db_s) + " dB");
+  if (!(std::abs(lag_a - lag_s) <= c["max_deg"].get<double>()))
+    Fail("phases differ by " + std::to_string(lag_a - lag_s) + " deg");
+}
+
 void Check(const Json& c) {
+  if (c.contains("response")) return CheckResponse(c);
   if (c.contains("same_bytes")) {
     // Determinism: reruns must reproduce files exactly, not just within a tolerance.
     const std::string a = Expand(c["same_bytes"][0]), b = Expand(c["same_bytes"][1]);

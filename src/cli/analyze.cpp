@@ -1,0 +1,241 @@
+// hydtune analyze CONTROLLER.json [--use controller|pd_baseline] [--plant P] [--tune T]
+//                  [--extensions 0.05,0.15,0.25] [--corners] [--as-deployed] [--out DIR]
+// Linearises the one-sample closed loop the stability check uses (plant, valve delay line,
+// observer and law) at rest at each extension, on the nominal plant and with --corners at the
+// tune's stability corners, and gives the loop margins at the valve command, the closed-loop
+// response x / x^d, the sensitivity and the poles: a table, DIR/analysis.json
+// ("hydtune.analysis/1"), one DIR/<point>.mat.json state-space export per point, and SVG plots.
+// Exit 0 (an unstable point is reported, not an error); 2 for bad input.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "cli/controller_inputs.h"
+#include "core/errors.h"
+#include "io/experiment.h"
+#include "io/json_reader.h"
+#include "io/plot.h"
+#include "tune/analysis.h"
+
+namespace hydtune::cli {
+namespace {
+
+struct AnalyzeArgs {
+  std::string controller, use = "controller", tune, plant, out;
+  std::vector<double> extensions;   // [m]
+  std::vector<double> frequencies;  // [Hz], added to the log grid
+  bool corners = false, as_deployed = false;
+};
+
+std::string Num(double v, const char* fmt) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return "inf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+std::vector<PlotLine> Lines(const std::vector<tune::AnalysisPoint>& pts, bool phase,
+                            const std::vector<tune::ResponsePoint> tune::AnalysisPoint::*member) {
+  std::vector<PlotLine> out;
+  for (const auto& p : pts) {
+    if (!p.error().empty()) continue;
+    PlotLine l{p.lin.report.name, {}, {}, "lines"};
+    for (const auto& r : p.*member) {
+      l.x.push_back(r.frequency_hz);
+      l.y.push_back(phase ? r.phase_deg : r.magnitude_db);
+    }
+    out.push_back(std::move(l));
+  }
+  return out;
+}
+
+void Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
+          double sample_rate, const std::string& what) {
+  auto warn = [](const std::optional<std::string>& w) {
+    if (w) std::fprintf(stderr, "hydtune: %s\n", w->c_str());
+  };
+  const std::string nyq = "set xrange [0.1:" + std::to_string(0.5 * sample_rate) + "]";
+  const std::string hz = "frequency [Hz] (rad/s = 2 pi Hz)";
+  // Bode of the loop at the valve command.
+  {
+    PlotPanel mag{hz, "|L| [dB]", true, Lines(pts, false, &tune::AnalysisPoint::loop),
+                  {nyq, "set yrange [*<-6:6<*]", "set arrow from graph 0, first 0 to graph 1, first 0 nohead dt 2"}};
+    PlotPanel ph{hz, "phase of L [deg]", true, Lines(pts, true, &tune::AnalysisPoint::loop),
+                 {nyq}};
+    warn(PlotPanels(dir + "/loop_bode.svg", what + ": loop at the valve command", {mag, ph}));
+  }
+  // Closed loop x / x^d, with the -3 dB line and each point's bandwidth.
+  {
+    PlotPanel mag{hz, "|x / x_ref| [dB]", true,
+                  Lines(pts, false, &tune::AnalysisPoint::closed_loop),
+                  {nyq, "set yrange [*<-6:*]",
+                   "set arrow from graph 0, first -3 to graph 1, first -3 nohead dt 2"}};
+    for (const auto& p : pts)
+      if (p.error().empty() && std::isfinite(p.bandwidth_hz))
+        mag.extra.push_back("set arrow from " + std::to_string(p.bandwidth_hz) +
+                            ", graph 0 to " + std::to_string(p.bandwidth_hz) +
+                            ", graph 1 nohead dt 3 lc rgb 'gray'");
+    PlotPanel ph{hz, "phase [deg] (negative: lag)", true,
+                 Lines(pts, true, &tune::AnalysisPoint::closed_loop), {nyq}};
+    warn(PlotPanels(dir + "/closed_loop.svg",
+                    what + ": closed loop x / x_ref (dotted: -3 dB bandwidth)", {mag, ph}));
+  }
+  // Margins against extension, one line per plant.
+  {
+    std::vector<std::string> plants;
+    for (const auto& p : pts)
+      if (std::find(plants.begin(), plants.end(), p.plant) == plants.end()) plants.push_back(p.plant);
+    PlotPanel gm{"extension x - L [m]", "gain margin [dB]", false, {}, {}},
+        pm{"extension x - L [m]", "phase margin [deg]", false, {}, {}},
+        dm{"extension x - L [m]", "delay margin [ms]", false, {}, {}};
+    for (const std::string& name : plants) {
+      PlotLine g{name, {}, {}, "linespoints"}, ph = g, d = g;
+      for (const auto& p : pts) {
+        if (p.plant != name || !p.error().empty()) continue;
+        const auto& r = p.lin.report;
+        if (!(r.spectral_radius < 1.0)) continue;  // no margins
+        g.x.push_back(p.extension_m);
+        g.y.push_back(20.0 * std::log10(r.gain_margin));
+        ph.x.push_back(p.extension_m);
+        ph.y.push_back(r.phase_margin_deg);
+        d.x.push_back(p.extension_m);
+        d.y.push_back(1e3 * r.delay_margin_s);
+      }
+      gm.lines.push_back(g);
+      pm.lines.push_back(ph);
+      dm.lines.push_back(d);
+    }
+    // Threshold lines must lie inside the range: gnuplot does not clip arrows.
+    dm.extra.push_back("set yrange [0:" + std::to_string(1.5e3 / sample_rate) + "<*]");
+    gm.extra.push_back("set yrange [0:9<*]");
+    dm.extra.push_back("set arrow from graph 0, first " + std::to_string(1e3 / sample_rate) +
+                       " to graph 1, first " + std::to_string(1e3 / sample_rate) +
+                       " nohead dt 2 lc rgb 'red'");
+    gm.extra.push_back("set arrow from graph 0, first 6.02 to graph 1, first 6.02 nohead dt 2 lc rgb 'red'");
+    warn(PlotPanels(dir + "/margins.svg",
+                    what + ": margins at rest (unstable points omitted; red: GM 2, one sample)",
+                    {gm, pm, dm}));
+  }
+  // Poles in the z-plane with the unit circle.
+  {
+    PlotPanel z{"Re z", "Im z", false, {}, {"set size ratio -1",
+                "set object 1 circle at 0,0 size 1 fs empty border lc rgb 'black' dt 2"}};
+    for (const auto& p : pts) {
+      if (!p.error().empty()) continue;
+      PlotLine l{p.lin.report.name, {}, {}, "points"};
+      for (const auto& q : p.poles) {
+        l.x.push_back(q.real());
+        l.y.push_back(q.imag());
+      }
+      z.lines.push_back(l);
+    }
+    warn(PlotPanels(dir + "/poles.svg", what + ": closed-loop poles (dashed: unit circle)", {z},
+                    800, 800));
+  }
+}
+
+int Run(const AnalyzeArgs& a) {
+  if (a.corners && a.tune.empty())
+    throw InputError("--corners: needs --tune TUNE.json: a controller file does not record "
+                     "its stability corners");
+  const ControllerInputs in =
+      ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
+  if (!a.out.empty()) {
+    std::vector<std::string> inputs = {a.controller};
+    if (!a.tune.empty()) inputs.push_back(a.tune);
+    if (!a.plant.empty()) inputs.push_back(a.plant);
+    RefuseOverwrite({a.out + "/analysis.json"}, inputs);
+  }
+  const PlantParams<double>& nominal = in.plant.params;
+  std::vector<double> ext = a.extensions;
+  if (ext.empty()) ext = in.tune ? in.tune->extensions : tune::DefaultRestPoints(nominal);
+  const double lo = nominal.end_stops.cushion, hi = nominal.stroke - nominal.end_stops.cushion;
+  for (double e : ext)
+    if (!(e >= lo && e <= hi))
+      throw InputError("--extensions: " + std::to_string(e) + " m is outside the stroke less "
+                       "its cushions (" + std::to_string(lo) + " .. " + std::to_string(hi) + " m)");
+  tune::StabilityOptions o =
+      in.tune ? (a.use == "controller" ? in.tune->controller.stability : in.tune->pd.stability)
+              : tune::StabilityOptions{};
+  o.report_loop = true;
+  std::vector<std::pair<std::string, PlantParams<double>>> plants = {{"nominal", nominal}};
+  if (a.corners) plants = in.tune->corners;
+  for (double f : a.frequencies)
+    if (!(f > 0.0 && f <= 0.5 * in.sample_rate))
+      throw InputError("--frequencies: " + std::to_string(f) + " Hz: expected 0 < f <= Nyquist (" +
+                       std::to_string(0.5 * in.sample_rate) + " Hz)");
+  const std::vector<double> hz = tune::AnalysisFrequencies(in.sample_rate, a.frequencies);
+  const auto law = MakeController(in.controller);
+  std::vector<tune::AnalysisPoint> pts;
+  for (const auto& [name, p] : plants)
+    for (double e : ext)
+      pts.push_back(tune::AnalyzeAtRest(p, *law, e, in.sample_rate, o, name, hz));
+
+  const std::string what = a.controller + " (" + a.use + ", " + in.controller.type + ")";
+  std::printf("%s at %g Hz on %s\n", what.c_str(), in.sample_rate, in.plant.name.c_str());
+  std::printf("  %-44s %9s %7s %8s %8s %10s %9s %9s\n", "point", "radius", "GM", "PM [deg]",
+              "DM [ms]", "wc [rad/s]", "|S|max dB", "BW [Hz]");
+  for (const auto& p : pts) {
+    const auto& r = p.lin.report;
+    if (!r.error.empty()) {
+      std::printf("  %-44s (%s)\n", r.name.c_str(), r.error.c_str());
+      continue;
+    }
+    const bool stable = r.spectral_radius < 1.0;
+    std::printf("  %-44s %9.5f %7s %8s %8s %10s %9s %9s\n", r.name.c_str(), r.spectral_radius,
+                stable ? Num(r.gain_margin, "%.3g").c_str() : "unst.",
+                stable ? Num(r.phase_margin_deg, "%.1f").c_str() : "-",
+                stable ? Num(1e3 * r.delay_margin_s, "%.3g").c_str() : "-",
+                stable ? Num(r.crossover_rad_s, "%.4g").c_str() : "-",
+                stable ? Num(-20.0 * std::log10(r.modulus_margin), "%.2f").c_str() : "-",
+                Num(p.bandwidth_hz, "%.3g").c_str());
+  }
+  if (!a.out.empty()) {
+    EnsureDirectory(a.out);
+    WriteFileAtomic(a.out + "/analysis.json",
+                    DumpJson(tune::AnalysisJson(a.use, in.sample_rate, pts)));
+    for (const auto& p : pts)
+      if (p.error().empty())
+        WriteFileAtomic(a.out + "/" + tune::PointLabel(p) + ".mat.json",
+                        DumpJson(tune::StateSpaceJson(p)));
+    Plot(a.out, pts, in.sample_rate, what);
+    std::printf("written: %s/analysis.json, %zu state-space files, loop_bode.svg, "
+                "closed_loop.svg, margins.svg, poles.svg\n", a.out.c_str(), pts.size());
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action AddAnalyze(CLI::App& app) {
+  auto args = std::make_shared<AnalyzeArgs>();
+  CLI::App* s = app.add_subcommand(
+      "analyze", "Frequency response and margins of a controller file's loop at rest across "
+                 "the stroke: Bode, closed loop, sensitivity, poles, state-space export");
+  s->add_option("controller", args->controller, "controller file (hydtune.controller/1)")
+      ->required();
+  s->add_option("--use", args->use, "which block: controller (default) or pd_baseline")
+      ->check(CLI::IsMember({"controller", "pd_baseline"}));
+  s->add_option("--plant", args->plant,
+                "plant file (default: the tune's, else the law's inline model)");
+  s->add_option("--tune", args->tune, "tune file: its plant, stroke points, corners, stability options");
+  s->add_option("--extensions", args->extensions,
+                "rest points x - L [m], comma-separated (default: the tune's, else both stroke "
+                "ends 1 % inside the cushions and mid-stroke)")
+      ->delimiter(',');
+  s->add_option("--frequencies", args->frequencies,
+                "frequencies [Hz] added to the response grid (0.1 Hz to Nyquist), comma-separated")
+      ->delimiter(',');
+  s->add_flag("--corners", args->corners, "also at the tune's stability corners (needs --tune)");
+  s->add_flag("--as-deployed", args->as_deployed,
+              "analyze a file tuned on true velocities as a rig would run it (observer / x filter)");
+  s->add_option("--out", args->out, "directory for analysis.json, *.mat.json and the SVG plots");
+  return [args] { return Run(*args); };
+}
+
+}  // namespace hydtune::cli

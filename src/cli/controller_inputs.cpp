@@ -1,0 +1,54 @@
+#include "cli/controller_inputs.h"
+
+#include "core/errors.h"
+#include "io/controller_reader.h"
+#include "io/experiment.h"
+#include "io/json_reader.h"
+
+namespace hydtune::cli {
+
+ControllerInputs ReadControllerInputs(const std::string& controller_file, const std::string& use,
+                                      const std::string& tune_file, const std::string& plant_file,
+                                      bool as_deployed) {
+  ControllerInputs in;
+  const std::string file = AbsolutePath(controller_file, "controller file");
+  const Json j = LoadJsonFile(file);
+  ObjectReader root(j, controller_file, "");
+  root.RequireSchema("hydtune.controller/1");
+  in.sample_rate = root.Positive("sample_rate", Dimension::kCyclicFrequency);
+  if (!(in.sample_rate >= 10.0 && in.sample_rate <= 1e6))
+    root.Fail("sample_rate", "expected a controller rate from 10 Hz to 1 MHz");
+  const ObjectReader main_block = root.Object("controller");
+  if (use == "pd_baseline") root.Object("pd_baseline").Object("controller");
+  if (!tune_file.empty()) {
+    in.tune = tune::LoadTune(tune_file, plant_file);
+    in.plant = in.tune->plant;
+    if (in.tune->sample_rate != in.sample_rate)
+      throw InputError(controller_file + ": key 'sample_rate': " + std::to_string(in.sample_rate) +
+                       " Hz, but " + tune_file + " runs at " + std::to_string(in.tune->sample_rate) +
+                       " Hz: a controller is checked at the rate it was tuned for");
+  } else if (!plant_file.empty()) {
+    in.plant =
+        PlantFromReference(Json(AbsolutePath(plant_file, "plant file")), ".", plant_file, "plant");
+  } else {
+    const Json* model = main_block.json().contains("model") ? &main_block.json()["model"] : nullptr;
+    if (!model)
+      throw InputError(controller_file + ": key 'controller.model': missing: the check runs on "
+                       "the law's inline model unless --plant or --tune gives a plant");
+    in.plant = PlantFromReference(*model, DirName(file), controller_file, "controller.model");
+  }
+  const Json ref = {{"file", file}, {"use", use}};
+  in.controller =
+      ControllerConfigFromJson(ObjectReader(ref, controller_file, ""), in.plant.params, ".");
+  if (as_deployed) {
+    // What the runtime needs of a file tuned on true velocities: a backstepping law on the
+    // default observer, a PD that differentiates x (its default 1 ms filter).
+    ControllerConfig& k = in.controller;
+    const bool backstepping = k.type == "backstepping" || k.type == "adaptive_backstepping";
+    if (backstepping && !k.backstepping.observer) k.backstepping.observer = ObserverConfig{};
+    if (k.type == "pd" && k.pd.velocity == PdVelocity::kMeasured) k.pd.velocity = PdVelocity::kFilter;
+  }
+  return in;
+}
+
+}  // namespace hydtune::cli
