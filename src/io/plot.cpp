@@ -131,4 +131,45 @@ std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>
   return RunGnuplot(g.str(), tmp_svg, svg);
 }
 
+std::optional<std::string> PlotPanels(const std::string& svg, const std::string& title,
+                                      const std::vector<PlotPanel>& panels, int width,
+                                      int height) {
+  const std::string tmp_svg = svg + ".tmp." + std::to_string(getpid()) + ".svg";
+  if (height <= 0) height = 120 + 330 * static_cast<int>(panels.size());
+  std::ostringstream g;
+  g.precision(10);
+  g << "set terminal svg size " << width << "," << height << " dynamic noenhanced font 'sans,11'\n"
+    << "set output " << Quote(tmp_svg) << "\n";
+  int block = 0;
+  for (const PlotPanel& p : panels)
+    for (const PlotLine& l : p.lines) {
+      g << "$d" << block++ << " << EOD\n";
+      for (std::size_t i = 0; i < l.x.size() && i < l.y.size(); ++i)
+        g << l.x[i] << " " << l.y[i] << "\n";
+      g << "EOD\n";
+    }
+  g << "set multiplot layout " << panels.size() << ",1 title " << Quote(title) << "\n"
+    << "set grid\nset key outside right top\n";
+  block = 0;
+  for (const PlotPanel& p : panels) {
+    g << "set xlabel " << Quote(p.xlabel) << "\nset ylabel " << Quote(p.ylabel) << "\n"
+      << (p.logx ? "set logscale x\n" : "unset logscale x\n");
+    for (const std::string& e : p.extra) g << e << "\n";
+    std::string plot;
+    for (const PlotLine& l : p.lines) {
+      const bool empty = l.x.empty() || l.y.empty();
+      const int id = block++;
+      if (empty) continue;
+      plot += (plot.empty() ? "plot " : ", ") + std::string("$d") + std::to_string(id) +
+              " using 1:2 with " + l.style + " title " + Quote(l.title);
+    }
+    // An empty panel still takes its place in the layout.
+    g << (plot.empty() ? "plot NaN notitle" : plot) << "\n"
+      << "unset arrow\nunset label\nunset object\nset size noratio\nunset xrange\n"
+         "set autoscale\n";
+  }
+  g << "unset multiplot\nset output\n";
+  return RunGnuplot(g.str(), tmp_svg, svg);
+}
+
 }  // namespace hydtune
