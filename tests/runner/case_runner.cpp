@@ -25,6 +25,12 @@
 //               std: how many of the files have the true value within 2 and 4 sigma)
 //              {"estimates_a": "...", "estimates_b": "...", "path": "...", "sigmas": k}
 //              (two {value, std} estimates agree within k combined sigmas)
+//              {"rows": "{tmp}/x.csv" | "{tmp}/x.json", "path": "pareto/points" (JSON only),
+//               "where": "feasible", "min_rows": 2, "non_decreasing": "cost",
+//               "at_least": ["delay_margin_s", "min_delay_margin_s"]}
+//              (the rows of a CSV, or the objects of a JSON array: of those whose "where" field
+//              is true or nonzero, at least min_rows; a column that never falls from row to row;
+//              a column at least another in every row; a missing or null number fails)
 //              {"response": "{tmp}/a/analysis.json", "point": "x0.150_nominal", "metrics":
 //               "{tmp}/s/metrics.json", "run": "pd_6hz", "frequency_hz": 6, "max_db": 1,
 //               "max_deg": 5}  (analyze's closed loop against simulate's sine fit)
@@ -42,6 +48,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -175,6 +182,83 @@ std::vector<double> CsvColumn(const std::string& path, const std::string& name) 
   return out;
 }
 
+// Rows as field -> number: a CSV's (a header row, then numbers; empty is NaN) or a JSON array's
+// objects (numbers, booleans as 1/0; null and anything else NaN).
+bool ReadRows(const std::string& file, const Json& c, std::vector<std::map<std::string, double>>* rows) {
+  if (file.size() > 4 && file.compare(file.size() - 4, 4, ".csv") == 0) {
+    std::ifstream f(file);
+    std::string line;
+    if (!std::getline(f, line)) {
+      Fail(file + ": no header");
+      return false;
+    }
+    std::vector<std::string> header;
+    std::stringstream hs(line);
+    for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
+    while (std::getline(f, line)) {
+      std::map<std::string, double> row;
+      std::stringstream ls(line + ",");  // a trailing empty field still counts
+      std::string field;
+      for (std::size_t i = 0; i < header.size() && std::getline(ls, field, ','); ++i)
+        row[header[i]] = field.empty() ? NAN : std::strtod(field.c_str(), nullptr);
+      rows->push_back(row);
+    }
+    return true;
+  }
+  Json j;
+  if (!ReadJson(file, &j)) return false;
+  const Json* a = Select(j, c.value("path", std::string()));
+  if (!a || !a->is_array()) {
+    Fail(file + ": no array at " + c.value("path", std::string()));
+    return false;
+  }
+  for (const auto& e : *a) {
+    std::map<std::string, double> row;
+    if (e.is_object())
+      for (const auto& [k, v] : e.items())
+        row[k] = v.is_number() ? v.get<double>() : v.is_boolean() ? (v.get<bool>() ? 1.0 : 0.0) : NAN;
+    rows->push_back(row);
+  }
+  return true;
+}
+
+void CheckRows(const Json& c) {
+  const std::string file = Expand(c["rows"]);
+  std::vector<std::map<std::string, double>> all, rows;
+  if (!ReadRows(file, c, &all)) return;
+  auto get = [](const std::map<std::string, double>& r, const std::string& k) {
+    const auto it = r.find(k);
+    return it == r.end() ? NAN : it->second;
+  };
+  for (const auto& r : all) {
+    const double w = c.contains("where") ? get(r, c["where"]) : 1.0;
+    if (!std::isnan(w) && w != 0.0) rows.push_back(r);
+  }
+  std::cout << file << ": " << rows.size() << " of " << all.size() << " rows"
+            << (c.contains("where") ? " with " + c["where"].get<std::string>() : "") << "\n";
+  if (rows.size() < c.value("min_rows", 1u))
+    Fail(file + ": " + std::to_string(rows.size()) + " rows, expected at least " +
+         std::to_string(c.value("min_rows", 1u)));
+  if (c.contains("non_decreasing")) {
+    const std::string k = c["non_decreasing"];
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const double v = get(rows[i], k);
+      std::cout << "  " << k << "[" << i << "] = " << v << "\n";
+      if (std::isnan(v)) Fail(file + ": row " + std::to_string(i) + " has no number " + k);
+      else if (i > 0 && !(v >= get(rows[i - 1], k)))
+        Fail(file + ": " + k + " falls at row " + std::to_string(i));
+    }
+  }
+  if (c.contains("at_least")) {
+    const std::string a = c["at_least"][0], b = c["at_least"][1];
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const double x = get(rows[i], a), y = get(rows[i], b);
+      std::cout << "  " << a << " = " << x << " >= " << b << " = " << y << "\n";
+      if (!(x >= y)) Fail(file + ": row " + std::to_string(i) + ": " + a + " below " + b);
+    }
+  }
+}
+
 // analyze's closed loop x / x^d at one frequency against simulate's sine fit of the same run:
 // {"response": analysis.json, "point": label, "metrics": metrics.json, "run": name,
 //  "frequency_hz": f, "max_db": 1, "max_deg": 5}.
@@ -209,6 +293,7 @@ void CheckResponse(const Json& c) {
 
 void Check(const Json& c) {
   if (c.contains("response")) return CheckResponse(c);
+  if (c.contains("rows")) return CheckRows(c);
   if (c.contains("same_bytes")) {
     // Determinism: reruns must reproduce files exactly, not just within a tolerance.
     const std::string a = Expand(c["same_bytes"][0]), b = Expand(c["same_bytes"][1]);
