@@ -1,5 +1,6 @@
 #include "io/plant_config.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -35,20 +36,33 @@ double RequiredNonNegative(ObjectReader& r, const std::string& key, Dimension di
 }
 
 // c from a valve datasheet: rated flow Q_N through one metering edge opened by x_N at a drop of
-// dp_N across that edge, so Q_N = c x_N sqrt(dp_N) by eq. (3) outside the underlap.
-double FlowCoefficientFromDatasheet(ObjectReader& r, std::vector<std::string>* notes) {
+// dp_N across that edge. Eq. (3) as coded (Flow in plant.h) passes c (x_v + d) sqrt(dp) through
+// the supply edge, so Q_N = c (x_N + d) sqrt(dp_N): c needs the underlap d, which the file gives
+// after flow_coefficient, so the datasheet is read here and converted once d is known.
+struct Datasheet {
+  double qn, dpn, xn;
+};
+
+Datasheet ReadDatasheet(ObjectReader& r) {
   ObjectReader d = r.Object("flow_coefficient");
-  const double qn = d.Positive("rated_flow", Dimension::kFlow);
-  const double dpn = d.Positive("rated_pressure_drop", Dimension::kPressure);
-  const double xn = d.Positive("rated_opening", Dimension::kLength);
+  Datasheet s;
+  s.qn = d.Positive("rated_flow", Dimension::kFlow);
+  s.dpn = d.Positive("rated_pressure_drop", Dimension::kPressure);
+  s.xn = d.Positive("rated_opening", Dimension::kLength);
   d.Finish();
-  const double c = qn / (xn * std::sqrt(dpn));
-  char note[256];
+  return s;
+}
+
+double FlowCoefficientFromDatasheet(const Datasheet& s, double underlap,
+                                    std::vector<std::string>* notes) {
+  const double c = s.qn / ((s.xn + underlap) * std::sqrt(s.dpn));
+  char note[320];
   std::snprintf(note, sizeof note,
-                "flow_coefficient from the valve datasheet: c = Q_N / (x_N sqrt(dp_N)) = "
-                "%.6g m^3/s / (%.6g m x sqrt(%.6g Pa)) = %.6g m^2/(s sqrt(Pa)); dp_N is the "
-                "drop across one metering edge (half a 4-way valve's total rated drop)",
-                qn, xn, dpn, c);
+                "flow_coefficient from the valve datasheet: c = Q_N / ((x_N + d) sqrt(dp_N)) = "
+                "%.6g m^3/s / ((%.6g m + %.6g m) x sqrt(%.6g Pa)) = %.6g m^2/(s sqrt(Pa)); dp_N is "
+                "the drop across one metering edge (half a 4-way valve's total rated drop), d the "
+                "underlap",
+                s.qn, s.xn, underlap, s.dpn, c);
   notes->push_back(note);
   return c;
 }
@@ -213,6 +227,7 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   r.String("description", "");
 
   GroupReaders groups(r);
+  std::optional<Datasheet> datasheet;
   VisitFields(out.params, def, [&](const FieldInfo& f, auto& value, const auto& default_value) {
     ObjectReader* o = groups.For(f);
     if (o == nullptr) return;
@@ -221,11 +236,20 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
     } else {
       // The one field with a second form: a valve datasheet instead of the number.
       const Json* fc = f.name == "flow_coefficient" ? o->OptionalRaw("flow_coefficient") : nullptr;
-      value = fc && fc->is_object() ? FlowCoefficientFromDatasheet(*o, &out.notes)
-                                    : ReadScalar(*o, f, default_value);
+      if (fc && fc->is_object()) {
+        datasheet = ReadDatasheet(*o);
+      } else {
+        value = ReadScalar(*o, f, default_value);
+      }
     }
   });
   groups.Finish();
+  if (datasheet) {
+    // The underlap is read (it comes after flow_coefficient) but not checked yet: a negative
+    // one is refused below by its own bound, whatever c it gave.
+    out.params.flow_coefficient =
+        FlowCoefficientFromDatasheet(*datasheet, std::max(out.params.underlap, 0.0), &out.notes);
+  }
   if (const Json* id = r.OptionalRaw("identification")) {
     if (!id->is_object())
       r.Fail("identification", std::string("expected an object, got ") + id->type_name());

@@ -258,13 +258,27 @@ TEST(PlantConfigTest, MissingPlantFile) {
 
 TEST(PlantConfigTest, FlowCoefficientFromValveDatasheet) {
   Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
-  // 40 L/min at 35 bar per edge, 1 mm rated opening.
+  // 40 L/min at 35 bar per edge, 1 mm rated opening; the paper rig's underlap is 55.4 um.
   j["flow_coefficient"] = {{"rated_flow", "40 L/min"}, {"rated_pressure_drop", "35 bar"},
                            {"rated_opening", "1 mm"}};
   const PlantConfig c = PlantFromJson(j, "datasheet.json", "");
-  EXPECT_NEAR(c.params.flow_coefficient, (40e-3 / 60.0) / (1e-3 * std::sqrt(35e5)), 1e-12);
+  const double qn = 40e-3 / 60.0, dpn = 35e5, xn = 1e-3, d = 55.4e-6;
+  EXPECT_NEAR(c.params.flow_coefficient, qn / ((xn + d) * std::sqrt(dpn)), 1e-12);
+  // Eq. (3) as coded gives back the rated flow at the rated opening and drop (one edge open,
+  // the other closed: p_c at tank, dp_N across the supply edge).
+  PlantParams<double> p = c.params;
+  p.tank_pressure = 0.0;
+  const double q = Flow(p, 0.0, xn, dpn);
+  EXPECT_NEAR(q / qn, 1.0, 1e-5);  // the laminar regularisation: (p_lam/dp)^2 / 4 = 2e-6
+  // Without the underlap c came out d / x_N = 5.5 % too high.
+  EXPECT_NEAR(qn / (xn * std::sqrt(dpn)) / c.params.flow_coefficient - 1.0, d / xn, 1e-12);
   ASSERT_EQ(c.notes.size(), 1u);
-  EXPECT_NE(c.notes[0].find("Q_N / (x_N sqrt(dp_N))"), std::string::npos);
+  EXPECT_NE(c.notes[0].find("Q_N / ((x_N + d) sqrt(dp_N))"), std::string::npos) << c.notes[0];
+  EXPECT_NE(c.notes[0].find("5.54e-05 m"), std::string::npos) << c.notes[0];
+  // The underlap comes after flow_coefficient in the file: its value as given is used.
+  j["underlap"] = "10 um";
+  EXPECT_NEAR(PlantFromJson(j, "datasheet.json", "").params.flow_coefficient,
+              qn / ((xn + 10e-6) * std::sqrt(dpn)), 1e-12);
   j["flow_coefficient"]["rated_opening"] = "1 bar";
   EXPECT_THROW(PlantFromJson(j, "datasheet.json", ""), InputError);
 }
