@@ -31,10 +31,18 @@ enum class Bound {
   kPositive,     // finite and > 0
 };
 
-// Values that are physically possible but would be unusual for a hydraulic servo rig, in SI.
+// Where a user's value for a field is believable for any real servo rig, from a small lab rig to
+// a large press, in SI: [lo, hi]. A value outside is most often a unit slip (a plain number is
+// SI: `bulk_modulus: 12000` is 12 kPa, `stroke: 300` is 300 m), so a plant file with one is
+// refused naming the range and the unit that would bring the value into it (plant_config.cpp).
+// Only what a user writes is checked: the plant variations of tune and check (corners, draws,
+// parameter samples) are held to the physical bounds alone. `typical` picks among several units
+// that would all fit (the one landing nearest it); `what` names the quantity in messages.
 struct PlausibleRange {
   double lo;
   double hi;
+  double typical;
+  std::string_view what;
 };
 
 struct FieldInfo {
@@ -46,7 +54,8 @@ struct FieldInfo {
   bool variable{false};             // an uncertain physical parameter: tune may scale it
   std::string_view below;           // if set: must be < the value of the field of this name
   std::string_view above;           // if set: must be > the value of the field of this name
-  // Not enforced yet (that would refuse plant files that load today); a later issue fills it.
+  // Every scalar field has one (checked below); plant_config.cpp adds the two ranges that depend
+  // on other fields (dead_volume against the cylinder, underlap against the spool limit).
   std::optional<PlausibleRange> plausible;
 
   // "valve" for "valve.damping", "" for a top-level key.
@@ -94,6 +103,12 @@ struct FieldInfo {
     f.above = other;
     return f;
   }
+  constexpr FieldInfo Plausible(double lo, double hi, double typical,
+                                std::string_view what) const {
+    FieldInfo f = *this;
+    f.plausible = PlausibleRange{lo, hi, typical, what};
+    return f;
+  }
 };
 
 // True for the type of a flag field (bool&, const bool&), false for a scalar one.
@@ -115,46 +130,114 @@ constexpr void Visit(Visitor& v, P&... p) {
   using enum Dimension;
   using enum Bound;
   using F = FieldInfo;
-  v(F::Required("piston_area", kArea, "m^2", kPositive), p.piston_area...);
-  v(F::Required("annulus_area", kArea, "m^2", kPositive).Below("piston_area"), p.annulus_area...);
-  v(F::Required("retracted_length", kLength, "m", kNonNegative), p.retracted_length...);
-  v(F::Required("stroke", kLength, "m", kPositive).Above("end_stops.cushion"), p.stroke...);
-  v(F::Defaulted("dead_volume", kVolume, "m^3", kNonNegative).Variable(), p.dead_volume...);
-  v(F::Required("supply_pressure", kPressure, "Pa", kPositive).Variable(), p.supply_pressure...);
-  v(F::Defaulted("tank_pressure", kPressure, "Pa", kFinite).Below("supply_pressure"),
+  // Plausible ranges (SI; the why after each): wide enough for any real servo rig, from a small
+  // lab rig to a large press; a unit slip lands outside by a factor of 100 or more.
+  v(F::Required("piston_area", kArea, "m^2", kPositive)
+        .Plausible(1e-5, 2.0, 1e-3, "piston area"),  // 0.1 cm^2 (3.6 mm bore) .. 1.6 m bore
+    p.piston_area...);
+  v(F::Required("annulus_area", kArea, "m^2", kPositive)
+        .Below("piston_area")
+        .Plausible(1e-6, 2.0, 6e-4, "annulus area"),  // a rod nearly the bore leaves 0.01 cm^2
+    p.annulus_area...);
+  v(F::Required("retracted_length", kLength, "m", kNonNegative)
+        .Plausible(0.0, 20.0, 1.0, "retracted length L"),  // 0 (x is the extension) .. 20 m
+    p.retracted_length...);
+  v(F::Required("stroke", kLength, "m", kPositive)
+        .Above("end_stops.cushion")
+        .Plausible(1e-3, 20.0, 0.3, "stroke"),  // 1 mm (valve test actuator) .. 20 m cylinders
+    p.stroke...);
+  // Hoses and valve block: also at most 1 L + 10 x the swept volume A * stroke (plant_config.cpp).
+  v(F::Defaulted("dead_volume", kVolume, "m^3", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 10.0, 1e-4, "dead volume"),
+    p.dead_volume...);
+  v(F::Required("supply_pressure", kPressure, "Pa", kPositive)
+        .Variable()
+        .Plausible(1e5, 1e8, 2e7, "supply pressure"),  // 1 bar .. 1000 bar (presses: 700 bar)
+    p.supply_pressure...);
+  v(F::Defaulted("tank_pressure", kPressure, "Pa", kFinite)
+        .Below("supply_pressure")
+        .Plausible(-101325.0, 1e7, 1e5, "tank pressure"),  // gauge: vacuum .. 100 bar back pressure
     p.tank_pressure...);
-  v(F::Required("bulk_modulus", kPressure, "Pa", kPositive).Variable(), p.bulk_modulus...);
+  v(F::Required("bulk_modulus", kPressure, "Pa", kPositive)
+        .Variable()
+        .Plausible(1e8, 5e9, 1.4e9, "bulk modulus for oil"),  // aerated oil+hoses .. water glycol
+    p.bulk_modulus...);
   // m^2/(s sqrt(Pa)), m^3/(s Pa) and N/m have no unit strings: plain SI numbers in a file.
-  v(F::Required("flow_coefficient", kDimensionless, "m^2/(s sqrt(Pa))", kPositive).Variable(),
+  // c = c_d w sqrt(2/rho) = 0.03 w: a port width w of 3 um .. 1.6 m (a 50 mm spool is 0.16 m).
+  v(F::Required("flow_coefficient", kDimensionless, "m^2/(s sqrt(Pa))", kPositive)
+        .Variable()
+        .Plausible(1e-7, 5e-2, 1.5e-4, "valve flow coefficient"),
     p.flow_coefficient...);
-  v(F::Required("underlap", kLength, "m", kNonNegative).Variable(), p.underlap...);
-  v(F::Defaulted("leakage", kDimensionless, "m^3/(s Pa)", kNonNegative).Variable(), p.leakage...);
-  v(F::Required("mass", kMass, "kg", kPositive).Variable(), p.mass...);
-  v(F::Defaulted("gravity", kAcceleration, "m/s^2", kFinite), p.gravity...);
-  v(F::Defaulted("laminar_pressure", kPressure, "Pa", kPositive), p.laminar_pressure...);
-  v(F::Defaulted("cavitation_pressure", kPressure, "Pa", kFinite).Below("tank_pressure"),
+  // Critical to underlapped spools; also below the spool limit (plant_config.cpp).
+  v(F::Required("underlap", kLength, "m", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 1e-3, 2e-5, "valve underlap"),
+    p.underlap...);
+  v(F::Defaulted("leakage", kDimensionless, "m^3/(s Pa)", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 1e-8, 1e-12, "leakage coefficient"),  // 1e-8: 6000 L/min at 100 bar
+    p.leakage...);
+  v(F::Required("mass", kMass, "kg", kPositive)
+        .Variable()
+        .Plausible(1e-3, 1e6, 30.0, "moving mass"),  // a 1 g spool-like piston .. 1000 t table
+    p.mass...);
+  v(F::Defaulted("gravity", kAcceleration, "m/s^2", kFinite)
+        .Plausible(-11.0, 11.0, 9.81, "gravity along x"),  // any incline on Earth, 9.81 rounded up
+    p.gravity...);
+  v(F::Defaulted("laminar_pressure", kPressure, "Pa", kPositive)
+        .Plausible(1e-2, 2e6, 1e4, "laminar pressure"),  // a regularisation, << supply
+    p.laminar_pressure...);
+  v(F::Defaulted("cavitation_pressure", kPressure, "Pa", kFinite)
+        .Below("tank_pressure")
+        .Plausible(-1e6, 1e6, 1e5, "cavitation pressure"),  // gauge -1 bar, or absolute 0
     p.cavitation_pressure...);
-  v(F::Defaulted("cavitation_width", kPressure, "Pa", kPositive), p.cavitation_width...);
-  v(F::Required("valve.natural_frequency", kFrequency, "rad/s", kPositive).Variable(),
+  v(F::Defaulted("cavitation_width", kPressure, "Pa", kPositive)
+        .Plausible(1.0, 2e6, 5e4, "cavitation width"),
+    p.cavitation_width...);
+  v(F::Required("valve.natural_frequency", kFrequency, "rad/s", kPositive)
+        .Variable()
+        .Plausible(10.0, 2e4, 1500.0, "valve natural frequency"),  // 1.6 Hz .. 3.2 kHz
     p.valve.natural_frequency...);
-  v(F::Required("valve.damping", kDimensionless, "-", kPositive).Variable(), p.valve.damping...);
-  v(F::Required("valve.spool_limit", kLength, "m", kPositive), p.valve.spool_limit...);
-  v(F::Defaulted("valve.delay", kTime, "s", kNonNegative).Variable(), p.valve.delay...);
-  v(F::Required("friction.viscous", kViscousFriction, "N s/m", kNonNegative).Variable(),
+  v(F::Required("valve.damping", kDimensionless, "-", kPositive)
+        .Variable()
+        .Plausible(0.02, 10.0, 0.7, "valve damping ratio"),  // a ratio: 0.7, not 70 %
+    p.valve.damping...);
+  v(F::Required("valve.spool_limit", kLength, "m", kPositive)
+        .Plausible(1e-5, 5e-2, 1e-3, "spool stroke limit"),  // 10 um .. 50 mm
+    p.valve.spool_limit...);
+  v(F::Defaulted("valve.delay", kTime, "s", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 0.2, 1e-3, "valve delay"),  // a loop with more delay is no servo
+    p.valve.delay...);
+  v(F::Required("friction.viscous", kViscousFriction, "N s/m", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 1e8, 1e3, "viscous friction"),  // seals .. presses of 100 t
     p.friction.viscous...);
-  v(F::Defaulted("friction.coulomb", kForce, "N", kNonNegative).Variable(), p.friction.coulomb...);
-  v(F::Defaulted("friction.stribeck", kForce, "N", kNonNegative).Variable(),
+  v(F::Defaulted("friction.coulomb", kForce, "N", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 1e7, 100.0, "Coulomb friction"),  // 1000 t-force: a press' seals
+    p.friction.coulomb...);
+  v(F::Defaulted("friction.stribeck", kForce, "N", kNonNegative)
+        .Variable()
+        .Plausible(0.0, 1e7, 100.0, "Stribeck friction"),
     p.friction.stribeck...);
-  v(F::Defaulted("friction.stribeck_velocity", kVelocity, "m/s", kPositive),
+  v(F::Defaulted("friction.stribeck_velocity", kVelocity, "m/s", kPositive)
+        .Plausible(1e-5, 1.0, 0.01, "Stribeck velocity"),
     p.friction.stribeck_velocity...);
-  v(F::Defaulted("friction.smoothing_velocity", kVelocity, "m/s", kPositive),
+  v(F::Defaulted("friction.smoothing_velocity", kVelocity, "m/s", kPositive)
+        .Plausible(1e-7, 0.1, 1e-3, "friction smoothing velocity"),
     p.friction.smoothing_velocity...);
   v(F::Flag("end_stops.modelled"), p.end_stops.modelled...);
-  v(F::Defaulted("end_stops.stiffness", kDimensionless, "N/m", kNonNegative),
+  v(F::Defaulted("end_stops.stiffness", kDimensionless, "N/m", kNonNegative)
+        .Plausible(0.0, 1e13, 1e9, "end-stop stiffness"),  // a steel stop on a 2 m^2 ram
     p.end_stops.stiffness...);
-  v(F::Defaulted("end_stops.damping", kViscousFriction, "N s/m", kNonNegative),
+  v(F::Defaulted("end_stops.damping", kViscousFriction, "N s/m", kNonNegative)
+        .Plausible(0.0, 1e10, 1e5, "end-stop damping"),
     p.end_stops.damping...);
-  v(F::Defaulted("end_stops.cushion", kLength, "m", kNonNegative), p.end_stops.cushion...);
+  v(F::Defaulted("end_stops.cushion", kLength, "m", kNonNegative)
+        .Plausible(0.0, 1.0, 5e-3, "end-stop cushion"),
+    p.end_stops.cushion...);
 }
 
 }  // namespace plant_fields_internal
@@ -200,7 +283,8 @@ constexpr std::optional<FieldInfo> FindField(std::string_view name) {
 }
 
 // The list is checked where it is written: unique names, relations to a field of the same unit,
-// and a flag (the one field without a unit) that is neither required, variable nor bounded.
+// a flag (the one field without a unit) that is neither required, variable nor bounded, and a
+// plausible range for every other field.
 static_assert([] {
   bool ok = true;
   int i = 0;
@@ -209,6 +293,12 @@ static_assert([] {
     ok &= f.below.empty() || (FieldIndex(f.below) >= 0 && FindField(f.below)->unit == f.unit);
     ok &= f.above.empty() || (FieldIndex(f.above) >= 0 && FindField(f.above)->unit == f.unit);
     ok &= !f.unit.empty() || (!f.required && !f.variable && f.bound == Bound::kFinite);
+    // Every scalar field has a plausible range that admits what its bound admits near 0.
+    ok &= f.unit.empty() == !f.plausible.has_value();
+    ok &= !f.plausible || (f.plausible->lo < f.plausible->hi &&
+                           f.plausible->typical > 0.0 && !f.plausible->what.empty() &&
+                           (f.bound != Bound::kPositive || f.plausible->lo > 0.0) &&
+                           (f.bound != Bound::kNonNegative || f.plausible->lo >= 0.0));
   });
   return ok;
 }());

@@ -259,7 +259,15 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   }
   r.Finish();
 
-  ValidatePlant(out.params, file, path);
+  // A field outside its own physical bound or a relation first; then what a user would not
+  // mean, before the plant as a whole: `supply_pressure: 210` (Pa) is a unit slip before it
+  // is a load the supply cannot hold.
+  const std::optional<PlantIssue> physical = CheckPlant(out.params);
+  if (physical && !physical->key.empty())
+    throw InputError(PlantIssueText(*physical, file, path));
+  if (const auto issue = CheckPlausible(out.params, &j))
+    throw InputError(PlantIssueText(*issue, file, path));
+  if (physical) throw InputError(PlantIssueText(*physical, file, path));
   return out;
 }
 
@@ -288,6 +296,169 @@ std::optional<PlantIssue> CheckPlant(const PlantParams<double>& p) {
                           "annulus_area and supply_pressure"};
   }
   return std::nullopt;
+}
+
+namespace {
+
+// A range's ends and values in messages: 3 significant digits, "1e8" rather than "1e+08".
+std::string Short(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  std::string s = buf;
+  const auto e = s.find('e');
+  if (e == std::string::npos) return s;
+  std::string exp = s.substr(e + 1);
+  const bool negative = exp[0] == '-';
+  if (exp[0] == '+' || exp[0] == '-') exp.erase(0, 1);
+  while (exp.size() > 1 && exp[0] == '0') exp.erase(0, 1);
+  return s.substr(0, e) + "e" + (negative ? "-" : "") + exp;
+}
+
+// What a user may not have meant, per field without a unit to offer instead.
+std::string_view PlausibleHint(std::string_view name) {
+  if (name == "flow_coefficient")
+    return "; it may also be given from the valve datasheet: {\"rated_flow\": \"40 L/min\", "
+           "\"rated_pressure_drop\": \"35 bar\", \"rated_opening\": \"1 mm\"}";
+  if (name == "leakage") return "; in m^3/(s Pa): 1 L/min per bar is 1.67e-10";
+  if (name == "valve.damping") return "; a ratio: 0.7, not 70 (%)";
+  if (name == "end_stops.stiffness") return "; in N/m";
+  return "";
+}
+
+// The field's value as the file wrote it, or nullptr (a default, or no JSON at hand).
+const Json* WrittenValue(const Json* raw, const FieldInfo& f) {
+  if (raw == nullptr || !raw->is_object()) return nullptr;
+  const Json* o = raw;
+  if (!f.group().empty()) {
+    const auto g = o->find(std::string(f.group()));
+    if (g == o->end() || !g->is_object()) return nullptr;
+    o = &*g;
+  }
+  const auto v = o->find(std::string(f.leaf()));
+  return v == o->end() ? nullptr : &*v;
+}
+
+// The number and unit of a written value: a JSON number is its text in SI; a string
+// "<number> <unit>" its two parts. False for anything else (a datasheet object).
+bool SplitWritten(const Json& w, const FieldInfo& f, std::string* number, std::string* unit) {
+  if (w.is_number()) {
+    *number = w.dump();
+    *unit = std::string(f.unit);
+    return true;
+  }
+  if (!w.is_string()) return false;
+  const std::string s = w.get<std::string>();
+  std::size_t b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return false;
+  double ignored = 0.0;
+  const char* first = s.data() + b + (s[b] == '+' ? 1 : 0);
+  const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), ignored);
+  if (ec != std::errc()) return false;
+  *number = std::string(s.data() + b, ptr);
+  const std::size_t u = s.find_first_not_of(" \t", ptr - s.data());
+  *unit = u == std::string::npos ? "" : s.substr(u, s.find_last_not_of(" \t") + 1 - u);
+  return true;
+}
+
+// The written number in the field's other units that lands in [lo, hi], nearest the typical
+// value; "" if none does.
+std::string SuggestUnit(const FieldInfo& f, const std::string& number,
+                        const std::string& written_unit, double lo, double hi) {
+  std::string best;
+  double best_distance = INFINITY;
+  double written_factor = NAN;
+  try {
+    written_factor = ParseQuantity("1 " + written_unit, f.dimension);
+  } catch (const std::invalid_argument&) {
+  }
+  // A valve's lengths are in mm or um on every datasheet; "0.004 cm" of underlap is no help.
+  const bool valve_length = f.name == "underlap" || f.name == "valve.spool_limit";
+  for (const std::string& unit : UnitSymbols(f.dimension)) {
+    if (valve_length && unit == "cm") continue;
+    try {
+      if (ParseQuantity("1 " + unit, f.dimension) == written_factor) continue;
+      const double v = ParseQuantity(number + " " + unit, f.dimension);
+      if (!(v >= lo && v <= hi) || v == 0.0) continue;
+      const double distance = std::fabs(std::log(std::fabs(v) / f.plausible->typical));
+      if (distance < best_distance) {
+        best_distance = distance;
+        best = number + " " + unit;
+      }
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  return best;
+}
+
+std::optional<PlantIssue> Implausible(const FieldInfo& f, double v, double lo, double hi,
+                                      const std::string& why, const Json* raw) {
+  if (v >= lo && v <= hi) return std::nullopt;
+  const std::string unit(f.unit);
+  const Json* w = WrittenValue(raw, f);
+  std::string number, written_unit, shown = Short(v) + " " + unit;
+  const bool split = w != nullptr && SplitWritten(*w, f, &number, &written_unit);
+  if (split && w->is_number()) {
+    shown = number + (unit == "-" ? "" : " " + unit);
+  } else if (split) {
+    shown = "\"" + w->get<std::string>() + "\" (" + Short(v) + " " + unit + ")";
+  } else if (w != nullptr && w->is_object()) {
+    shown = "c = " + Short(v) + " " + unit + " from the datasheet";
+  }
+  std::string message = shown + " is no plausible " + std::string(f.plausible->what) + " (" +
+                        Short(lo) + " to " + Short(hi) + (unit == "-" ? "" : " " + unit) +
+                        (why.empty() ? "" : ": " + why) + ")";
+  const std::string suggestion = split ? SuggestUnit(f, number, written_unit, lo, hi) : "";
+  if (!suggestion.empty()) {
+    message += "; did you mean \"" + suggestion + "\"?";
+    if (w->is_number()) message += " A plain number is read in SI units (" + unit + ")";
+  } else {
+    message += PlausibleHint(f.name);
+  }
+  return PlantIssue{std::string(f.name), message};
+}
+
+}  // namespace
+
+std::optional<PlausibleSpan> PlausibleSpanOf(const PlantParams<double>& p, std::string_view name) {
+  const std::optional<FieldInfo> f = FindField(name);
+  if (!f || !f->plausible) return std::nullopt;
+  PlausibleSpan s{f->plausible->lo, f->plausible->hi, ""};
+  if (name == "dead_volume") {
+    // Hoses and the valve block (1 L is metres of hose: a small rig's lines can hold several
+    // times its cylinder) and long pipe runs on a big cylinder (10 x its swept volume).
+    const double swept = p.piston_area * p.stroke;
+    const double cap = 1e-3 + 10.0 * swept;
+    if (cap < s.hi) {
+      s.hi = cap;
+      s.why = "1 L of hoses and valve block + 10 x the swept volume piston_area * stroke = " +
+              Short(swept) + " m^3";
+    }
+  } else if (name == "underlap") {
+    // An underlap past the spool's travel leaves the valve open on both edges at every command.
+    if (p.valve.spool_limit < s.hi) {
+      s.hi = p.valve.spool_limit;
+      s.why = "at most valve.spool_limit";
+    }
+  }
+  return s;
+}
+
+std::optional<PlantIssue> CheckPlausible(const PlantParams<double>& p, const Json* raw) {
+  // Every field against its own range first (the ranges set by other fields trust those).
+  std::optional<PlantIssue> issue;
+  VisitFields(p, [&](const FieldInfo& f, const auto& v) {
+    if constexpr (!IsFlag<decltype(v)>) {
+      if (!issue) issue = Implausible(f, v, f.plausible->lo, f.plausible->hi, "", raw);
+    }
+  });
+  VisitFields(p, [&](const FieldInfo& f, const auto& v) {
+    if constexpr (!IsFlag<decltype(v)>) {
+      if (issue) return;
+      const PlausibleSpan s = *PlausibleSpanOf(p, f.name);
+      issue = Implausible(f, v, s.lo, s.hi, s.why, raw);
+    }
+  });
+  return issue;
 }
 
 std::string PlantIssueText(const PlantIssue& issue, const std::string& file,

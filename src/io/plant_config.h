@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "io/json_reader.h"
@@ -56,6 +57,22 @@ std::string PlantIssueText(const PlantIssue& issue, const std::string& file,
                            const std::string& path);
 // CheckPlant as an InputError (file, key, expected range).
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path);
+
+// A physical plant a user would not mean: the first field (in field-list order) outside its
+// plausible range (plant_fields.h), else the first outside a range set by other fields
+// (dead_volume at most 1 L + 10 x A * stroke, underlap at most valve.spool_limit). With the
+// plant's JSON (`raw`, as read by PlantFromJson) the message quotes the value as written and
+// offers the unit that brings it into range: "12000 Pa is no plausible bulk modulus for oil (1e8
+// to 5e9 Pa); did you mean \"12000 bar\"?". PlantFromJson refuses such a plant; plant variations
+// (tune, check) are held to CheckPlant alone.
+std::optional<PlantIssue> CheckPlausible(const PlantParams<double>& p, const Json* raw = nullptr);
+// The range CheckPlausible holds field `name` of `p` to, with the reason when another field
+// narrows it ("" otherwise); nullopt for the flag or an unknown name.
+struct PlausibleSpan {
+  double lo, hi;
+  std::string why;
+};
+std::optional<PlausibleSpan> PlausibleSpanOf(const PlantParams<double>& p, std::string_view name);
 
 // Sets plant->identification and reads its covariance (or the reason there is none).
 void SetIdentification(Json identification, PlantConfig* plant);

@@ -1,5 +1,6 @@
 #include "io/units.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <numbers>
@@ -45,8 +46,11 @@ constexpr UnitEntry kUnits[] = {
     {Dimension::kFlow, "m^3/s", 1.0, 1.0},
     {Dimension::kFlow, "L/min", 1.0, 6e4},
     {Dimension::kMass, "kg", 1.0, 1.0},
+    {Dimension::kMass, "g", 1.0, 1e3},
     {Dimension::kTime, "s", 1.0, 1.0},
     {Dimension::kTime, "ms", 1.0, 1e3},
+    {Dimension::kTime, "\u00b5s", 1.0, 1e6},
+    {Dimension::kTime, "us", 1.0, 1e6},
     {Dimension::kFrequency, "rad/s", 1.0, 1.0},
     {Dimension::kFrequency, "Hz", kTwoPi, 1.0},
     {Dimension::kCyclicFrequency, "Hz", 1.0, 1.0},
@@ -112,6 +116,28 @@ std::string Expected(Dimension dim) {
 }
 
 }  // namespace
+
+std::vector<std::string> UnitSymbols(Dimension dim) {
+  const auto ascii = [](std::string_view s) {
+    for (char c : s)
+      if (static_cast<unsigned char>(c) >= 0x80) return false;
+    return true;
+  };
+  std::vector<std::string> out;
+  std::vector<double> factors;
+  for (const auto& u : kUnits) {
+    if (u.dim != dim) continue;
+    const double f = u.multiply / u.divide;
+    const auto it = std::find(factors.begin(), factors.end(), f);
+    if (it == factors.end()) {
+      out.emplace_back(u.symbol);
+      factors.push_back(f);
+    } else if (std::string& kept = out[it - factors.begin()]; !ascii(kept) && ascii(u.symbol)) {
+      kept = std::string(u.symbol);  // "um" rather than "µm"
+    }
+  }
+  return out;
+}
 
 const char* DimensionName(Dimension d) {
   switch (d) {

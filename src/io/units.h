@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "hydtune/dimension.h"
 
@@ -14,5 +15,9 @@ const char* DimensionName(Dimension d);
 // expected (the caller adds file and key). Rejects NaN, inf, overflow, unknown units, and units
 // of another dimension.
 double ParseQuantity(const std::string& text, Dimension dim);
+
+// The units a file may give a quantity of `dim` in, one spelling per unit, SI first ("m", "cm",
+// "mm", "um"): what a "did you mean" may offer. Empty for a dimensionless number.
+std::vector<std::string> UnitSymbols(Dimension dim);
 
 }  // namespace hydtune

@@ -234,7 +234,7 @@ TEST_F(LogTest, ColumnMapErrors) {
             unknown + ": unknown key 'pcc' (did you mean 'pc'?)");
   const std::string wrong_unit = Write("m2.json", R"({"t": {"column": "a", "unit": "mm"}})");
   EXPECT_EQ(FailureOf([&] { LoadColumnMap(wrong_unit); }),
-            wrong_unit + ": key 't.unit': unit 'mm' is a length, expected a time (s, ms)");
+            wrong_unit + ": key 't.unit': unit 'mm' is a length, expected a time (s, ms, \u00b5s, us)");
   const std::string no_column = Write("m3.json", R"({"x": {"unit": "mm"}})");
   EXPECT_EQ(FailureOf([&] { LoadColumnMap(no_column); }),
             no_column + ": key 'x.column': required key is missing");

@@ -169,20 +169,27 @@ TEST(PlantFields, ReadingThenWritingAPlantFileIsIdentity) {
     });
     EXPECT_EQ(PlantToJson(b), written) << f;
   }
-  // Every field is read from its dotted key.
+  // Every field is read from its dotted key: each holds its own plausible value (its range's
+  // typical value, scaled by 1.01, 1.011, ...), none of them a default.
   PlantConfig distinct;
   distinct.name = "distinct";
-  distinct.params = DistinctPlant();
-  Json j = PlantToJson(distinct);
-  j["annulus_area"] = 0.5;  // the distinct values break the plant's relations: mend them
-  j["piston_area"] = 1.0;
-  j["tank_pressure"] = 0.0;
-  j["cavitation_pressure"] = -1.0;
-  j["supply_pressure"] = 100.0;
-  j["end_stops"]["cushion"] = 1e-3;
-  j["stroke"] = 0.3;
-  j["mass"] = 1.0;
-  j["gravity"] = 9.0;
+  double scale = 1.01;
+  VisitFields(distinct.params, [&](const FieldInfo& f, auto& field) {
+    if constexpr (IsFlag<decltype(field)>) {
+      field = !field;
+    } else {
+      field = f.plausible->typical * scale;
+      scale += 0.001;
+    }
+  });
+  distinct.params.cavitation_pressure *= -1.0;  // the one relation the typical values break
+  ASSERT_FALSE(CheckPlant(distinct.params));
+  ASSERT_FALSE(CheckPlausible(distinct.params));
+  const PlantParams<double> def;
+  VisitFields(distinct.params, def, [&](const FieldInfo& f, const auto& x, const auto& d) {
+    EXPECT_NE(x, d) << f.name;
+  });
+  const Json j = PlantToJson(distinct);
   const PlantConfig c = PlantFromJson(j, "distinct.json", "");
   EXPECT_EQ(PlantToJson(c), j);
 }
