@@ -286,7 +286,175 @@ struct Binding {
   double gain;
   double offset;
   std::vector<double>* out;
+  const Signal* signal;
+  std::string column;  // its name in the file
 };
+
+double Median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double MaxAbs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::fabs(x));
+  return m;
+}
+
+// 4 significant digits, "1.034e7" rather than "1.034e+07".
+std::string Short(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  std::string s = buf;
+  const auto e = s.find('e');
+  if (e == std::string::npos) return s;
+  std::string exp = s.substr(e + 1);
+  const bool negative = exp[0] == '-';
+  if (exp[0] == '+' || exp[0] == '-') exp.erase(0, 1);
+  while (exp.size() > 1 && exp[0] == '0') exp.erase(0, 1);
+  return s.substr(0, e) + "e" + (negative ? "-" : "") + exp;
+}
+
+// The unit of the signal's dimension, other than the one it was read in, that brings `value`
+// (as read, SI) into [lo, hi], nearest `target`; "" if none does.
+std::string LikelyUnit(const Binding& b, double value, double lo, double hi, double target) {
+  std::string best;
+  double best_distance = INFINITY;
+  for (const std::string& unit : UnitSymbols(b.signal->dim)) {
+    const double f = UnitFactor(unit, b.signal->dim);
+    // A spool is logged in mm or um: "cm" would only be a coincidence of the factors.
+    if (f == b.factor || (std::string_view(b.signal->key) == "xv" && unit == "cm")) continue;
+    const double v = value / b.factor * f;
+    if (!(v >= lo && v <= hi) || v == 0.0) continue;
+    const double d = std::fabs(std::log(std::fabs(v) / target));
+    if (d < best_distance) {
+      best_distance = d;
+      best = unit;
+    }
+  }
+  return best;
+}
+
+// A column map that reads `bindings` (by their signal key) in `unit`, as --columns takes it.
+// Appended piece by piece (GCC 12 warns falsely on the temporaries of `a + b + c`).
+std::string MapExample(const std::vector<const Binding*>& bindings, const std::string& unit) {
+  std::string out = "{";
+  for (const Binding* b : bindings) {
+    if (out.size() > 1) out += ", ";
+    out += '"';
+    out += b->signal->key;
+    out += "\": {\"column\": \"";
+    out += b->column;
+    out += "\", \"unit\": \"";
+    out += unit;
+    out += "\"}";
+  }
+  out += '}';
+  return out;
+}
+
+// The end of a unit message: the likely unit and how to say it with --columns.
+std::string ColumnsPointer(const std::vector<const Binding*>& bindings, const std::string& unit) {
+  if (unit.empty()) {
+    return "; a log is read in SI units unless `--columns MAP.json` maps its columns (JSON: "
+           "signal -> {\"column\": NAME, \"unit\": UNIT, \"gain\": G, \"offset\": O})";
+  }
+  const bool several = bindings.size() > 1;
+  return std::string(several ? "; the pressures look" : "; it looks") + " like " + unit +
+         ": a log is read in SI units unless `--columns MAP.json` maps " +
+         (several ? "them" : "it") + ", here MAP.json = " + MapExample(bindings, unit);
+}
+
+// A log a user would not mean for this plant: a sample interval no servo log has, a supply
+// pressure far from the plant's, pressures, positions or spool strokes a unit away from the
+// plant's. The values are SI as read (after the column map); InputError naming the log, the
+// column, the likely unit and --columns.
+void CheckLogUnits(const std::string& path, const LogData& log,
+                   const std::vector<Binding>& bindings, const PlantParams<double>& plant) {
+  const auto find = [&](const char* key) -> const Binding* {
+    for (const Binding& b : bindings)
+      if (std::string_view(b.signal->key) == key) return &b;
+    return nullptr;
+  };
+  const auto fail = [&](const Binding& b, const std::string& message) {
+    throw InputError(path + ": " + b.label + ": " + message);
+  };
+
+  // Time: 10 Hz to 100 kHz covers every servo log; a time in ms (or us) is 1e3 (1e6) too slow.
+  std::vector<double> dt;
+  for (std::size_t k = 1; k < log.t.size(); ++k) dt.push_back(log.t[k] - log.t[k - 1]);
+  const double dt_median = Median(dt);
+  if (const Binding* b = find("t"); !(dt_median >= 1e-5 && dt_median <= 0.1)) {
+    const std::string unit = LikelyUnit(*b, dt_median, 1e-5, 0.1, 1e-3);
+    fail(*b, "the median sample interval is " + Short(dt_median) +
+                 " s, outside 1e-5 to 0.1 s (10 Hz to 100 kHz) for a servo log" +
+                 ColumnsPointer({b}, unit));
+  }
+
+  // Supply pressure: within a factor 2 of the plant's nominal one.
+  const double ps_plant = plant.supply_pressure;
+  const Binding* ps = log.ps.empty() ? nullptr : find("ps");
+  const Binding* pc = find("pc");
+  const double pc_median = Median(log.pc), pc_max = MaxAbs(log.pc);
+  // The control pressure is a fraction of the supply; it is implausible above 3 p_s or when it
+  // never reaches 1 % of p_s.
+  const auto pc_plausible = [&](double scale, double ps_ref) {
+    return pc_median * scale <= 3.0 * ps_ref && pc_max * scale >= 0.01 * ps_ref;
+  };
+  double ps_ref = ps_plant;
+  if (ps != nullptr) {
+    const double ps_median = Median(log.ps);
+    if (!(ps_median >= 0.5 * ps_plant && ps_median <= 2.0 * ps_plant)) {
+      const std::string unit = LikelyUnit(*ps, ps_median, 0.5 * ps_plant, 2.0 * ps_plant, ps_plant);
+      std::vector<const Binding*> mapped = {ps};
+      if (!unit.empty() && !pc_plausible(1.0, ps_plant)) {
+        const double scale = UnitFactor(unit, Dimension::kPressure) / pc->factor;
+        if (pc_plausible(scale, ps_plant)) mapped.insert(mapped.begin(), pc);
+      }
+      fail(*ps, "median " + Short(ps_median) + " Pa is far from the plant's supply_pressure " +
+                    Short(ps_plant) + " Pa (expected within a factor 2)" +
+                    ColumnsPointer(mapped, unit));
+    }
+    ps_ref = ps_median;
+  }
+  if (!pc_plausible(1.0, ps_ref)) {
+    const std::string unit = LikelyUnit(*pc, pc_median, 0.01 * ps_ref, 1.5 * ps_ref, 0.5 * ps_ref);
+    fail(*pc, "median " + Short(pc_median) + " Pa, largest |p_c| " + Short(pc_max) +
+                  " Pa: a control pressure between 1 % and 3 x the supply pressure " +
+                  Short(ps_ref) + " Pa was expected" +
+                  ColumnsPointer({pc}, unit));
+  }
+
+  // Position: x includes L; the extension must fit the stroke (3 x, for logs past a stop).
+  const Binding* x = find("x");
+  const double x_median = Median(log.x);
+  const double L = plant.retracted_length, stroke = plant.stroke;
+  if (!(x_median - L <= 3.0 * stroke)) {
+    // The extension x - L in the likely unit lies in (0, stroke].
+    std::string unit;
+    double best = INFINITY;
+    for (const std::string& u : UnitSymbols(Dimension::kLength)) {
+      const double f = UnitFactor(u, Dimension::kLength);
+      const double ext = x_median / x->factor * f - L;
+      if (f == x->factor || !(ext > 0.0 && ext <= stroke)) continue;
+      const double d = std::fabs(std::log(ext / (0.5 * stroke)));
+      if (d < best) best = d, unit = u;
+    }
+    fail(*x, "median " + Short(x_median) + " m puts the piston " + Short(x_median - L) +
+                 " m past the retracted length L = " + Short(L) + " m, beyond the stroke " +
+                 Short(stroke) + " m" + ColumnsPointer({x}, unit));
+  }
+
+  // Spool: |x_v| stays within the spool limit (3 x for sensor offsets and noise).
+  const Binding* xv = find("xv");
+  const double xv_max = MaxAbs(log.xv), limit = plant.valve.spool_limit;
+  if (!(xv_max <= 3.0 * limit)) {
+    const std::string unit = LikelyUnit(*xv, xv_max, 1e-3 * limit, 1.5 * limit, 0.5 * limit);
+    fail(*xv, "largest |x_v| " + Short(xv_max) + " m is beyond the plant's valve.spool_limit " +
+                  Short(limit) + " m" + ColumnsPointer({xv}, unit));
+  }
+}
 
 }  // namespace
 
@@ -328,7 +496,7 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
     const std::string label =
         "column '" + name + "'" + (name == s.key ? "" : " (" + std::string(s.key) + ")");
     bindings.push_back({*col, label, factor, spec ? spec->gain : 1.0, spec ? spec->offset : 0.0,
-                        &(log.*s.member)});
+                        &(log.*s.member), &s, name});
   }
 
   while (csv.NextRow()) {
@@ -363,6 +531,7 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
     throw InputError(path + ": " + std::to_string(log.rows()) +
                      " data rows; a log needs at least 2");
   }
+  if (plant != nullptr) CheckLogUnits(path, log, bindings, *plant);
   return log;
 }
 

@@ -1,16 +1,20 @@
 // Plausible inputs (issue 13 item 6): every plant field has a plausible range (plant_fields.h);
-// a user's value outside it is refused with the range and the unit that was likely meant. Plant
+// a user's value outside it is refused with the range and the unit that was likely meant, and a
+// log whose units do not fit the plant is refused with the likely unit and --columns. Plant
 // variations (corners, draws) are held to the physical bounds alone.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 
 #include "core/errors.h"
 #include "hydtune/plant_fields.h"
 #include "io/json_reader.h"
+#include "io/log.h"
 #include "io/plant_config.h"
 #include "tune/plant_variation.h"
 
@@ -167,6 +171,88 @@ TEST(Plausibility, VariationsAreHeldToThePhysicalBoundsOnly) {
       EXPECT_FALSE(CheckPlausible(q)) << name << " x" << f;
     }
   }
+}
+
+class LogUnits : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/hydtune_plaus_XXXXXX";
+    dir_ = mkdtemp(tmpl);
+    plant_ = LoadPlantFile(kSource + "/models/paper_rig.json").params;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  // A 1 kHz log near mid-stroke: t [s], x [m], xv [m], pc, ps [Pa], u [m], each column
+  // scaled by the given factor (the unit the log was written in).
+  std::string Write(const std::string& name, double t_scale, double x_scale, double xv_scale,
+                    double p_scale, bool with_ps = true) {
+    const std::string path = dir_ + "/" + name;
+    std::ofstream f(path);
+    f << (with_ps ? "t,x,xv,pc,ps,u\n" : "t,x,xv,pc,u\n");
+    for (int k = 0; k < 50; ++k) {
+      f << k * 1e-3 * t_scale << "," << (1.52 + 1e-5 * k) * x_scale << "," << 2e-3 * xv_scale
+        << "," << 5.48e6 * p_scale;
+      if (with_ps) f << "," << 10.34e6 * p_scale;
+      f << ",0\n";
+    }
+    return path;
+  }
+  std::string dir_;
+  PlantParams<double> plant_;
+};
+
+TEST_F(LogUnits, AnSiLogPasses) {
+  EXPECT_NO_THROW(ReadLog(Write("si.csv", 1, 1, 1, 1), {}, &plant_));
+  EXPECT_NO_THROW(ReadLog(Write("si_nops.csv", 1, 1, 1, 1, false), {}, &plant_));
+  EXPECT_NO_THROW(ReadLog(Write("ms.csv", 1e3, 1, 1, 1)));  // no plant, no units to check
+}
+
+TEST_F(LogUnits, TimeInMsOrUs) {
+  const std::string ms = Write("ms.csv", 1e3, 1, 1, 1);
+  EXPECT_EQ(FailureOf([&] { ReadLog(ms, {}, &plant_); }),
+            ms + ": column 't': the median sample interval is 1 s, outside 1e-5 to 0.1 s (10 Hz "
+                 "to 100 kHz) for a servo log; it looks like ms: a log is read in SI units "
+                 "unless `--columns MAP.json` maps it, here MAP.json = {\"t\": {\"column\": "
+                 "\"t\", \"unit\": \"ms\"}}");
+  const std::string us = Write("us.csv", 1e6, 1, 1, 1);
+  EXPECT_TRUE(Contains(FailureOf([&] { ReadLog(us, {}, &plant_); }), "\"unit\": \"us\""));
+  // Mapped as the message says, it reads.
+  ColumnMap map;
+  map["t"] = {"t", "ms"};
+  const LogData log = ReadLog(ms, map, &plant_);
+  EXPECT_DOUBLE_EQ(log.t[1], 1e-3);
+}
+
+TEST_F(LogUnits, PressuresInBar) {
+  const std::string bar = Write("bar.csv", 1, 1, 1, 1e-5);
+  EXPECT_EQ(FailureOf([&] { ReadLog(bar, {}, &plant_); }),
+            bar + ": column 'ps': median 103.4 Pa is far from the plant's supply_pressure "
+                  "1.034e7 Pa (expected within a factor 2); the pressures look like bar: a log "
+                  "is read in SI units unless `--columns MAP.json` maps them, here MAP.json = "
+                  "{\"pc\": {\"column\": \"pc\", \"unit\": \"bar\"}, \"ps\": {\"column\": "
+                  "\"ps\", \"unit\": \"bar\"}}");
+  // Without a ps column, p_c alone.
+  const std::string pc_bar = Write("pc_bar.csv", 1, 1, 1, 1e-5, false);
+  EXPECT_TRUE(Contains(FailureOf([&] { ReadLog(pc_bar, {}, &plant_); }),
+                       "column 'pc': median 54.8 Pa, largest |p_c| 54.8 Pa: a control pressure "
+                       "between 1 % and 3 x the supply pressure 1.034e7 Pa was expected; it "
+                       "looks like bar"));
+  const std::string mpa = Write("mpa.csv", 1, 1, 1, 1e-6);
+  EXPECT_TRUE(Contains(FailureOf([&] { ReadLog(mpa, {}, &plant_); }), "look like MPa"));
+  ColumnMap map;
+  map["pc"] = {"pc", "bar"};
+  map["ps"] = {"ps", "bar"};
+  EXPECT_NEAR(ReadLog(bar, map, &plant_).ps[0], 10.34e6, 1.0);
+}
+
+TEST_F(LogUnits, PositionAndSpoolInMm) {
+  const std::string x = Write("x_mm.csv", 1, 1e3, 1, 1);
+  EXPECT_TRUE(Contains(FailureOf([&] { ReadLog(x, {}, &plant_); }),
+                       "column 'x': median 1520 m puts the piston 1519 m past the retracted "
+                       "length L = 1.37 m, beyond the stroke 0.3 m; it looks like mm"));
+  const std::string xv = Write("xv_mm.csv", 1, 1, 1e3, 1);
+  EXPECT_TRUE(Contains(FailureOf([&] { ReadLog(xv, {}, &plant_); }),
+                       "column 'xv': largest |x_v| 2 m is beyond the plant's "
+                       "valve.spool_limit 0.005 m; it looks like mm"));
 }
 
 }  // namespace
