@@ -20,13 +20,13 @@ void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& s
   for (ParamId p : free)
     (AllParams()[static_cast<int>(p)].valve ? valve_free : piston_free).push_back(p);
   id->fit = OutputErrorFit(records, start, piston_free, options);
-  if (!id->fit.converged) id->notes.push_back("Ceres: " + id->fit.termination);
+  if (!id->fit.converged) id->notes.push_back("output-error fit: " + id->fit.termination);
   id->plant = id->fit.plant;
   if (valve_free.empty()) return;
   id->valve_fit = ValveFit(records, id->fit.plant, valve_free, options);
   id->valve_fitted = true;
   for (ParamId p : valve_free) ParamRef(id->plant, p) = ParamRef(id->valve_fit.plant, p);
-  if (!id->valve_fit.converged) id->notes.push_back("Ceres (valve): " + id->valve_fit.termination);
+  if (!id->valve_fit.converged) id->notes.push_back("valve fit: " + id->valve_fit.termination);
 }
 
 // Sigmas, correlation and the table of estimates.

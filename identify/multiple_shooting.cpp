@@ -1,6 +1,9 @@
 #include "identify/multiple_shooting.h"
 
+#include <mutex>
+
 #include <Eigen/SparseCholesky>
+#include <glog/logging.h>
 
 namespace hydtune::shooting {
 namespace {
@@ -87,6 +90,51 @@ std::vector<std::size_t> SegmentCuts(const std::vector<double>& t, double segmen
   if (cuts.size() > 1 && t.back() - t[cuts.back()] < 0.5 * segment_s) cuts.pop_back();
   cuts.push_back(t.size());
   return cuts;
+}
+
+// Ceres logs through glog: before InitGoogleLogging its first line says so, and its ERROR lines
+// (a failed evaluation, a rank-deficient covariance) reach stderr raw. hydtune reports every
+// outcome itself, so glog is set up once: stderr only (never files in /tmp), FATAL only.
+void QuietSolverLogging() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    FLAGS_logtostderr = true;
+    FLAGS_minloglevel = google::GLOG_FATAL;
+    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("hydtune");
+  });
+}
+
+std::string FailureReason(const ceres::Solver::Summary& summary) {
+  const std::string& m = summary.message;
+  std::string why;
+  if (!std::isfinite(summary.final_cost) && summary.termination_type != ceres::FAILURE) {
+    why = "the cost is not finite";
+  } else if (m.find("Residual and Jacobian evaluation failed") != std::string::npos ||
+             m.find("evaluation failed") != std::string::npos) {
+    why = "the model leaves its domain (x > L, finite states) along the logs at the start "
+          "values, so not even the first evaluation succeeded";
+  } else if (m.find("invalid steps") != std::string::npos) {
+    why = "every step the solver tried took the model out of its domain (x > L, finite states)";
+  } else {
+    why = "the solver stopped without a solution";
+  }
+  return why + "; check the logs' units (--columns) and the guess";
+}
+
+std::string TerminationText(const ceres::Solver::Summary& summary) {
+  switch (summary.termination_type) {
+    case ceres::CONVERGENCE:
+      return "converged";
+    case ceres::NO_CONVERGENCE:
+      return "stopped at the iteration limit (" + std::to_string(summary.iterations.empty() ? 0 : summary.iterations.back().iteration) +
+             " iterations) before converging";
+    case ceres::USER_SUCCESS:
+    case ceres::USER_FAILURE:
+      return "stopped on request";
+    case ceres::FAILURE:
+      break;
+  }
+  return FailureReason(summary);
 }
 
 ceres::Solver::Options FitSolverOptions(int max_iterations) {

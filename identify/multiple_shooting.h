@@ -100,9 +100,10 @@ class ShootingResidual {
     return Eval(p, r, true);
   }
 
-  // robust = false: the plain residuals, for the channel statistics.
+  // robust = false: the plain residuals, for the channel statistics. False outside the model's
+  // domain, with the sample index there in *out_of_domain (when given).
   template <class T>
-  bool Eval(T const* const* p, T* r, bool robust) const {
+  bool Eval(T const* const* p, T* r, bool robust, std::size_t* out_of_domain = nullptr) const {
     PlantParams<T> P = sh_->base.template Cast<T>();
     const int off = seg_.has_next ? 2 : 1;
     for (std::size_t i = 0; i < sh_->free.size(); ++i)
@@ -115,7 +116,10 @@ class ShootingResidual {
     const std::size_t last = seg_.has_next ? seg_.end : seg_.end - 1;
     for (std::size_t k = seg_.begin;; ++k) {
       // Outside the model's domain or diverged: reject the step (Ceres shrinks it).
-      if (!Model::InDomain(y, sh_->base)) return false;
+      if (!Model::InDomain(y, sh_->base)) {
+        if (out_of_domain) *out_of_domain = k;
+        return false;
+      }
       if (k == seg_.end) break;
       for (int c = 0; c < kChannels; ++c) {
         const T e = y[Model::kMeasuredState[c]] - Model::Measured(*rec_, c)[k];
@@ -158,6 +162,8 @@ void Autocorrelation(const std::vector<std::vector<double>>& seqs, ChannelStats*
 std::vector<std::size_t> SegmentCuts(const std::vector<double>& t, double segment_s);
 
 ceres::Solver::Options FitSolverOptions(int max_iterations);
+// Ceres' glog output off (FATAL only, to stderr, never to files), once per process.
+void QuietSolverLogging();
 
 // ceres::Covariance x the residual variance (white residuals), in parameter units; false if
 // the Jacobian is rank-deficient. `out` is left as it is then.
@@ -353,6 +359,27 @@ void MeasureChannels(const std::vector<FitRecord>& records, const Fit<Model>& fi
   }
 }
 
+// Why Ceres stopped, in hydtune's words (its own message is for its developers).
+std::string FailureReason(const ceres::Solver::Summary& summary);
+// How the solver ended, in the same words: "converged", "stopped at the iteration limit ...".
+std::string TerminationText(const ceres::Solver::Summary& summary);
+
+// Where a failed fit leaves the model's domain: the log time of the first sample outside it at
+// the solver's last parameters, or the first record's start if every segment evaluates there.
+template <class Model>
+double FailureTime(const std::vector<FitRecord>& records, const Fit<Model>& fit) {
+  for (std::size_t i = 0; i < fit.segs.size(); ++i) {
+    const Segment& sg = fit.segs[i];
+    const ShootingResidual<Model> f(&records[sg.record], sg, &fit.shared);
+    std::vector<double> r(f.num_residuals());
+    std::vector<const double*> pp(fit.blocks[i].begin(), fit.blocks[i].end());
+    std::size_t k = sg.begin;
+    if (!f.Eval(pp.data(), r.data(), false, &k))
+      return records[sg.record].t[std::min(k, records[sg.record].t.size() - 1)];
+  }
+  return records.empty() || records[0].t.empty() ? 0.0 : records[0].t[0];
+}
+
 // Pass 1 with the SG noise levels; pass 2 re-weights each channel by its own residual RMS so
 // that all have unit variance and the covariance's single scale factor fits them all.
 template <class Model>
@@ -378,7 +405,7 @@ ceres::Solver::Summary SolveTwoPasses(const std::vector<FitRecord>& records,
     if (pass == 0) out->initial_cost = summary.initial_cost;
     out->iterations += summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
     if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost))
-      throw NumericalError(Model::kFailed + summary.message, 0.0);
+      throw NumericalError(Model::kFailed + FailureReason(summary), FailureTime(records, *fit));
     MeasureChannels(records, *fit, out);
     if (pass == 0) {
       const auto channels = Channels<Model>(out);
@@ -395,7 +422,7 @@ void Conclude(const std::vector<FitRecord>& records, const ceres::Solver::Summar
               double cluster_s, Fit<Model>* fit, OutputErrorResult* out) {
   const Shared<Model>& sh = fit->shared;
   out->final_cost = summary.final_cost;
-  out->termination = summary.message;
+  out->termination = TerminationText(summary);
   out->converged = summary.termination_type == ceres::CONVERGENCE;
   out->plant = sh.base;
   const std::size_t n = fit->theta.size();
@@ -424,6 +451,7 @@ template <class Model>
 OutputErrorResult ShootingFit(const std::vector<FitRecord>& records,
                               const PlantParams<double>& start, const std::vector<ParamId>& free,
                               const OutputErrorOptions& options, Fit<Model>* fit) {
+  QuietSolverLogging();
   const auto t_start = std::chrono::steady_clock::now();
   OutputErrorResult out;
   out.free = free;

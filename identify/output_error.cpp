@@ -46,7 +46,7 @@ struct PistonModel {
   static constexpr const char* kStage = "output error";
   static constexpr const char* kTooShort =
       "identify: the logs are too short for the output-error fit";
-  static constexpr const char* kFailed = "identify: Ceres failed: ";
+  static constexpr const char* kFailed = "identify: the output-error fit failed: ";
 
   static const std::vector<double>& Measured(const FitRecord& r, int channel) {
     return channel == 0 ? r.x : r.pc;

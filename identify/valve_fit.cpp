@@ -22,7 +22,7 @@ struct SpoolModel {
   static constexpr bool kParametersFirst = false;
   static constexpr const char* kStage = "valve fit";
   static constexpr const char* kTooShort = "identify: the logs are too short for the valve fit";
-  static constexpr const char* kFailed = "identify: Ceres failed in the valve fit: ";
+  static constexpr const char* kFailed = "identify: the valve fit failed: ";
 
   static const std::vector<double>& Measured(const FitRecord& r, int) { return r.xv; }
   static double Rate(const PlantParams<double>& start, double) {

@@ -9,13 +9,12 @@
 #include <string>
 #include <vector>
 
-#include <glog/logging.h>
-
 #include "cli/commands.h"
 #include "cli/interrupt.h"
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "io/log.h"
+#include "io/plant_config.h"
 #include "io/plot.h"
 #include "identify/identification_writer.h"
 #include "identify/identify.h"
@@ -91,7 +90,6 @@ void ReadLogs(const IdentifyArgs& a, const PlantConfig& guess, std::vector<LogDa
 int Run(const IdentifyArgs& a) {
   // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
   const std::atomic<bool>* sigint = InstallSigintFlag();
-  FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings: we report rank problems
   const PlantConfig guess = LoadPlantFile(a.model);
   for (const auto& n : guess.notes) std::printf("%s: %s\n", a.model.c_str(), n.c_str());
   std::vector<std::string> inputs = a.logs;
@@ -118,6 +116,13 @@ int Run(const IdentifyArgs& a) {
   RestoreSigint();
   if (SigintReceived()) throw Interrupted("identify interrupted (SIGINT); no output written");
   PrintTable(r);
+  // A fitted value no rig has (beta = 10 Pa from a log in bar) is the logs' units or a guess far
+  // off, not a result; a plant file holding it would be refused when read back.
+  if (const auto issue = CheckPlausible(r.plant)) {
+    throw InputError("identify: the fitted " + issue->key + " is implausible: " + issue->message +
+                     ": the logs do not fit this plant as read; check the logs' units "
+                     "(--columns MAP.json) and the guess " + a.model + "; nothing written");
+  }
   EnsureDirectory(DirName(a.out));
   WriteIdentifiedPlant(a.out, guess, r, o, a.columns);
   std::printf("written: %s\n", a.out.c_str());

@@ -144,6 +144,39 @@ TEST(OutputErrorTest, NoiseFreeConvergesToTruth) {
   EXPECT_TRUE(r.covariance_ok);
 }
 
+// A fit Ceres cannot start (a 20 Hz log: RK4 at 2 substeps over 50 ms diverges) is a
+// NumericalError in hydtune's words with the log time where the model left its domain, and
+// nothing of Ceres or glog reaches stderr (it printed "WARNING: Logging before
+// InitGoogleLogging()" and "trust_region_minimizer.cc:71] Terminating: ...").
+TEST(OutputErrorTest, CeresFailureIsAHydtuneErrorWithoutGlogOutput) {
+  const PlantParams<double> truth = TruePlant();
+  const FitRecord fine = SimulatedRecord(truth, 10.0);
+  FitRecord coarse;
+  coarse.source = "coarse";
+  for (std::size_t k = 0; k < fine.rows(); k += 50) {
+    coarse.t.push_back(fine.t[k]);
+    coarse.x.push_back(fine.x[k]);
+    coarse.xv.push_back(fine.xv[k]);
+    coarse.pc.push_back(fine.pc[k]);
+    coarse.ps.push_back(fine.ps[k]);
+    coarse.u.push_back(fine.u[k]);
+  }
+  ::testing::internal::CaptureStderr();
+  std::string what;
+  try {
+    OutputErrorFit({coarse}, truth, kDefaultFree, {});
+  } catch (const NumericalError& e) {
+    what = e.what();
+  }
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err, "");
+  EXPECT_NE(what.find("identify: the output-error fit failed: "), std::string::npos) << what;
+  EXPECT_NE(what.find("check the logs' units (--columns)"), std::string::npos) << what;
+  EXPECT_NE(what.find("(at simulated t = "), std::string::npos) << what;
+  EXPECT_EQ(what.find("Ceres"), std::string::npos) << what;
+  EXPECT_EQ(what.find("Jacobian"), std::string::npos) << what;
+}
+
 // The same log in rig units (ms, mm, um, psi, a command logged in volts with gain and offset)
 // through a column map gives the same estimates as the SI log.
 TEST(IdentifyTest, RigUnitsThroughColumnMapGiveTheSameEstimates) {
