@@ -14,4 +14,13 @@ Action AddIdentify(CLI::App& app);
 Action AddCheck(CLI::App& app);
 Action AddAnalyze(CLI::App& app);
 
+// --columns MAP.json, the one column/unit map option of identify and simulate --replay: the
+// file is read by LoadColumnMap (io/log.h), {"t": {"column": "time_ms", "unit": "ms"}, ...}.
+inline CLI::Option* AddColumnsOption(CLI::App* s, std::string* path) {
+  return s->add_option("--columns", *path,
+                       "column/unit map (JSON) for the logs: {\"t\": {\"column\": \"time_ms\", "
+                       "\"unit\": \"ms\"}, \"pc\": {\"column\": \"p_A\", \"unit\": \"bar\"}}; "
+                       "unmapped signals are read by their own name in SI units");
+}
+
 }  // namespace hydtune::cli

@@ -15,7 +15,7 @@
 #include "io/experiment.h"
 #include "io/log.h"
 #include "io/plant_config.h"
-#include "io/plot.h"
+#include "io/replay_file.h"
 #include "identify/identification_writer.h"
 #include "identify/identify.h"
 
@@ -130,7 +130,8 @@ int Run(const IdentifyArgs& a) {
     WriteTraceCsv(val_csv, r.validation.replay.trace);
     std::printf("written: %s\n", val_csv.c_str());
     if (!a.no_plots) {
-      if (auto w = PlotRun(r.validation.replay.trace, r.plant, val_csv, val_svg, "validation"))
+      if (auto w = PlotReplay(r.validation.replay.trace, r.plant, val_csv, val_svg,
+                              "validation: " + r.validation.source))
         std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
       else
         std::printf("written: %s\n", val_svg.c_str());
@@ -147,7 +148,7 @@ Action AddIdentify(CLI::App& app) {
   s->add_option("--model", args->model, "starting guess, a plant file (hydtune.plant/1)")
       ->required();
   s->add_option("--log", args->logs, "log CSV (repeat for several logs)")->required();
-  s->add_option("--columns", args->columns, "column/unit map (JSON) for the logs");
+  AddColumnsOption(s, &args->columns);
   s->add_option("--free", args->free, "free parameters (comma separated)")->delimiter(',');
   s->add_option("--validate", args->validate,
                 "validation log (default: the last 25 % of the last log, held out)");

@@ -1,5 +1,5 @@
 // hydtune simulate EXPERIMENT.json|DIR [--out DIR]
-// hydtune simulate --replay LOG.csv --model PLANT.json [--out DIR]
+// hydtune simulate --replay LOG.csv --model PLANT.json [--columns MAP.json] [--out DIR]
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -13,7 +13,8 @@ namespace hydtune::cli {
 namespace {
 
 struct SimulateArgs {
-  std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode", controller;
+  std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode", controller,
+      columns;
   bool no_plots = false;
   double max_log_mb = 1024.0;
 };
@@ -60,7 +61,7 @@ int Run(const SimulateArgs& a) {
     LogLimits limits;
     limits.max_file_bytes = static_cast<std::size_t>(a.max_log_mb * 1048576.0);
     const ReplayFit f =
-        ReplayFiles(a.replay, a.model, ic, a.out, !a.no_plots, &warnings, limits);
+        ReplayFiles(a.replay, a.model, ic, a.out, !a.no_plots, &warnings, limits, a.columns);
     for (const auto& w : warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
     std::printf("replay of %s through %s\n  x : rms %.4g m, NRMSE %.3g %%\n"
                 "  pc: rms %.4g Pa, NRMSE %.3g %%\nwritten: %s/replay.csv, %s/replay_metrics.json\n",
@@ -68,6 +69,7 @@ int Run(const SimulateArgs& a) {
                 f.pc_nrmse_percent, a.out.c_str(), a.out.c_str());
     return 0;
   }
+  if (!a.columns.empty()) throw InputError("--columns maps the log of --replay; there is none");
   if (a.experiment.empty()) throw InputError("simulate needs EXPERIMENT.json (or --replay LOG)");
   std::vector<std::pair<std::string, const ExperimentOutcome*>> all;
   if (IsDirectory(a.experiment)) {
@@ -103,6 +105,7 @@ Action AddSimulate(CLI::App& app) {
   s->add_option("--out", args->out, "output folder")->capture_default_str();
   s->add_option("--replay", args->replay, "replay this log (CSV) through --model");
   s->add_option("--model", args->model, "plant file for --replay");
+  AddColumnsOption(s, &args->columns);
   s->add_option("--controller", args->controller,
                 "controller file (hydtune.controller/1) for every run that takes one");
   s->add_option("--integrator", args->integrator, "integrator for --replay")

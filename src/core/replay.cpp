@@ -1,6 +1,7 @@
 #include "core/replay.h"
 
 #include <cmath>
+#include <iterator>
 
 #include "core/errors.h"
 
@@ -31,14 +32,15 @@ ReplayResult Replay(const LogData& log, const PlantParams<double>& plant,
                   log.xv_dot.empty() ? 0.0 : log.xv_dot[0]};
   ReplayResult r;
   RunTrace& tr = r.trace;
-  tr.columns = {"t", "ref", "x", "v", "pc", "ps", "xv", "u", "force", "xv_dot"};
+  tr.columns = {"t",  "x_measured", "x",     "v",      "pc",          "ps",
+                "xv", "u",          "force", "xv_dot", "pc_measured", "xv_measured"};
   std::vector<double> xs, pcs;
   for (std::size_t k = 0; k < log.rows(); ++k) {
     const double ps = supply->Value(log.t[k]);
     const double u = SaturateCommand(plant, log.u[k]);
-    const double row[] = {log.t[k], log.x[k], y[kX], y[kV], y[kPc], ps, y[kXv], u,
-                          HydraulicForce(plant, y[kPc], ps), y[kXvDot]};
-    tr.data.insert(tr.data.end(), row, row + 10);
+    const double row[] = {log.t[k], log.x[k], y[kX],  y[kV], y[kPc], ps, y[kXv], u,
+                          HydraulicForce(plant, y[kPc], ps), y[kXvDot], log.pc[k], log.xv[k]};
+    tr.data.insert(tr.data.end(), row, row + std::size(row));
     tr.u_raw.push_back(log.u[k]);
     xs.push_back(y[kX]);
     pcs.push_back(y[kPc]);

@@ -16,7 +16,9 @@ struct ReplayFit {
 };
 
 struct ReplayResult {
-  RunTrace trace;  // run columns; "ref" holds the measured x
+  // t, x_measured, then the simulated x, v, pc (ps and u as the log drove it, xv, force,
+  // xv_dot: a run's columns), then the measured pc_measured and xv_measured.
+  RunTrace trace;
   ReplayFit fit;
 };
 

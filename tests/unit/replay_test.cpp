@@ -99,8 +99,10 @@ TEST(Replay, SimulatedLogIsReproducedBySamePlantAndIntegrator) {
   EXPECT_LT(r.fit.x_rms_m, 1e-9);
   EXPECT_LT(r.fit.x_nrmse_percent, 1e-5);
   EXPECT_LT(r.fit.pc_nrmse_percent, 1e-5);
-  // The trace's "ref" column is the measured x; "u" the applied command.
-  EXPECT_EQ(MaxDiff(r.trace, log.x, "ref"), 0.0);
+  // The measured x, p_c and x_v are beside the simulated ones; "u" is the applied command.
+  EXPECT_EQ(MaxDiff(r.trace, log.x, "x_measured"), 0.0);
+  EXPECT_EQ(MaxDiff(r.trace, log.pc, "pc_measured"), 0.0);
+  EXPECT_EQ(MaxDiff(r.trace, log.xv, "xv_measured"), 0.0);
   EXPECT_EQ(MaxDiff(r.trace, log.u, "u"), 0.0);
 }
 
