@@ -327,7 +327,7 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
     }
     if (options.plots) {
       const std::string svg = out_dir + "/" + rc.name + ".svg";
-      if (auto warn = PlotRun(ro.trace, e.plant.params, csv, svg, rc.name))
+      if (auto warn = PlotRun(ro.trace, e.plant.params, csv, svg, rc.name, ro.metrics.window))
         out.warnings.push_back(*warn);
       else
         out.written.push_back(svg);

@@ -104,23 +104,29 @@ std::optional<std::string> PlotPareto(const std::string& csv, const std::string&
 
 std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>& plant,
                                    const std::string& csv, const std::string& svg,
-                                   const std::string& title) {
+                                   const std::string& title, std::pair<double, double> window) {
   auto col = [&](const char* n) { return std::to_string(tr.Column(n) + 1); };
   const std::string L = std::to_string(plant.retracted_length);
   const std::string tmp_svg = svg + ".tmp." + std::to_string(getpid()) + ".svg";
   std::ostringstream g;
-  g << "set terminal svg size 900,900 dynamic enhanced font 'sans,11'\n"
+  g.precision(10);
+  const double w0 = window.first, w1 = window.second;
+  g << "set terminal svg size 900,900 dynamic noenhanced font 'sans,11'\n"
     << "set output " << Quote(tmp_svg) << "\n"
     << "set datafile separator ','\n"
     << "set multiplot layout 3,1 title " << Quote(title) << "\n"
     << "set grid\nset key top right\n"
     << "set ylabel 'extension x - L [mm]'\n"
+    << "set arrow 1 from " << w0 << ", graph 0 to " << w0 << ", graph 1 nohead dt 2 lw 1.5 lc rgb 'red'\n"
+    << "set arrow 2 from " << w1 << ", graph 0 to " << w1 << ", graph 1 nohead dt 2 lw 1.5 lc rgb 'red'\n"
     << "plot " << Quote(csv) << " every ::1 using 1:(($" << col("ref") << "-" << L
     << ")*1e3) with lines lw 2 title 'reference', '' every ::1 using 1:(($" << col("x") << "-"
-    << L << ")*1e3) with lines title 'x'\n"
-    << "set ylabel 'error x - x^d [mm]'\n"
+    << L << ")*1e3) with lines title 'x (red: metrics window)'\n"
+    << "unset arrow\n"
+    << "set ylabel 'error x - x_ref [mm]'\nset xrange [" << w0 << ":" << w1 << "]\n"
     << "plot " << Quote(csv) << " every ::1 using 1:(($" << col("x") << "-$" << col("ref")
-    << ")*1e3) with lines title 'error'\n"
+    << ")*1e3) with lines title 'error over the metrics window " << w0 << " - " << w1 << " s'\n"
+    << "unset xrange\nset autoscale x\n"
     << "set ylabel 'p_c [MPa]'\nset y2label 'spool [mm]'\nset y2tics\nset ytics nomirror\n"
     << "set xlabel 't [s]'\n"
     << "plot " << Quote(csv) << " every ::1 using 1:($" << col("pc")

@@ -3,17 +3,21 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/simulate.h"
 
 namespace hydtune {
 
-// Renders `svg` from `csv`: position vs reference and the error; pressure and spool. Returns a
-// warning (and writes nothing) when gnuplot is missing or fails; plots never fail a run.
+// Renders `svg` from `csv`: position vs reference (the metrics window marked), the error over
+// the metrics window `window` [s] (so that a start-up transient does not hide the steady
+// error), and pressure and spool. Plain text (no enhanced mode: run names keep their
+// underscores). Returns a warning (and writes nothing) when gnuplot is missing or fails; plots
+// never fail a run.
 std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>& plant,
                                    const std::string& csv, const std::string& svg,
-                                   const std::string& title);
+                                   const std::string& title, std::pair<double, double> window);
 
 // Renders `svg` from a Pareto sweep's CSV (min_delay_margin_s,feasible,cost,delay_margin_s,...):
 // the best feasible cost against the delay-margin floor (log x, in ms, ticks at `floors_s`) and
