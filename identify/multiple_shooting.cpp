@@ -125,9 +125,11 @@ std::string TerminationText(const ceres::Solver::Summary& summary) {
   switch (summary.termination_type) {
     case ceres::CONVERGENCE:
       return "converged";
-    case ceres::NO_CONVERGENCE:
-      return "stopped at the iteration limit (" + std::to_string(summary.iterations.empty() ? 0 : summary.iterations.back().iteration) +
+    case ceres::NO_CONVERGENCE: {
+      const int n = summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
+      return "stopped at the iteration limit (" + std::to_string(n) +
              " iterations) before converging";
+    }
     case ceres::USER_SUCCESS:
     case ceres::USER_FAILURE:
       return "stopped on request";
