@@ -164,6 +164,9 @@ Json ParetoJson(const TuneResult& r) {
       g[t.spec.free[k].key] = row.gains[k];
     p["gains"] = g;
     p["evaluations"] = row.evaluations;
+    // The floor whose search found these gains (ShareAcrossFloors): its own, or a looser one's
+    // gains that meet this floor with margin to spare.
+    if (row.feasible) p["found_by_floor"] = DelayFloorLabel(r.pareto[i].found_at);
     p["stopped_by_maxtime"] = t.stopped_by_maxtime;
     p["interrupted"] = t.interrupted;
     pts.push_back(p);

@@ -56,6 +56,7 @@ struct TunedController {
 struct ParetoPoint {
   double min_delay_margin = 0.0;  // the floor [s]
   TunedController tuned;          // spec.stability.min_delay_margin = the floor
+  double found_at = 0.0;  // the floor whose search found tuned.best [s] (ShareAcrossFloors)
 };
 
 struct TuneResult {
@@ -75,6 +76,13 @@ struct TuneResult {
 // alone); then the PD baseline once. SIGINT and "maxtime" (over the whole run)
 // stop the sweep as they stop a search: floors not searched keep the incumbent.
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o);
+// After a sweep: gains feasible at one floor whose every loop has a delay margin at least a
+// stricter floor are feasible there too (the floor is the only requirement that differs
+// between floors), so each floor keeps the cheapest feasible gains any floor's search found
+// that meet it, re-judged at its floor (the points' delay-margin terms and the violation).
+// Without it a stricter floor can report "no feasible gains" although a looser floor's search
+// found gains with margin to spare. Sets found_at.
+void ShareAcrossFloors(TuneResult& r);
 // Evaluations of the whole run (every floor of a sweep, and the PD baseline).
 long TotalEvaluations(const TuneResult& r);
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "tune/optimize.h"
@@ -37,6 +38,34 @@ std::string Field(double v) {
 }
 
 }  // namespace
+
+void ShareAcrossFloors(TuneResult& r) {
+  std::vector<std::optional<Evaluation>> own;
+  for (ParetoPoint& p : r.pareto) {
+    own.push_back(p.tuned.best);
+    p.found_at = p.min_delay_margin;
+  }
+  for (ParetoPoint& p : r.pareto) {
+    const double floor = p.min_delay_margin;
+    for (std::size_t j = 0; j < own.size(); ++j) {
+      if (!own[j] || r.pareto[j].min_delay_margin == floor) continue;
+      const Evaluation& e = *own[j];
+      if (!(Smallest(e.stability, &PointReport::delay_margin_s) >= floor)) continue;
+      if (p.tuned.best && p.tuned.best->cost <= e.cost) continue;
+      Evaluation moved = e;
+      double v = -INFINITY;
+      for (PointReport& q : moved.stability) {
+        if (q.has_loop && std::isfinite(q.delay_margin_margin))
+          q.delay_margin_margin = std::min(1.0, q.delay_margin_s / floor - 1.0);
+        v = std::max(v, q.violation());
+      }
+      for (const ScenarioResult& s : moved.scenarios) v = std::max(v, s.violation);
+      moved.violation = std::clamp(v, -1.0, kMaxViolation);
+      p.tuned.best = std::move(moved);
+      p.found_at = r.pareto[j].min_delay_margin;
+    }
+  }
+}
 
 std::vector<ParetoRow> ParetoRows(const TuneResult& r) {
   std::vector<ParetoRow> rows;

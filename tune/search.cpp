@@ -337,6 +337,7 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
                                spec.base.type + " DM " + DelayFloorLabel(floors[k]), warm);
       warm = &r.pareto[k].tuned;
     }
+    ShareAcrossFloors(r);
     ChoosePoint(c, r);
     r.controller = r.pareto[r.chosen].tuned;
     r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);

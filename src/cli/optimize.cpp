@@ -87,8 +87,11 @@ void PrintPareto(const tune::TuneResult& r, const std::string& type) {
     if (p.feasible) std::snprintf(cost, sizeof cost, "%.6g", p.cost);
     if (!std::isnan(p.delay_margin_s)) std::snprintf(dm, sizeof dm, "%.4g", 1e3 * p.delay_margin_s);
     if (!std::isnan(p.gain_margin)) std::snprintf(gm, sizeof gm, "%.4g", p.gain_margin);
-    std::printf("  %10g %8s %12s %12s %8s %11ld%s\n", 1e3 * p.min_delay_margin,
-                p.feasible ? "yes" : "NO", cost, dm, gm, p.evaluations,
+    const double at = r.pareto[i].found_at;
+    const std::string from =
+        p.feasible && at != p.min_delay_margin ? "  (found by the " + tune::DelayFloorLabel(at) + " search)" : "";
+    std::printf("  %10g %8s %12s %12s %8s %11ld%s%s\n", 1e3 * p.min_delay_margin,
+                p.feasible ? "yes" : "NO", cost, dm, gm, p.evaluations, from.c_str(),
                 i == r.chosen ? "  <- chosen" : "");
   }
   std::printf("  chosen: %s (%s)\n",
