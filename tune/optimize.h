@@ -41,9 +41,16 @@ struct StageResult {
   long evaluations = 0;
 };
 
+// The best feasible cost as the search went: one entry each time it fell.
+struct ConvergencePoint {
+  long evaluation = 0;  // the search's evaluations so far (0: a Pareto incumbent carried over)
+  double cost = 0.0;    // the new best feasible cost
+};
+
 struct TunedController {
   ControllerSpec spec;
   std::optional<Evaluation> best;  // best feasible; empty if none
+  std::vector<ConvergencePoint> convergence;
   Evaluation least_violating;
   std::vector<StageResult> stages;
   long evaluations = 0, infeasible = 0;
@@ -102,6 +109,13 @@ std::vector<ParetoRow> ParetoRows(const TuneResult& r);
 // (min_delay_margin_s,feasible,cost,delay_margin_s,gain_margin,evaluations), one row per floor in
 // ascending order; feasible is 1 or 0; a missing number (no feasible cost, no margin) is empty.
 std::string ParetoCsv(const TuneResult& r);
+// `<out stem>_convergence.csv` (search,evaluation,best_feasible_cost): for each search in the
+// order it ran (the main controller, or each floor of a sweep from the strictest, labelled as
+// in the progress line: "backstepping", "backstepping DM 0.8 ms"; then the PD baseline) a row
+// each time its best feasible cost fell, and a closing row at its last evaluation (its own best
+// then; empty if it found none). evaluation counts that search's evaluations from 1 (0: the
+// incumbent a sweep's floor starts from).
+std::string ConvergenceCsv(const TuneResult& r);
 // A controller block's "margin" report: pass, criterion and floors, worst violation, and
 // "points" (name, spectral_radius, decay_rate_per_s, stable, min_damping, radius_margin,
 // damping_margin, the loop margins when reported (null: none or unstable), pass, error).

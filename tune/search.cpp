@@ -35,7 +35,10 @@ class Evaluator {
     ++out_.evaluations;
     ++stage_evals_;
     if (!last_.feasible) ++out_.infeasible;
-    if (last_.feasible && (!out_.best || last_.cost < out_.best->cost)) out_.best = last_;
+    if (last_.feasible && (!out_.best || last_.cost < out_.best->cost)) {
+      out_.best = last_;
+      out_.convergence.push_back({out_.evaluations, last_.cost});
+    }
     if (out_.evaluations == 1 || last_.violation < out_.least_violating.violation ||
         (last_.violation == out_.least_violating.violation &&
          last_.cost < out_.least_violating.cost))
@@ -262,6 +265,7 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
   std::vector<double> x = Log10(StartGains(spec));
   if (warm && warm->best) {
     out.best = warm->best;
+    out.convergence.push_back({0, warm->best->cost});  // the incumbent, before any evaluation
     x = Log10(warm->best->gains);
   }
   for (const StageSpec* st : {&c.global, &c.local}) {
