@@ -15,7 +15,7 @@ namespace {
 struct SimulateArgs {
   std::string experiment, out = "hydtune_out", replay, model, integrator = "cvode", controller,
       columns;
-  bool no_plots = false;
+  bool no_plots = false, no_report = false;
   double max_log_mb = 1024.0;
 };
 
@@ -74,7 +74,7 @@ int Run(const SimulateArgs& a) {
   std::vector<std::pair<std::string, const ExperimentOutcome*>> all;
   if (IsDirectory(a.experiment)) {
     if (!a.controller.empty()) throw InputError("--controller takes one experiment file, not a folder");
-    const FolderOutcome f = SimulateFolder(a.experiment, a.out, {!a.no_plots});
+    const FolderOutcome f = SimulateFolder(a.experiment, a.out, {!a.no_plots, !a.no_report});
     for (const auto& s : f.skipped) std::printf("skipped (not an experiment): %s\n", s.c_str());
     for (const auto& [file, o] : f.experiments) {
       for (const auto& w : o.warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
@@ -87,7 +87,7 @@ int Run(const SimulateArgs& a) {
     return 0;
   }
   const ExperimentConfig e = LoadExperiment(a.experiment, a.controller);
-  const ExperimentOutcome o = SimulateExperiment(e, a.out, {!a.no_plots});
+  const ExperimentOutcome o = SimulateExperiment(e, a.out, {!a.no_plots, !a.no_report});
   for (const auto& w : o.warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
   PrintSummary(o);
   all.emplace_back(a.experiment, &o);
@@ -112,6 +112,9 @@ Action AddSimulate(CLI::App& app) {
       ->check(CLI::IsMember({"cvode", "arkode", "rk"}))
       ->capture_default_str();
   s->add_flag("--no-plots", args->no_plots, "do not render SVG plots");
+  s->add_flag("--no-report", args->no_report,
+              "do not write DIR/report.html (one self-contained HTML page of the run table, "
+              "the plots and the claims)");
   s->add_option("--max-log-mb", args->max_log_mb, "refuse logs larger than this [MiB]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -15,6 +15,7 @@
 #include "io/log.h"
 #include "io/plot.h"
 #include "io/signal_reader.h"
+#include "io/simulate_report.h"
 
 namespace hydtune {
 namespace {
@@ -299,7 +300,7 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
                                      const SimulateOptions& options) {
   EnsureDirectory(out_dir);
   {
-    std::vector<std::string> outs = {out_dir + "/metrics.json"};
+    std::vector<std::string> outs = {out_dir + "/metrics.json", out_dir + "/report.html"};
     for (const RunConfig& rc : e.runs)
       for (const char* suffix : {".csv", "_measured.csv", ".svg"})
         outs.push_back(out_dir + "/" + rc.name + suffix);
@@ -346,6 +347,7 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
   const std::string mpath = out_dir + "/metrics.json";
   WriteFileAtomic(mpath, DumpJson(m));
   out.written.push_back(mpath);
+  if (options.report) out.written.push_back(WriteSimulateReport(out_dir, e, out, options.plots));
   return out;
 }
 

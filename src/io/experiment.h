@@ -68,10 +68,12 @@ struct ExperimentOutcome {
 
 struct SimulateOptions {
   bool plots = true;
+  bool report = false;  // DIR/report.html (io/simulate_report.h); the CLI writes it by default
 };
 
 // Runs every run of the experiment and writes DIR/<run>.csv, DIR/<run>_measured.csv (when
-// sensors are configured), DIR/<run>.svg and DIR/metrics.json. NumericalError on failure.
+// sensors are configured), DIR/<run>.svg, DIR/metrics.json and DIR/report.html (built from
+// those, read back). NumericalError on failure.
 ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::string& out_dir,
                                      const SimulateOptions& options);
 
