@@ -139,18 +139,22 @@ Json IdentificationJson(const Identification& id, const IdentifyOptions& options
 }
 
 PlantConfig IdentifiedPlant(const PlantConfig& guess, const Identification& id,
-                            const IdentifyOptions& options, const std::string& columns_file) {
+                            const IdentifyOptions& options, const std::string& columns_file,
+                            const Json& priors) {
   PlantConfig out = guess;
   out.params = id.plant;
   // The raw block and its typed covariance, together.
-  SetIdentification(IdentificationJson(id, options, columns_file), &out);
+  Json block = IdentificationJson(id, options, columns_file);
+  if (priors.is_object() && !priors.empty()) block["priors"] = priors;
+  SetIdentification(std::move(block), &out);
   return out;
 }
 
 void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
                           const Identification& id, const IdentifyOptions& options,
-                          const std::string& columns_file) {
-  WriteFileAtomic(path, DumpJson(PlantToJson(IdentifiedPlant(guess, id, options, columns_file))));
+                          const std::string& columns_file, const Json& priors) {
+  WriteFileAtomic(path, DumpJson(PlantToJson(IdentifiedPlant(guess, id, options, columns_file,
+                                                             priors))));
 }
 
 }  // namespace hydtune

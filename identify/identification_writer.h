@@ -17,12 +17,15 @@ namespace hydtune {
 Json IdentificationJson(const Identification& id, const IdentifyOptions& options,
                         const std::string& columns_file);
 
+// `priors` ({"mass": "5 %"}, empty: none) becomes identification.priors: the uncertainty of
+// parameters that were not fitted (PlantConfig::priors).
 PlantConfig IdentifiedPlant(const PlantConfig& guess, const Identification& id,
-                            const IdentifyOptions& options, const std::string& columns_file);
+                            const IdentifyOptions& options, const std::string& columns_file,
+                            const Json& priors = Json::object());
 
 // Writes IdentifiedPlant atomically to `path`.
 void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
                           const Identification& id, const IdentifyOptions& options,
-                          const std::string& columns_file);
+                          const std::string& columns_file, const Json& priors = Json::object());
 
 }  // namespace hydtune

@@ -1,5 +1,6 @@
 // hydtune identify --model GUESS.json --log A.csv [--log B.csv ...] [--columns MAP.json]
 //                  [--free a,b,...] [--validate C.csv] [--skip-bad-rows] --out IDENTIFIED.json
+#include <algorithm>
 #include <cmath>
 
 #include <atomic>
@@ -24,7 +25,7 @@ namespace {
 
 struct IdentifyArgs {
   std::string model, columns, validate, out;
-  std::vector<std::string> logs, free;
+  std::vector<std::string> logs, free, priors;  // priors: "mass=5%"
   double segment_s = 0.1;
   int substeps = 2;
   bool no_plots = false, skip_bad_rows = false;
@@ -87,6 +88,40 @@ void ReadLogs(const IdentifyArgs& a, const PlantConfig& guess, std::vector<LogDa
   if (!a.validate.empty()) *validation = ReadLog(a.validate, columns, &guess.params, limits);
 }
 
+// The identified plant's "priors": the guess's, then --prior NAME=SIGMA over them, for the
+// parameters that were not fitted (a guess's prior on a parameter now fitted is dropped: the
+// fit gives its sigma). InputError for a bad --prior, naming it.
+Json Priors(const IdentifyArgs& a, const PlantConfig& guess, const IdentifyOptions& o) {
+  std::vector<std::string> fitted;
+  for (ParamId id : o.free.empty() ? ParseFreeParams(DefaultFreeParams()) : o.free)
+    fitted.push_back(AllParams()[static_cast<int>(id)].key);
+  auto is_fitted = [&](const std::string& n) {
+    return std::find(fitted.begin(), fitted.end(), n) != fitted.end();
+  };
+  Json out = Json::object();
+  if (guess.identification.is_object() && guess.identification.contains("priors")) {
+    for (const auto& [name, v] : guess.identification.at("priors").items()) {
+      if (is_fitted(name))
+        std::printf("%s: prior on %s dropped: it is fitted now\n", a.model.c_str(), name.c_str());
+      else
+        out[name] = v;
+    }
+  }
+  for (const std::string& p : a.priors) {
+    const auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == p.size())
+      throw InputError("--prior '" + p + "': expected NAME=SIGMA, e.g. mass=5% or mass=\"2 kg\"");
+    const std::string name = p.substr(0, eq), value = p.substr(eq + 1);
+    if (is_fitted(name))
+      throw InputError("--prior '" + p + "': " + name + " is fitted (--free): its sigma comes "
+                       "from the fit; a prior is for a parameter held fixed");
+    const PriorSigma ps = ParsePrior(name, Json(value), guess.params);
+    if (!ps.error.empty()) throw InputError("--prior '" + p + "': " + ps.error);
+    out[name] = value;
+  }
+  return out;
+}
+
 int Run(const IdentifyArgs& a) {
   // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
   const std::atomic<bool>* sigint = InstallSigintFlag();
@@ -102,6 +137,7 @@ int Run(const IdentifyArgs& a) {
 
   IdentifyOptions o;
   o.free = ParseFreeParams(a.free);
+  const Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once
   o.output_error.segment_s = a.segment_s;
   o.output_error.substeps = a.substeps;
   o.progress = [](const FitProgress& p) {
@@ -124,7 +160,7 @@ int Run(const IdentifyArgs& a) {
                      "(--columns MAP.json) and the guess " + a.model + "; nothing written");
   }
   EnsureDirectory(DirName(a.out));
-  WriteIdentifiedPlant(a.out, guess, r, o, a.columns);
+  WriteIdentifiedPlant(a.out, guess, r, o, a.columns, priors);
   std::printf("written: %s\n", a.out.c_str());
   if (r.validation.ok) {
     WriteTraceCsv(val_csv, r.validation.replay.trace);
@@ -150,6 +186,10 @@ Action AddIdentify(CLI::App& app) {
   s->add_option("--log", args->logs, "log CSV (repeat for several logs)")->required();
   AddColumnsOption(s, &args->columns);
   s->add_option("--free", args->free, "free parameters (comma separated)")->delimiter(',');
+  s->add_option("--prior", args->priors,
+                "NAME=SIGMA: the uncertainty of a parameter held fixed (mass=5%, "
+                "\"friction.coulomb=10 N\"); recorded in identification.priors, so that "
+                "optimize's parameter_samples and check --samples vary it too (repeatable)");
   s->add_option("--validate", args->validate,
                 "validation log (default: the last 25 % of the last log, held out)");
   s->add_option("--segment", args->segment_s, "shooting segment length [s]")

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -215,6 +216,58 @@ std::optional<IdentifiedCovariance> ReadCovariance(const Json& id, std::string* 
   return c;
 }
 
+// "5 %" -> 0.05; nullopt if `text` is not a percentage.
+std::optional<double> Percent(const std::string& text) {
+  const auto last = text.find_last_not_of(" \t");
+  if (last == std::string::npos || text[last] != '%') return std::nullopt;
+  char* end = nullptr;
+  const std::string num = text.substr(0, last);
+  const double v = std::strtod(num.c_str(), &end);
+  if (end == num.c_str()) return std::nullopt;
+  for (; *end; ++end)
+    if (*end != ' ' && *end != '\t') return std::nullopt;
+  return v / 100.0;
+}
+
+// identification.priors into plant->priors, folded into the covariance (see PlantConfig).
+void ReadPriors(const ObjectReader& r, PlantConfig* plant) {
+  const Json& id = plant->identification;
+  if (!id.is_object() || !id.contains("priors")) return;
+  const Json& pj = id.at("priors");
+  if (!pj.is_object())
+    r.Fail("identification.priors", "expected an object {\"mass\": \"5 %\", ...}");
+  const bool fitted = id.contains("correlation");
+  for (const auto& [name, value] : pj.items()) {
+    const std::string key = "identification.priors." + name;
+    const PriorSigma ps = ParsePrior(name, value, plant->params);
+    if (!ps.error.empty()) r.Fail(key, ps.error);
+    if (plant->covariance) {
+      const auto& n = plant->covariance->names;
+      if (std::find(n.begin(), n.end(), name) != n.end())
+        r.Fail(key, "'" + name + "' was fitted: its sigma comes from the identification; a "
+                    "prior is for a parameter that was not fitted");
+    }
+    plant->priors.push_back({name, ps.sigma});
+  }
+  if (plant->priors.empty()) return;
+  // A fit whose covariance failed keeps no covariance: priors alone would drop its parameters'
+  // uncertainty without a word.
+  if (!plant->covariance && fitted) return;
+  IdentifiedCovariance c = plant->covariance.value_or(IdentifiedCovariance{});
+  const std::size_t n0 = c.names.size(), n = n0 + plant->priors.size();
+  std::vector<double> corr(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) corr[i * n + i] = 1.0;
+  for (std::size_t i = 0; i < n0; ++i)
+    for (std::size_t j = 0; j < n0; ++j) corr[i * n + j] = c.correlation[i * n0 + j];
+  for (const auto& [name, sigma] : plant->priors) {
+    c.names.push_back(name);
+    c.std_dev.push_back(sigma);
+  }
+  c.correlation = std::move(corr);
+  plant->covariance = std::move(c);
+  plant->no_covariance_reason.clear();
+}
+
 }  // namespace
 
 PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path) {
@@ -258,6 +311,7 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
     SetIdentification(Json(), &out);
   }
   r.Finish();
+  ReadPriors(r, &out);
 
   // A field outside its own physical bound or a relation first; then what a user would not
   // mean, before the plant as a whole: `supply_pressure: 210` (Pa) is a unit slip before it
@@ -487,6 +541,43 @@ Json PlantToJson(const PlantConfig& plant) {
 void SetIdentification(Json identification, PlantConfig* plant) {
   plant->covariance = ReadCovariance(identification, &plant->no_covariance_reason);
   plant->identification = std::move(identification);
+}
+
+PriorSigma ParsePrior(const std::string& name, const Json& value, const PlantParams<double>& p) {
+  PriorSigma out;
+  const auto f = FindField(name);
+  if (!f || !f->variable) {
+    out.error = "'" + name + "' is not an uncertain plant parameter (one of the variable fields: "
+                "mass, bulk_modulus, valve.natural_frequency, friction.coulomb, ...)";
+    return out;
+  }
+  const double nominal = *ScalarField(p, name);
+  if (value.is_number()) {
+    out.sigma = value.get<double>();
+  } else if (value.is_string()) {
+    const std::string text = value.get<std::string>();
+    if (const auto pct = Percent(text)) {
+      out.sigma = *pct * std::abs(nominal);
+      if (nominal == 0.0) {
+        out.error = "a percentage of " + name + " = 0 is 0: give the sigma as a quantity (\"10 N\")";
+        return out;
+      }
+    } else {
+      try {
+        out.sigma = ParseQuantity(text, f->dimension);
+      } catch (const std::exception& e) {
+        out.error = std::string("expected a sigma: a percentage of the value (\"5 %\") or a "
+                                "quantity; ") + e.what();
+        return out;
+      }
+    }
+  } else {
+    out.error = "expected a sigma: a percentage of the value (\"5 %\"), a quantity or a number";
+    return out;
+  }
+  if (!(out.sigma > 0.0) || !std::isfinite(out.sigma))
+    out.error = "expected a positive, finite sigma";
+  return out;
 }
 
 const IdentifiedCovariance& RequireCovariance(const PlantConfig& plant, const std::string& file,

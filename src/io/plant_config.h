@@ -29,6 +29,12 @@ struct PlantConfig {
   // until something needs it (RequireCovariance).
   std::optional<IdentifiedCovariance> covariance;
   std::string no_covariance_reason;
+  // "identification": {"priors": {"mass": "5 %", "valve.damping": 0.05}}: the uncertainty of
+  // parameters that were not fitted, as sigma [the field's SI unit] (a percentage of the
+  // plant's value, a quantity, or a plain SI number). Folded into `covariance` as independent
+  // of everything else, so that parameter_samples and check --samples vary them too; with no
+  // fit at all they make the covariance alone.
+  std::vector<std::pair<std::string, double>> priors;
   std::string source;   // file it was read from ("" if inline)
   std::vector<std::string> notes;  // conversions made while reading (e.g. a valve datasheet)
 };
@@ -76,6 +82,14 @@ std::optional<PlausibleSpan> PlausibleSpanOf(const PlantParams<double>& p, std::
 
 // Sets plant->identification and reads its covariance (or the reason there is none).
 void SetIdentification(Json identification, PlantConfig* plant);
+// A prior's sigma [SI] for field `name` of `p` from `value` ("5 %" of the value, "2 kg", or a
+// plain SI number), or an error message (unknown or not an uncertain parameter, sigma not
+// positive and finite, a percentage of 0).
+struct PriorSigma {
+  double sigma = 0.0;
+  std::string error;  // empty if valid
+};
+PriorSigma ParsePrior(const std::string& name, const Json& value, const PlantParams<double>& p);
 // plant.covariance, or InputError "file: key 'key': <why there is none>".
 const IdentifiedCovariance& RequireCovariance(const PlantConfig& plant, const std::string& file,
                                               const std::string& key);
