@@ -302,20 +302,6 @@ double MaxAbs(const std::vector<double>& v) {
   return m;
 }
 
-// 4 significant digits, "1.034e7" rather than "1.034e+07".
-std::string Short(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  std::string s = buf;
-  const auto e = s.find('e');
-  if (e == std::string::npos) return s;
-  std::string exp = s.substr(e + 1);
-  const bool negative = exp[0] == '-';
-  if (exp[0] == '+' || exp[0] == '-') exp.erase(0, 1);
-  while (exp.size() > 1 && exp[0] == '0') exp.erase(0, 1);
-  return s.substr(0, e) + "e" + (negative ? "-" : "") + exp;
-}
-
 // The unit of the signal's dimension, other than the one it was read in, that brings `value`
 // (as read, SI) into [lo, hi], nearest `target`; "" if none does.
 std::string LikelyUnit(const Binding& b, double value, double lo, double hi, double target) {
@@ -387,7 +373,7 @@ void CheckLogUnits(const std::string& path, const LogData& log,
   const double dt_median = Median(dt);
   if (const Binding* b = find("t"); !(dt_median >= 1e-5 && dt_median <= 0.1)) {
     const std::string unit = LikelyUnit(*b, dt_median, 1e-5, 0.1, 1e-3);
-    fail(*b, "the median sample interval is " + Short(dt_median) +
+    fail(*b, "the median sample interval is " + ShortNumber(4, dt_median) +
                  " s, outside 1e-5 to 0.1 s (10 Hz to 100 kHz) for a servo log" +
                  ColumnsPointer({b}, unit));
   }
@@ -412,17 +398,17 @@ void CheckLogUnits(const std::string& path, const LogData& log,
         const double scale = UnitFactor(unit, Dimension::kPressure) / pc->factor;
         if (pc_plausible(scale, ps_plant)) mapped.insert(mapped.begin(), pc);
       }
-      fail(*ps, "median " + Short(ps_median) + " Pa is far from the plant's supply_pressure " +
-                    Short(ps_plant) + " Pa (expected within a factor 2)" +
+      fail(*ps, "median " + ShortNumber(4, ps_median) + " Pa is far from the plant's supply_pressure " +
+                    ShortNumber(4, ps_plant) + " Pa (expected within a factor 2)" +
                     ColumnsPointer(mapped, unit));
     }
     ps_ref = ps_median;
   }
   if (!pc_plausible(1.0, ps_ref)) {
     const std::string unit = LikelyUnit(*pc, pc_median, 0.01 * ps_ref, 1.5 * ps_ref, 0.5 * ps_ref);
-    fail(*pc, "median " + Short(pc_median) + " Pa, largest |p_c| " + Short(pc_max) +
+    fail(*pc, "median " + ShortNumber(4, pc_median) + " Pa, largest |p_c| " + ShortNumber(4, pc_max) +
                   " Pa: a control pressure between 1 % and 3 x the supply pressure " +
-                  Short(ps_ref) + " Pa was expected" +
+                  ShortNumber(4, ps_ref) + " Pa was expected" +
                   ColumnsPointer({pc}, unit));
   }
 
@@ -441,9 +427,9 @@ void CheckLogUnits(const std::string& path, const LogData& log,
       const double d = std::fabs(std::log(ext / (0.5 * stroke)));
       if (d < best) best = d, unit = u;
     }
-    fail(*x, "median " + Short(x_median) + " m puts the piston " + Short(x_median - L) +
-                 " m past the retracted length L = " + Short(L) + " m, beyond the stroke " +
-                 Short(stroke) + " m" + ColumnsPointer({x}, unit));
+    fail(*x, "median " + ShortNumber(4, x_median) + " m puts the piston " + ShortNumber(4, x_median - L) +
+                 " m past the retracted length L = " + ShortNumber(4, L) + " m, beyond the stroke " +
+                 ShortNumber(4, stroke) + " m" + ColumnsPointer({x}, unit));
   }
 
   // Spool: |x_v| stays within the spool limit (3 x for sensor offsets and noise).
@@ -451,8 +437,8 @@ void CheckLogUnits(const std::string& path, const LogData& log,
   const double xv_max = MaxAbs(log.xv), limit = plant.valve.spool_limit;
   if (!(xv_max <= 3.0 * limit)) {
     const std::string unit = LikelyUnit(*xv, xv_max, 1e-3 * limit, 1.5 * limit, 0.5 * limit);
-    fail(*xv, "largest |x_v| " + Short(xv_max) + " m is beyond the plant's valve.spool_limit " +
-                  Short(limit) + " m" + ColumnsPointer({xv}, unit));
+    fail(*xv, "largest |x_v| " + ShortNumber(4, xv_max) + " m is beyond the plant's valve.spool_limit " +
+                  ShortNumber(4, limit) + " m" + ColumnsPointer({xv}, unit));
   }
 }
 

@@ -1,3 +1,4 @@
+#include "io/units.h"
 #include "io/plant_config.h"
 
 #include <algorithm>
@@ -354,19 +355,6 @@ std::optional<PlantIssue> CheckPlant(const PlantParams<double>& p) {
 
 namespace {
 
-// A range's ends and values in messages: 3 significant digits, "1e8" rather than "1e+08".
-std::string Short(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  std::string s = buf;
-  const auto e = s.find('e');
-  if (e == std::string::npos) return s;
-  std::string exp = s.substr(e + 1);
-  const bool negative = exp[0] == '-';
-  if (exp[0] == '+' || exp[0] == '-') exp.erase(0, 1);
-  while (exp.size() > 1 && exp[0] == '0') exp.erase(0, 1);
-  return s.substr(0, e) + "e" + (negative ? "-" : "") + exp;
-}
 
 // What a user may not have meant, per field without a unit to offer instead.
 std::string_view PlausibleHint(std::string_view name) {
@@ -449,17 +437,17 @@ std::optional<PlantIssue> Implausible(const FieldInfo& f, double v, double lo, d
   if (v >= lo && v <= hi) return std::nullopt;
   const std::string unit(f.unit);
   const Json* w = WrittenValue(raw, f);
-  std::string number, written_unit, shown = Short(v) + " " + unit;
+  std::string number, written_unit, shown = ShortNumber(3, v) + " " + unit;
   const bool split = w != nullptr && SplitWritten(*w, f, &number, &written_unit);
   if (split && w->is_number()) {
     shown = number + (unit == "-" ? "" : " " + unit);
   } else if (split) {
-    shown = "\"" + w->get<std::string>() + "\" (" + Short(v) + " " + unit + ")";
+    shown = "\"" + w->get<std::string>() + "\" (" + ShortNumber(3, v) + " " + unit + ")";
   } else if (w != nullptr && w->is_object()) {
-    shown = "c = " + Short(v) + " " + unit + " from the datasheet";
+    shown = "c = " + ShortNumber(3, v) + " " + unit + " from the datasheet";
   }
   std::string message = shown + " is no plausible " + std::string(f.plausible->what) + " (" +
-                        Short(lo) + " to " + Short(hi) + (unit == "-" ? "" : " " + unit) +
+                        ShortNumber(3, lo) + " to " + ShortNumber(3, hi) + (unit == "-" ? "" : " " + unit) +
                         (why.empty() ? "" : ": " + why) + ")";
   const std::string suggestion = split ? SuggestUnit(f, number, written_unit, lo, hi) : "";
   if (!suggestion.empty()) {
@@ -485,7 +473,7 @@ std::optional<PlausibleSpan> PlausibleSpanOf(const PlantParams<double>& p, std::
     if (cap < s.hi) {
       s.hi = cap;
       s.why = "1 L of hoses and valve block + 10 x the swept volume piston_area * stroke = " +
-              Short(swept) + " m^3";
+              ShortNumber(3, swept) + " m^3";
     }
   } else if (name == "underlap") {
     // An underlap past the spool's travel leaves the valve open on both edges at every command.

@@ -30,8 +30,7 @@ int RunProgram(const std::vector<std::string>& argv) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-namespace {
-std::string Quote(const std::string& s) {  // gnuplot single-quoted string
+std::string GnuplotQuote(const std::string& s) {
   std::string o = "'";
   for (char c : s) {
     if (c == '\'') o += "''";
@@ -39,8 +38,7 @@ std::string Quote(const std::string& s) {  // gnuplot single-quoted string
   }
   return o + "'";
 }
-// Runs gnuplot on `script_text` (written next to `svg`), which writes `tmp_svg`; renamed to `svg`
-// on success. A warning (nothing written) otherwise.
+
 std::optional<std::string> RunGnuplot(const std::string& script_text, const std::string& tmp_svg,
                                       const std::string& svg) {
   const std::string script = svg + ".tmp." + std::to_string(getpid()) + ".gp";
@@ -63,7 +61,7 @@ std::optional<std::string> RunGnuplot(const std::string& script_text, const std:
   return std::nullopt;
 }
 
-}  // namespace
+
 
 std::optional<std::string> PlotPareto(const std::string& csv, const std::string& svg,
                                       const std::string& title,
@@ -73,9 +71,9 @@ std::optional<std::string> PlotPareto(const std::string& csv, const std::string&
   std::ostringstream g;
   g.precision(12);
   g << "set terminal svg size 800,500 dynamic noenhanced font 'sans,11'\n"
-    << "set output " << Quote(tmp_svg) << "\n"
+    << "set output " << GnuplotQuote(tmp_svg) << "\n"
     << "set datafile separator ','\n"
-    << "set title " << Quote(title) << "\n"
+    << "set title " << GnuplotQuote(title) << "\n"
     << "set grid\nset key below\nset logscale x\nset offsets 0, 0, graph 0.05, graph 0.05\n";
   if (!floors_s.empty()) {
     g << "set xrange [" << 1e3 * floors_s.front() / 1.4 << ":" << 1e3 * floors_s.back() * 1.4
@@ -94,7 +92,7 @@ std::optional<std::string> PlotPareto(const std::string& csv, const std::string&
   g << "set xlabel 'delay-margin floor min_delay_margin [ms]'\n"
     << "set ylabel 'best feasible cost'\n"
     << "set y2label 'achieved delay margin [ms]'\nset y2tics\nset ytics nomirror\n"
-    << "plot " << Quote(csv) << " every ::1 using ($1*1e3):($2 > 0.5 ? $3 : 1/0) "
+    << "plot " << GnuplotQuote(csv) << " every ::1 using ($1*1e3):($2 > 0.5 ? $3 : 1/0) "
     << "with linespoints lw 2 pt 7 title 'best feasible cost', '' every ::1 using "
     << "($1*1e3):($2 > 0.5 ? $4*1e3 : 1/0) axes x1y2 with linespoints dt 2 pt 6 "
     << "title 'achieved delay margin (right axis)'\n"
@@ -112,24 +110,24 @@ std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>
   g.precision(10);
   const double w0 = window.first, w1 = window.second;
   g << "set terminal svg size 900,900 dynamic noenhanced font 'sans,11'\n"
-    << "set output " << Quote(tmp_svg) << "\n"
+    << "set output " << GnuplotQuote(tmp_svg) << "\n"
     << "set datafile separator ','\n"
-    << "set multiplot layout 3,1 title " << Quote(title) << "\n"
+    << "set multiplot layout 3,1 title " << GnuplotQuote(title) << "\n"
     << "set grid\nset key top right\n"
     << "set ylabel 'extension x - L [mm]'\n"
     << "set arrow 1 from " << w0 << ", graph 0 to " << w0 << ", graph 1 nohead dt 2 lw 1.5 lc rgb 'red'\n"
     << "set arrow 2 from " << w1 << ", graph 0 to " << w1 << ", graph 1 nohead dt 2 lw 1.5 lc rgb 'red'\n"
-    << "plot " << Quote(csv) << " every ::1 using 1:(($" << col("ref") << "-" << L
+    << "plot " << GnuplotQuote(csv) << " every ::1 using 1:(($" << col("ref") << "-" << L
     << ")*1e3) with lines lw 2 title 'reference', '' every ::1 using 1:(($" << col("x") << "-"
     << L << ")*1e3) with lines title 'x (red: metrics window)'\n"
     << "unset arrow\n"
     << "set ylabel 'error x - x_ref [mm]'\nset xrange [" << w0 << ":" << w1 << "]\n"
-    << "plot " << Quote(csv) << " every ::1 using 1:(($" << col("x") << "-$" << col("ref")
+    << "plot " << GnuplotQuote(csv) << " every ::1 using 1:(($" << col("x") << "-$" << col("ref")
     << ")*1e3) with lines title 'error over the metrics window " << w0 << " - " << w1 << " s'\n"
     << "unset xrange\nset autoscale x\n"
     << "set ylabel 'p_c [MPa]'\nset y2label 'spool [mm]'\nset y2tics\nset ytics nomirror\n"
     << "set xlabel 't [s]'\n"
-    << "plot " << Quote(csv) << " every ::1 using 1:($" << col("pc")
+    << "plot " << GnuplotQuote(csv) << " every ::1 using 1:($" << col("pc")
     << "*1e-6) with lines title 'p_c', '' every ::1 using 1:($" << col("xv")
     << "*1e3) axes x1y2 with lines title 'x_v', '' every ::1 using 1:($" << col("u")
     << "*1e3) axes x1y2 with lines dt 2 title 'u (saturated)'\n"
@@ -145,7 +143,7 @@ std::optional<std::string> PlotPanels(const std::string& svg, const std::string&
   std::ostringstream g;
   g.precision(10);
   g << "set terminal svg size " << width << "," << height << " dynamic noenhanced font 'sans,11'\n"
-    << "set output " << Quote(tmp_svg) << "\n";
+    << "set output " << GnuplotQuote(tmp_svg) << "\n";
   int block = 0;
   for (const PlotPanel& p : panels)
     for (const PlotLine& l : p.lines) {
@@ -154,11 +152,11 @@ std::optional<std::string> PlotPanels(const std::string& svg, const std::string&
         g << l.x[i] << " " << l.y[i] << "\n";
       g << "EOD\n";
     }
-  g << "set multiplot layout " << panels.size() << ",1 title " << Quote(title) << "\n"
+  g << "set multiplot layout " << panels.size() << ",1 title " << GnuplotQuote(title) << "\n"
     << "set grid\nset key outside right top\n";
   block = 0;
   for (const PlotPanel& p : panels) {
-    g << "set xlabel " << Quote(p.xlabel) << "\nset ylabel " << Quote(p.ylabel) << "\n"
+    g << "set xlabel " << GnuplotQuote(p.xlabel) << "\nset ylabel " << GnuplotQuote(p.ylabel) << "\n"
       << (p.logx ? "set logscale x\n" : "unset logscale x\n");
     for (const std::string& e : p.extra) g << e << "\n";
     std::string plot;
@@ -167,7 +165,7 @@ std::optional<std::string> PlotPanels(const std::string& svg, const std::string&
       const int id = block++;
       if (empty) continue;
       plot += (plot.empty() ? "plot " : ", ") + std::string("$d") + std::to_string(id) +
-              " using 1:2 with " + l.style + " title " + Quote(l.title);
+              " using 1:2 with " + l.style + " title " + GnuplotQuote(l.title);
     }
     // An empty panel still takes its place in the layout.
     g << (plot.empty() ? "plot NaN notitle" : plot) << "\n"

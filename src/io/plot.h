@@ -29,6 +29,13 @@ std::optional<std::string> PlotPareto(const std::string& csv, const std::string&
                                       const std::vector<double>& floors_s,
                                       const std::vector<double>& infeasible_s);
 
+// Runs gnuplot on `script_text` (written next to `svg`), which must write `tmp_svg`; renamed to
+// `svg` on success. A warning (nothing written) otherwise: gnuplot missing or failing.
+std::optional<std::string> RunGnuplot(const std::string& script_text, const std::string& tmp_svg,
+                                      const std::string& svg);
+// A gnuplot single-quoted string.
+std::string GnuplotQuote(const std::string& s);
+
 // Runs a program with arguments, no shell; returns its exit status (-1 if it cannot start).
 int RunProgram(const std::vector<std::string>& argv);
 

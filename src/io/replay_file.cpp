@@ -11,18 +11,6 @@
 #include "io/plot.h"
 
 namespace hydtune {
-namespace {
-
-std::string Quote(const std::string& s) {  // gnuplot single-quoted string
-  std::string o = "'";
-  for (char c : s) {
-    if (c == '\'') o += "''";
-    else o += c;
-  }
-  return o + "'";
-}
-
-}  // namespace
 
 std::optional<std::string> PlotReplay(const RunTrace& tr, const PlantParams<double>& plant,
                                       const std::string& csv, const std::string& svg,
@@ -30,12 +18,12 @@ std::optional<std::string> PlotReplay(const RunTrace& tr, const PlantParams<doub
   auto col = [&](const char* n) { return std::to_string(tr.Column(n) + 1); };
   const std::string L = std::to_string(plant.retracted_length);
   const std::string tmp_svg = svg + ".tmp." + std::to_string(getpid()) + ".svg";
-  const std::string data = Quote(csv) + " every ::1 using 1:";
+  const std::string data = GnuplotQuote(csv) + " every ::1 using 1:";
   std::ostringstream g;
   g << "set terminal svg size 900,1100 dynamic enhanced font 'sans,11'\n"
-    << "set output " << Quote(tmp_svg) << "\n"
+    << "set output " << GnuplotQuote(tmp_svg) << "\n"
     << "set datafile separator ','\n"
-    << "set multiplot layout 4,1 title " << Quote(title) << " noenhanced\n"
+    << "set multiplot layout 4,1 title " << GnuplotQuote(title) << " noenhanced\n"
     << "set grid\nset key top right\n"
     << "set ylabel 'extension x - L [mm]'\n"
     << "plot " << data << "(($" << col("x_measured") << "-" << L
@@ -54,24 +42,7 @@ std::optional<std::string> PlotReplay(const RunTrace& tr, const PlantParams<doub
     << "*1e3) with lines title 'simulated', '' every ::1 using 1:($" << col("u")
     << "*1e3) with lines dt 2 title 'u (saturated)'\n"
     << "unset multiplot\nset output\n";
-  const std::string script = svg + ".tmp." + std::to_string(getpid()) + ".gp";
-  {
-    std::ofstream f(script);
-    f << g.str();
-    if (!f) return "plot skipped: cannot write " + script;
-  }
-  const int rc = RunProgram({"gnuplot", script});
-  std::remove(script.c_str());
-  if (rc != 0) {
-    std::remove(tmp_svg.c_str());
-    return rc < 0 ? "plot skipped: gnuplot is not installed (apt-get install gnuplot-nox)"
-                  : "plot skipped: gnuplot failed on " + svg;
-  }
-  if (std::rename(tmp_svg.c_str(), svg.c_str()) != 0) {
-    std::remove(tmp_svg.c_str());
-    return "plot skipped: cannot rename to " + svg;
-  }
-  return std::nullopt;
+  return RunGnuplot(g.str(), tmp_svg, svg);
 }
 
 ReplayFit ReplayFiles(const std::string& log_path, const std::string& plant_path,

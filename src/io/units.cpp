@@ -1,5 +1,6 @@
 #include "io/units.h"
 
+#include <cstdio>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -220,6 +221,19 @@ double ParseQuantity(const std::string& text, Dimension dim) {
     }
   }
   throw std::invalid_argument("unknown unit '" + unit + "'; expected " + Expected(dim) + hint);
+}
+
+std::string ShortNumber(int digits, double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  std::string s = buf;
+  const auto e = s.find('e');
+  if (e == std::string::npos) return s;
+  std::string exp = s.substr(e + 1);
+  const bool negative = exp[0] == '-';
+  if (exp[0] == '+' || exp[0] == '-') exp.erase(0, 1);
+  while (exp.size() > 1 && exp[0] == '0') exp.erase(0, 1);
+  return s.substr(0, e) + "e" + (negative ? "-" : "") + exp;
 }
 
 }  // namespace hydtune
