@@ -1,6 +1,8 @@
-// hydtune optimize TUNE.json --out CONTROLLER.json [--threads N] [--quiet]
-// With "pareto" in the tune: also <out stem>_pareto.csv and <out stem>_pareto.svg (the stem is
-// --out without ".json").
+// hydtune optimize TUNE.json --out CONTROLLER.json [--threads N] [--quiet] [--no-plots]
+//                  [--no-report]
+// Also <out stem>_convergence.csv and .svg (the best feasible cost against evaluation) and
+// <out stem>_report.html (the stem is --out without ".json"); with "pareto" in the tune,
+// <out stem>_pareto.csv and <out stem>_pareto.svg.
 #include <unistd.h>
 
 #include <atomic>
@@ -15,6 +17,7 @@
 
 #include "cli/commands.h"
 #include "cli/interrupt.h"
+#include "cli/reports.h"
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "io/plot.h"
@@ -28,7 +31,7 @@ namespace {
 struct OptimizeArgs {
   std::string tune, out, plant;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, no_plots = false, no_report = false;
 };
 
 void PrintBlock(const char* title, const Json& b) {
@@ -111,7 +114,10 @@ int Run(const OptimizeArgs& a) {
   const tune::TuneConfig c = tune::LoadTune(a.tune, a.plant);
   const std::string pareto_csv = OutStem(a.out) + "_pareto.csv";
   const std::string pareto_svg = OutStem(a.out) + "_pareto.svg";
-  std::vector<std::string> outs = {a.out};
+  const std::string conv_csv = OutStem(a.out) + "_convergence.csv";
+  const std::string conv_svg = OutStem(a.out) + "_convergence.svg";
+  const std::string report = OutStem(a.out) + "_report.html";
+  std::vector<std::string> outs = {a.out, conv_csv, conv_svg, report};
   if (c.pareto) {
     outs.push_back(pareto_csv);
     outs.push_back(pareto_svg);
@@ -148,19 +154,38 @@ int Run(const OptimizeArgs& a) {
   EnsureDirectory(DirName(a.out));
   WriteFileAtomic(a.out, DumpJson(j));
   std::vector<std::string> written = {a.out};
+  auto plotted = [&](const std::string& svg, const std::optional<std::string>& warn) {
+    if (warn) std::fprintf(stderr, "hydtune: optimize: %s\n", warn->c_str());
+    else if (!a.no_plots) written.push_back(svg);
+    return MakeReportPlot(svg, !a.no_plots, warn);
+  };
+  ReportPlot pareto_plot;
   if (c.pareto) {
     WriteFileAtomic(pareto_csv, tune::ParetoCsv(r));
     written.push_back(pareto_csv);
     std::vector<double> infeasible;
     for (const auto& p : r.pareto)
       if (!p.tuned.best) infeasible.push_back(p.min_delay_margin);
-    if (auto warn = PlotPareto(pareto_csv, pareto_svg,
-                               c.name + ": " + c.controller.base.type +
-                                   ", best feasible cost against the delay-margin floor",
-                               c.pareto->floors, infeasible))
-      std::fprintf(stderr, "hydtune: optimize: %s\n", warn->c_str());
-    else
-      written.push_back(pareto_svg);
+    std::optional<std::string> warn;
+    if (!a.no_plots)
+      warn = PlotPareto(pareto_csv, pareto_svg,
+                        c.name + ": " + c.controller.base.type +
+                            ", best feasible cost against the delay-margin floor",
+                        c.pareto->floors, infeasible);
+    pareto_plot = plotted(pareto_svg, warn);
+  }
+  // The convergence, drawn from its CSV read back (as the report reads every number).
+  WriteFileAtomic(conv_csv, tune::ConvergenceCsv(r));
+  written.push_back(conv_csv);
+  std::optional<std::string> conv_warn;
+  if (!a.no_plots)
+    conv_warn = PlotConvergence(conv_csv, conv_svg,
+                                c.name + ": best feasible cost against evaluation");
+  const ReportPlot conv_plot = plotted(conv_svg, conv_warn);
+  if (!a.no_report) {
+    WriteOptimizeReport(report, a.out, conv_csv, conv_plot, c.pareto ? pareto_csv : "",
+                        pareto_plot, {a.tune, c.plant_file});
+    written.push_back(report);
   }
   PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j);
   PrintBlock("pd baseline", j["pd_baseline"]);
@@ -199,6 +224,10 @@ Action AddOptimize(CLI::App& app) {
       ->check(CLI::Range(1, 256));
   s->add_option("--plant", args->plant, "plant file replacing the tune's \"plant\" (e.g. identified)");
   s->add_flag("--quiet", args->quiet, "no progress on the terminal");
+  s->add_flag("--no-plots", args->no_plots, "do not render the convergence and Pareto SVGs");
+  s->add_flag("--no-report", args->no_report,
+              "do not write <out stem>_report.html (one self-contained HTML page of the "
+              "convergence, the cost per scenario, the margins and the Pareto sweep)");
   return [args] { return Run(*args); };
 }
 

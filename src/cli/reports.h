@@ -1,0 +1,39 @@
+// The HTML reports of identify, optimize and analyze (simulate's is io/simulate_report.h), each
+// built with io/report.h from the files its command has just written, read back.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hydtune::cli {
+
+// A plot the report inlines: its SVG, whether this run wrote it, and why not if it did not.
+struct ReportPlot {
+  std::string svg;
+  bool written = false;
+  std::string missing_reason;  // "--no-plots was given", gnuplot's warning
+};
+// `warning` is what the plot function returned (empty: written); `plots` is false for
+// --no-plots.
+ReportPlot MakeReportPlot(const std::string& svg, bool plots,
+                          const std::optional<std::string>& warning);
+
+// The convergence CSV (tune::ConvergenceCsv) read back and drawn: one step line per search.
+std::optional<std::string> PlotConvergence(const std::string& csv, const std::string& svg,
+                                           const std::string& title);
+
+// optimize: `<out stem>_report.html` from CONTROLLER.json (`controller_file`),
+// `<stem>_convergence.csv`, and the Pareto CSV (empty path: no sweep) with their plots.
+void WriteOptimizeReport(const std::string& report, const std::string& controller_file,
+                         const std::string& convergence_csv, const ReportPlot& convergence,
+                         const std::string& pareto_csv, const ReportPlot& pareto,
+                         const std::vector<std::string>& inputs);
+
+// analyze: DIR/report.html from DIR/analysis.json and the four plots. `what` names the
+// controller file and block.
+void WriteAnalyzeReport(const std::string& dir, const std::string& what,
+                        const std::vector<ReportPlot>& plots,
+                        const std::vector<std::string>& inputs);
+
+}  // namespace hydtune::cli
