@@ -1,10 +1,12 @@
 // hydtune analyze CONTROLLER.json [--use controller|pd_baseline] [--plant P] [--tune T]
 //                  [--extensions 0.05,0.15,0.25] [--corners] [--as-deployed] [--out DIR]
+//                  [--no-plots] [--no-report]
 // Linearises the one-sample closed loop the stability check uses (plant, valve delay line,
 // observer and law) at rest at each extension, on the nominal plant and with --corners at the
 // tune's stability corners, and gives the loop margins at the valve command, the closed-loop
 // response x / x^d, the sensitivity and the poles: a table, DIR/analysis.json
-// ("hydtune.analysis/1"), one DIR/<point>.mat.json state-space export per point, and SVG plots.
+// ("hydtune.analysis/1"), one DIR/<point>.mat.json state-space export per point, SVG plots and
+// DIR/report.html (the plots and the margins table, read back from those files).
 // Exit 0 (an unstable point is reported, not an error); 2 for bad input.
 #include <algorithm>
 #include <cmath>
@@ -15,6 +17,7 @@
 
 #include "cli/commands.h"
 #include "cli/controller_inputs.h"
+#include "cli/reports.h"
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "io/json_reader.h"
@@ -28,7 +31,7 @@ struct AnalyzeArgs {
   std::string controller, use = "controller", tune, plant, out;
   std::vector<double> extensions;   // [m]
   std::vector<double> frequencies;  // [Hz], added to the log grid
-  bool corners = false, as_deployed = false;
+  bool corners = false, as_deployed = false, no_plots = false, no_report = false;
 };
 
 std::string Num(double v, const char* fmt) {
@@ -54,10 +57,13 @@ std::vector<PlotLine> Lines(const std::vector<tune::AnalysisPoint>& pts, bool ph
   return out;
 }
 
-void Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
-          double sample_rate, const std::string& what) {
-  auto warn = [](const std::optional<std::string>& w) {
+// The four plots, each with whether it was drawn (for the report).
+std::vector<ReportPlot> Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
+                             double sample_rate, const std::string& what) {
+  std::vector<ReportPlot> drawn;
+  auto warn = [&](const std::string& svg, const std::optional<std::string>& w) {
     if (w) std::fprintf(stderr, "hydtune: %s\n", w->c_str());
+    drawn.push_back(MakeReportPlot(svg, true, w));
   };
   const std::string nyq = "set xrange [0.1:" + std::to_string(0.5 * sample_rate) + "]";
   const std::string hz = "frequency [Hz] (rad/s = 2 pi Hz)";
@@ -67,7 +73,8 @@ void Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
                   {nyq, "set yrange [*<-6:6<*]", "set arrow from graph 0, first 0 to graph 1, first 0 nohead dt 2"}};
     PlotPanel ph{hz, "phase of L [deg]", true, Lines(pts, true, &tune::AnalysisPoint::loop),
                  {nyq}};
-    warn(PlotPanels(dir + "/loop_bode.svg", what + ": loop at the valve command", {mag, ph}));
+    const std::string svg = dir + "/loop_bode.svg";
+    warn(svg, PlotPanels(svg, what + ": loop at the valve command", {mag, ph}));
   }
   // Closed loop x / x^d, with the -3 dB line and each point's bandwidth.
   {
@@ -82,8 +89,9 @@ void Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
                             ", graph 1 nohead dt 3 lc rgb 'gray'");
     PlotPanel ph{hz, "phase [deg] (negative: lag)", true,
                  Lines(pts, true, &tune::AnalysisPoint::closed_loop), {nyq}};
-    warn(PlotPanels(dir + "/closed_loop.svg",
-                    what + ": closed loop x / x_ref (dotted: -3 dB bandwidth)", {mag, ph}));
+    const std::string svg = dir + "/closed_loop.svg";
+    warn(svg, PlotPanels(svg, what + ": closed loop x / x_ref (dotted: -3 dB bandwidth)",
+                         {mag, ph}));
   }
   // Margins against extension, one line per plant.
   {
@@ -117,26 +125,40 @@ void Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
                        " to graph 1, first " + std::to_string(1e3 / sample_rate) +
                        " nohead dt 2 lc rgb 'red'");
     gm.extra.push_back("set arrow from graph 0, first 6.02 to graph 1, first 6.02 nohead dt 2 lc rgb 'red'");
-    warn(PlotPanels(dir + "/margins.svg",
-                    what + ": margins at rest (unstable points omitted; red: GM 2, one sample)",
-                    {gm, pm, dm}));
+    const std::string svg = dir + "/margins.svg";
+    warn(svg, PlotPanels(svg,
+                         what + ": margins at rest (unstable points omitted; red: GM 2, one "
+                                "sample)",
+                         {gm, pm, dm}));
   }
   // Poles in the z-plane with the unit circle.
   {
     PlotPanel z{"Re z", "Im z", false, {}, {"set size ratio -1",
-                "set object 1 circle at 0,0 size 1 fs empty border lc rgb 'black' dt 2"}};
+                "set object 1 circle at 0,0 size 1 fs empty border lc rgb 'black' dt 2 front"}};
+    // Ranges that hold the unit circle and every pole (autoscaled to the poles alone, the
+    // circle was cut away and the plane squashed to a strip).
+    double x0 = -1.1, x1 = 1.1, y1 = 1.1;
     for (const auto& p : pts) {
       if (!p.error().empty()) continue;
       PlotLine l{p.lin.report.name, {}, {}, "points"};
       for (const auto& q : p.poles) {
         l.x.push_back(q.real());
         l.y.push_back(q.imag());
+        if (std::isfinite(q.real()) && std::isfinite(q.imag())) {
+          x0 = std::min(x0, q.real() - 0.1);
+          x1 = std::max(x1, q.real() + 0.1);
+          y1 = std::max(y1, std::fabs(q.imag()) + 0.1);
+        }
       }
       z.lines.push_back(l);
     }
-    warn(PlotPanels(dir + "/poles.svg", what + ": closed-loop poles (dashed: unit circle)", {z},
-                    800, 800));
+    z.extra.push_back("set xrange [" + std::to_string(x0) + ":" + std::to_string(x1) + "]");
+    z.extra.push_back("set yrange [" + std::to_string(-y1) + ":" + std::to_string(y1) + "]");
+    const std::string svg = dir + "/poles.svg";
+    warn(svg, PlotPanels(svg, what + ": closed-loop poles (dashed: unit circle)", {z}, 800,
+                         800));
   }
+  return drawn;
 }
 
 int Run(const AnalyzeArgs& a) {
@@ -149,7 +171,7 @@ int Run(const AnalyzeArgs& a) {
     std::vector<std::string> inputs = {a.controller};
     if (!a.tune.empty()) inputs.push_back(a.tune);
     if (!a.plant.empty()) inputs.push_back(a.plant);
-    RefuseOverwrite({a.out + "/analysis.json"}, inputs);
+    RefuseOverwrite({a.out + "/analysis.json", a.out + "/report.html"}, inputs);
   }
   const PlantParams<double>& nominal = in.plant.params;
   std::vector<double> ext = a.extensions;
@@ -203,9 +225,24 @@ int Run(const AnalyzeArgs& a) {
       if (p.error().empty())
         WriteFileAtomic(a.out + "/" + tune::PointLabel(p) + ".mat.json",
                         DumpJson(tune::StateSpaceJson(p)));
-    Plot(a.out, pts, in.sample_rate, what);
-    std::printf("written: %s/analysis.json, %zu state-space files, loop_bode.svg, "
-                "closed_loop.svg, margins.svg, poles.svg\n", a.out.c_str(), pts.size());
+    std::vector<ReportPlot> plots;
+    if (!a.no_plots) {
+      plots = Plot(a.out, pts, in.sample_rate, what);
+    } else {
+      for (const char* f : {"loop_bode", "closed_loop", "margins", "poles"})
+        plots.push_back(MakeReportPlot(a.out + "/" + f + ".svg", false, std::nullopt));
+    }
+    std::printf("written: %s/analysis.json, %zu state-space files%s%s\n", a.out.c_str(),
+                pts.size(), a.no_plots ? "" : ", loop_bode.svg, closed_loop.svg, margins.svg, "
+                                              "poles.svg",
+                a.no_report ? "" : ", report.html");
+    if (!a.no_report) {
+      std::vector<std::string> inputs = {a.controller};
+      if (!a.tune.empty()) inputs.push_back(a.tune);
+      if (!a.plant.empty()) inputs.push_back(a.plant);
+      WriteAnalyzeReport(a.out, what + " at " + Num(in.sample_rate, "%g") + " Hz on " +
+                                    in.plant.name, plots, inputs);
+    }
   }
   return 0;
 }
@@ -234,7 +271,12 @@ Action AddAnalyze(CLI::App& app) {
   s->add_flag("--corners", args->corners, "also at the tune's stability corners (needs --tune)");
   s->add_flag("--as-deployed", args->as_deployed,
               "analyze a file tuned on true velocities as a rig would run it (observer / x filter)");
-  s->add_option("--out", args->out, "directory for analysis.json, *.mat.json and the SVG plots");
+  s->add_option("--out", args->out,
+                "directory for analysis.json, *.mat.json, the SVG plots and report.html");
+  s->add_flag("--no-plots", args->no_plots, "do not render the SVG plots");
+  s->add_flag("--no-report", args->no_report,
+              "do not write DIR/report.html (one self-contained HTML page of the plots and "
+              "the margins table)");
   return [args] { return Run(*args); };
 }
 
