@@ -71,15 +71,19 @@ void Autocorrelation(const std::vector<std::vector<double>>& seqs, ChannelStats*
     for (double v : s) c0 += v * v;
   st->rho1 = 0.0;
   st->acf_sum = 0.0;
+  st->acf.clear();
   if (!(c0 > 0.0)) return;
+  st->acf.push_back(1.0);
+  bool positive_run = true;
   for (int lag = 1; lag <= kMaxLag; ++lag) {
     double c = 0.0;
     for (const auto& s : seqs)
       for (std::size_t i = lag; i < s.size(); ++i) c += s[i] * s[i - lag];
     const double rho = c / c0;
+    st->acf.push_back(rho);
     if (lag == 1) st->rho1 = rho;
-    if (!(rho > 0.0)) break;
-    st->acf_sum += rho;
+    if (!(rho > 0.0)) positive_run = false;
+    if (positive_run) st->acf_sum += rho;
   }
 }
 

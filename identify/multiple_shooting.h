@@ -154,8 +154,8 @@ class ProgressCallback : public ceres::IterationCallback {
   const std::atomic<bool>* interrupt_;
 };
 
-// Residual autocorrelation of sequences that are each contiguous in time: rho1 and the sum over
-// the initial positive run (Geyer), lags 1..50.
+// Residual autocorrelation of sequences that are each contiguous in time: rho1, the sum over
+// the initial positive run (Geyer), lags 1..50, and every lag 0..50 (acf).
 void Autocorrelation(const std::vector<std::vector<double>>& seqs, ChannelStats* st);
 
 // Cuts of about segment_s over one record's samples (the tail joins the last segment).
@@ -334,18 +334,25 @@ void MeasureChannels(const std::vector<FitRecord>& records, const Fit<Model>& fi
   std::array<std::vector<std::vector<double>>, kC> seqs;
   std::array<double, kC> s2{};
   std::size_t n = 0;
+  out->fit_samples.clear();
   for (std::size_t i = 0; i < fit.segs.size(); ++i) {
     const Segment& sg = fit.segs[i];
-    const ShootingResidual<Model> f(&records[sg.record], sg, &fit.shared);
+    const FitRecord& rec = records[sg.record];
+    const ShootingResidual<Model> f(&rec, sg, &fit.shared);
     std::vector<double> r(f.num_residuals());
     std::vector<const double*> pp(fit.blocks[i].begin(), fit.blocks[i].end());
     if (!f.Eval(pp.data(), r.data(), false)) continue;
     for (int c = 0; c < kC; ++c) seqs[c].emplace_back();
     for (std::size_t k = 0; k < kC * (sg.end - sg.begin); k += kC) {
+      const std::size_t row = sg.begin + k / kC;
+      FitSample fs{sg.record, rec.t[row], {NAN, NAN}, {NAN, NAN}};
       for (int c = 0; c < kC; ++c) {
         seqs[c].back().push_back(r[k + c]);
         s2[c] += r[k + c] * r[k + c];
+        fs.measured[c] = Model::Measured(rec, c)[row];
+        fs.simulated[c] = fs.measured[c] + r[k + c] * fit.shared.sigma[c];
       }
+      out->fit_samples.push_back(fs);
       ++n;
     }
   }

@@ -50,7 +50,17 @@ struct ChannelStats {
   double rms = 0.0;          // output-error residual RMS at the solution [SI]
   double rho1 = 0.0;         // lag-1 autocorrelation of the residuals
   double acf_sum = 0.0;      // sum of positive-run autocorrelations (Geyer), lags >= 1
+  std::vector<double> acf;   // the residual autocorrelation at lags 0..50 (acf[0] = 1)
   std::size_t samples = 0;
+};
+
+// One fitted sample at the solution: where it is and, per channel, the measured value and the
+// model's (integrated from its segment's shooting state) [SI]; a one-channel fit leaves the
+// second NaN.
+struct FitSample {
+  std::size_t record = 0;  // index into the fitted records
+  double t = 0.0;          // log time [s]
+  std::array<double, 2> measured{}, simulated{};
 };
 
 struct OutputErrorResult {
@@ -69,6 +79,9 @@ struct OutputErrorResult {
   double correlation_factor = 1.0;  // N / N_eff = 1 + 2 sum rho_k (worst channel)
   std::size_t segments = 0, residuals = 0, shooting_parameters = 0, clusters = 0;
   std::vector<std::array<double, 3>> first_states;  // (x, v, p_c) at each record's start
+  // Every sample of the segments that evaluate at the solution, in record and time order: the
+  // residuals the channel statistics (rms, acf) are computed from, for the report's plots.
+  std::vector<FitSample> fit_samples;
 };
 
 // NumericalError if the fit cannot start (the start leaves the model's domain) or fails.
