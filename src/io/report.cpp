@@ -267,6 +267,7 @@ std::string Num(double v, const char* fmt) {
 std::string Value(const Json& v, const char* fmt) {
   if (v.is_null()) return "-";
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  if (v.is_number_integer()) return v.dump();
   if (v.is_number()) return Num(v.get<double>(), fmt);
   if (v.is_string()) return Escape(v.get<std::string>());
   return Escape(v.dump());
@@ -322,9 +323,10 @@ std::string HeatMap(const std::vector<std::string>& labels,
   const int n = static_cast<int>(labels.size());
   std::size_t longest = 0;
   for (const auto& l : labels) longest = std::max(longest, l.size());
+  // The column labels are slanted up to the right: room above and to the right for them.
   const int cell = 70, lw = 16 + static_cast<int>(7.2 * longest);
-  const int top = 20 + static_cast<int>(5.2 * longest), legend = 60;
-  const int w = lw + n * cell + 20, h = top + n * cell + legend;
+  const int top = 20 + static_cast<int>(4.3 * longest), legend = 60;
+  const int w = lw + n * cell + static_cast<int>(6.0 * longest), h = top + n * cell + legend;
   std::ostringstream o;
   o << "<svg class=\"heat\" role=\"img\" viewBox=\"0 0 " << w << " " << h << "\" width=\"" << w
     << "\" height=\"" << h << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
