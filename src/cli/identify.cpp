@@ -1,5 +1,8 @@
 // hydtune identify --model GUESS.json --log A.csv [--log B.csv ...] [--columns MAP.json]
 //                  [--free a,b,...] [--validate C.csv] [--skip-bad-rows] --out IDENTIFIED.json
+//                  [--no-plots] [--no-report]
+// Writes IDENTIFIED.json, <stem>_validation.csv/.svg, <stem>_fit.csv, <stem>_residual_acf.csv,
+// <stem>_fit.svg, <stem>_residuals.svg and <stem>_report.html (stem: --out without ".json").
 #include <algorithm>
 #include <cmath>
 
@@ -12,6 +15,7 @@
 
 #include "cli/commands.h"
 #include "cli/interrupt.h"
+#include "cli/reports.h"
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "io/log.h"
@@ -28,7 +32,7 @@ struct IdentifyArgs {
   std::vector<std::string> logs, free, priors;  // priors: "mass=5%"
   double segment_s = 0.1;
   int substeps = 2;
-  bool no_plots = false, skip_bad_rows = false;
+  bool no_plots = false, skip_bad_rows = false, no_report = false;
 };
 
 std::string StripJson(const std::string& path) {
@@ -133,7 +137,10 @@ int Run(const IdentifyArgs& a) {
   if (!a.validate.empty()) inputs.push_back(a.validate);
   const std::string stem = StripJson(a.out);
   const std::string val_csv = stem + "_validation.csv", val_svg = stem + "_validation.svg";
-  RefuseOverwrite({a.out, val_csv, val_svg}, inputs);
+  const std::string fit_csv = stem + "_fit.csv", fit_svg = stem + "_fit.svg";
+  const std::string acf_csv = stem + "_residual_acf.csv", res_svg = stem + "_residuals.svg";
+  const std::string report = stem + "_report.html";
+  RefuseOverwrite({a.out, val_csv, val_svg, fit_csv, fit_svg, acf_csv, res_svg, report}, inputs);
 
   IdentifyOptions o;
   o.free = ParseFreeParams(a.free);
@@ -162,16 +169,37 @@ int Run(const IdentifyArgs& a) {
   EnsureDirectory(DirName(a.out));
   WriteIdentifiedPlant(a.out, guess, r, o, a.columns, priors);
   std::printf("written: %s\n", a.out.c_str());
+  auto plotted = [&](const std::string& svg, const std::optional<std::string>& w) {
+    if (w) std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
+    else if (!a.no_plots) std::printf("written: %s\n", svg.c_str());
+    return MakeReportPlot(svg, !a.no_plots, w);
+  };
+  ReportPlot val_plot{val_svg, false, "the validation replay failed: " + r.validation.error};
   if (r.validation.ok) {
     WriteTraceCsv(val_csv, r.validation.replay.trace);
     std::printf("written: %s\n", val_csv.c_str());
-    if (!a.no_plots) {
-      if (auto w = PlotReplay(r.validation.replay.trace, r.plant, val_csv, val_svg,
-                              "validation: " + r.validation.source))
-        std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
-      else
-        std::printf("written: %s\n", val_svg.c_str());
-    }
+    std::optional<std::string> w;
+    if (!a.no_plots)
+      w = PlotReplay(r.validation.replay.trace, r.plant, val_csv, val_svg,
+                     "validation: " + r.validation.source);
+    val_plot = plotted(val_svg, w);
+  }
+  // The fit at its solution and its residuals' autocorrelation, then their plots and the
+  // report, each from the files just written.
+  WriteFileAtomic(fit_csv, FitCsv(r));
+  WriteFileAtomic(acf_csv, ResidualAcfCsv(r.fit.x.acf, r.fit.pc.acf));
+  std::printf("written: %s\nwritten: %s\n", fit_csv.c_str(), acf_csv.c_str());
+  std::optional<std::string> fw, rw;
+  if (!a.no_plots) {
+    const double L = LoadJsonFile(a.out).at("retracted_length").get<double>();
+    fw = PlotFit(fit_csv, fit_svg, L, "fit: measured and simulated over the fitted rows");
+    rw = PlotResiduals(fit_csv, acf_csv, res_svg, "fit residuals and their autocorrelation");
+  }
+  const ReportPlot fit_plot = plotted(fit_svg, fw), res_plot = plotted(res_svg, rw);
+  if (!a.no_report) {
+    WriteIdentifyReport(report, a.out, fit_csv, acf_csv, val_csv, {fit_plot, res_plot, val_plot},
+                        inputs);
+    std::printf("written: %s\n", report.c_str());
   }
   return 0;
 }
@@ -199,7 +227,10 @@ Action AddIdentify(CLI::App& app) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   s->add_option("--out", args->out, "identified plant file (JSON)")->required();
-  s->add_flag("--no-plots", args->no_plots, "do not render the validation SVG");
+  s->add_flag("--no-plots", args->no_plots, "do not render the fit, residual and validation SVGs");
+  s->add_flag("--no-report", args->no_report,
+              "do not write <stem>_report.html (one self-contained HTML page of the parameters, "
+              "the fit, residuals, correlation, validation and diagnostics)");
   s->add_flag("--skip-bad-rows", args->skip_bad_rows,
               "drop rows with bad values (NaN/inf, non-increasing time, x <= L) and split the "
               "log there, instead of failing");

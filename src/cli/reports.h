@@ -6,6 +6,10 @@
 #include <string>
 #include <vector>
 
+namespace hydtune {
+struct Identification;
+}
+
 namespace hydtune::cli {
 
 // A plot the report inlines: its SVG, whether this run wrote it, and why not if it did not.
@@ -28,6 +32,24 @@ std::optional<std::string> PlotConvergence(const std::string& csv, const std::st
 void WriteOptimizeReport(const std::string& report, const std::string& controller_file,
                          const std::string& convergence_csv, const ReportPlot& convergence,
                          const std::string& pareto_csv, const ReportPlot& pareto,
+                         const std::vector<std::string>& inputs);
+
+// identify: `<stem>_fit.csv` (log,record,t,x_measured,x_simulated,pc_measured,pc_simulated: the
+// output-error fit at its solution, every sample of the segments, the model simulated from each
+// segment's shooting state; log and record count from 1), `<stem>_residual_acf.csv` (lag,x,pc:
+// the residual autocorrelation of each channel at lags 0..50 samples, as the fit's statistics
+// compute it), their plots from the CSVs read back, and `<stem>_report.html` from the identified
+// plant file and those files. `retracted_length` is the identified plant's.
+std::string FitCsv(const Identification& r);
+std::string ResidualAcfCsv(const std::vector<double>& x, const std::vector<double>& pc);
+std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string& svg,
+                                   double retracted_length, const std::string& title);
+std::optional<std::string> PlotResiduals(const std::string& fit_csv, const std::string& acf_csv,
+                                         const std::string& svg, const std::string& title);
+// `plots`: the fit, the residuals and the validation.
+void WriteIdentifyReport(const std::string& path, const std::string& identified,
+                         const std::string& fit_csv, const std::string& acf_csv,
+                         const std::string& validation_csv, const std::vector<ReportPlot>& plots,
                          const std::vector<std::string>& inputs);
 
 // analyze: DIR/report.html from DIR/analysis.json and the four plots. `what` names the

@@ -1,0 +1,349 @@
+// identify's report files: `<stem>_fit.csv` (the fit at its solution, sample by sample),
+// `<stem>_residual_acf.csv`, their plots, and `<stem>_report.html`, built from the identified
+// plant file and those files read back.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cli/reports.h"
+#include "hydtune/plant_fields.h"
+#include "identify/identify.h"
+#include "io/json_reader.h"
+#include "io/plot.h"
+#include "io/report.h"
+
+namespace hydtune::cli {
+
+using report::Escape;
+using report::Value;
+
+namespace {
+
+std::string Field(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return buf;
+}
+
+std::string Code(const std::string& s) { return "<code>" + Escape(s) + "</code>"; }
+
+// A CSV's rows grouped by its "log" column: (log number, row indices).
+std::vector<std::pair<int, std::vector<std::size_t>>> ByLog(const report::Csv& c) {
+  std::vector<std::pair<int, std::vector<std::size_t>>> out;
+  const int lc = c.Column("log");
+  for (std::size_t i = 0; i < c.rows.size(); ++i) {
+    const int log = lc < 0 ? 1 : static_cast<int>(c.rows[i][lc]);
+    if (out.empty() || out.back().first != log) out.push_back({log, {}});
+    out.back().second.push_back(i);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string FitCsv(const Identification& r) {
+  // Records are the logs' pieces in order: the 1-based log of each record.
+  std::vector<int> log_of;
+  for (std::size_t i = 0; i < r.logs.size(); ++i)
+    log_of.insert(log_of.end(), std::max<std::size_t>(r.logs[i].pieces, 1),
+                  static_cast<int>(i) + 1);
+  std::string out = "log,record,t,x_measured,x_simulated,pc_measured,pc_simulated\n";
+  for (const FitSample& f : r.fit.fit_samples) {
+    const int log = f.record < log_of.size() ? log_of[f.record] : static_cast<int>(r.logs.size());
+    out += std::to_string(log) + "," + std::to_string(f.record + 1) + "," + Field(f.t) + "," +
+           Field(f.measured[0]) + "," + Field(f.simulated[0]) + "," + Field(f.measured[1]) + "," +
+           Field(f.simulated[1]) + "\n";
+  }
+  return out;
+}
+
+std::string ResidualAcfCsv(const std::vector<double>& x, const std::vector<double>& pc) {
+  std::string out = "lag,x,pc\n";
+  for (std::size_t k = 0; k < std::max(x.size(), pc.size()); ++k)
+    out += std::to_string(k) + "," + Field(k < x.size() ? x[k] : NAN) + "," +
+           Field(k < pc.size() ? pc[k] : NAN) + "\n";
+  return out;
+}
+
+std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string& svg,
+                                   double retracted_length, const std::string& title) {
+  const report::Csv c = report::ReadCsv(fit_csv);
+  const int t = c.Column("t"), xm = c.Column("x_measured"), xs = c.Column("x_simulated"),
+            pm = c.Column("pc_measured"), ps = c.Column("pc_simulated");
+  const auto logs = ByLog(c);
+  // A 0.4 s window in the middle of the first log, where the traces can be told apart.
+  double w0 = 0, w1 = 0;
+  if (!logs.empty() && !logs[0].second.empty()) {
+    const double a = c.rows[logs[0].second.front()][t], b = c.rows[logs[0].second.back()][t];
+    w0 = std::max(a, 0.5 * (a + b) - 0.2);
+    w1 = std::min(b, 0.5 * (a + b) + 0.2);
+  }
+  const std::string win = report::Num(w0, "%.3f") + " - " + report::Num(w1, "%.3f") + " s";
+  PlotPanel x{"t [s]", "extension x - L [mm]", false, {}, {"set key top right"}};
+  PlotPanel xz{"t [s] (" + win + (logs.size() > 1 ? " of log 1" : "") + ")",
+               "extension x - L [mm]", false, {}, {"set key top right"}};
+  PlotPanel pz{xz.xlabel, "p_c [MPa]", false, {}, {"set key top right"}};
+  for (const auto& [log, rows] : logs) {
+    const std::string of = logs.size() > 1 ? " (log " + std::to_string(log) + ")" : "";
+    PlotLine a{"measured x" + of, {}, {}, "lines lw 2"}, b{"simulated x" + of, {}, {}, "lines"};
+    PlotLine az{"measured x", {}, {}, "lines lw 3"}, bz{"simulated x", {}, {}, "lines lw 1.5"};
+    PlotLine dz{"measured p_c", {}, {}, "lines lw 3"}, ez{"simulated p_c", {}, {}, "lines lw 1.5"};
+    for (std::size_t i : rows) {
+      const auto& r = c.rows[i];
+      a.x.push_back(r[t]);
+      a.y.push_back(1e3 * (r[xm] - retracted_length));
+      b.x.push_back(r[t]);
+      b.y.push_back(1e3 * (r[xs] - retracted_length));
+      if (log != logs[0].first || r[t] < w0 || r[t] > w1) continue;
+      for (PlotLine* l : {&az, &bz, &dz, &ez}) l->x.push_back(r[t]);
+      az.y.push_back(1e3 * (r[xm] - retracted_length));
+      bz.y.push_back(1e3 * (r[xs] - retracted_length));
+      dz.y.push_back(1e-6 * r[pm]);
+      ez.y.push_back(1e-6 * r[ps]);
+    }
+    x.lines.push_back(a);
+    x.lines.push_back(b);
+    if (log == logs[0].first) {
+      xz.lines = {az, bz};
+      pz.lines = {dz, ez};
+    }
+  }
+  x.extra.push_back("set arrow from " + report::Num(w0, "%.6g") + ", graph 0 to " +
+                    report::Num(w0, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
+  x.extra.push_back("set arrow from " + report::Num(w1, "%.6g") + ", graph 0 to " +
+                    report::Num(w1, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
+  return PlotPanels(svg, title + " (dashed: the window below)", {x, xz, pz}, 1000, 0);
+}
+
+std::optional<std::string> PlotResiduals(const std::string& fit_csv, const std::string& acf_csv,
+                                         const std::string& svg, const std::string& title) {
+  const report::Csv c = report::ReadCsv(fit_csv), a = report::ReadCsv(acf_csv);
+  const int t = c.Column("t"), xm = c.Column("x_measured"), xs = c.Column("x_simulated"),
+            pm = c.Column("pc_measured"), ps = c.Column("pc_simulated");
+  PlotPanel x{"t [s]", "x residual, simulated - measured [um]", false, {}, {}};
+  PlotPanel p{"t [s]", "p_c residual, simulated - measured [kPa]", false, {}, {}};
+  const auto logs = ByLog(c);
+  for (const auto& [log, rows] : logs) {
+    const std::string of = logs.size() > 1 ? " (log " + std::to_string(log) + ")" : "";
+    PlotLine rx{"x residual" + of, {}, {}, "lines"}, rp{"p_c residual" + of, {}, {}, "lines"};
+    for (std::size_t i : rows) {
+      const auto& r = c.rows[i];
+      rx.x.push_back(r[t]);
+      rx.y.push_back(1e6 * (r[xs] - r[xm]));
+      rp.x.push_back(r[t]);
+      rp.y.push_back(1e-3 * (r[ps] - r[pm]));
+    }
+    x.lines.push_back(rx);
+    p.lines.push_back(rp);
+  }
+  PlotPanel acf{"lag [samples]", "residual autocorrelation", false,
+                {{"x", a.Values("lag"), a.Values("x"), "linespoints pt 7 ps 0.5"},
+                 {"p_c", a.Values("lag"), a.Values("pc"), "linespoints pt 7 ps 0.5"}},
+                {"set yrange [*<-0.2:1.05]",
+                 "set arrow from graph 0, first 0 to graph 1, first 0 nohead dt 2"}};
+  return PlotPanels(svg, title, {x, p, acf}, 1000, 0);
+}
+
+namespace {
+
+report::Table ParameterTable(const Json& id) {
+  report::Table t;
+  t.caption = "Parameters (SI units; z = (identified &minus; guess) / &sigma;, how far the fit "
+              "moved from the guess in its own sigmas)";
+  t.header = {"parameter", "unit", "guess", "equation error", "identified", "&sigma;",
+              "&sigma; [%]", "&sigma; (white residuals)", "z against the guess"};
+  const Json& priors = id.value("priors", Json::object());
+  const Json& params = id.value("parameters", Json::object());
+  for (const bool free : {true, false}) {
+    for (const auto& [key, p] : params.items()) {
+      if (p.value("free", false) != free) continue;
+      const auto f = FindField(key);
+      const std::string unit = f ? Escape(std::string(f->unit)) : "";
+      if (!free) {
+        std::string sigma = "fixed";
+        if (priors.contains(key)) sigma = "prior " + Value(priors[key]);
+        t.rows.push_back({Code(key), unit, Value(p.value("guess", Json()), "%.6g"), "",
+                          Value(p.value("value", Json()), "%.6g"), sigma, "", "", ""});
+        continue;
+      }
+      const Json sd = p.value("std", Json()), v = p.value("value", Json());
+      const Json g = p.value("guess", Json());
+      std::string pct = "-", z = "-";
+      if (sd.is_number() && v.is_number() && v.get<double>() != 0.0)
+        pct = report::Num(100.0 * sd.get<double>() / std::fabs(v.get<double>()), "%.3f");
+      if (sd.is_number() && v.is_number() && g.is_number() && sd.get<double>() > 0.0)
+        z = report::Num((v.get<double>() - g.get<double>()) / sd.get<double>(), "%.1f");
+      t.rows.push_back({"<b>" + Code(key) + "</b>", unit, Value(g, "%.6g"),
+                        Value(p.value("equation_error", Json()), "%.6g"), Value(v, "%.6g"),
+                        Value(sd), pct, Value(p.value("std_white_residuals", Json())), z});
+    }
+  }
+  return t;
+}
+
+report::Table FitTable(const Json& id) {
+  report::Table t;
+  t.caption = "The output-error fit";
+  t.header = {"quantity", "value"};
+  auto row = [&](const std::string& name, const Json& v, const char* fmt = "%.6g") {
+    t.rows.push_back({name, Value(v, fmt)});
+  };
+  row("converged", id.value("converged", Json()));
+  row("iterations", id.value("iterations", Json()));
+  row("cost at the start", id.value("initial_cost", Json()));
+  row("cost at the solution", id.value("final_cost", Json()));
+  const Json rms = id.value("residual_rms", Json::object());
+  row("residual RMS, x [m]", rms.value("x_m", Json()), "%.4g");
+  row("residual RMS, p_c [Pa]", rms.value("pc_Pa", Json()), "%.4g");
+  row("residual variance (noise units; 1 = as the noise)", id.value("residual_variance", Json()),
+      "%.4g");
+  const Json ac = id.value("residual_autocorrelation", Json::object());
+  for (const char* ch : {"x", "pc"}) {
+    const Json c = ac.value(ch, Json::object());
+    row(std::string("residual autocorrelation at lag 1, ") + ch, c.value("lag1", Json()), "%.4g");
+    row(std::string("sum over its first positive run, ") + ch, c.value("positive_sum", Json()),
+        "%.4g");
+  }
+  row("autocorrelation factor (N / N_eff)", id.value("correlation_factor", Json()), "%.4g");
+  row("sigma clusters", id.value("sigma_clusters", Json()));
+  return t;
+}
+
+// Any JSON as HTML: an object as a key/value table, an array of strings as a list.
+std::string Generic(const Json& v) {
+  if (v.is_object()) {
+    std::string s = "<div class=\"wrap\"><table><tbody>";
+    for (const auto& [k, x] : v.items())
+      s += "<tr><th>" + Escape(k) + "</th><td>" +
+           (x.is_structured() ? Generic(x) : Value(x, "%.6g")) + "</td></tr>";
+    return s + "</tbody></table></div>";
+  }
+  if (v.is_array()) {
+    if (v.empty()) return "(none)";
+    std::string s = "<ul>";
+    for (const auto& x : v) s += "<li>" + (x.is_structured() ? Generic(x) : Value(x, "%.6g")) + "</li>";
+    return s + "</ul>";
+  }
+  return Value(v, "%.6g");
+}
+
+}  // namespace
+
+void WriteIdentifyReport(const std::string& path, const std::string& identified,
+                         const std::string& fit_csv, const std::string& acf_csv,
+                         const std::string& validation_csv, const std::vector<ReportPlot>& plots,
+                         const std::vector<std::string>& inputs) {
+  const Json plant = LoadJsonFile(identified, 256u << 20);
+  const Json& id = plant.value("identification", Json::object());
+  report::Page page("hydtune identify: " + plant.value("name", std::string()));
+  std::string logs;
+  for (const auto& l : id.value("logs", Json::array()))
+    logs += (logs.empty() ? "" : ", ") + Code(l.value("path", ""));
+  page.Paragraph("The plant " + Code(report::BaseName(identified)) + " fitted to " + logs +
+                 ". Every number is read back from that file and the CSVs beside it.");
+  if (!id.value("converged", true))
+    page.Note("The output-error fit did not converge (see the notes below).");
+
+  page.Heading("Parameters");
+  page.Add(ParameterTable(id));
+  page.Add(FitTable(id));
+
+  const Json& corr = id.value("correlation", Json::object());
+  if (corr.contains("parameters") && corr["parameters"].size() > 1) {
+    page.Heading("Correlation of the estimates");
+    std::vector<std::string> labels;
+    for (const auto& p : corr["parameters"]) labels.push_back(p.get<std::string>());
+    std::vector<std::vector<double>> m;
+    for (const auto& r : corr.value("matrix", Json::array())) {
+      m.emplace_back();
+      for (const auto& v : r) m.back().push_back(v.is_number() ? v.get<double>() : NAN);
+    }
+    page.AddHtml("<figure><figcaption>Correlation of the free parameters' estimates "
+                 "(identification.correlation)</figcaption>\n" + report::HeatMap(labels, m) +
+                 "</figure>\n");
+  }
+
+  static const char* kCaptions[] = {
+      "The fit: measured x against the model's over the fitted rows, then x and p_c over a "
+      "0.4 s window; the model is simulated from each shooting segment's state, so it restarts "
+      "at every segment. Drawn from ",
+      "Residuals (simulated &minus; measured) over the fitted rows, and their autocorrelation "
+      "(the statistics above come from these), drawn from ",
+      "Validation: measured against simulated, open loop through the identified plant on data "
+      "the fit did not see, drawn from "};
+  const std::string data[] = {Code(report::BaseName(fit_csv)),
+                              Code(report::BaseName(fit_csv)) + " and " +
+                                  Code(report::BaseName(acf_csv)),
+                              ""};
+  page.Heading("Fit");
+  for (std::size_t i = 0; i < 2 && i < plots.size(); ++i)
+    page.Plot(plots[i].svg, plots[i].written, kCaptions[i] + data[i], plots[i].missing_reason);
+
+  page.Heading("Validation");
+  const Json& v = id.value("validation", Json::object());
+  report::Table vt;
+  vt.header = {"source", "replayed", "x NRMSE [%]", "p_c NRMSE [%]", "x RMS [m]", "p_c RMS [Pa]"};
+  vt.rows.push_back({Escape(v.value("source", "")),
+                     v.value("ok", false) ? report::Styled("ok", "yes")
+                                          : report::Styled("bad", "failed: " +
+                                                                      Value(v.value("error", Json()))),
+                     Value(v.value("x_nrmse_percent", Json())),
+                     Value(v.value("pc_nrmse_percent", Json())), Value(v.value("x_rms_m", Json())),
+                     Value(v.value("pc_rms_Pa", Json()))});
+  page.Add(vt);
+  if (plots.size() > 2) {
+    const ReportPlot& vp = plots[2];
+    page.Plot(vp.svg, vp.written, kCaptions[2] + Code(report::BaseName(validation_csv)),
+              vp.missing_reason);
+  }
+
+  page.Heading("Diagnostics and warnings");
+  const Json& notes = id.value("notes", Json::array());
+  if (notes.empty()) page.Paragraph("Notes: none.");
+  else page.AddHtml("<div class=\"note\"><b>Notes</b>" + Generic(notes) + "</div>\n");
+  // Whatever else the identification records beyond the fit's own figures (diagnostics,
+  // warnings, the valve fit, priors, ...), as it is written.
+  static const std::set<std::string> kShown = {
+      "converged", "correlation", "correlation_factor", "final_cost", "hydtune_version",
+      "initial_cost", "iterations", "logs", "method", "notes", "parameters",
+      "residual_autocorrelation", "residual_rms", "residual_variance", "sigma_clusters",
+      "sigma_method", "validation"};
+  for (const char* first : {"warnings", "diagnostics"})
+    if (id.contains(first)) {
+      page.Heading(first, 3);
+      page.AddHtml(id[first].is_array() && !id[first].empty()
+                       ? "<div class=\"note\">" + Generic(id[first]) + "</div>\n"
+                       : Generic(id[first]) + "\n");
+    }
+  for (const auto& [k, x] : id.items()) {
+    if (kShown.count(k) || k == "warnings" || k == "diagnostics") continue;
+    page.Heading(k, 3);
+    page.AddHtml(Generic(x) + "\n");
+  }
+  page.Heading("Logs", 3);
+  report::Table lt;
+  lt.header = {"log", "path", "rows", "rows fitted", "pieces", "skipped rows", "SHA-256"};
+  int n = 0;
+  for (const auto& l : id.value("logs", Json::array()))
+    lt.rows.push_back({std::to_string(++n), Code(l.value("path", "")),
+                       Value(l.value("rows", Json())), Value(l.value("rows_fitted", Json())),
+                       Value(l.value("pieces", Json())), Value(l.value("skipped_rows", Json())),
+                       "<code>" + Escape(l.value("sha256", "")) + "</code>"});
+  page.Add(lt);
+  page.Heading("Method", 3);
+  page.AddHtml(Generic(id.value("method", Json::object())));
+  page.Paragraph("<small>" + Escape(id.value("sigma_method", "")) + "</small>");
+
+  std::vector<std::string> sources = {identified, fit_csv, acf_csv};
+  if (v.value("ok", false)) sources.push_back(validation_csv);
+  for (const auto& p : plots)
+    if (p.written) sources.push_back(p.svg);
+  page.Sources(sources);
+  report::WriteReport(path, page.Html(), inputs);
+}
+
+}  // namespace hydtune::cli
