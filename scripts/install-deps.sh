@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs hydtune's build and test dependencies from Debian 12's packages (idempotent).
+# chromium: the report tests open each HTML report in headless Chromium (report_browser.*).
 set -euo pipefail
 PKGS=(cmake g++ make libeigen3-dev libnlopt-cxx-dev libnlopt-dev libceres-dev libsundials-dev
       libcli11-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev gnuplot-nox
-      clang libclang-rt-14-dev)
+      clang libclang-rt-14-dev chromium)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -92,3 +92,19 @@ add_test(NAME golden_outputs
          COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/golden.sh check $<TARGET_FILE:hydtune>)
 set_tests_properties(golden_outputs PROPERTIES TIMEOUT 900 LABELS regen
   PASS_REGULAR_EXPRESSION "byte-identical")
+
+# The HTML reports (tests/report/check_report.sh): each command's report on a small input is
+# written, self-contained (no script, no outside resource), has its tables and inline SVGs, still
+# has its tables with a note per plot under --no-plots, and is absent under --no-report; the
+# browser half has headless Chromium parse it (--dump-dom) and take a screenshot, and is skipped
+# (exit 77) where chromium is not installed (scripts/install-deps.sh installs it).
+foreach(report_kind simulate identify optimize analyze)
+  add_test(NAME report.${report_kind}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/check_report.sh static ${report_kind}
+                   $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR})
+  add_test(NAME report_browser.${report_kind}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/check_report.sh browser ${report_kind}
+                   $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(report.${report_kind} PROPERTIES TIMEOUT 600)
+  set_tests_properties(report_browser.${report_kind} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()
