@@ -1,6 +1,7 @@
 #include "io/simulate_report.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include "io/report.h"
 
@@ -21,7 +22,7 @@ std::string Percent(const Json& v) {
   return v.is_number() ? report::Num(100.0 * v.get<double>(), "%.2f") : Value(v);
 }
 
-report::Table RunTable(const Json& runs) {
+std::vector<report::Table> RunTables(const Json& runs) {
   report::Table t;
   t.caption = "Runs (metrics over each run's metrics window; SI units as in metrics.json)";
   t.header = {"run", "controller", "window [s]", "RMS error [m]", "max error [m]",
@@ -32,17 +33,18 @@ report::Table RunTable(const Json& runs) {
   if (lag) t.header.push_back("phase lag [deg]");
   if (amp) t.header.push_back("amplitude ratio");
   if (force) t.header.push_back("force RMS error [N]");
-  if (step)
-    for (const char* h : {"rise time [s]", "overshoot [%]", "settling time [s]", "settled",
-                          "saturated in the first rise"})
-      t.header.push_back(h);
-  if (adaptive)
-    for (const char* h : {"theta1 error [%]", "theta2 error [%]", "c error [%]"})
-      t.header.push_back(h);
+  report::Table st, at;
+  st.caption = "Step response (against the raw step's final value)";
+  st.header = {"run", "rise time [s]", "overshoot [%]", "settling time [s]", "settled",
+               "saturated in the first rise"};
+  at.caption = "Parameter adaptation (final estimates against the true values)";
+  at.header = {"run", "theta1 final", "theta2 final", "theta1 error [%]", "theta2 error [%]",
+               "c error [%]"};
   for (const auto& r : runs) {
     const Json& w = r.value("metrics_window_s", Json::array());
+    const std::string name = Escape(r.value("name", ""));
     std::vector<std::string> row = {
-        Escape(r.value("name", "")), Escape(r.value("controller", "")),
+        name, Escape(r.value("controller", "")),
         w.size() == 2 ? Value(w[0], "%g") + " &ndash; " + Value(w[1], "%g") : "-",
         Value(r.value("rms_error_m", Json())), Value(r.value("max_error_m", Json())),
         Percent(r.value("saturation_fraction", Json())),
@@ -50,18 +52,27 @@ report::Table RunTable(const Json& runs) {
     if (lag) row.push_back(Value(r.value("phase_lag_deg", Json())));
     if (amp) row.push_back(Value(r.value("amplitude_ratio", Json())));
     if (force) row.push_back(Value(r.value("force_rms_error_N", Json())));
-    if (step) {
-      const Json s = r.value("step", Json::object());
+    t.rows.push_back(std::move(row));
+    if (r.contains("step")) {
+      const Json& sj = r["step"];
+      std::vector<std::string> sr = {name};
       for (const char* k : {"rise_time_s", "overshoot_percent", "settling_time_s", "settled",
                             "first_rise_saturated"})
-        row.push_back(s.contains(k) ? Value(s[k]) : "");
+        sr.push_back(sj.contains(k) ? Value(sj[k]) : "");
+      st.rows.push_back(std::move(sr));
     }
-    if (adaptive)
-      for (const char* k : {"theta1_error_percent", "theta2_error_percent", "c_error_percent"})
-        row.push_back(Value(r.value(k, Json())));
-    t.rows.push_back(std::move(row));
+    if (r.contains("theta1_error_percent")) {
+      std::vector<std::string> ar = {name};
+      for (const char* k : {"theta1_final", "theta2_final", "theta1_error_percent",
+                            "theta2_error_percent", "c_error_percent"})
+        ar.push_back(Value(r.value(k, Json())));
+      at.rows.push_back(std::move(ar));
+    }
   }
-  return t;
+  std::vector<report::Table> out = {t};
+  if (step) out.push_back(st);
+  if (adaptive) out.push_back(at);
+  return out;
 }
 
 report::Table ClaimsTable(const Json& claims, int* as_expected) {
@@ -95,14 +106,18 @@ std::string WriteSimulateReport(const std::string& out_dir, const ExperimentConf
   const Json m = LoadJsonFile(metrics_path);
   const Json& runs = m.value("runs", Json::array());
   report::Page page("hydtune simulate: " + m.value("experiment", std::string()));
-  page.Paragraph("Experiment <code>" + Escape(e.source) + "</code> on the plant <code>" +
+  auto tidy = [](const std::string& p) {  // "experiments/../models/x.json" -> "models/x.json"
+    return std::filesystem::path(p).lexically_normal().string();
+  };
+  page.Paragraph("Experiment <code>" + Escape(tidy(e.source)) + "</code> on the plant <code>" +
                  Escape(e.plant.name) + "</code>" +
-                 (e.plant.source.empty() ? "" : " (<code>" + Escape(e.plant.source) + "</code>)") +
+                 (e.plant.source.empty() ? ""
+                                         : " (<code>" + Escape(tidy(e.plant.source)) + "</code>)") +
                  ".");
   if (!e.description.empty()) page.Paragraph(Escape(e.description));
   std::vector<std::string> sources = {metrics_path};
   page.Heading("Runs");
-  page.Add(RunTable(runs));
+  for (const report::Table& t : RunTables(runs)) page.Add(t);
   if (m.contains("claims")) {
     int ok = 0;
     const report::Table t = ClaimsTable(m["claims"], &ok);
