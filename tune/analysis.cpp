@@ -106,6 +106,8 @@ AnalysisPoint AnalyzeAtRest(const PlantParams<double>& plant, const Controller& 
   p.closed_loop = Bode(hz, t);
   p.loop = Bode(hz, l);
   p.sensitivity = Bode(hz, s);
+  // An unstable loop has no steady response, and so no bandwidth.
+  if (!(p.lin.report.spectral_radius < 1.0)) return p;
   for (const ResponsePoint& r : p.closed_loop)
     if (r.magnitude_db < -3.0) {
       p.bandwidth_hz = r.frequency_hz;

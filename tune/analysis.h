@@ -28,7 +28,7 @@ struct AnalysisPoint {
   RestLinearization lin;
   std::vector<ResponsePoint> closed_loop, loop, sensitivity;  // sensitivity: phase unused
   std::vector<std::complex<double>> poles;                    // of A, in the z-plane
-  double bandwidth_hz = 0.0;  // first -3 dB crossing of |T| (NaN: none below Nyquist)
+  double bandwidth_hz = 0.0;  // first -3 dB crossing of |T| (NaN: none below Nyquist, or unstable)
   std::string error() const { return lin.report.error; }
 };
 
