@@ -167,12 +167,10 @@ int Run(const AnalyzeArgs& a) {
                      "its stability corners");
   const ControllerInputs in =
       ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
-  if (!a.out.empty()) {
-    std::vector<std::string> inputs = {a.controller};
-    if (!a.tune.empty()) inputs.push_back(a.tune);
-    if (!a.plant.empty()) inputs.push_back(a.plant);
-    RefuseOverwrite({a.out + "/analysis.json", a.out + "/report.html"}, inputs);
-  }
+  std::vector<std::string> inputs = {a.controller};
+  if (!a.tune.empty()) inputs.push_back(a.tune);
+  if (!a.plant.empty()) inputs.push_back(a.plant);
+  if (!a.out.empty()) RefuseOverwrite({a.out + "/analysis.json", a.out + "/report.html"}, inputs);
   const PlantParams<double>& nominal = in.plant.params;
   std::vector<double> ext = a.extensions;
   if (ext.empty()) ext = in.tune ? in.tune->extensions : tune::DefaultRestPoints(nominal);
@@ -237,9 +235,6 @@ int Run(const AnalyzeArgs& a) {
                                               "poles.svg",
                 a.no_report ? "" : ", report.html");
     if (!a.no_report) {
-      std::vector<std::string> inputs = {a.controller};
-      if (!a.tune.empty()) inputs.push_back(a.tune);
-      if (!a.plant.empty()) inputs.push_back(a.plant);
       WriteAnalyzeReport(a.out, what + " at " + Num(in.sample_rate, "%g") + " Hz on " +
                                     in.plant.name, plots, inputs);
     }
@@ -254,13 +249,9 @@ Action AddAnalyze(CLI::App& app) {
   CLI::App* s = app.add_subcommand(
       "analyze", "Frequency response and margins of a controller file's loop at rest across "
                  "the stroke: Bode, closed loop, sensitivity, poles, state-space export");
-  s->add_option("controller", args->controller, "controller file (hydtune.controller/1)")
-      ->required();
-  s->add_option("--use", args->use, "which block: controller (default) or pd_baseline")
-      ->check(CLI::IsMember({"controller", "pd_baseline"}));
-  s->add_option("--plant", args->plant,
-                "plant file (default: the tune's, else the law's inline model)");
-  s->add_option("--tune", args->tune, "tune file: its plant, stroke points, corners, stability options");
+  AddControllerFileOptions(s, &args->controller, &args->use, &args->plant, &args->tune,
+                           &args->as_deployed,
+                           "its plant, stroke points, corners, stability options", "analyze");
   s->add_option("--extensions", args->extensions,
                 "rest points x - L [m], comma-separated (default: the tune's, else both stroke "
                 "ends 1 % inside the cushions and mid-stroke)")
@@ -269,8 +260,6 @@ Action AddAnalyze(CLI::App& app) {
                 "frequencies [Hz] added to the response grid (0.1 Hz to Nyquist), comma-separated")
       ->delimiter(',');
   s->add_flag("--corners", args->corners, "also at the tune's stability corners (needs --tune)");
-  s->add_flag("--as-deployed", args->as_deployed,
-              "analyze a file tuned on true velocities as a rig would run it (observer / x filter)");
   s->add_option("--out", args->out,
                 "directory for analysis.json, *.mat.json, the SVG plots and report.html");
   s->add_flag("--no-plots", args->no_plots, "do not render the SVG plots");

@@ -256,14 +256,10 @@ Action AddCheck(CLI::App& app) {
   CLI::App* s = app.add_subcommand(
       "check", "Check a controller file's gains with no search: stability and scenarios, "
                "optionally over Monte Carlo plants");
-  s->add_option("controller", args->controller, "controller file (hydtune.controller/1)")
-      ->required();
-  s->add_option("--use", args->use, "which block: controller (default) or pd_baseline")
-      ->check(CLI::IsMember({"controller", "pd_baseline"}));
-  s->add_option("--tune", args->tune,
-                "tune file: its scenarios, stroke points, corners, stability options, ranges");
-  s->add_option("--plant", args->plant,
-                "plant file to check on (default: the tune's, else the law's inline model)");
+  AddControllerFileOptions(s, &args->controller, &args->use, &args->plant, &args->tune,
+                           &args->as_deployed,
+                           "its scenarios, stroke points, corners, stability options, ranges",
+                           "check");
   s->add_option("--samples", args->samples, "Monte Carlo: this many drawn plants")
       ->check(CLI::Range(0, 1000000));
   s->add_option("--seed", args->seed, "seed of the draws (and of the default scenarios' noise)")
@@ -272,9 +268,6 @@ Action AddCheck(CLI::App& app) {
       ->check(CLI::Range(1, 256));
   s->add_option("--out", args->out, "CHECK.json to write (hydtune.check/1)");
   s->add_flag("--quiet", args->quiet, "no table or progress: only the verdict lines");
-  s->add_flag("--as-deployed", args->as_deployed,
-              "check a file tuned on true velocities as a rig would run it: backstepping on the "
-              "default observer, PD on its x filter (velocity_filter)");
   return [args] { return Run(*args); };
 }
 

@@ -51,4 +51,18 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
   return in;
 }
 
+void AddControllerFileOptions(CLI::App* s, std::string* controller, std::string* use,
+                              std::string* plant, std::string* tune, bool* as_deployed,
+                              const std::string& tune_help, const std::string& verb) {
+  s->add_option("controller", *controller, "controller file (hydtune.controller/1)")->required();
+  s->add_option("--use", *use, "which block: controller (default) or pd_baseline")
+      ->check(CLI::IsMember({"controller", "pd_baseline"}));
+  s->add_option("--tune", *tune, "tune file: " + tune_help);
+  s->add_option("--plant", *plant,
+                "plant file to " + verb + " on (default: the tune's, else the law's inline model)");
+  s->add_flag("--as-deployed", *as_deployed,
+              verb + " a file tuned on true velocities as a rig would run it: backstepping on the "
+              "default observer, PD on its x filter (velocity_filter)");
+}
+
 }  // namespace hydtune::cli

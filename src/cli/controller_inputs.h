@@ -3,6 +3,8 @@
 #pragma once
 
 #include <optional>
+
+#include <CLI/CLI.hpp>
 #include <string>
 
 #include "core/controller_config.h"
@@ -26,5 +28,11 @@ struct ControllerInputs {
 ControllerInputs ReadControllerInputs(const std::string& controller_file, const std::string& use,
                                       const std::string& tune_file, const std::string& plant_file,
                                       bool as_deployed);
+
+// The options of a command that reads a controller file: the file, --use, --plant, --tune
+// (`tune_help` says what the command takes from it) and --as-deployed (`verb`: "check").
+void AddControllerFileOptions(CLI::App* s, std::string* controller, std::string* use,
+                              std::string* plant, std::string* tune, bool* as_deployed,
+                              const std::string& tune_help, const std::string& verb);
 
 }  // namespace hydtune::cli
