@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -198,8 +199,13 @@ int Run(const AnalyzeArgs& a) {
 
   const std::string what = a.controller + " (" + a.use + ", " + in.controller.type + ")";
   std::printf("%s at %g Hz on %s\n", what.c_str(), in.sample_rate, in.plant.name.c_str());
-  std::printf("  %-44s %9s %7s %8s %8s %10s %9s %9s\n", "point", "radius", "GM", "PM [deg]",
-              "DM [ms]", "wc [rad/s]", "|S|max dB", "BW [Hz]");
+  // Frequencies in Hz with rad/s beside them.
+  auto hz_rad = [](double hz) {
+    return std::isfinite(hz) ? Num(hz, "%.4g") + " (" + Num(2.0 * std::numbers::pi * hz, "%.4g") + ")"
+                             : std::string("-");
+  };
+  std::printf("  %-44s %9s %7s %8s %8s %17s %9s %17s\n", "point", "radius", "GM", "PM [deg]",
+              "DM [ms]", "wc Hz (rad/s)", "|S|max dB", "BW Hz (rad/s)");
   for (const auto& p : pts) {
     const auto& r = p.lin.report;
     if (!r.error.empty()) {
@@ -207,13 +213,13 @@ int Run(const AnalyzeArgs& a) {
       continue;
     }
     const bool stable = r.spectral_radius < 1.0;
-    std::printf("  %-44s %9.5f %7s %8s %8s %10s %9s %9s\n", r.name.c_str(), r.spectral_radius,
+    std::printf("  %-44s %9.5f %7s %8s %8s %17s %9s %17s\n", r.name.c_str(), r.spectral_radius,
                 stable ? Num(r.gain_margin, "%.3g").c_str() : "unst.",
                 stable ? Num(r.phase_margin_deg, "%.1f").c_str() : "-",
                 stable ? Num(1e3 * r.delay_margin_s, "%.3g").c_str() : "-",
-                stable ? Num(r.crossover_rad_s, "%.4g").c_str() : "-",
+                stable ? hz_rad(r.crossover_rad_s / (2.0 * std::numbers::pi)).c_str() : "-",
                 stable ? Num(-20.0 * std::log10(r.modulus_margin), "%.2f").c_str() : "-",
-                Num(p.bandwidth_hz, "%.3g").c_str());
+                hz_rad(p.bandwidth_hz).c_str());
   }
   if (!a.out.empty()) {
     EnsureDirectory(a.out);
