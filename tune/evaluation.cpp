@@ -104,14 +104,20 @@ std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& 
   return pts;
 }
 
+double CombinedViolation(const Evaluation& e) {
+  double v = -1.0;
+  for (const auto& p : e.stability) v = std::max(v, p.violation());
+  for (const auto& s : e.scenarios) v = std::max(v, s.violation);
+  return Clamp(v);
+}
+
 Evaluation EvaluateController(const TuneConfig& c, const Controller& proto,
                               const StabilityOptions& o, const std::vector<double>& gains,
                               int threads, bool simulate) {
   Evaluation e;
   e.gains = gains;
   e.stability = StabilityPoints(c, proto, o, threads);
-  double v = -1.0;
-  for (const auto& p : e.stability) v = std::max(v, p.violation());
+  const double v = CombinedViolation(e);  // the stability points alone, so far
   e.violation = v;
   e.cost = kPenalty;
   if (v > 0.0 && !simulate) return e;  // unstable: not worth simulating
@@ -123,10 +129,9 @@ Evaluation EvaluateController(const TuneConfig& c, const Controller& proto,
   for (const auto& s : e.scenarios) {
     cost += s.cost;
     all = all && s.simulated;
-    e.violation = std::max(e.violation, s.violation);
   }
   e.cost = all && std::isfinite(cost) && v <= 0.0 ? std::min(cost, kPenalty) : kPenalty;
-  e.violation = Clamp(e.violation);
+  e.violation = CombinedViolation(e);
   e.feasible = all && e.violation <= 0.0;
   return e;
 }

@@ -35,6 +35,10 @@ struct Evaluation {
   std::vector<ScenarioResult> scenarios;
 };
 
+// The constraint value of an evaluation: the largest violation over its stability points and
+// its scenarios, clamped to [-1, kMaxViolation] (a non-finite one is kMaxViolation).
+double CombinedViolation(const Evaluation& e);
+
 // What limits a candidate, in words: its most violated stability point (which point and which
 // of radius, damping, gain margin or delay margin) and its most violated scenario limit, with
 // the figures; "" if nothing is violated. For a failed search's report.

@@ -53,14 +53,10 @@ void ShareAcrossFloors(TuneResult& r) {
       if (!(Smallest(e.stability, &PointReport::delay_margin_s) >= floor)) continue;
       if (p.tuned.best && p.tuned.best->cost <= e.cost) continue;
       Evaluation moved = e;
-      double v = -INFINITY;
-      for (PointReport& q : moved.stability) {
+      for (PointReport& q : moved.stability)
         if (q.has_loop && std::isfinite(q.delay_margin_margin))
           q.delay_margin_margin = std::min(1.0, q.delay_margin_s / floor - 1.0);
-        v = std::max(v, q.violation());
-      }
-      for (const ScenarioResult& s : moved.scenarios) v = std::max(v, s.violation);
-      moved.violation = std::clamp(v, -1.0, kMaxViolation);
+      moved.violation = CombinedViolation(moved);
       p.tuned.best = std::move(moved);
       p.found_at = r.pareto[j].min_delay_margin;
     }
