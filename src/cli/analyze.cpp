@@ -35,14 +35,6 @@ struct AnalyzeArgs {
   bool corners = false, as_deployed = false, no_plots = false, no_report = false;
 };
 
-std::string Num(double v, const char* fmt) {
-  if (std::isnan(v)) return "-";
-  if (std::isinf(v)) return "inf";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
-
 std::vector<PlotLine> Lines(const std::vector<tune::AnalysisPoint>& pts, bool phase,
                             const std::vector<tune::ResponsePoint> tune::AnalysisPoint::*member) {
   std::vector<PlotLine> out;

@@ -65,14 +65,6 @@ tune::MonteCarloRun DrawPlants(const CheckArgs& a, const ControllerInputs& in) {
   return mc;
 }
 
-std::string Num(double v, const char* fmt) {
-  if (std::isnan(v)) return "-";
-  if (std::isinf(v)) return "inf";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
-
 void PrintNominal(const tune::CheckRun& run, const ControllerConfig& k) {
   const tune::Evaluation& e = run.nominal.evaluation;
   std::printf("%s (%s) on %s at %g Hz, %s\n", run.controller_file.c_str(), run.use.c_str(),

@@ -1,5 +1,8 @@
 #include "cli/controller_inputs.h"
 
+#include <cmath>
+#include <cstdio>
+
 #include "core/errors.h"
 #include "io/controller_reader.h"
 #include "io/experiment.h"
@@ -49,6 +52,14 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
     if (k.type == "pd" && k.pd.velocity == PdVelocity::kMeasured) k.pd.velocity = PdVelocity::kFilter;
   }
   return in;
+}
+
+std::string Num(double v, const char* fmt) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return "inf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
 }
 
 void AddControllerFileOptions(CLI::App* s, std::string* controller, std::string* use,

@@ -29,6 +29,10 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
                                       const std::string& tune_file, const std::string& plant_file,
                                       bool as_deployed);
 
+// A margin or figure for check's and analyze's tables: printf `fmt`, "-" for NaN (none: an
+// unstable loop, no crossing), "inf" for infinity.
+std::string Num(double v, const char* fmt);
+
 // The options of a command that reads a controller file: the file, --use, --plant, --tune
 // (`tune_help` says what the command takes from it) and --as-deployed (`verb`: "check").
 void AddControllerFileOptions(CLI::App* s, std::string* controller, std::string* use,
