@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <random>
 
 #include <Eigen/Dense>
 
@@ -110,6 +112,51 @@ Validation ReplayHoldout(const LogData& log, std::size_t begin, const PlantParam
     v.error = err.what();
   }
   return v;
+}
+
+// One channel's measurement noise (DifferenceNoise).
+static double NoiseOf(const std::vector<double>& y) {
+  DifferenceNoise dn;
+  dn.Add(y);
+  return dn.Sigma();
+}
+
+void NoiseFloor(const LogData& log, std::size_t begin, const PlantParams<double>& plant,
+                const OutputErrorOptions& options, std::uint64_t seed, Validation* v) {
+  if (!v->ok) return;
+  const LogData slice = SliceForReplay(log, begin);
+  const RunTrace& tr = v->replay.trace;
+  if (tr.rows() != slice.rows()) return;
+  LogData syn = slice;
+  syn.v.clear();
+  syn.xv_dot.clear();
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  auto noisy = [&](const std::vector<double>& measured, const std::string& column,
+                   std::vector<double>* out) {
+    const double sigma = NoiseOf(measured);
+    const std::size_t c = tr.Column(column);
+    for (std::size_t k = 0; k < out->size(); ++k) (*out)[k] = tr.at(k, c) + sigma * normal(rng);
+  };
+  noisy(slice.x, "x", &syn.x);
+  noisy(slice.pc, "pc", &syn.pc);
+  noisy(slice.xv, "xv", &syn.xv);
+  if (!slice.ps.empty()) {
+    // The replay was driven by the measured p_s, which is the synthetic truth; its noise again.
+    const double sigma = NoiseOf(slice.ps);
+    for (double& p : syn.ps) p += sigma * normal(rng);
+  }
+  try {
+    LogData s2 = SliceForReplay(syn, 0);
+    EstimateInitialState(syn, plant, options, &s2);
+    IntegratorConfig ic;
+    ic.type = "cvode";
+    const ReplayResult r = Replay(s2, plant, ic);
+    v->x_noise_floor_percent = r.fit.x_nrmse_percent;
+    v->pc_noise_floor_percent = r.fit.pc_nrmse_percent;
+  } catch (const NumericalError&) {
+    // Left NaN: the report says the floor could not be estimated.
+  }
 }
 
 }  // namespace hydtune

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <limits>
 #include <string>
 
 #include "core/log_data.h"
@@ -19,6 +21,10 @@ struct Validation {
   bool ok = false;       // false: the replay left the model's domain or failed
   std::string error;     // the NumericalError's message when !ok
   ReplayResult replay;   // trace and fit figures (NRMSE, RMS) when ok
+  // What a perfect model would get from the noise alone [%] (NoiseFloor); NaN until computed
+  // or when its replay fails.
+  double x_noise_floor_percent = std::numeric_limits<double>::quiet_NaN();
+  double pc_noise_floor_percent = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Replays `log` from row `begin` on with `plant`. The initial velocity (and, without a logged
@@ -26,5 +32,16 @@ struct Validation {
 // using `options`' shooting settings. Sets ok, error and replay; Interrupted passes through.
 Validation ReplayHoldout(const LogData& log, std::size_t begin, const PlantParams<double>& plant,
                          const OutputErrorOptions& options);
+
+}  // namespace hydtune
+
+namespace hydtune {
+
+// The validation's noise floor: a synthetic copy of the replayed data, the identified model's
+// own replay plus Gaussian noise at each channel's noise level (DifferenceNoise) (x, p_c, x_v,
+// p_s), replayed by the same procedure (initial state fit, CVODE). The model is exact for it,
+// so its NRMSE is what the noise and the procedure alone leave. Seeded; needs v.ok.
+void NoiseFloor(const LogData& log, std::size_t begin, const PlantParams<double>& plant,
+                const OutputErrorOptions& options, std::uint64_t seed, Validation* v);
 
 }  // namespace hydtune

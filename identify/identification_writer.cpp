@@ -104,6 +104,63 @@ Json ValveFitJson(const OutputErrorResult& v) {
           {"cross_covariance_with_other_parameters", 0}};
 }
 
+Json ScoreJson(const ScoreTest& s) {
+  return {{"parameter", s.key},       {"channel", s.channel},
+          {"value", s.value},         {"step", FiniteOrNull(s.step)},
+          {"step_std", FiniteOrNull(s.step_sigma)}, {"z", FiniteOrNull(s.z)},
+          {"statistic", FiniteOrNull(s.statistic)}, {"p_value", FiniteOrNull(s.p_value)},
+          {"cost_drop", FiniteOrNull(s.cost_drop)}, {"clusters", s.clusters},
+          {"significant", s.significant}};
+}
+
+Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
+  Json noise = Json::object(), white = Json::object();
+  for (const NoiseRatio& n : d.noise)
+    noise[n.channel] = {{"residual_rms", n.residual_rms},
+                        {"noise_sigma", n.noise_sigma},
+                        {"ratio", FiniteOrNull(n.ratio)}};
+  for (const WhitenessTest& w : d.whiteness)
+    white[w.channel] = {{"test", "Ljung-Box"},  {"lags", w.lags},
+                        {"statistic", FiniteOrNull(w.statistic)},
+                        {"p_value", FiniteOrNull(w.p_value)}, {"samples", w.samples}};
+  Json scores = Json::array();
+  for (const ScoreTest& s : d.scores) scores.push_back(ScoreJson(s));
+  Json suggested = Json::array();
+  for (const ScoreTest& s : d.scores)
+    if (s.significant) suggested.push_back(s.key);
+  return {{"consistent", d.consistent},
+          {"residual_variance", d.residual_variance},
+          {"autocorrelation_factor", d.autocorrelation_factor},
+          {"noise", noise},
+          {"whiteness", white},
+          {"validation_nrmse", FiniteOrNull(d.validation_nrmse)},
+          {"validation_noise_floor", FiniteOrNull(d.validation_noise_floor)},
+          {"validation_pc_nrmse", FiniteOrNull(d.validation_pc_nrmse)},
+          {"validation_pc_noise_floor", FiniteOrNull(d.validation_pc_noise_floor)},
+          {"suggested_free", suggested},
+          {"score_tests", scores},
+          {"limits",
+           {{"max_noise_ratio", lim.max_noise_ratio},
+            {"max_autocorrelation_factor", lim.max_autocorrelation_factor},
+            {"max_validation_ratio", lim.max_validation_ratio},
+            {"score_level", lim.score_level},
+            {"whiteness_level_xv", lim.whiteness_level}}}};
+}
+
+Json AutoJson(const Identification& id) {
+  Json steps = Json::array();
+  for (const AutoStep& s : id.auto_steps) {
+    Json j = {{"free", s.free}, {"final_cost", s.final_cost}, {"consistent", s.consistent},
+              {"rejected", s.rejected}};
+    if (!s.added.empty()) {
+      j["added"] = s.added;
+      j["z"] = s.z;
+    }
+    steps.push_back(j);
+  }
+  return {{"steps", steps}, {"stop", id.auto_stop}};
+}
+
 Json LogsJson(const std::vector<LogFitInfo>& logs) {
   Json out = Json::array();
   for (const LogFitInfo& log : logs)
@@ -135,6 +192,9 @@ Json IdentificationJson(const Identification& id, const IdentifyOptions& options
   if (!id.validation.log_path.empty()) j["validation_log"] = FileJson(id.validation.log_path);
   if (!columns_file.empty()) j["columns"] = FileJson(columns_file);
   j["notes"] = id.notes;
+  j["diagnostics"] = DiagnosticsJson(id.diagnostics, options.limits);
+  j["warnings"] = id.diagnostics.warnings;
+  if (!id.auto_steps.empty()) j["free_auto"] = AutoJson(id);
   return j;
 }
 

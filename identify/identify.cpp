@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
 
 #include "core/errors.h"
 #include "io/json_reader.h"
@@ -13,17 +16,29 @@ namespace {
 // The piston fit from the equation-error start, then the valve's own fit (eq. (4) from the
 // u -> x_v channel alone: the x, p_c fit is driven by the measured x_v and does not involve
 // the valve). Sets fit, valve_fit, valve_fitted and plant.
+// Every fixed parameter is score-tested in the fit of its channels; with the valve pair fixed,
+// a valve fit of the shooting states alone tests it (valve_check).
 void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& start,
              const std::vector<ParamId>& free, const OutputErrorOptions& options,
              Identification* id) {
-  std::vector<ParamId> piston_free, valve_free;
+  std::vector<ParamId> piston_free, valve_free, piston_fixed, valve_fixed;
+  for (const ParamInfo& p : AllParams()) {
+    const bool is_free = std::find(free.begin(), free.end(), p.id) != free.end();
+    if (!is_free) (p.valve ? valve_fixed : piston_fixed).push_back(p.id);
+  }
   for (ParamId p : free)
     (AllParams()[static_cast<int>(p)].valve ? valve_free : piston_free).push_back(p);
-  id->fit = OutputErrorFit(records, start, piston_free, options);
+  OutputErrorOptions piston = options, valve = options;
+  piston.score_candidates = piston_fixed;
+  valve.score_candidates = valve_fixed;
+  id->fit = OutputErrorFit(records, start, piston_free, piston);
   if (!id->fit.converged) id->notes.push_back("output-error fit: " + id->fit.termination);
   id->plant = id->fit.plant;
-  if (valve_free.empty()) return;
-  id->valve_fit = ValveFit(records, id->fit.plant, valve_free, options);
+  if (valve_free.empty()) {
+    if (!valve_fixed.empty()) id->valve_check = ValveFit(records, id->fit.plant, {}, valve);
+    return;
+  }
+  id->valve_fit = ValveFit(records, id->fit.plant, valve_free, valve);
   id->valve_fitted = true;
   for (ParamId p : valve_free) ParamRef(id->plant, p) = ParamRef(id->valve_fit.plant, p);
   if (!id->valve_fit.converged) id->notes.push_back("valve fit: " + id->valve_fit.termination);
@@ -58,13 +73,110 @@ void Validate(const std::vector<LogData>& logs, const std::optional<LogData>& va
   }
   if (!id->validation.ok)
     id->notes.push_back("validation replay failed: " + id->validation.error);
+  NoiseFloor(log, validation ? 0 : holdout_begin, id->plant, shooting, options.seed,
+             &id->validation);
+}
+
+std::string Percent(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+// The diagnostics of one identification (diagnostics.h).
+void Diagnose(const ConsistencyLimits& lim, Identification* id) {
+  Diagnostics& d = id->diagnostics;
+  d = Diagnostics{};
+  const OutputErrorResult& f = id->fit;
+  const OutputErrorResult& vf = id->valve_fitted ? id->valve_fit : id->valve_check;
+  const bool has_valve = id->valve_fitted || vf.segments > 0;
+  d.residual_variance = f.residual_variance;
+  d.autocorrelation_factor = f.correlation_factor;
+  auto channel = [&](const std::string& name, const ChannelStats& st) {
+    const double n = st.noise_estimate;
+    d.noise.push_back({name, st.rms, n, n > 0.0 ? st.rms / n : 0.0});
+    d.whiteness.push_back(LjungBox(name, st.acf, st.samples));
+  };
+  channel("x", f.x);
+  channel("pc", f.pc);
+  if (has_valve) channel("xv", vf.x);
+  d.validation_nrmse = d.validation_pc_nrmse = std::numeric_limits<double>::quiet_NaN();
+  if (id->validation.ok) {
+    d.validation_nrmse = id->validation.replay.fit.x_nrmse_percent;
+    d.validation_pc_nrmse = id->validation.replay.fit.pc_nrmse_percent;
+  }
+  d.validation_noise_floor = id->validation.x_noise_floor_percent;
+  d.validation_pc_noise_floor = id->validation.pc_noise_floor_percent;
+
+  // Score tests: one-sided for a parameter at 0 that may not go below it.
+  d.scores = f.scores;
+  if (has_valve) d.scores.insert(d.scores.end(), vf.scores.begin(), vf.scores.end());
+  for (ScoreTest& s : d.scores) {
+    s.p_value = std::erfc(std::abs(s.z) / std::sqrt(2.0));
+    const auto info = FindParam(s.key);
+    const bool at_floor = s.value == 0.0 && info && !info->strictly_positive;
+    if (at_floor && s.step < 0.0) s.p_value = 1.0;
+    s.significant = s.statistic > 0.0 && std::abs(s.z) > CriticalZ(lim.score_level, s.clusters) &&
+                    s.p_value < 1.0;
+  }
+  std::stable_sort(d.scores.begin(), d.scores.end(),
+                   [](const ScoreTest& a, const ScoreTest& b) { return a.statistic > b.statistic; });
+  for (const ScoreTest& s : d.scores)
+    if (s.significant) d.suggested_free.push_back(s.key);
+
+  // Consistency, each failure in a sentence.
+  std::vector<std::string>& w = d.warnings;
+  for (const NoiseRatio& n : d.noise) {
+    if (n.ratio > lim.max_noise_ratio)
+      w.push_back("The " + n.channel + " residuals are " + Percent(n.ratio) +
+                  " times the measurement noise (at most " + Percent(lim.max_noise_ratio) +
+                  " for a right model): the model does not explain the " + n.channel + " data.");
+  }
+  if (d.autocorrelation_factor > lim.max_autocorrelation_factor)
+    w.push_back("The residuals are strongly autocorrelated (factor " +
+                Percent(d.autocorrelation_factor) + ", at most " +
+                Percent(lim.max_autocorrelation_factor) +
+                " for a right model): a systematic error is left in them.");
+  if (std::isfinite(d.validation_nrmse) && std::isfinite(d.validation_noise_floor) &&
+      d.validation_nrmse > lim.max_validation_ratio * d.validation_noise_floor)
+    w.push_back("The validation x NRMSE is " + Percent(d.validation_nrmse) + " %, " +
+                Percent(d.validation_nrmse / d.validation_noise_floor) +
+                " times the " + Percent(d.validation_noise_floor) +
+                " % a perfect model would get from the noise alone: the model does not predict "
+                "data it was not fitted to.");
+  if (!id->validation.ok)
+    w.push_back("The validation replay failed, so the model could not be checked on data it "
+                "was not fitted to.");
+  for (const WhitenessTest& t : d.whiteness) {
+    // The valve fit is driven by the exact command, so a right model leaves white x_v residuals;
+    // the piston fit is driven by the measured (noisy) x_v and p_s, which colours even a right
+    // model's x and p_c residuals, so their tests are reported but do not decide.
+    if (t.channel == "xv" && t.p_value < lim.whiteness_level)
+      w.push_back("The xv residuals are not white (Ljung-Box p = " + Percent(t.p_value) +
+                  "): the valve model does not explain the command-to-spool response.");
+  }
+  if (!d.suggested_free.empty()) {
+    std::string list;
+    for (const std::string& k : d.suggested_free) list += (list.empty() ? "" : ", ") + k;
+    w.push_back("Fixed parameters the data say are wrong, most significant first: " + list +
+                " (score tests; try --free auto).");
+  }
+  d.consistent = w.empty();
+  if (!d.consistent)
+    w.insert(w.begin(), "The model is not consistent with the data: the reported sigma covers "
+                        "the measurement noise only, not the model error, and the estimates "
+                        "may be biased by more than it says.");
 }
 
 }  // namespace
 
 std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys) {
   std::vector<std::string> names;
-  for (const auto& p : AllParams()) names.push_back(p.key);
+  std::string list;
+  for (const auto& p : AllParams()) {
+    names.push_back(p.key);
+    list += (list.empty() ? "" : ", ") + std::string(p.key);
+  }
   std::vector<ParamId> out;
   for (const std::string& k : keys.empty() ? DefaultFreeParams() : keys) {
     const auto info = FindParam(k);
@@ -72,9 +184,7 @@ std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys) {
       const std::string near = NearestName(k, names);
       throw InputError("--free: unknown parameter '" + k + "'" +
                        (near.empty() ? "" : " (did you mean '" + near + "'?)") +
-                       "; expected some of bulk_modulus, flow_coefficient, friction.viscous, "
-                       "friction.coulomb, friction.stribeck, underlap, leakage, mass, "
-                       "valve.natural_frequency, valve.damping");
+                       "; expected some of " + list + ", or auto");
     }
     if (std::find(out.begin(), out.end(), info->id) != out.end())
       throw InputError("--free: '" + k + "' given twice");
@@ -115,7 +225,89 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
   Summarize(guess, ee.plant, free, &id);
   report("validation replay (CVODE)", 0.0);
   Validate(logs, validation, cut.holdout_begin, options, shooting, &id);
+  Diagnose(options.limits, &id);
   return id;
+}
+
+Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<LogData>& logs,
+                                const std::optional<LogData>& validation,
+                                const IdentifyOptions& options) {
+  IdentifyOptions o = options;
+  o.free_auto = false;
+  if (o.free.empty()) o.free = ParseFreeParams({});
+  struct {
+    Identification result;
+    std::vector<AutoStep> steps;
+    std::string stop_reason;
+  } a;
+  a.result = Identify(guess, logs, validation, o);
+  a.steps.push_back({a.result.free_keys, "", 0.0, a.result.fit.final_cost,
+                     a.result.diagnostics.consistent, {}});
+  std::vector<std::string> refused;  // candidates the data cannot pin, never retried
+  for (int added = 0;;) {
+    if (a.result.diagnostics.consistent) {
+      a.stop_reason = "the fit is consistent with the noise";
+      break;
+    }
+    if (added >= o.max_auto_steps) {
+      a.stop_reason = "the limit of " + std::to_string(o.max_auto_steps) + " added parameters";
+      break;
+    }
+    bool kept = false;
+    AutoStep step;
+    for (const ScoreTest& s : a.result.diagnostics.scores) {
+      if (!s.significant ||
+          std::find(refused.begin(), refused.end(), s.key) != refused.end())
+        continue;
+      IdentifyOptions next = o;
+      next.free.push_back(FindParam(s.key)->id);
+      Identification trial = Identify(guess, logs, validation, next);
+      // Can the data pin it? Its correlation with another free parameter, and its sigma.
+      const std::size_t k = trial.free_keys.size() - 1;
+      double worst = 0.0;
+      std::string with;
+      for (std::size_t j = 0; j < k; ++j) {
+        const double c = std::abs(trial.correlation(k, j));
+        if (std::isfinite(c) && c > worst) {
+          worst = c;
+          with = trial.free_keys[j];
+        }
+      }
+      const double value = ParamRef(trial.plant, FindParam(s.key)->id);
+      const double sigma = std::sqrt(trial.covariance(k, k));
+      std::string why;
+      if (worst > 0.99)
+        why = s.key + ": correlated " + Percent(worst) + " with " + with +
+              ", so the data cannot tell them apart";
+      else if (!(sigma <= std::abs(value)))
+        why = s.key + ": its sigma (" + Percent(sigma) + ") exceeds its value (" +
+              Percent(value) + ")";
+      if (!why.empty()) {
+        step.rejected.push_back(why);
+        refused.push_back(s.key);
+        continue;
+      }
+      step.added = s.key;
+      step.z = s.z;
+      o = next;
+      a.result = std::move(trial);
+      kept = true;
+      break;
+    }
+    if (!kept) {
+      a.stop_reason = "no significant fixed parameter is left that the data can pin";
+      if (!step.rejected.empty()) a.steps.back().rejected = step.rejected;
+      break;
+    }
+    ++added;
+    step.free = a.result.free_keys;
+    step.final_cost = a.result.fit.final_cost;
+    step.consistent = a.result.diagnostics.consistent;
+    a.steps.push_back(step);
+  }
+  a.result.auto_steps = std::move(a.steps);
+  a.result.auto_stop = a.stop_reason;
+  return std::move(a.result);
 }
 
 }  // namespace hydtune

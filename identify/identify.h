@@ -9,6 +9,7 @@
 // result as a plant file. The library never prints: progress goes through options.progress.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "core/log_data.h"
 #include "hydtune/plant.h"
 #include "identify/covariance.h"
+#include "identify/diagnostics.h"
 #include "identify/equation_error.h"
 #include "identify/fit_record.h"
 #include "identify/holdout_replay.h"
@@ -28,10 +30,28 @@ namespace hydtune {
 
 struct IdentifyOptions {
   std::vector<ParamId> free;       // distinct, in the report's order; empty = DefaultFreeParams()
+  // --free auto: from `free`, add the fixed parameter with the largest significant score test
+  // and refit, until the fit is consistent or nothing significant is left (Identification::
+  // auto_steps records the sequence).
+  bool free_auto = false;
+  int max_auto_steps = 6;          // parameters --free auto may add
+  ConsistencyLimits limits;
+  std::uint64_t seed = 1;          // the validation noise floor's synthetic noise
   double holdout_fraction = 0.25;  // of the last log, held out when there is no validation log
   EquationErrorOptions equation_error;
   OutputErrorOptions output_error;  // its progress callback is set from `progress`
   ProgressFn progress;
+};
+
+// One step of --free auto.
+struct AutoStep {
+  std::vector<std::string> free;  // the free set fitted at this step
+  std::string added;              // the parameter this step added ("" for the first)
+  double z = 0.0;                 // its score test's z when it was added
+  double final_cost = 0.0;
+  bool consistent = false;
+  // Candidates tried and not kept at this step, each "key: why" (the data cannot pin it).
+  std::vector<std::string> rejected;
 };
 
 struct Identification {
@@ -45,6 +65,12 @@ struct Identification {
   std::vector<LogFitInfo> logs;  // one per fitted log
   Validation validation;
   std::vector<std::string> notes;  // dropped rows, kept guesses, non-convergence, failures
+  // The u -> x_v fit with no valve parameter free, run to score-test the valve pair when it is
+  // fixed (its shooting states only); empty when valve_fitted.
+  OutputErrorResult valve_check;
+  Diagnostics diagnostics;
+  std::vector<AutoStep> auto_steps;  // --free auto's sequence; empty otherwise
+  std::string auto_stop;             // why --free auto stopped
 };
 
 // `logs` are fitted (at least one); `validation` is replayed, or without it the last
@@ -53,6 +79,12 @@ struct Identification {
 Identification Identify(const PlantParams<double>& guess, const std::vector<LogData>& logs,
                         const std::optional<LogData>& validation,
                         const IdentifyOptions& options);
+
+// --free auto (options.free_auto need not be set): Identify, then the sequence above; the
+// result is the last step kept, with auto_steps and auto_stop.
+Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<LogData>& logs,
+                            const std::optional<LogData>& validation,
+                            const IdentifyOptions& options);
 
 // --free's plant keys, in order; empty = DefaultFreeParams(). InputError naming an unknown key
 // (with the nearest name) or one given twice.

@@ -48,6 +48,7 @@ struct Shared {
   std::vector<ParamId> free;
   std::vector<double> scale;                   // parameter = scale * theta
   std::array<double, Model::kChannels> sigma;  // channel noise sigmas [SI]
+  std::array<double, Model::kChannels> noise;  // DifferenceNoise estimates, for diagnostics [SI]
   double huber = 3.0;
   int substeps = 1;
   std::array<double, Model::kStates> cont;  // continuity residual scales
@@ -265,6 +266,11 @@ States<Model> InitSegments(const std::vector<FitRecord>& records,
   Shared<Model>& sh = fit->shared;
   for (int c = 0; c < kC; ++c)
     sh.sigma[c] = std::max(std::sqrt(e[c] / d[c]), Model::kSigmaFloor[c]);
+  for (int c = 0; c < kC; ++c) {
+    DifferenceNoise dn;
+    for (const FitRecord& r : records) dn.Add(Model::Measured(r, c));
+    sh.noise[c] = dn.Sigma();
+  }
   fit->rate = Model::Rate(start, sum0 / n);
   for (int i = 0; i < Model::kStates; ++i) {
     const double s = sh.sigma[Model::kChannelOf[i]];
@@ -360,6 +366,7 @@ void MeasureChannels(const std::vector<FitRecord>& records, const Fit<Model>& fi
   for (int c = 0; c < kC; ++c) {
     ChannelStats* st = channels[c];
     st->noise_sigma = fit.shared.sigma[c];
+    st->noise_estimate = fit.shared.noise[c];
     st->samples = n;
     st->rms = n ? fit.shared.sigma[c] * std::sqrt(s2[c] / n) : 0.0;
     Autocorrelation(seqs[c], st);

@@ -6,6 +6,7 @@
 
 #include "hydtune/rk.h"
 #include "identify/multiple_shooting.h"
+#include "identify/score_test.h"
 
 namespace hydtune {
 namespace {
@@ -88,6 +89,10 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
                                  const OutputErrorOptions& options) {
   shooting::Fit<PistonModel> fit;
   OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
+  out.scores = shooting::ScoreTests(
+      records, fit, options.score_candidates,
+      shooting::SegmentClusters(records, fit.segs, options.segment_s));
+  for (ScoreTest& s : out.scores) s.channel = "x, pc";
   const auto& ss = fit.shared.state_scale;
   for (std::size_t i = 0; i < fit.segs.size(); ++i) {
     if (i == 0 || fit.segs[i].record != fit.segs[i - 1].record) {

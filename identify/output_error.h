@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 
 #include "hydtune/plant.h"
+#include "identify/diagnostics.h"
 #include "identify/fit_record.h"
 #include "identify/parameters.h"
 
@@ -39,6 +40,9 @@ struct OutputErrorOptions {
   double continuity_sigma = 0.1;  // continuity residual scale, as a fraction of the noise sigma
   double cluster_s = 0.5;         // sandwich-covariance cluster length [s]
   int max_iterations = 100;
+  // Fixed parameters to score-test at the solution (score_test.h); only those of the fit's own
+  // channels (the valve pair in the valve fit, the others in the piston fit).
+  std::vector<ParamId> score_candidates;
   ProgressFn progress;            // may be empty
   // Set asynchronously (SIGINT): the solver aborts at its next iteration and the fit throws
   // Interrupted, so no result is written.
@@ -46,7 +50,8 @@ struct OutputErrorOptions {
 };
 
 struct ChannelStats {
-  double noise_sigma = 0.0;  // SG estimate, used to weight the channel [SI]
+  double noise_sigma = 0.0;  // the channel's weight at the solution (pass 1's residual RMS) [SI]
+  double noise_estimate = 0.0;  // the measurement noise from the data (DifferenceNoise) [SI]
   double rms = 0.0;          // output-error residual RMS at the solution [SI]
   double rho1 = 0.0;         // lag-1 autocorrelation of the residuals
   double acf_sum = 0.0;      // sum of positive-run autocorrelations (Geyer), lags >= 1
@@ -82,6 +87,7 @@ struct OutputErrorResult {
   // Every sample of the segments that evaluate at the solution, in record and time order: the
   // residuals the channel statistics (rms, acf) are computed from, for the report's plots.
   std::vector<FitSample> fit_samples;
+  std::vector<ScoreTest> scores;  // of options.score_candidates, in that order (p, z unset)
 };
 
 // NumericalError if the fit cannot start (the start leaves the model's domain) or fails.

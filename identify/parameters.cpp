@@ -24,6 +24,7 @@ constexpr Row kRows[] = {
     {ParamId::kMass, "mass", 10.0, false},
     {ParamId::kValveFrequency, "valve.natural_frequency", 300.0, true},
     {ParamId::kValveDamping, "valve.damping", 0.7, true},
+    {ParamId::kDeadVolume, "dead_volume", 1e-5, false},
 };
 
 // Rows in ParamId order, each naming a scalar field that tune may vary too (the same names and

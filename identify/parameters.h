@@ -13,7 +13,7 @@ namespace hydtune {
 // In the order of AllParams(); identification's equation-error stage names them directly.
 enum class ParamId {
   kBulkModulus, kFlowCoefficient, kViscous, kCoulomb, kStribeck, kUnderlap, kLeakage, kMass,
-  kValveFrequency, kValveDamping
+  kValveFrequency, kValveDamping, kDeadVolume
 };
 
 struct ParamInfo {

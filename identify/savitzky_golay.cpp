@@ -53,4 +53,26 @@ double SgNoiseStd(const std::vector<double>& y, const SgResult& sg) {
   return dof > 0.0 ? std::sqrt(s / dof) : 0.0;
 }
 
+void DifferenceNoise::Add(const std::vector<double>& y) {
+  std::vector<double> d = y;
+  for (int k = 1; k <= kOrders && d.size() > 1; ++k) {
+    for (std::size_t i = 0; i + 1 < d.size(); ++i) d[i] = d[i + 1] - d[i];
+    d.pop_back();
+    for (double v : d) sum_[k - 1] += v * v;
+    count_[k - 1] += static_cast<double>(d.size());
+  }
+}
+
+double DifferenceNoise::Sigma() const {
+  double best = 0.0;
+  double binom = 1.0;  // C(2k, k)
+  for (int k = 1; k <= kOrders; ++k) {
+    binom = binom * (2.0 * k) * (2.0 * k - 1.0) / (static_cast<double>(k) * k);
+    if (!(count_[k - 1] > 0.0)) return best;
+    const double s = std::sqrt(sum_[k - 1] / (count_[k - 1] * binom));
+    if (k == 1 || s < best) best = s;
+  }
+  return best;
+}
+
 }  // namespace hydtune

@@ -6,6 +6,7 @@
 
 #include "hydtune/rk.h"
 #include "identify/multiple_shooting.h"
+#include "identify/score_test.h"
 
 namespace hydtune {
 namespace {
@@ -64,7 +65,12 @@ OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
                            const PlantParams<double>& start, const std::vector<ParamId>& free,
                            const OutputErrorOptions& options) {
   shooting::Fit<SpoolModel> fit;
-  return shooting::ShootingFit(records, start, free, options, &fit);
+  OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
+  out.scores = shooting::ScoreTests(
+      records, fit, options.score_candidates,
+      shooting::SegmentClusters(records, fit.segs, options.segment_s));
+  for (ScoreTest& s : out.scores) s.channel = "xv";
+  return out;
 }
 
 }  // namespace hydtune

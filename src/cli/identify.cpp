@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -33,6 +34,7 @@ struct IdentifyArgs {
   double segment_s = 0.1;
   int substeps = 2;
   bool no_plots = false, skip_bad_rows = false, no_report = false;
+  std::uint64_t seed = 1;
 };
 
 std::string StripJson(const std::string& path) {
@@ -40,6 +42,44 @@ std::string StripJson(const std::string& path) {
   if (path.size() > ext.size() && path.compare(path.size() - ext.size(), ext.size(), ext) == 0)
     return path.substr(0, path.size() - ext.size());
   return path;
+}
+
+// The diagnostics: consistency figures, the score tests, --free auto's steps, the warnings.
+void PrintDiagnostics(const Identification& r) {
+  const Diagnostics& d = r.diagnostics;
+  std::printf("\ndiagnostics: %s\n", d.consistent ? "consistent with the noise"
+                                                   : "NOT consistent with the noise");
+  for (const NoiseRatio& n : d.noise)
+    std::printf("  %-3s residual RMS %.4g, noise %.4g: ratio %.3f\n", n.channel.c_str(),
+                n.residual_rms, n.noise_sigma, n.ratio);
+  for (const WhitenessTest& w : d.whiteness)
+    std::printf("  %-3s Ljung-Box Q(%d) = %.4g, p = %.3g\n", w.channel.c_str(), w.lags,
+                w.statistic, w.p_value);
+  std::printf("  validation x NRMSE %.3g %% (noise floor %.3g %%), pc NRMSE %.3g %% (floor "
+              "%.3g %%)\n",
+              d.validation_nrmse, d.validation_noise_floor, d.validation_pc_nrmse,
+              d.validation_pc_noise_floor);
+  if (!d.scores.empty()) {
+    std::printf("\nscore tests of the fixed parameters (freeing one, one Gauss-Newton step)\n");
+    std::printf("  %-23s %7s %12s %12s %12s %8s %10s %s\n", "parameter", "channel", "value",
+                "step", "step sigma", "z", "p", "");
+    for (const ScoreTest& s : d.scores)
+      std::printf("  %-23s %7s %12.5g %12.4g %12.4g %8.2f %10.3g %s\n", s.key.c_str(),
+                  s.channel.c_str(), s.value, s.step, s.step_sigma, s.z, s.p_value,
+                  s.significant ? "significant" : "");
+  }
+  if (!r.auto_steps.empty()) {
+    std::printf("\n--free auto:\n");
+    for (std::size_t i = 0; i < r.auto_steps.size(); ++i) {
+      const AutoStep& s = r.auto_steps[i];
+      std::printf("  step %zu: %s%s (z %.2f), cost %.6g, %s\n", i,
+                  s.added.empty() ? "start" : "added ", s.added.c_str(), s.z, s.final_cost,
+                  s.consistent ? "consistent" : "not consistent");
+      for (const std::string& why : s.rejected) std::printf("    not added: %s\n", why.c_str());
+    }
+    std::printf("  stopped: %s\n", r.auto_stop.c_str());
+  }
+  for (const std::string& w : d.warnings) std::printf("warning: %s\n", w.c_str());
 }
 
 void PrintTable(const Identification& r) {
@@ -78,6 +118,7 @@ void PrintTable(const Identification& r) {
   else
     std::printf("validation (%s): failed: %s\n", v.source.c_str(), v.error.c_str());
   for (const auto& n2 : r.notes) std::printf("note: %s\n", n2.c_str());
+  PrintDiagnostics(r);
 }
 
 // The fitted logs and the separate validation log, through the column map. With
@@ -143,8 +184,10 @@ int Run(const IdentifyArgs& a) {
   RefuseOverwrite({a.out, val_csv, val_svg, fit_csv, fit_svg, acf_csv, res_svg, report}, inputs);
 
   IdentifyOptions o;
-  o.free = ParseFreeParams(a.free);
-  const Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once
+  const bool free_auto = a.free.size() == 1 && a.free[0] == "auto";
+  o.free = ParseFreeParams(free_auto ? std::vector<std::string>{} : a.free);
+  o.seed = a.seed;
+  Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once
   o.output_error.segment_s = a.segment_s;
   o.output_error.substeps = a.substeps;
   o.progress = [](const FitProgress& p) {
@@ -155,9 +198,16 @@ int Run(const IdentifyArgs& a) {
   std::vector<LogData> logs;
   std::optional<LogData> validation;
   ReadLogs(a, guess, &logs, &validation);
-  const Identification r = Identify(guess.params, logs, validation, o);
+  const Identification r = free_auto ? IdentifyAuto(guess.params, logs, validation, o)
+                                     : Identify(guess.params, logs, validation, o);
   RestoreSigint();
   if (SigintReceived()) throw Interrupted("identify interrupted (SIGINT); no output written");
+  for (const std::string& k : r.free_keys) {  // --free auto may have freed a prior's parameter
+    if (priors.contains(k)) {
+      std::printf("prior on %s dropped: --free auto fitted it\n", k.c_str());
+      priors.erase(k);
+    }
+  }
   PrintTable(r);
   // A fitted value no rig has (beta = 10 Pa from a log in bar) is the logs' units or a guess far
   // off, not a result; a plant file holding it would be refused when read back.
@@ -213,7 +263,14 @@ Action AddIdentify(CLI::App& app) {
       ->required();
   s->add_option("--log", args->logs, "log CSV (repeat for several logs)")->required();
   AddColumnsOption(s, &args->columns);
-  s->add_option("--free", args->free, "free parameters (comma separated)")->delimiter(',');
+  s->add_option("--free", args->free,
+                "free parameters (comma separated), or auto: from the default set, add the "
+                "fixed parameter with the largest significant score test and refit, until the "
+                "fit is consistent with the noise")
+      ->delimiter(',');
+  s->add_option("--seed", args->seed,
+                "seed of the synthetic noise behind the validation noise floor")
+      ->capture_default_str();
   s->add_option("--prior", args->priors,
                 "NAME=SIGMA: the uncertainty of a parameter held fixed (mass=5%, "
                 "\"friction.coulomb=10 N\"); recorded in identification.priors, so that "
