@@ -151,7 +151,7 @@ Json AutoJson(const Identification& id) {
   Json steps = Json::array();
   for (const AutoStep& s : id.auto_steps) {
     Json j = {{"free", s.free}, {"final_cost", s.final_cost}, {"consistent", s.consistent},
-              {"rejected", s.rejected}};
+              {"rejected", s.rejected}, {"tried", s.tried}};
     if (!s.added.empty()) {
       j["added"] = s.added;
       j["z"] = s.z;

@@ -214,10 +214,14 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
                             .count()});
   };
   report("read logs", 0.0);
-  const EquationErrorResult ee =
-      EquationErrorFit(cut.records, guess, free, options.equation_error);
-  id.notes.insert(id.notes.end(), ee.notes.begin(), ee.notes.end());
-  report("equation error", ee.pressure_residual_rms);
+  EquationErrorResult ee;
+  if (options.start) {
+    ee.plant = *options.start;  // --free auto's refit: from the step before, not the guess
+  } else {
+    ee = EquationErrorFit(cut.records, guess, free, options.equation_error);
+    id.notes.insert(id.notes.end(), ee.notes.begin(), ee.notes.end());
+    report("equation error", ee.pressure_residual_rms);
+  }
 
   OutputErrorOptions shooting = options.output_error;
   shooting.progress = options.progress;
@@ -253,14 +257,30 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
       a.stop_reason = "the limit of " + std::to_string(o.max_auto_steps) + " added parameters";
       break;
     }
-    bool kept = false;
+    // The largest significant scores are refitted (up to options.auto_trials of them, the
+    // score being a one-step linearisation) and the one that leaves the least misfit in noise
+    // units, sum over channels of (residual RMS / noise)^2, is kept. The fits' own costs are
+    // not comparable: each is weighted by its own residual RMS.
     AutoStep step;
+    std::optional<Identification> best;
+    double best_misfit = std::numeric_limits<double>::infinity();
+    int tried = 0;
     for (const ScoreTest& s : a.result.diagnostics.scores) {
+      if (tried >= o.auto_trials) break;
       if (!s.significant ||
           std::find(refused.begin(), refused.end(), s.key) != refused.end())
         continue;
+      ++tried;
       IdentifyOptions next = o;
-      next.free.push_back(FindParam(s.key)->id);
+      const ParamId pid = FindParam(s.key)->id;
+      next.free.push_back(pid);
+      // From the step before's solution, the candidate moved by its score test's step (kept
+      // inside its bound), so that the refit starts near the optimum it points to.
+      PlantParams<double> start = a.result.plant;
+      const double v = ParamRef(start, pid) + s.step;
+      ParamRef(start, pid) = std::max(v, FindParam(s.key)->strictly_positive
+                                             ? 0.5 * ParamRef(start, pid) : 0.0);
+      next.start = start;
       Identification trial = Identify(guess, logs, validation, next);
       // Can the data pin it? Its correlation with another free parameter, and its sigma.
       const std::size_t k = trial.free_keys.size() - 1;
@@ -287,12 +307,20 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
         refused.push_back(s.key);
         continue;
       }
-      step.added = s.key;
-      step.z = s.z;
-      o = next;
-      a.result = std::move(trial);
-      kept = true;
-      break;
+      double misfit = 0.0;
+      for (const NoiseRatio& n : trial.diagnostics.noise) misfit += n.ratio * n.ratio;
+      step.tried.push_back(s.key + ": misfit " + Percent(misfit));
+      if (misfit < best_misfit) {
+        best_misfit = misfit;
+        step.added = s.key;
+        step.z = s.z;
+        best = std::move(trial);
+      }
+    }
+    const bool kept = best.has_value();
+    if (kept) {
+      o.free.push_back(FindParam(step.added)->id);
+      a.result = std::move(*best);
     }
     if (!kept) {
       a.stop_reason = "no significant fixed parameter is left that the data can pin";

@@ -35,8 +35,12 @@ struct IdentifyOptions {
   // auto_steps records the sequence).
   bool free_auto = false;
   int max_auto_steps = 6;          // parameters --free auto may add
+  int auto_trials = 3;             // significant candidates refitted at each step
   ConsistencyLimits limits;
   std::uint64_t seed = 1;          // the validation noise floor's synthetic noise
+  // Start the output-error fit here instead of at the equation-error fit of the guess (the
+  // table's "eq. error" column then shows it); --free auto's refits.
+  std::optional<PlantParams<double>> start;
   double holdout_fraction = 0.25;  // of the last log, held out when there is no validation log
   EquationErrorOptions equation_error;
   OutputErrorOptions output_error;  // its progress callback is set from `progress`
@@ -50,8 +54,11 @@ struct AutoStep {
   double z = 0.0;                 // its score test's z when it was added
   double final_cost = 0.0;
   bool consistent = false;
-  // Candidates tried and not kept at this step, each "key: why" (the data cannot pin it).
+  // Candidates refused at this step, each "key: why" (the data cannot pin it).
   std::vector<std::string> rejected;
+  // Candidates refitted at this step, each "key: misfit M" (sum over the channels of
+  // (residual RMS / noise)^2; the smallest was added).
+  std::vector<std::string> tried;
 };
 
 struct Identification {

@@ -75,6 +75,7 @@ void PrintDiagnostics(const Identification& r) {
       std::printf("  step %zu: %s%s (z %.2f), cost %.6g, %s\n", i,
                   s.added.empty() ? "start" : "added ", s.added.c_str(), s.z, s.final_cost,
                   s.consistent ? "consistent" : "not consistent");
+      for (const std::string& t : s.tried) std::printf("    refitted %s\n", t.c_str());
       for (const std::string& why : s.rejected) std::printf("    not added: %s\n", why.c_str());
     }
     std::printf("  stopped: %s\n", r.auto_stop.c_str());

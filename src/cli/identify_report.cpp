@@ -231,6 +231,105 @@ std::string Generic(const Json& v) {
   return Value(v, "%.6g");
 }
 
+// identification.diagnostics and free_auto: the verdict, the checks against their limits, the
+// score tests and --free auto's steps.
+void DiagnosticsSection(const Json& id, report::Page* page) {
+  const Json d = id.value("diagnostics", Json::object());
+  if (d.empty()) return;
+  const bool ok = d.value("consistent", false);
+  page->Heading("Is the model right?");
+  if (ok)
+    page->Paragraph("<b style=\"color:#176f2c\">Consistent with the noise</b>"
+                    ": the residuals and the validation are what the measurement noise explains, "
+                    "and no fixed parameter tests significant.");
+  else
+    page->Note("<b>Not consistent with the noise.</b> The reported sigma covers the measurement "
+               "noise only, not the model error; the estimates may be biased by more than it "
+               "says.");
+  const Json lim = d.value("limits", Json::object());
+  report::Table t;
+  t.caption = "Checks (identification.diagnostics)";
+  t.header = {"check", "value", "limit", "verdict"};
+  auto verdict = [](bool pass) {
+    return pass ? report::Styled("ok", "pass") : report::Styled("bad", "fail");
+  };
+  const double max_ratio = lim.value("max_noise_ratio", NAN);
+  const Json noise = d.value("noise", Json::object()), white = d.value("whiteness", Json::object());
+  for (const auto& [ch, n] : noise.items()) {
+    const double r = n.value("ratio", Json()).is_number() ? n["ratio"].get<double>() : NAN;
+    t.rows.push_back({std::string("residual RMS / noise, ") + Code(ch),
+                      Value(n.value("ratio", Json())) + " (" + Value(n.value("residual_rms", Json())) +
+                          " / " + Value(n.value("noise_sigma", Json())) + ")",
+                      "&le; " +report::Num(max_ratio), verdict(r <= max_ratio)});
+  }
+  const double acf = d.value("autocorrelation_factor", NAN);
+  const double max_acf = lim.value("max_autocorrelation_factor", NAN);
+  t.rows.push_back({"autocorrelation factor (N / N_eff)",report::Num(acf), "&le; " +report::Num(max_acf),
+                    verdict(acf <= max_acf)});
+  const Json vn = d.value("validation_nrmse", Json()), vf = d.value("validation_noise_floor", Json());
+  if (vn.is_number() && vf.is_number()) {
+    const double mv = lim.value("max_validation_ratio", NAN);
+    t.rows.push_back({"validation x NRMSE [%] / noise floor [%]",
+                      Value(vn) + " / " + Value(vf),
+                      "&le; " +report::Num(mv) + " &times; floor",
+                      verdict(vn.get<double>() <= mv * vf.get<double>())});
+  }
+  for (const auto& [ch, w] : white.items()) {
+    const bool decides = ch == "xv";
+    const double p = w.value("p_value", Json()).is_number() ? w["p_value"].get<double>() : NAN;
+    t.rows.push_back({std::string("Ljung-Box whiteness, ") + Code(ch) + ", Q(" +
+                          Value(w.value("lags", Json())) + ")",
+                      Value(w.value("statistic", Json())) + ", p = " + Value(w.value("p_value", Json())),
+                      decides ? "p &ge; " +report::Num(lim.value("whiteness_level_xv", NAN))
+                              : "reported only",
+                      decides ? verdict(p >= lim.value("whiteness_level_xv", NAN))
+                              : "(the measured x_v and p_s drive the model, which colours a "
+                                "right model's residuals)"});
+  }
+  page->Add(t);
+
+  report::Table st;
+  st.caption = "Score tests of the fixed parameters: what one Gauss-Newton step of freeing each "
+               "would do, against its own sigma";
+  st.header = {"parameter", "channel", "value", "step", "step sigma", "z", "p", "cost drop",
+               "significant"};
+  const Json scores = d.value("score_tests", Json::array());
+  for (const auto& s : scores)
+    st.rows.push_back({Code(s.value("parameter", "")), Escape(s.value("channel", "")),
+                       Value(s.value("value", Json())), Value(s.value("step", Json())),
+                       Value(s.value("step_std", Json())), Value(s.value("z", Json()), "%.2f"),
+                       Value(s.value("p_value", Json()), "%.3g"),
+                       Value(s.value("cost_drop", Json())),
+                       s.value("significant", false) ? report::Styled("bad", "yes") : "no"});
+  if (!st.rows.empty()) page->Add(st);
+  std::string suggested;
+  const Json suggested_free = d.value("suggested_free", Json::array());
+  for (const auto& k : suggested_free)
+    suggested += (suggested.empty() ? "" : ", ") + Code(k.get<std::string>());
+  page->Paragraph("Suggested free parameters: " + (suggested.empty() ? "none" : suggested) + ".");
+
+  const Json fa = id.value("free_auto", Json::object());
+  if (!fa.empty()) {
+    report::Table at;
+    at.caption = "--free auto: " + Escape(fa.value("stop", ""));
+    at.header = {"step", "added", "z", "free set", "consistent", "refitted", "refused"};
+    int i = 0;
+    auto list = [](const Json& a) {
+      std::string s;
+      for (const auto& x : a) s += (s.empty() ? "" : "<br>") + Escape(x.get<std::string>());
+      return s;
+    };
+    const Json steps = fa.value("steps", Json::array());
+    for (const auto& stp : steps)
+      at.rows.push_back({std::to_string(i++), Code(stp.value("added", "")),
+                         Value(stp.value("z", Json()), "%.2f"), list(stp.value("free", Json::array())),
+                         stp.value("consistent", false) ? "yes" : "no",
+                         list(stp.value("tried", Json::array())),
+                         list(stp.value("rejected", Json::array()))});
+    page->Add(at);
+  }
+}
+
 }  // namespace
 
 void WriteIdentifyReport(const std::string& path, const std::string& identified,
@@ -248,6 +347,7 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
   if (!id.value("converged", true))
     page.Note("The output-error fit did not converge (see the notes below).");
 
+  DiagnosticsSection(id, &page);
   page.Heading("Parameters");
   page.Add(ParameterTable(id));
   page.Add(FitTable(id));
@@ -312,7 +412,7 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
       "initial_cost", "iterations", "logs", "method", "notes", "parameters",
       "residual_autocorrelation", "residual_rms", "residual_variance", "sigma_clusters",
       "sigma_method", "validation"};
-  for (const char* first : {"warnings", "diagnostics"})
+  for (const char* first : {"warnings"})
     if (id.contains(first)) {
       page.Heading(first, 3);
       page.AddHtml(id[first].is_array() && !id[first].empty()
@@ -320,7 +420,7 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
                        : Generic(id[first]) + "\n");
     }
   for (const auto& [k, x] : id.items()) {
-    if (kShown.count(k) || k == "warnings" || k == "diagnostics") continue;
+    if (kShown.count(k) || k == "warnings" || k == "diagnostics" || k == "free_auto") continue;
     page.Heading(k, 3);
     page.AddHtml(Generic(x) + "\n");
   }
