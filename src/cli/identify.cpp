@@ -186,6 +186,13 @@ int Run(const IdentifyArgs& a) {
 
   IdentifyOptions o;
   const bool free_auto = a.free.size() == 1 && a.free[0] == "auto";
+  if (!free_auto && std::find(a.free.begin(), a.free.end(), "auto") != a.free.end())
+    throw InputError("--free auto stands alone: it starts from the default free set (" +
+                     [] {
+                       std::string s;
+                       for (const auto& k : DefaultFreeParams()) s += (s.empty() ? "" : ", ") + k;
+                       return s;
+                     }() + ") and adds what the score tests name");
   o.free = ParseFreeParams(free_auto ? std::vector<std::string>{} : a.free);
   o.seed = a.seed;
   Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once

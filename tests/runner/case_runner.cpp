@@ -9,7 +9,8 @@
 //              such lists, run in order; each must exit 0 except the last)
 //   "interrupt_after_s": send SIGINT to the last command after this many seconds
 //   "exit_code": expected status of the (last) command (default 0)
-//   "stderr_contains": ["substring", ...]
+//   "stderr_contains": ["substring", ...]   (the last command's stderr)
+//   "stdout_contains": ["substring", ...]   (every command's stdout)
 //   "checks": [{"file": "...", "path": "runs/name=pd/rms_error_m", "min": a, "max": b,
 //               "equals": v}, {"file": "...", "exists": false},
 //              {"csv_a": "...", "csv_b": "...", "column": "x", "abs": 1e-6, "rel": 1e-4},
@@ -61,6 +62,7 @@ using Json = nlohmann::json;
 namespace {
 
 std::string g_tmp, g_source;
+std::string g_stdout;  // every command's stdout, in order
 double g_interrupt_after_s = 0.0;  // > 0: send SIGINT to the last command after this long
 int g_failures = 0;
 
@@ -123,7 +125,9 @@ int Run(const std::vector<std::string>& args, std::string& err_text) {
   int status = 0;
   waitpid(pid, &status, 0);
   err_text = ReadFile(err);
-  std::cout << ReadFile(out) << err_text;
+  const std::string out_text = ReadFile(out);
+  g_stdout += out_text;
+  std::cout << out_text << err_text;
   if (WIFSIGNALED(status)) {
     Fail("hydtune was killed by signal " + std::to_string(WTERMSIG(status)) + " (a crash)");
     return -1;
@@ -495,6 +499,8 @@ int main(int argc, char** argv) {
   if (code != want) Fail("exit code " + std::to_string(code) + ", expected " + std::to_string(want));
   for (const auto& s : c.value("stderr_contains", std::vector<std::string>{}))
     if (err.find(Expand(s)) == std::string::npos) Fail("stderr lacks \"" + s + "\"");
+  for (const auto& s : c.value("stdout_contains", std::vector<std::string>{}))
+    if (g_stdout.find(Expand(s)) == std::string::npos) Fail("stdout lacks \"" + s + "\"");
   if (c.contains("checks"))
     for (const auto& chk : c["checks"]) Check(chk);
   if (g_failures == 0) std::system(("rm -rf '" + g_tmp + "'").c_str());
