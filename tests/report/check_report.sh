@@ -64,7 +64,7 @@ make_report() {
         --log rig/pd_measured.csv --out "$out/identified.json" "$@" >/dev/null 2>&1
       report=$out/identified_report.html
       headers=("parameter" "guess" "equation error" "identified" "&sigma;" "z against the guess"
-               "x NRMSE [%]" "rows fitted")
+               "x NRMSE [%]" "rows fitted" "check" "verdict" "step sigma" "significant")
       plots=3 ;;
     *) fail "unknown kind $kind" ;;
   esac

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The screenshots of the four report kinds in docs/ (docs/report_<kind>.png), as the README shows
+# them: each report made as the CTest report tests make it, rendered by headless Chromium.
+#   scripts/report_screenshots.sh HYDTUNE_BINARY
+set -euo pipefail
+bin=$(realpath "${1:?usage: report_screenshots.sh HYDTUNE_BINARY}")
+src=$(cd "$(dirname "$0")/.." && pwd)
+browser=$(command -v chromium || command -v chromium-browser) ||
+  { echo "report_screenshots: chromium is not installed (scripts/install-deps.sh)"; exit 2; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp"
+"$bin" simulate "$src/experiments/fig2_sine_6hz.json" --out sim >/dev/null
+"$bin" analyze "$src/experiments/tuned/tune_backstepping.controller.json" --out ana >/dev/null
+mkdir -p opt id
+"$bin" optimize "$src/tests/data/pareto_tune.json" --out opt/ctl.json --threads 2 --quiet >/dev/null
+"$bin" simulate "$src/experiments/examples/identify/rig_log.json" --out rig --no-plots \
+  --no-report >/dev/null
+"$bin" identify --model "$src/experiments/examples/identify/guess.json" \
+  --log rig/pd_measured.csv --out id/identified.json >/dev/null 2>&1
+for pair in simulate:sim/report.html analyze:ana/report.html optimize:opt/ctl_report.html \
+            identify:id/identified_report.html; do
+  kind=${pair%%:*}
+  timeout 180 "$browser" --headless --no-sandbox --disable-gpu --hide-scrollbars \
+    --screenshot="$src/docs/report_$kind.png" --window-size=1100,1500 \
+    "file://$tmp/${pair#*:}" >/dev/null 2>&1
+  echo "written: docs/report_$kind.png ($(wc -c < "$src/docs/report_$kind.png") bytes)"
+done
