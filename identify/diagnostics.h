@@ -21,7 +21,7 @@ struct ScoreTest {
   double statistic = 0.0;    // z^2, chi^2 with 1 degree of freedom under "it is right"
   double p_value = 1.0;
   double cost_drop = 0.0;    // the cost decrease of that step, g^2 / (2 j^T j) [cost units]
-  std::size_t clusters = 0;  // behind the robust variance
+  std::size_t clusters = 0;  // samples / bandwidth: the robust variance's independent blocks
   bool significant = false;  // p_value < the test level, corrected for the clusters
 };
 

@@ -90,8 +90,7 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
   shooting::Fit<PistonModel> fit;
   OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
   out.scores = shooting::ScoreTests(
-      records, fit, options.score_candidates,
-      shooting::SegmentClusters(records, fit.segs, options.segment_s));
+      records, fit, options.score_candidates, options.score_bandwidth_s);
   for (ScoreTest& s : out.scores) s.channel = "x, pc";
   const auto& ss = fit.shared.state_scale;
   for (std::size_t i = 0; i < fit.segs.size(); ++i) {

@@ -43,6 +43,7 @@ struct OutputErrorOptions {
   // Fixed parameters to score-test at the solution (score_test.h); only those of the fit's own
   // channels (the valve pair in the valve fit, the others in the piston fit).
   std::vector<ParamId> score_candidates;
+  double score_bandwidth_s = 0.3;  // their Newey-West bandwidth [s] (score_test.h)
   ProgressFn progress;            // may be empty
   // Set asynchronously (SIGINT): the solver aborts at its next iteration and the fit throws
   // Interrupted, so no result is written.

@@ -7,27 +7,8 @@
 
 namespace hydtune::shooting {
 
-std::vector<int> SegmentClusters(const std::vector<FitRecord>& records,
-                                 const std::vector<Segment>& segs, double cluster_s) {
-  std::vector<int> cluster;
-  int id = -1;
-  std::size_t rec = SIZE_MAX;
-  double t_cluster = 0.0;
-  for (const Segment& sg : segs) {
-    const double ts = records[sg.record].t[sg.begin];
-    if (sg.record != rec || ts - t_cluster >= cluster_s - 1e-12) {
-      ++id;
-      rec = sg.record;
-      t_cluster = ts;
-    }
-    cluster.push_back(id);
-  }
-  return cluster;
-}
-
 bool ScoreCore(ceres::Problem& problem, const std::vector<double*>& order,
-               const std::vector<ceres::ResidualBlockId>& ids, const std::vector<int>& cluster,
-               std::size_t n_candidates, const std::vector<double>& candidate_scale,
+               const std::vector<ceres::ResidualBlockId>& ids, std::size_t n_candidates, const std::vector<double>& candidate_scale, int lags,
                std::vector<ScoreTest>* out) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = order;
@@ -51,23 +32,29 @@ bool ScoreCore(ceres::Problem& problem, const std::vector<double*>& order,
   const Eigen::MatrixXd x = ldlt.solve(jn.transpose() * jc);
   if (ldlt.info() != Eigen::Success || !x.allFinite()) return false;
   const Eigen::MatrixXd jp = jc - jn * x;  // the candidates' columns projected off J_N
-  // Per-cluster scores.
-  const int nc = cluster.empty() ? 0 : *std::max_element(cluster.begin(), cluster.end()) + 1;
-  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_candidates), nc);
-  Eigen::Index row = 0;
-  for (std::size_t b = 0; b < ids.size(); ++b) {
-    const int nr = problem.GetCostFunctionForResidualBlock(ids[b])->num_residuals();
-    for (int k = 0; k < nr; ++k, ++row) u.col(cluster[b]) += jp.row(row).transpose() * r(row);
+  // The scores' variance, robust to the residuals' autocorrelation: Newey-West (Bartlett
+  // weights) over the per-sample score contributions in time order, bandwidth `lags`.
+  const Eigen::Index nr = jp.rows();
+  const Eigen::MatrixXd contrib = jp.array().colwise() * r.array();
+  Eigen::VectorXd var = contrib.colwise().squaredNorm().transpose();
+  for (int l = 1; l <= lags && l < nr; ++l) {
+    const double w = 1.0 - static_cast<double>(l) / (lags + 1);
+    var += 2.0 * w *
+           (contrib.topRows(nr - l).array() * contrib.bottomRows(nr - l).array())
+               .colwise()
+               .sum()
+               .matrix()
+               .transpose();
   }
-  const double cf = nc > 1 ? static_cast<double>(nc) / (nc - 1) : 1.0;
+  const int nc = std::max<int>(1, static_cast<int>(nr / std::max(lags, 1)));
   out->clear();
   for (std::size_t i = 0; i < n_candidates; ++i) {
     const Eigen::Index c = static_cast<Eigen::Index>(i);
     const double h = jp.col(c).squaredNorm();
     const double g = jp.col(c).dot(r);
-    const double v = cf * u.row(c).squaredNorm();
+    const double v = var(c);
     ScoreTest s;
-    s.clusters = static_cast<std::size_t>(nc);
+    s.clusters = static_cast<std::size_t>(nc);  // bandwidth blocks, for CriticalZ
     if (h > 0.0 && v > 0.0) {
       s.step = -candidate_scale[i] * g / h;
       s.step_sigma = candidate_scale[i] * std::sqrt(v) / h;

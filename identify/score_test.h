@@ -7,12 +7,15 @@
 //   j = J_c - J_N (J_N^T J_N)^-1 J_N^T J_c,
 // its score g = j^T r, and the one Gauss-Newton step that freeing it would take is
 // -g / (j^T j) (in the candidate's own units after `scale`), lowering the cost by
-// g^2 / (2 j^T j). The score's variance is cluster-robust, V = C/(C-1) sum_c (j_c^T r_c)^2, so
-// z = -g / sqrt(V) is the step against its own sigma (Wooldridge's robust LM test). The clusters
-// are the shooting segments: a right model's residuals decorrelate within one (tens of ms), and
-// the sandwich covariance's longer clusters would cap |z| at sqrt(C - 1) (3.7 for a 10 s log).
+// g^2 / (2 j^T j). The score's variance V is Newey-West's over the per-sample contributions
+// j_i r_i in time order (Bartlett weights, a bandwidth of `bandwidth_s`), robust to the
+// residuals' autocorrelation, so z = -g / sqrt(V) is the step against its own sigma (a robust
+// LM test). The sandwich covariance's 0.5 s clusters would cap |z| at sqrt(C - 1) (3.7 for a
+// 10 s log); single segments as clusters put |z| up to 6 on right models (5 seeds), 0.1 s of
+// Newey-West up to 4.4, 0.3 s up to 3.4 while a 10 % payload error still gives z 7-10.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -24,22 +27,17 @@
 namespace hydtune::shooting {
 
 // The tests from the problem's Jacobian: `order` is every parameter block, the candidates last
-// (n_candidates of them, each one scalar with its scale). False if J_N^T J_N is singular.
+// (n_candidates of them, each one scalar with its scale); `lags` is the Newey-West bandwidth in
+// samples. False if J_N^T J_N is singular.
 bool ScoreCore(ceres::Problem& problem, const std::vector<double*>& order,
-               const std::vector<ceres::ResidualBlockId>& ids, const std::vector<int>& cluster,
-               std::size_t n_candidates, const std::vector<double>& candidate_scale,
+               const std::vector<ceres::ResidualBlockId>& ids, std::size_t n_candidates, const std::vector<double>& candidate_scale, int lags,
                std::vector<ScoreTest>* out);
-
-// Each segment's cluster: consecutive segments of one record spanning about cluster_s.
-std::vector<int> SegmentClusters(const std::vector<FitRecord>& records,
-                                 const std::vector<Segment>& segs, double cluster_s);
 
 // Every candidate (a fixed parameter of this model's channels) tested at `fit`'s solution.
 // Segments that leave the model's domain at the candidates' current values are left out.
 template <class Model>
 std::vector<ScoreTest> ScoreTests(const std::vector<FitRecord>& records, const Fit<Model>& fit,
-                                  const std::vector<ParamId>& candidates,
-                                  const std::vector<int>& cluster) {
+                                  const std::vector<ParamId>& candidates, double bandwidth_s) {
   if (candidates.empty()) return {};
   // An extended copy of the fit: the same shooting states, weights and free parameters at their
   // solution, plus each candidate at its fixed value.
@@ -63,7 +61,6 @@ std::vector<ScoreTest> ScoreTests(const std::vector<FitRecord>& records, const F
   }
   PlaceParameters(theta, states, &ext);
   std::vector<ceres::ResidualBlockId> ids;
-  std::vector<int> kept_cluster;
   for (std::size_t i = 0; i < ext.segs.size(); ++i) {
     const Segment& sg = ext.segs[i];
     std::vector<double*> pb = {ext.states[sg.state]};
@@ -75,8 +72,10 @@ std::vector<ScoreTest> ScoreTests(const std::vector<FitRecord>& records, const F
     if (!f.Eval(pp.data(), r.data(), true)) continue;
     ids.push_back(ext.problem.AddResidualBlock(
         ShootingResidual<Model>::Create(&records[sg.record], sg, &ext.shared), nullptr, pb));
-    kept_cluster.push_back(cluster[i]);
   }
+  const FitRecord& r0 = records[ext.segs.front().record];
+  const double dt = r0.rows() > 1 ? (r0.t.back() - r0.t.front()) / (r0.rows() - 1) : 1.0;
+  const int lags = std::max(1, static_cast<int>(std::lround(bandwidth_s / dt)));
   std::vector<double*> order;  // the blocks in use: a left-out segment's state may not be
   for (double* st : ext.states)
     if (ext.problem.HasParameterBlock(st)) order.push_back(st);
@@ -84,7 +83,7 @@ std::vector<ScoreTest> ScoreTests(const std::vector<FitRecord>& records, const F
   std::vector<double> cscale(ext.shared.scale.end() - candidates.size(), ext.shared.scale.end());
   std::vector<ScoreTest> out;
   if (ids.empty() ||
-      !ScoreCore(ext.problem, order, ids, kept_cluster, candidates.size(), cscale, &out))
+      !ScoreCore(ext.problem, order, ids, candidates.size(), cscale, lags, &out))
     return {};
   for (std::size_t i = 0; i < out.size(); ++i) {
     out[i].key = AllParams()[static_cast<int>(candidates[i])].key;

@@ -67,8 +67,7 @@ OutputErrorResult ValveFit(const std::vector<FitRecord>& records,
   shooting::Fit<SpoolModel> fit;
   OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
   out.scores = shooting::ScoreTests(
-      records, fit, options.score_candidates,
-      shooting::SegmentClusters(records, fit.segs, options.segment_s));
+      records, fit, options.score_candidates, options.score_bandwidth_s);
   for (ScoreTest& s : out.scores) s.channel = "xv";
   return out;
 }
