@@ -31,6 +31,10 @@ void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& s
   OutputErrorOptions piston = options, valve = options;
   piston.score_candidates = piston_fixed;
   valve.score_candidates = valve_fixed;
+  // The valve fit is driven by the exact command, so a right valve model leaves white x_v
+  // residuals (Ljung-Box p = 0.95 on the example) and the scores need no long bandwidth; 0.3 s
+  // there hid a 10 % slow valve on a 12 s log (z -3.1).
+  valve.score_bandwidth_s = 0.02;
   id->fit = OutputErrorFit(records, start, piston_free, piston);
   if (!id->fit.converged) id->notes.push_back("output-error fit: " + id->fit.termination);
   id->plant = id->fit.plant;
