@@ -53,19 +53,25 @@ struct EndStopParams {
 };
 
 // Each field's plant-file key, dimension, bound and default-or-required status: plant_fields.h.
+// Fields marked [3] belong to the three-way configuration only, [4] to the four-way one
+// (four_way.h); the others mean the same in both.
 template <class T>
 struct PlantParams {
-  T piston_area{1.14e-3};         // A     [m^2]
-  T annulus_area{6.33e-4};        // a     [m^2]
+  Configuration configuration{Configuration::kThreeWay};  // "configuration" in a plant file
+  T piston_area{1.14e-3};         // A     [m^2]  (four-way: chamber A, the cap side)
+  T annulus_area{6.33e-4};        // a     [m^2]  (four-way: chamber B, the rod side; a <= A)
   T retracted_length{1.37};       // L     [m]  (eq. 2: V = A (x - L))
   T stroke{0.3};                  // [m], usable x - L range
-  T dead_volume{0.0};             // V0    [m^3], hoses and valve block: V = V0 + A (x - L)
+  T dead_volume{0.0};             // V0    [m^3] [3], hoses and valve block: V = V0 + A (x - L)
+  T dead_volume_a{0.0};           // V_a0  [m^3] [4], chamber A's hoses and valve block
+  T dead_volume_b{0.0};           // V_b0  [m^3] [4], chamber B's
   T supply_pressure{10.342e6};    // p_s   [Pa], nominal (a run may drive p_s(t) instead)
   T tank_pressure{0.0};           // p_t   [Pa]
   T bulk_modulus{700e6};          // beta  [Pa]
   T flow_coefficient{1.5e-4};     // c = c_d w sqrt(2/rho) [m^2 / (s sqrt(Pa))], eq. (3)
   T underlap{55.4e-6};            // d     [m]
-  T leakage{0.0};                 // c_l   [m^3 / (s Pa)], eq. (1)
+  T leakage{0.0};                 // c_l   [m^3 / (s Pa)] [3], eq. (1)
+  T leakage_internal{0.0};        // c_i   [m^3 / (s Pa)] [4], laminar, across the piston A -> B
   T mass{30.0};                   // m     [kg]
   T gravity{9.81};                // g     [m/s^2], enters eq. (6) as +g (x along gravity)
   // Regularisation, documented in README "Plant model":
@@ -80,6 +86,7 @@ struct PlantParams {
   template <class U>
   PlantParams<U> Cast() const {
     PlantParams<U> o;
+    o.configuration = configuration;
     VisitFields(*this, o, [](const FieldInfo&, const auto& from, auto& to) {
       to = static_cast<std::remove_reference_t<decltype(to)>>(from);
     });
@@ -192,12 +199,17 @@ T SaturateCommand(const PlantParams<T>& p, const T& u) {
   return u;
 }
 
+// Load acceleration for a hydraulic force F [N] on the piston (either configuration):
+//   v' = (F - f_f(v) + m g + F_stop) / m.
+template <class T>
+T LoadAcceleration(const PlantParams<T>& p, const T& x, const T& v, const T& force) {
+  return (force - FrictionForce(p, v) + p.mass * p.gravity + EndStopForce(p, x, v)) / p.mass;
+}
+
 // Load acceleration, eq. (6) second line: x2' = (A p_c - a p_s - f_f(x2) + m g + F_stop) / m.
 template <class T>
 T Acceleration(const PlantParams<T>& p, const T& x, const T& v, const T& pc, const T& ps) {
-  return (HydraulicForce(p, pc, ps) - FrictionForce(p, v) + p.mass * p.gravity +
-          EndStopForce(p, x, v)) /
-         p.mass;
+  return LoadAcceleration(p, x, v, HydraulicForce(p, pc, ps));
 }
 
 // Control pressure rate, eqs. (1)-(3):
@@ -225,7 +237,15 @@ State<T> Derivatives(const PlantParams<T>& p, const State<T>& s, const T& u, con
           SpoolAcceleration(p, s[kXv], s[kXvDot], u)};
 }
 
-enum class DomainStatus { kOk, kNotFinite, kRetracted, kRetractedStop, kExtendedStop };
+// kExtended: the four-way plant's rod-side volume vanished (four_way.h).
+enum class DomainStatus {
+  kOk,
+  kNotFinite,
+  kRetracted,
+  kRetractedStop,
+  kExtendedStop,
+  kExtended
+};
 
 // Where a state sits with respect to the model's domain. x <= L (V <= V0) is outside eq. (6);
 // with unmodelled end stops, passing a stop is too.
@@ -250,6 +270,8 @@ inline const char* DomainStatusName(DomainStatus d) {
     case DomainStatus::kRetracted: return "x <= L (control volume vanished, outside eq. (6))";
     case DomainStatus::kRetractedStop: return "retracted end stop reached (end stops not modelled)";
     case DomainStatus::kExtendedStop: return "extended end stop reached (end stops not modelled)";
+    case DomainStatus::kExtended:
+      return "x >= L + stroke + V_b0 / a (rod-side volume vanished, outside the four-way model)";
   }
   return "?";
 }

@@ -23,6 +23,12 @@ namespace hydtune {
 template <class T>
 struct PlantParams;
 
+// Which rig a plant file describes ("configuration" in the file; plant.h has the equations):
+//   kThreeWay  the paper's: a three-way valve on the cap side, the rod side held at supply.
+//   kFourWay   a four-way (4/3) valve driving both chambers of a differential or double-rod
+//              cylinder (issue 15).
+enum class Configuration : unsigned char { kThreeWay = 1, kFourWay = 2 };
+
 // What the physics needs of a value on its own. Relations between fields are FieldInfo::below
 // and FieldInfo::above.
 enum class Bound {
@@ -54,6 +60,11 @@ struct FieldInfo {
   bool variable{false};             // an uncertain physical parameter: tune may scale it
   std::string_view below;           // if set: must be < the value of the field of this name
   std::string_view above;           // if set: must be > the value of the field of this name
+  // Configuration bits (Configuration values) the field belongs to. A field of the other
+  // configuration is neither read, written nor checked, and its key in a file is an error.
+  unsigned configurations{3};
+  // Configuration bits in which `below` admits equality (a double-rod cylinder: a = A).
+  unsigned below_inclusive_in{0};
   // Every scalar field has one (checked below); plant_config.cpp adds the two ranges that depend
   // on other fields (dead_volume against the cylinder, underlap against the spool limit).
   std::optional<PlausibleRange> plausible;
@@ -103,6 +114,20 @@ struct FieldInfo {
     f.above = other;
     return f;
   }
+  // The field exists only in configuration c.
+  constexpr FieldInfo Only(Configuration c) const {
+    FieldInfo f = *this;
+    f.configurations = static_cast<unsigned>(c);
+    return f;
+  }
+  constexpr FieldInfo AtMostIn(Configuration c) const {
+    FieldInfo f = *this;
+    f.below_inclusive_in |= static_cast<unsigned>(c);
+    return f;
+  }
+  constexpr bool AppliesTo(Configuration c) const {
+    return (configurations & static_cast<unsigned>(c)) != 0;
+  }
   constexpr FieldInfo Plausible(double lo, double hi, double typical,
                                 std::string_view what) const {
     FieldInfo f = *this;
@@ -129,14 +154,17 @@ constexpr void Visit(Visitor& v, P&... p) {
   static_assert((kIsPlant<std::remove_cv_t<P>> && ...), "VisitFields walks PlantParams");
   using enum Dimension;
   using enum Bound;
+  using enum Configuration;
   using F = FieldInfo;
   // Plausible ranges (SI; the why after each): wide enough for any real servo rig, from a small
   // lab rig to a large press; a unit slip lands outside by a factor of 100 or more.
   v(F::Required("piston_area", kArea, "m^2", kPositive)
         .Plausible(1e-5, 2.0, 1e-3, "piston area"),  // 0.1 cm^2 (3.6 mm bore) .. 1.6 m bore
     p.piston_area...);
+  // Rod side. A four-way plant may be a double-rod cylinder, a = A.
   v(F::Required("annulus_area", kArea, "m^2", kPositive)
         .Below("piston_area")
+        .AtMostIn(kFourWay)
         .Plausible(1e-6, 2.0, 6e-4, "annulus area"),  // a rod nearly the bore leaves 0.01 cm^2
     p.annulus_area...);
   v(F::Required("retracted_length", kLength, "m", kNonNegative)
@@ -148,9 +176,20 @@ constexpr void Visit(Visitor& v, P&... p) {
     p.stroke...);
   // Hoses and valve block: also at most 1 L + 10 x the swept volume A * stroke (plant_config.cpp).
   v(F::Defaulted("dead_volume", kVolume, "m^3", kNonNegative)
+        .Only(kThreeWay)
         .Variable()
         .Plausible(0.0, 10.0, 1e-4, "dead volume"),
     p.dead_volume...);
+  // Four-way: each chamber's hoses and valve-block volume, capped like dead_volume by its own
+  // chamber's swept volume (plant_config.cpp). Not yet varied by tune (issue 15, later phase).
+  v(F::Defaulted("dead_volume_a", kVolume, "m^3", kNonNegative)
+        .Only(kFourWay)
+        .Plausible(0.0, 10.0, 1e-4, "dead volume of chamber A"),
+    p.dead_volume_a...);
+  v(F::Defaulted("dead_volume_b", kVolume, "m^3", kNonNegative)
+        .Only(kFourWay)
+        .Plausible(0.0, 10.0, 1e-4, "dead volume of chamber B"),
+    p.dead_volume_b...);
   v(F::Required("supply_pressure", kPressure, "Pa", kPositive)
         .Variable()
         .Plausible(1e5, 1e8, 2e7, "supply pressure"),  // 1 bar .. 1000 bar (presses: 700 bar)
@@ -175,9 +214,15 @@ constexpr void Visit(Visitor& v, P&... p) {
         .Plausible(0.0, 1e-3, 2e-5, "valve underlap"),
     p.underlap...);
   v(F::Defaulted("leakage", kDimensionless, "m^3/(s Pa)", kNonNegative)
+        .Only(kThreeWay)
         .Variable()
         .Plausible(0.0, 1e-8, 1e-12, "leakage coefficient"),  // 1e-8: 6000 L/min at 100 bar
     p.leakage...);
+  // Four-way: laminar leakage across the piston, A -> B; the same range as `leakage`.
+  v(F::Defaulted("leakage_internal", kDimensionless, "m^3/(s Pa)", kNonNegative)
+        .Only(kFourWay)
+        .Plausible(0.0, 1e-8, 1e-12, "internal leakage coefficient"),
+    p.leakage_internal...);
   v(F::Required("mass", kMass, "kg", kPositive)
         .Variable()
         .Plausible(1e-3, 1e6, 30.0, "moving mass"),  // a 1 g spool-like piston .. 1000 t table
@@ -292,6 +337,8 @@ static_assert([] {
     ok &= FieldIndex(f.name) == i++;
     ok &= f.below.empty() || (FieldIndex(f.below) >= 0 && FindField(f.below)->unit == f.unit);
     ok &= f.above.empty() || (FieldIndex(f.above) >= 0 && FindField(f.above)->unit == f.unit);
+    ok &= f.configurations != 0 && (f.below_inclusive_in & ~f.configurations) == 0;
+    ok &= f.below_inclusive_in == 0 || !f.below.empty();
     ok &= !f.unit.empty() || (!f.required && !f.variable && f.bound == Bound::kFinite);
     // Every scalar field has a plausible range that admits what its bound admits near 0.
     ok &= f.unit.empty() == !f.plausible.has_value();

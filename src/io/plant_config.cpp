@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/errors.h"
+#include "hydtune/four_way.h"
 
 namespace hydtune {
 namespace {
@@ -55,10 +56,23 @@ Datasheet ReadDatasheet(ObjectReader& r) {
   return s;
 }
 
-double FlowCoefficientFromDatasheet(const Datasheet& s, double underlap,
+// A four-way plant's datasheet rates the whole valve: Q_N passes P -> A and B -> T, two edges
+// in series opened alike, so each edge drops dp_N / 2 and c = Q_N / ((x_N + d) sqrt(dp_N / 2)).
+double FlowCoefficientFromDatasheet(const Datasheet& s, double underlap, Configuration config,
                                     std::vector<std::string>* notes) {
+  char note[400];
+  if (config == Configuration::kFourWay) {
+    const double c = s.qn / ((s.xn + underlap) * std::sqrt(0.5 * s.dpn));
+    std::snprintf(note, sizeof note,
+                  "flow_coefficient from the four-way valve datasheet: c = Q_N / ((x_N + d) "
+                  "sqrt(dp_N / 2)) = %.6g m^3/s / ((%.6g m + %.6g m) x sqrt(%.6g Pa / 2)) = %.6g "
+                  "m^2/(s sqrt(Pa)); dp_N is the whole valve's rated drop (P -> A and B -> T in "
+                  "series, dp_N / 2 per edge), d the underlap",
+                  s.qn, s.xn, underlap, s.dpn, c);
+    notes->push_back(note);
+    return c;
+  }
   const double c = s.qn / ((s.xn + underlap) * std::sqrt(s.dpn));
-  char note[320];
   std::snprintf(note, sizeof note,
                 "flow_coefficient from the valve datasheet: c = Q_N / ((x_N + d) sqrt(dp_N)) = "
                 "%.6g m^3/s / ((%.6g m + %.6g m) x sqrt(%.6g Pa)) = %.6g m^2/(s sqrt(Pa)); dp_N is "
@@ -67,6 +81,30 @@ double FlowCoefficientFromDatasheet(const Datasheet& s, double underlap,
                 s.qn, s.xn, underlap, s.dpn, c);
   notes->push_back(note);
   return c;
+}
+
+const char* ConfigurationName(Configuration c) {
+  return c == Configuration::kFourWay ? "four_way" : "three_way";
+}
+
+// Why a key of the other configuration is not read, and what this one calls it.
+std::string OtherConfigurationKey(const FieldInfo& f, Configuration plant) {
+  std::string m = "is no key of a \"" + std::string(ConfigurationName(plant)) +
+                  "\" plant (\"configuration\"); ";
+  if (f.name == "dead_volume")
+    return m + "did you mean \"dead_volume_a\" and \"dead_volume_b\" (one per chamber)?";
+  if (f.name == "leakage")
+    return m + "did you mean \"leakage_internal\" (laminar, across the piston A -> B)?";
+  if (f.name == "dead_volume_a" || f.name == "dead_volume_b")
+    return m + "did you mean \"dead_volume\" (the control chamber's), or \"configuration\": "
+               "\"four_way\"?";
+  if (f.name == "leakage_internal")
+    return m + "did you mean \"leakage\" (supply to control chamber), or \"configuration\": "
+               "\"four_way\"?";
+  return m + "it belongs to the \"" +
+         ConfigurationName(plant == Configuration::kFourWay ? Configuration::kThreeWay
+                                                            : Configuration::kFourWay) +
+         "\" configuration";
 }
 
 // One field's key, with the bound of the field list checked as it is read (the message quotes
@@ -160,7 +198,11 @@ std::optional<PlantIssue> CheckRelation(const PlantParams<double>& p, const Fiel
   };
   if (!f.below.empty()) {
     const double bound = *ScalarField(p, f.below);
-    if (!(std::isfinite(v) && v < bound)) return issue("below", f.below, bound);
+    if ((f.below_inclusive_in & static_cast<unsigned>(p.configuration)) != 0) {
+      if (!(std::isfinite(v) && v <= bound)) return issue("at most", f.below, bound);
+    } else if (!(std::isfinite(v) && v < bound)) {
+      return issue("below", f.below, bound);
+    }
   }
   if (!f.above.empty()) {
     const double bound = *ScalarField(p, f.above);
@@ -280,11 +322,22 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   out.name = r.String("name");
   r.String("description", "");
 
+  // Before the fields: it decides which of them the file has.
+  const std::string config = r.Choice("configuration", {"three_way", "four_way"}, "three_way");
+  out.params.configuration =
+      config == "four_way" ? Configuration::kFourWay : Configuration::kThreeWay;
+
   GroupReaders groups(r);
   std::optional<Datasheet> datasheet;
   VisitFields(out.params, def, [&](const FieldInfo& f, auto& value, const auto& default_value) {
     ObjectReader* o = groups.For(f);
     if (o == nullptr) return;
+    if (!f.AppliesTo(out.params.configuration)) {
+      // The other configuration's key: refused with this one's name for it.
+      const std::string leaf(f.leaf());
+      if (o->json().contains(leaf)) o->Fail(leaf, OtherConfigurationKey(f, out.params.configuration));
+      return;
+    }
     if constexpr (IsFlag<decltype(value)>) {
       value = o->Bool(std::string(f.leaf()), default_value);
     } else {
@@ -301,8 +354,8 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   if (datasheet) {
     // The underlap is read (it comes after flow_coefficient) but not checked yet: a negative
     // one is refused below by its own bound, whatever c it gave.
-    out.params.flow_coefficient =
-        FlowCoefficientFromDatasheet(*datasheet, std::max(out.params.underlap, 0.0), &out.notes);
+    out.params.flow_coefficient = FlowCoefficientFromDatasheet(
+        *datasheet, std::max(out.params.underlap, 0.0), out.params.configuration, &out.notes);
   }
   if (const Json* id = r.OptionalRaw("identification")) {
     if (!id->is_object())
@@ -331,15 +384,31 @@ std::optional<PlantIssue> CheckPlant(const PlantParams<double>& p) {
   std::optional<PlantIssue> issue;
   VisitFields(p, [&](const FieldInfo& f, const auto& v) {
     if constexpr (!IsFlag<decltype(v)>) {
-      if (!issue) issue = CheckBound(f, v);
+      if (!issue && f.AppliesTo(p.configuration)) issue = CheckBound(f, v);
     }
   });
   VisitFields(p, [&](const FieldInfo& f, const auto& v) {
     if constexpr (!IsFlag<decltype(v)>) {
-      if (!issue) issue = CheckRelation(p, f, v);
+      if (!issue && f.AppliesTo(p.configuration)) issue = CheckRelation(p, f, v);
     }
   });
   if (issue) return issue;
+
+  if (p.configuration == Configuration::kFourWay) {
+    // (F6) at rest (four_way.h): both chamber pressures that hold the load must be reachable.
+    const auto [pa, pb] = FourWayStaticPressures(p, p.supply_pressure);
+    const auto inside = [&](double q) { return q > p.tank_pressure && q < p.supply_pressure; };
+    if (!inside(pa) || !inside(pb)) {
+      return PlantIssue{"", "the plant cannot hold its load: the static chamber pressures "
+                            "p_a = (a (p_s + p_t) - m g) / (A + a) = " + Num(pa) +
+                            " Pa and p_b = p_s + p_t - p_a = " + Num(pb) +
+                            " Pa must lie in (tank_pressure, supply_pressure) = (" +
+                            Num(p.tank_pressure) + ", " + Num(p.supply_pressure) +
+                            ") Pa; check mass, gravity, piston_area, annulus_area and "
+                            "supply_pressure"};
+    }
+    return std::nullopt;
+  }
 
   // Eq. (5) at rest: the control pressure that holds the load must be reachable.
   const double pc = StaticPressure(p, p.supply_pressure);
@@ -361,7 +430,8 @@ std::string_view PlausibleHint(std::string_view name) {
   if (name == "flow_coefficient")
     return "; it may also be given from the valve datasheet: {\"rated_flow\": \"40 L/min\", "
            "\"rated_pressure_drop\": \"35 bar\", \"rated_opening\": \"1 mm\"}";
-  if (name == "leakage") return "; in m^3/(s Pa): 1 L/min per bar is 1.67e-10";
+  if (name == "leakage" || name == "leakage_internal")
+    return "; in m^3/(s Pa): 1 L/min per bar is 1.67e-10";
   if (name == "valve.damping") return "; a ratio: 0.7, not 70 (%)";
   if (name == "end_stops.stiffness") return "; in N/m";
   return "";
@@ -465,14 +535,17 @@ std::optional<PlausibleSpan> PlausibleSpanOf(const PlantParams<double>& p, std::
   const std::optional<FieldInfo> f = FindField(name);
   if (!f || !f->plausible) return std::nullopt;
   PlausibleSpan s{f->plausible->lo, f->plausible->hi, ""};
-  if (name == "dead_volume") {
+  if (name == "dead_volume" || name == "dead_volume_a" || name == "dead_volume_b") {
     // Hoses and the valve block (1 L is metres of hose: a small rig's lines can hold several
-    // times its cylinder) and long pipe runs on a big cylinder (10 x its swept volume).
-    const double swept = p.piston_area * p.stroke;
+    // times its cylinder) and long pipe runs on a big cylinder (10 x its swept volume; the
+    // four-way chamber B's is annulus_area * stroke).
+    const bool rod_side = name == "dead_volume_b";
+    const double swept = (rod_side ? p.annulus_area : p.piston_area) * p.stroke;
     const double cap = 1e-3 + 10.0 * swept;
     if (cap < s.hi) {
       s.hi = cap;
-      s.why = "1 L of hoses and valve block + 10 x the swept volume piston_area * stroke = " +
+      s.why = std::string("1 L of hoses and valve block + 10 x the swept volume ") +
+              (rod_side ? "annulus_area" : "piston_area") + " * stroke = " +
               ShortNumber(3, swept) + " m^3";
     }
   } else if (name == "underlap") {
@@ -490,12 +563,13 @@ std::optional<PlantIssue> CheckPlausible(const PlantParams<double>& p, const Jso
   std::optional<PlantIssue> issue;
   VisitFields(p, [&](const FieldInfo& f, const auto& v) {
     if constexpr (!IsFlag<decltype(v)>) {
-      if (!issue) issue = Implausible(f, v, f.plausible->lo, f.plausible->hi, "", raw);
+      if (!issue && f.AppliesTo(p.configuration))
+        issue = Implausible(f, v, f.plausible->lo, f.plausible->hi, "", raw);
     }
   });
   VisitFields(p, [&](const FieldInfo& f, const auto& v) {
     if constexpr (!IsFlag<decltype(v)>) {
-      if (issue) return;
+      if (issue || !f.AppliesTo(p.configuration)) return;
       const PlausibleSpan s = *PlausibleSpanOf(p, f.name);
       issue = Implausible(f, v, s.lo, s.hi, s.why, raw);
     }
@@ -511,6 +585,14 @@ std::string PlantIssueText(const PlantIssue& issue, const std::string& file,
          issue.message;
 }
 
+void RequireThreeWay(const PlantParams<double>& p, const std::string& file,
+                     const std::string& command) {
+  if (p.configuration == Configuration::kThreeWay) return;
+  throw InputError(file + ": key 'configuration': \"" + ConfigurationName(p.configuration) +
+                   "\": " + command + " works on a three-way plant only so far (the four-way "
+                   "plant runs in simulate and --replay with open_loop and pd; issue 15)");
+}
+
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path) {
   if (const auto issue = CheckPlant(p)) throw InputError(PlantIssueText(*issue, file, path));
 }
@@ -518,7 +600,11 @@ void ValidatePlant(const PlantParams<double>& p, const std::string& file, const 
 Json PlantToJson(const PlantConfig& plant) {
   // nlohmann::json keeps keys sorted, so "schema" lands in alphabetical place.
   Json j = {{"schema", kPlantSchema}, {"name", plant.name}};
+  // A three-way plant is written as before the key existed: the same bytes.
+  if (plant.params.configuration != Configuration::kThreeWay)
+    j["configuration"] = ConfigurationName(plant.params.configuration);
   VisitFields(plant.params, [&](const FieldInfo& f, const auto& v) {
+    if (!f.AppliesTo(plant.params.configuration)) return;
     const std::string leaf(f.leaf());
     (f.group().empty() ? j : j[std::string(f.group())])[leaf] = v;
   });

@@ -47,6 +47,11 @@ PlantConfig LoadPlantFile(const std::string& path);
 // absolute; `source` is the resolved path) or an inline plant object (`source` "").
 PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
                                const std::string& file, const std::string& key);
+// InputError "file: key 'configuration': ..." for a four-way plant given to `command`, which
+// issue 15's first phase leaves on the three-way plant (identify, optimize, check, analyze,
+// the deploy demo). `file` names where the plant came from.
+void RequireThreeWay(const PlantParams<double>& p, const std::string& file,
+                     const std::string& command);
 // Plain SI numbers, every key, "schema" first.
 Json PlantToJson(const PlantConfig& plant);
 

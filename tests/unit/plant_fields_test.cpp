@@ -93,6 +93,8 @@ TEST(PlantFields, VisitorReachesEveryByteOfThePlantOnce) {
     }
   });
   EXPECT_EQ(visits, kFieldCount);
+  // The one member outside the list: the configuration, which says which fields apply.
+  p.configuration = static_cast<Configuration>(0xFF);
   const auto* bytes = reinterpret_cast<const unsigned char*>(&p);
   std::size_t run = 0, longest = 0;
   for (std::size_t i = 0; i < sizeof p; ++i) {
@@ -111,11 +113,22 @@ TEST(PlantFields, NamesAreTheUniqueKeysOfAWrittenPlantFile) {
                                 : std::string(f.group()) + "." + std::string(f.leaf()),
               std::string(f.name));
   });
-  std::set<std::string> keys;
-  Leaves(PlantToJson(PaperRig()), "", &keys);
-  keys.erase("schema");
-  keys.erase("name");
-  EXPECT_EQ(keys, names);
+  // A written plant has exactly its configuration's fields; the two together have them all.
+  std::set<std::string> all;
+  for (const PlantConfig& plant :
+       {PaperRig(), LoadPlantFile(kSource + "/models/four_way_example.json")}) {
+    std::set<std::string> keys, applying;
+    Leaves(PlantToJson(plant), "", &keys);
+    keys.erase("schema");
+    keys.erase("name");
+    keys.erase("configuration");
+    VisitFieldInfo([&](const FieldInfo& f) {
+      if (f.AppliesTo(plant.params.configuration)) applying.insert(std::string(f.name));
+    });
+    EXPECT_EQ(keys, applying);
+    all.insert(keys.begin(), keys.end());
+  }
+  EXPECT_EQ(all, names);
   EXPECT_EQ(FieldIndex("viscous"), -1);
   EXPECT_FALSE(FindField("valve_frequency"));
 }
@@ -234,11 +247,15 @@ double BadValue(const PlantParams<double>& p, const FieldInfo& f) {
 }
 
 TEST(PlantFields, EveryBoundIsEnforcedNamingTheDottedKey) {
-  const PlantParams<double> good = PaperRig().params;
-  ASSERT_FALSE(CheckPlant(good));
+  // Each configuration's fields on a plant of that configuration; together, every field.
   int checked = 0;
+  for (const PlantConfig& plant : {PaperRig(), LoadPlantFile(kSource + "/models/four_way_example.json")}) {
+  const PlantParams<double> good = plant.params;
+  ASSERT_FALSE(CheckPlant(good));
   VisitFields(good, [&](const FieldInfo& f, const auto&) {
     if (f.unit.empty()) return;  // the flag has no bound
+    if (!f.AppliesTo(good.configuration)) return;
+    if (f.configurations == 3 && good.configuration == Configuration::kFourWay) return;
     ++checked;
     const std::string name(f.name);
     for (const double bad : {BadValue(good, f), std::numeric_limits<double>::quiet_NaN(),
@@ -255,13 +272,15 @@ TEST(PlantFields, EveryBoundIsEnforcedNamingTheDottedKey) {
       EXPECT_TRUE(Contains(err, "p.json: key 'plant." + name + "': expected ")) << err;
     }
     // Through a file: the same key, the value as written.
-    Json j = PlantToJson(PaperRig());
+    Json j = PlantToJson(plant);
     Json& slot = f.group().empty() ? j[name] : j[std::string(f.group())][std::string(f.leaf())];
     const double bad = BadValue(good, f);
     slot = std::isfinite(bad) ? Json(bad) : Json("nan");
     const std::string err = FailureOf([&] { PlantFromJson(j, "p.json", ""); });
     EXPECT_TRUE(Contains(err, "p.json: key '" + name + "': ")) << err;
   });
+  }
+  const PlantParams<double> good = PaperRig().params;
   EXPECT_EQ(checked, kFieldCount - 1);
   // The plant as a whole: it must hold its load (eq. 5 at rest).
   PlantParams<double> heavy = good;
