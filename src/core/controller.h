@@ -3,6 +3,7 @@
 // lives in the plant (valve.spool_limit), so that a controller never needs to know it.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +23,9 @@ struct Measurement {
   double ps = 0.0;      // supply pressure [Pa]
   double xv = 0.0;      // spool position [m]
   double xv_dot = 0.0;  // spool velocity [m/s]
+  // A four-way plant's chamber pressures [Pa] (its pc is NaN); NaN on a three-way plant.
+  double pa = std::numeric_limits<double>::quiet_NaN();
+  double pb = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The optional channels of a Measurement, as bits. x, p_c, p_s and x_v are what every rig

@@ -17,46 +17,115 @@
 #include "core/errors.h"
 #include "core/fixed_lu.h"
 #include "hydtune/dual.h"
+#include "hydtune/four_way.h"
 #include "hydtune/rk.h"
 
 namespace hydtune {
 namespace {
 
-void ThrowIfDomain(const PlantParams<double>& p, const State<double>& y, double t) {
-  const DomainStatus d = CheckDomain(p, y);
+// What an integrator needs of a configuration: its state, vector field, domain, a state to
+// initialise the solver with, and per-component tolerances. The integrators below are written
+// once over it; the three-way instantiation performs the operations it did before it existed.
+struct ThreeWayModel {
+  static constexpr std::size_t kN = kStateSize;
+  template <class T>
+  using StateT = State<T>;
+  template <class T>
+  static State<T> F(const PlantParams<T>& p, const State<T>& s, const T& u, const T& ps) {
+    return Derivatives(p, s, u, ps);
+  }
+  static DomainStatus Domain(const PlantParams<double>& p, const State<double>& s) {
+    return CheckDomain(p, s);
+  }
+  static State<double> Start(const PlantParams<double>& p) {
+    return Equilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure);
+  }
+  static State<double> Atol(const IntegratorConfig& c) { return c.atol; }
+};
+
+struct FourWayModel {
+  static constexpr std::size_t kN = kFourWayStateSize;
+  template <class T>
+  using StateT = FourWayState<T>;
+  template <class T>
+  static FourWayState<T> F(const PlantParams<T>& p, const FourWayState<T>& s, const T& u,
+                           const T& ps) {
+    return FourWayDerivatives(p, s, u, ps);
+  }
+  static DomainStatus Domain(const PlantParams<double>& p, const FourWayState<double>& s) {
+    return CheckFourWayDomain(p, s);
+  }
+  static FourWayState<double> Start(const PlantParams<double>& p) {
+    return FourWayEquilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure);
+  }
+  // The p_c tolerance holds for each chamber pressure.
+  static FourWayState<double> Atol(const IntegratorConfig& c) {
+    return {c.atol[kX], c.atol[kV], c.atol[kPc], c.atol[kPc], c.atol[kXv], c.atol[kXvDot]};
+  }
+};
+
+template <class Model>
+void ThrowIfDomain(const PlantParams<double>& p, const typename Model::template StateT<double>& y,
+                   double t) {
+  const DomainStatus d = Model::Domain(p, y);
   if (d != DomainStatus::kOk)
     throw NumericalError(std::string("plant left its domain: ") + DomainStatusName(d), t);
 }
 
-class RkIntegrator final : public PlantIntegrator {
+// The PlantIntegrator overload of the model's state advances; the other one is a caller's bug.
+template <class Model>
+class TypedIntegrator : public PlantIntegrator {
  public:
+  using Y = typename Model::template StateT<double>;
+  void Advance(double t0, double t1, double u, State<double>& y) override {
+    if constexpr (std::is_same_v<Y, State<double>>) {
+      AdvanceState(t0, t1, u, y);
+    } else {
+      throw std::logic_error("a three-way state given to a four-way plant's integrator");
+    }
+  }
+  void Advance(double t0, double t1, double u, FourWayState<double>& y) override {
+    if constexpr (std::is_same_v<Y, FourWayState<double>>) {
+      AdvanceState(t0, t1, u, y);
+    } else {
+      throw std::logic_error("a four-way state given to a three-way plant's integrator");
+    }
+  }
+
+ protected:
+  virtual void AdvanceState(double t0, double t1, double u, Y& y) = 0;
+};
+
+template <class Model>
+class RkIntegrator final : public TypedIntegrator<Model> {
+ public:
+  using Y = typename Model::template StateT<double>;
   RkIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
       : n_(c.substeps),
         p_(p),
         supply_(supply),
         constant_supply_(supply.IsConstant()),
         ps_(constant_supply_ ? supply.Value(0.0) : 0.0) {}
-  void Advance(double t0, double t1, double u, State<double>& y) override {
-    // A constant supply is read once, not through a virtual call at every stage: same values.
-    if (constant_supply_) {
-      const double ps = ps_;
-      Steps([&](double, const State<double>& s) { return Derivatives(p_, s, u, ps); }, t0, t1, y);
-    } else {
-      Steps([&](double t, const State<double>& s) {
-        return Derivatives(p_, s, u, supply_.Value(t));
-      }, t0, t1, y);
-    }
-    evals_ += 4L * n_;
-  }
   long rhs_evaluations() const override { return evals_; }
 
  private:
+  void AdvanceState(double t0, double t1, double u, Y& y) override {
+    // A constant supply is read once, not through a virtual call at every stage: same values.
+    if (constant_supply_) {
+      const double ps = ps_;
+      Steps([&](double, const Y& s) { return Model::F(p_, s, u, ps); }, t0, t1, y);
+    } else {
+      Steps([&](double t, const Y& s) { return Model::F(p_, s, u, supply_.Value(t)); }, t0, t1,
+            y);
+    }
+    evals_ += 4L * n_;
+  }
   template <class F>
-  void Steps(const F& f, double t0, double t1, State<double>& y) const {
+  void Steps(const F& f, double t0, double t1, Y& y) const {
     const double h = (t1 - t0) / n_;
     for (int i = 0; i < n_; ++i) {
       y = Rk4Step(f, t0 + i * h, y, h);
-      ThrowIfDomain(p_, y, t0 + (i + 1) * h);
+      ThrowIfDomain<Model>(p_, y, t0 + (i + 1) * h);
     }
   }
 
@@ -100,10 +169,11 @@ ContextPtr MakeContext() {
 }
 
 // CVODE's linear solver over FixedLu* (core/fixed_lu.h): SUNLinSol_Dense's results, bit for
-// bit, for the plant's 5 x 5 Newton matrices, without its generic loops.
+// bit, for the plant's N x N Newton matrices, without its generic loops.
+template <std::size_t N>
 class FixedLuSolver {
  public:
-  static constexpr int kN = static_cast<int>(kStateSize);
+  static constexpr int kN = static_cast<int>(N);
 
   static SUNLinearSolver Make(SUNContext ctx) {
     SUNLinearSolver s = SUNLinSolNewEmpty(ctx);
@@ -152,24 +222,29 @@ class FixedLuSolver {
 };
 
 // N_VWrmsNorm_Serial, sqrt(sum_i (x_i w_i)^2 / n), with the same operations in the same order
-// for the plant's five states: CVODE takes the norm several times a step, and the generic
+// for the plant's N states: CVODE takes the norm several times a step, and the generic
 // loop behind two calls was a tenth of a CVODE run. Set on the vector that the solver clones.
+template <std::size_t N>
 realtype FixedWrmsNorm(N_Vector x, N_Vector w) {
   const double* xd = NV_DATA_S(x);
   const double* wd = NV_DATA_S(w);
   double sum = 0.0;
-  for (std::size_t i = 0; i < kStateSize; ++i) {
+  for (std::size_t i = 0; i < N; ++i) {
     const double p = xd[i] * wd[i];
     sum += p * p;
   }
-  sum /= static_cast<double>(kStateSize);
+  sum /= static_cast<double>(N);
   return sum <= 0.0 ? 0.0 : std::sqrt(sum);
 }
 
 // Shared by both SUNDIALS integrators: the plant right-hand side and the error plumbing. The
 // callbacks are noexcept; they catch, store the message, and return a SUNDIALS error code.
-class SundialsBase : public PlantIntegrator {
+template <class Model>
+class SundialsBase : public TypedIntegrator<Model> {
  public:
+  static constexpr std::size_t kN = Model::kN;
+  using Y = typename Model::template StateT<double>;
+  using YD = typename Model::template StateT<Dual<double>>;
   SundialsBase(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
       : config_(c),
         p_(p),
@@ -178,11 +253,12 @@ class SundialsBase : public PlantIntegrator {
         constant_supply_(supply.IsConstant()),
         ps_(constant_supply_ ? supply.Value(0.0) : 0.0),
         ctx_(MakeContext()) {
-    y_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
-    atol_.reset(N_VNew_Serial(kStateSize, ctx_.get()));
+    y_.reset(N_VNew_Serial(kN, ctx_.get()));
+    atol_.reset(N_VNew_Serial(kN, ctx_.get()));
     if (!y_ || !atol_) throw NumericalError("N_VNew_Serial failed", 0.0);
-    y_->ops->nvwrmsnorm = FixedWrmsNorm;
-    for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(atol_.get(), i) = c.atol[i];
+    y_->ops->nvwrmsnorm = FixedWrmsNorm<kN>;
+    const Y atol = Model::Atol(c);
+    for (std::size_t i = 0; i < kN; ++i) NV_Ith_S(atol_.get(), i) = atol[i];
   }
   long rhs_evaluations() const override { return evals_; }
 
@@ -190,15 +266,17 @@ class SundialsBase : public PlantIntegrator {
   static int Rhs(realtype t, N_Vector y, N_Vector ydot, void* user) noexcept {
     auto* self = static_cast<SundialsBase*>(user);
     try {
-      State<double> s;
-      for (std::size_t i = 0; i < kStateSize; ++i) s[i] = NV_Ith_S(y, i);
+      Y s;
+      for (std::size_t i = 0; i < kN; ++i) s[i] = NV_Ith_S(y, i);
       ++self->evals_;
       // Outside the domain the model is undefined: a recoverable error makes the solver retry
       // with a smaller step.
-      const DomainStatus d = CheckDomain(self->p_, s);
-      if (d == DomainStatus::kNotFinite || d == DomainStatus::kRetracted) return 1;
-      const State<double> f = Derivatives(self->p_, s, self->u_, self->Supply(t));
-      for (std::size_t i = 0; i < kStateSize; ++i) {
+      const DomainStatus d = Model::Domain(self->p_, s);
+      if (d == DomainStatus::kNotFinite || d == DomainStatus::kRetracted ||
+          d == DomainStatus::kExtended)
+        return 1;
+      const Y f = Model::F(self->p_, s, self->u_, self->Supply(t));
+      for (std::size_t i = 0; i < kN; ++i) {
         if (!std::isfinite(f[i])) return 1;
         NV_Ith_S(ydot, i) = f[i];
       }
@@ -223,11 +301,11 @@ class SundialsBase : public PlantIntegrator {
     }
     try {
       const Dual<double> u(self->u_), ps(self->Supply(t));
-      for (std::size_t j = 0; j < kStateSize; ++j) {
-        State<Dual<double>> s;
-        for (std::size_t i = 0; i < kStateSize; ++i) s[i] = Dual<double>(NV_Ith_S(y, i), i == j);
-        const State<Dual<double>> f = Derivatives(self->pd_, s, u, ps);
-        for (std::size_t i = 0; i < kStateSize; ++i) {
+      for (std::size_t j = 0; j < kN; ++j) {
+        YD s;
+        for (std::size_t i = 0; i < kN; ++i) s[i] = Dual<double>(NV_Ith_S(y, i), i == j);
+        const YD f = Model::F(self->pd_, s, u, ps);
+        for (std::size_t i = 0; i < kN; ++i) {
           if (!std::isfinite(f[i].d)) return 1;
           SM_ELEMENT_D(J, i, j) = f[i].d;
         }
@@ -264,11 +342,11 @@ class SundialsBase : public PlantIntegrator {
   // p_s(t); a constant supply without a virtual call per evaluation (same value).
   double Supply(double t) const { return constant_supply_ ? ps_ : supply_.Value(t); }
 
-  void Load(const State<double>& y) {
-    for (std::size_t i = 0; i < kStateSize; ++i) NV_Ith_S(y_.get(), i) = y[i];
+  void Load(const Y& y) {
+    for (std::size_t i = 0; i < kN; ++i) NV_Ith_S(y_.get(), i) = y[i];
   }
-  void Store(State<double>& y) const {
-    for (std::size_t i = 0; i < kStateSize; ++i) y[i] = NV_Ith_S(y_.get(), i);
+  void Store(Y& y) const {
+    for (std::size_t i = 0; i < kN; ++i) y[i] = NV_Ith_S(y_.get(), i);
   }
 
   IntegratorConfig config_;
@@ -287,15 +365,23 @@ class SundialsBase : public PlantIntegrator {
   VectorPtr y_, atol_;
 };
 
-class CvodeIntegrator final : public SundialsBase {
+template <class Model>
+class CvodeIntegrator final : public SundialsBase<Model> {
+  using Base = SundialsBase<Model>;
+  using Base::config_, Base::ctx_, Base::y_, Base::atol_, Base::u_, Base::p_, Base::kN,
+      Base::saved_jacobian_, Base::have_saved_jacobian_, Base::reuse_jacobian_,
+      Base::evaluated_jacobian_, Base::Load, Base::Store, Base::Rhs, Base::Jac, Base::ErrHandler,
+      Base::Fail;
+  using Y = typename Base::Y;
+
  public:
   CvodeIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
-      : SundialsBase(c, p, supply) {
-    Load(Equilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure));
-    A_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
+      : Base(c, p, supply) {
+    Load(Model::Start(p));
+    A_.reset(SUNDenseMatrix(kN, kN, ctx_.get()));
     mem_.reset(CVodeCreate(CV_BDF, ctx_.get()));
     if (!A_ || !mem_) throw NumericalError("CVODE allocation failed", 0.0);
-    ls_.reset(FixedLuSolver::Make(ctx_.get()));
+    ls_.reset(FixedLuSolver<kN>::Make(ctx_.get()));
     if (!ls_) throw NumericalError("linear solver allocation failed", 0.0);
     Check(CVodeInit(mem_.get(), Rhs, 0.0, y_.get()), "CVodeInit");
     Check(CVodeSetUserData(mem_.get(), this), "CVodeSetUserData");
@@ -305,12 +391,12 @@ class CvodeIntegrator final : public SundialsBase {
     Check(CVodeSetJacFn(mem_.get(), Jac), "CVodeSetJacFn");
     Check(CVodeSetMaxNumSteps(mem_.get(), c.max_steps), "CVodeSetMaxNumSteps");
     if (c.warm_start) {
-      jacobian_copy_.reset(SUNDenseMatrix(kStateSize, kStateSize, ctx_.get()));
+      jacobian_copy_.reset(SUNDenseMatrix(kN, kN, ctx_.get()));
       if (!jacobian_copy_) throw NumericalError("CVODE allocation failed", 0.0);
       saved_jacobian_ = jacobian_copy_.get();
     }
   }
-  void Advance(double t0, double t1, double u, State<double>& y) override {
+  void AdvanceState(double t0, double t1, double u, Y& y) override {
     u_ = u;
     Load(y);
     Check(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit", t0);
@@ -349,7 +435,7 @@ class CvodeIntegrator final : public SundialsBase {
       FailFlag(flag, tcur);
     }
     Store(y);
-    ThrowIfDomain(p_, y, t1);
+    ThrowIfDomain<Model>(p_, y, t1);
   }
 
  private:
@@ -373,11 +459,17 @@ class CvodeIntegrator final : public SundialsBase {
   int jacobian_age_ = 0;
 };
 
-class ArkodeIntegrator final : public SundialsBase {
+template <class Model>
+class ArkodeIntegrator final : public SundialsBase<Model> {
+  using Base = SundialsBase<Model>;
+  using Base::config_, Base::ctx_, Base::y_, Base::atol_, Base::u_, Base::p_, Base::Load,
+      Base::Store, Base::Rhs, Base::ErrHandler, Base::Fail;
+  using Y = typename Base::Y;
+
  public:
   ArkodeIntegrator(const IntegratorConfig& c, const PlantParams<double>& p, const Signal& supply)
-      : SundialsBase(c, p, supply) {
-    Load(Equilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure));
+      : Base(c, p, supply) {
+    Load(Model::Start(p));
     mem_.reset(ERKStepCreate(Rhs, 0.0, y_.get(), ctx_.get()));
     if (!mem_) throw NumericalError("ERKStepCreate failed", 0.0);
     Check(ERKStepSetUserData(mem_.get(), this), "ERKStepSetUserData");
@@ -386,7 +478,7 @@ class ArkodeIntegrator final : public SundialsBase {
     Check(ERKStepSetTableNum(mem_.get(), ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
     Check(ERKStepSetMaxNumSteps(mem_.get(), c.max_steps), "ERKStepSetMaxNumSteps");
   }
-  void Advance(double t0, double t1, double u, State<double>& y) override {
+  void AdvanceState(double t0, double t1, double u, Y& y) override {
     u_ = u;
     Load(y);
     Check(ERKStepReInit(mem_.get(), Rhs, t0, y_.get()), "ERKStepReInit", t0);
@@ -402,7 +494,7 @@ class ArkodeIntegrator final : public SundialsBase {
       FailFlag(flag, tcur);
     }
     Store(y);
-    ThrowIfDomain(p_, y, t1);
+    ThrowIfDomain<Model>(p_, y, t1);
   }
 
  private:
@@ -420,15 +512,24 @@ class ArkodeIntegrator final : public SundialsBase {
   double h_last_ = 1e-6;
 };
 
+template <class Model>
+std::unique_ptr<PlantIntegrator> Make(const IntegratorConfig& config,
+                                      const PlantParams<double>& params, const Signal& supply) {
+  if (config.type == "rk") return std::make_unique<RkIntegrator<Model>>(config, params, supply);
+  if (config.type == "cvode")
+    return std::make_unique<CvodeIntegrator<Model>>(config, params, supply);
+  if (config.type == "arkode")
+    return std::make_unique<ArkodeIntegrator<Model>>(config, params, supply);
+  throw std::logic_error("unknown integrator type " + config.type);
+}
+
 }  // namespace
 
 std::unique_ptr<PlantIntegrator> MakeIntegrator(const IntegratorConfig& config,
                                                 const PlantParams<double>& params,
                                                 const Signal& supply) {
-  if (config.type == "rk") return std::make_unique<RkIntegrator>(config, params, supply);
-  if (config.type == "cvode") return std::make_unique<CvodeIntegrator>(config, params, supply);
-  if (config.type == "arkode") return std::make_unique<ArkodeIntegrator>(config, params, supply);
-  throw std::logic_error("unknown integrator type " + config.type);
+  if (params.configuration == Configuration::kFourWay) return Make<FourWayModel>(config, params, supply);
+  return Make<ThreeWayModel>(config, params, supply);
 }
 
 }  // namespace hydtune

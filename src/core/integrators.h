@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/signals.h"
+#include "hydtune/four_way.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -19,7 +20,8 @@ struct IntegratorConfig {
   std::string type = "rk";  // "cvode" | "arkode" | "rk"
   int substeps = 10;        // rk: RK4 steps per sample
   double rtol = 1e-8;       // cvode, arkode
-  // Per-component absolute tolerances: x [m], v [m/s], p_c [Pa], x_v [m], x_v' [m/s].
+  // Per-component absolute tolerances: x [m], v [m/s], p_c [Pa], x_v [m], x_v' [m/s]. A
+  // four-way plant holds each chamber pressure to the p_c tolerance.
   State<double> atol{1e-10, 1e-8, 1e-1, 1e-10, 1e-8};
   long max_steps = 50000;   // per sample interval: a budget, so a stiff failure cannot hang
   // cvode: carry more across the restart at each sample (the first step from the last
@@ -34,13 +36,15 @@ class PlantIntegrator {
   virtual ~PlantIntegrator() = default;
   // Advances y from t0 to t1 with command u [m] held and p_s(t) from the supply signal.
   // Throws NumericalError (solver flag name and message, or the domain violation, with the
-  // simulated time) on failure.
+  // simulated time) on failure. The state is the plant configuration's (State for three_way,
+  // FourWayState for four_way); the other overload throws std::logic_error.
   virtual void Advance(double t0, double t1, double u, State<double>& y) = 0;
+  virtual void Advance(double t0, double t1, double u, FourWayState<double>& y) = 0;
   // Right-hand-side evaluations so far (for benchmarks).
   virtual long rhs_evaluations() const = 0;
 };
 
-// `supply` must outlive the integrator.
+// For params.configuration. `supply` must outlive the integrator.
 std::unique_ptr<PlantIntegrator> MakeIntegrator(const IntegratorConfig& config,
                                                 const PlantParams<double>& params,
                                                 const Signal& supply);

@@ -86,4 +86,35 @@ Measurement Sensors::Measure(const State<double>& s, double ps, double dt) {
   return m;
 }
 
+Measurement Sensors::Measure(const FourWayState<double>& s, double ps, double dt) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  Measurement m;
+  m.pc = kNaN;
+  if (exact_) {
+    // As the three-way Measure: exact values unless a -0 needs the noise stream.
+    bool negative_zero = std::signbit(ps) && ps == 0.0;
+    for (const double v : s) negative_zero |= std::signbit(v) && v == 0.0;
+    if (!negative_zero) {
+      skipped_draws_ += 7;  // one per Channel call below
+      m.x = s[kFwX];
+      m.v = s[kFwV];
+      m.pa = s[kPa];
+      m.pb = s[kPb];
+      m.ps = ps;
+      m.xv = s[kFwXv];
+      m.xv_dot = s[kFwXvDot];
+      return m;
+    }
+    for (; skipped_draws_ > 0; --skipped_draws_) normal_(rng_);
+  }
+  m.x = Channel(c_.x, s[kFwX]);
+  m.pa = Channel(c_.pc, s[kPa]);
+  m.pb = Channel(c_.pc, s[kPb]);
+  m.ps = Channel(c_.ps, ps);
+  m.xv = Channel(c_.xv, s[kFwXv]);
+  m.v = Velocity(c_.v, s[kFwV], m.x, dt, v_est_);
+  m.xv_dot = Velocity(c_.xv_dot, s[kFwXvDot], m.xv, dt, xvd_est_);
+  return m;
+}
+
 }  // namespace hydtune

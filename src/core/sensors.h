@@ -10,6 +10,7 @@
 
 #include "core/controller.h"
 #include "core/rate_estimator.h"
+#include "hydtune/four_way.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -48,6 +49,9 @@ class Sensors {
   Sensors(const SensorsConfig& c, std::uint64_t seed);
   // Samples the true state at a sample instant; dt is the sample period.
   Measurement Measure(const State<double>& s, double ps, double dt);
+  // A four-way plant's state: p_a and p_b each through the pc channel's noise and quantisation
+  // (the pc of the result is NaN).
+  Measurement Measure(const FourWayState<double>& s, double ps, double dt);
 
  private:
   double Channel(const ChannelConfig& c, double v);

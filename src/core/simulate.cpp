@@ -5,6 +5,7 @@
 #include <iterator>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include "core/errors.h"
 #include "core/valve_delay.h"
@@ -17,8 +18,44 @@ std::size_t RunTrace::Column(const std::string& name) const {
   throw std::out_of_range("no column " + name);
 }
 
-RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
-                     const RunSettings& s) {
+namespace {
+
+// The run CSV's fixed columns and values per configuration; force is the hydraulic load force.
+std::vector<std::string> FixedColumns(const State<double>&) {
+  return {"t", "ref", "x", "v", "pc", "ps", "xv", "u", "force", "xv_dot"};
+}
+std::vector<std::string> FixedColumns(const FourWayState<double>&) {
+  return {"t", "ref", "x", "v", "pa", "pb", "ps", "xv", "u", "force", "xv_dot"};
+}
+std::size_t FixedRow(const PlantParams<double>& plant, double t, double ref,
+                     const State<double>& y, double ps, double u, double* row) {
+  const double fixed[] = {t, ref, y[kX], y[kV], y[kPc], ps, y[kXv], u,
+                          HydraulicForce(plant, y[kPc], ps), y[kXvDot]};
+  static_assert(std::size(fixed) == 10);
+  std::copy(fixed, fixed + std::size(fixed), row);
+  return std::size(fixed);
+}
+std::size_t FixedRow(const PlantParams<double>& plant, double t, double ref,
+                     const FourWayState<double>& y, double ps, double u, double* row) {
+  const double fixed[] = {t,         ref, y[kFwX], y[kFwV], y[kPa], y[kPb], ps, y[kFwXv], u,
+                          FourWayForce(plant, y[kPa], y[kPb]), y[kFwXvDot]};
+  std::copy(fixed, fixed + std::size(fixed), row);
+  return std::size(fixed);
+}
+void MeasuredRow(const State<double>&, double t, const Measurement& m, double u,
+                 std::vector<double>* out) {
+  const double mrow[] = {t, m.x, m.xv, m.pc, m.ps, u};
+  out->insert(out->end(), mrow, mrow + 6);
+}
+void MeasuredRow(const FourWayState<double>&, double t, const Measurement& m, double u,
+                 std::vector<double>* out) {
+  const double mrow[] = {t, m.x, m.xv, m.pa, m.pb, m.ps, u};
+  out->insert(out->end(), mrow, mrow + 7);
+}
+
+template <class Y>
+RunTrace Run(const PlantParams<double>& plant, Controller& controller, const RunSettings& s,
+             Y y) {
   const double dt = 1.0 / s.sample_rate;
   const long n = std::lround(s.duration * s.sample_rate);
   // No supply signal: the plant's nominal supply pressure.
@@ -32,19 +69,19 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
   controller.Reset();
 
   RunTrace tr;
-  tr.columns = {"t", "ref", "x", "v", "pc", "ps", "xv", "u", "force", "xv_dot"};
+  tr.columns = FixedColumns(y);
+  if constexpr (std::is_same_v<Y, FourWayState<double>>) tr.measured_columns = kFourWayMeasuredColumns;
   const std::size_t base = tr.columns.size();
   for (const auto& c : controller.LogColumns()) tr.columns.push_back(c);
   const std::size_t ncol = tr.columns.size();
   tr.data.resize(static_cast<std::size_t>(n) * ncol);  // rows written in place below
   tr.u_raw.reserve(n);
   const bool measured = s.sensors.any();
-  if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * kMeasuredColumns.size());
+  if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * tr.measured_columns.size());
 
   // The valve sees the held command valve.delay later; before the first one arrives, 0.
   ValveDelay valve(plant.valve.delay, 0.0);
 
-  State<double> y = s.initial;
   std::vector<double> extra(ncol - base, 0.0);
   const auto wall_start = std::chrono::steady_clock::now();
   for (long i = 0; i < n; ++i) {
@@ -67,21 +104,24 @@ RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
     controller.LogValues(extra.data());
 
     double* row = tr.data.data() + static_cast<std::size_t>(i) * ncol;
-    const double fixed[] = {t, ref[0], y[kX], y[kV], y[kPc], ps, y[kXv], u,
-                            HydraulicForce(plant, y[kPc], ps), y[kXvDot]};
-    static_assert(std::size(fixed) == 10);
-    std::copy(fixed, fixed + base, row);
+    FixedRow(plant, t, ref[0], y, ps, u, row);
     std::copy(extra.begin(), extra.end(), row + base);
     tr.u_raw.push_back(u_raw);
-    if (measured) {
-      const double mrow[] = {t, m.x, m.xv, m.pc, m.ps, u};
-      tr.measured.insert(tr.measured.end(), mrow, mrow + 6);
-    }
+    if (measured) MeasuredRow(y, t, m, u, &tr.measured);
 
     valve.Sample(t, (i + 1) * dt, dt, u,
                  [&](double ta, double tb, double uv) { integrator->Advance(ta, tb, uv, y); });
   }
   return tr;
+}
+
+}  // namespace
+
+RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
+                     const RunSettings& s) {
+  if (plant.configuration == Configuration::kFourWay)
+    return Run(plant, controller, s, s.initial_four_way);
+  return Run(plant, controller, s, s.initial);
 }
 
 }  // namespace hydtune

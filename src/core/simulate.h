@@ -16,13 +16,18 @@
 
 namespace hydtune {
 
+inline const std::vector<std::string> kMeasuredColumns = {"t", "x", "xv", "pc", "ps", "u"};
+inline const std::vector<std::string> kFourWayMeasuredColumns = {"t",  "x",  "xv", "pa",
+                                                                 "pb", "ps", "u"};
+
 struct RunSettings {
   double duration = 1.0;        // [s]
   double sample_rate = 1000.0;  // [Hz]
   IntegratorConfig integrator;
   SensorsConfig sensors;
   std::uint64_t seed = 1;
-  State<double> initial{};                 // plant state at t = 0
+  State<double> initial{};                 // plant state at t = 0 (three-way plant)
+  FourWayState<double> initial_four_way{}; // plant state at t = 0 (four-way plant)
   std::shared_ptr<const Signal> reference;  // absolute length x^d(t) [m] and derivatives
   std::shared_ptr<const Signal> supply;     // p_s(t) [Pa]; null: the plant's supply_pressure
   std::shared_ptr<const Signal> dither;     // optional spool signal [m] added to the command
@@ -35,16 +40,17 @@ struct RunSettings {
 
 // A run's time series, one row per sample i at t_i = i / sample_rate: the true state at t_i and
 // the saturated command held over [t_i, t_i+1].
+// A four-way plant's columns have pa, pb in place of pc (kFourWay*Columns).
 struct RunTrace {
   std::vector<std::string> columns;  // t,ref,x,v,pc,ps,xv,u,force,xv_dot, then controller columns
   std::vector<double> data;          // row-major
   std::vector<double> u_raw;         // the controller's unsaturated command per row
-  std::vector<double> measured;      // t,x,xv,pc,ps,u rows as the sensors saw them
+  std::vector<double> measured;      // measured_columns rows as the sensors saw them
+  std::vector<std::string> measured_columns = kMeasuredColumns;
   std::size_t rows() const { return columns.empty() ? 0 : data.size() / columns.size(); }
   double at(std::size_t row, std::size_t col) const { return data[row * columns.size() + col]; }
   std::size_t Column(const std::string& name) const;  // throws std::out_of_range
 };
-inline const std::vector<std::string> kMeasuredColumns = {"t", "x", "xv", "pc", "ps", "u"};
 
 // Throws NumericalError with the simulated time if the plant leaves its domain, a solver fails,
 // or the controller returns a non-finite command.

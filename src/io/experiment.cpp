@@ -21,7 +21,7 @@ namespace hydtune {
 namespace {
 
 struct InitialSpec {
-  std::optional<double> extension, v, pc, xv, xv_dot;
+  std::optional<double> extension, v, pc, pa, pb, xv, xv_dot;
 };
 
 // Settings as they accumulate: experiment level first, then a run's overrides.
@@ -72,6 +72,8 @@ void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings&
     i.extension = o->OptionalNumber("extension", Dimension::kLength);
     i.v = o->OptionalNumber("v", Dimension::kVelocity);
     i.pc = o->OptionalNumber("pc", Dimension::kPressure);
+    i.pa = o->OptionalNumber("pa", Dimension::kPressure);  // a four-way plant's chambers
+    i.pb = o->OptionalNumber("pb", Dimension::kPressure);
     i.xv = o->OptionalNumber("xv", Dimension::kLength);
     i.xv_dot = o->OptionalNumber("xv_dot", Dimension::kVelocity);
     o->Finish();
@@ -126,12 +128,28 @@ RunSettings Resolve(const PendingSettings& p, const PlantParams<double>& plant, 
                           " m is outside the stroke (0, " + std::to_string(plant.stroke) + ") m");
   const double ps0 = s.supply->Value(0.0);
   if (!(ps0 > 0.0)) r.Fail("supply", "supply pressure at t = 0 must be positive");
-  State<double> y = Equilibrium(plant, L + *ext, ps0);
-  if (p.initial.v) y[kV] = *p.initial.v;
-  if (p.initial.pc) y[kPc] = *p.initial.pc;
-  if (p.initial.xv) y[kXv] = *p.initial.xv;
-  if (p.initial.xv_dot) y[kXvDot] = *p.initial.xv_dot;
-  s.initial = y;
+  if (plant.configuration == Configuration::kFourWay) {
+    if (p.initial.pc)
+      r.Fail("initial", "\"pc\" is no state of a four_way plant; did you mean \"pa\" and "
+                        "\"pb\" (the chamber pressures)?");
+    FourWayState<double> y = FourWayEquilibrium(plant, L + *ext, ps0);
+    if (p.initial.v) y[kFwV] = *p.initial.v;
+    if (p.initial.pa) y[kPa] = *p.initial.pa;
+    if (p.initial.pb) y[kPb] = *p.initial.pb;
+    if (p.initial.xv) y[kFwXv] = *p.initial.xv;
+    if (p.initial.xv_dot) y[kFwXvDot] = *p.initial.xv_dot;
+    s.initial_four_way = y;
+  } else {
+    if (p.initial.pa || p.initial.pb)
+      r.Fail("initial", "\"pa\" and \"pb\" are states of a four_way plant; did you mean "
+                        "\"pc\" (the control pressure)?");
+    State<double> y = Equilibrium(plant, L + *ext, ps0);
+    if (p.initial.v) y[kV] = *p.initial.v;
+    if (p.initial.pc) y[kPc] = *p.initial.pc;
+    if (p.initial.xv) y[kXv] = *p.initial.xv;
+    if (p.initial.xv_dot) y[kXvDot] = *p.initial.xv_dot;
+    s.initial = y;
+  }
   std::vector<std::unique_ptr<Signal>> terms;
   terms.push_back(p.reference_ext ? p.reference_ext->Clone() : MakeConstant(*ext));
   terms.push_back(MakeConstant(L));
@@ -252,7 +270,7 @@ void TraceRows(const RunTrace& tr, Writer& w) {
 }
 template <class Writer>
 void MeasuredRows(const RunTrace& tr, Writer& w) {
-  const std::size_t n = kMeasuredColumns.size();
+  const std::size_t n = tr.measured_columns.size();
   for (std::size_t i = 0; i * n < tr.measured.size(); ++i) w.Row(&tr.measured[i * n], n);
 }
 
@@ -265,7 +283,7 @@ void WriteTraceCsv(const std::string& path, const RunTrace& tr) {
 }
 
 void WriteMeasuredCsv(const std::string& path, const RunTrace& tr) {
-  CsvFileWriter w(path, kMeasuredColumns);
+  CsvFileWriter w(path, tr.measured_columns);
   MeasuredRows(tr, w);
   w.Commit();
 }
@@ -277,7 +295,7 @@ std::string TraceCsv(const RunTrace& tr) {
 }
 
 std::string MeasuredCsv(const RunTrace& tr) {
-  CsvWriter w(kMeasuredColumns);
+  CsvWriter w(tr.measured_columns);
   MeasuredRows(tr, w);
   return w.text();
 }

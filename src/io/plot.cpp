@@ -106,6 +106,12 @@ std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>
   auto col = [&](const char* n) { return std::to_string(tr.Column(n) + 1); };
   const std::string L = std::to_string(plant.retracted_length);
   const std::string tmp_svg = svg + ".tmp." + std::to_string(getpid()) + ".svg";
+  // A four-way plant's two chamber pressures in place of p_c.
+  const bool four_way = plant.configuration == Configuration::kFourWay;
+  const std::string pressures =
+      four_way ? col("pa") + "*1e-6) with lines title 'p_a', '' every ::1 using 1:($" + col("pb") +
+                     "*1e-6) with lines title 'p_b'"
+               : col("pc") + "*1e-6) with lines title 'p_c'";
   std::ostringstream g;
   g.precision(10);
   const double w0 = window.first, w1 = window.second;
@@ -125,10 +131,11 @@ std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>
     << "plot " << GnuplotQuote(csv) << " every ::1 using 1:(($" << col("x") << "-$" << col("ref")
     << ")*1e3) with lines title 'error over the metrics window " << w0 << " - " << w1 << " s'\n"
     << "unset xrange\nset autoscale x\n"
-    << "set ylabel 'p_c [MPa]'\nset y2label 'spool [mm]'\nset y2tics\nset ytics nomirror\n"
+    << "set ylabel '" << (four_way ? "p_a, p_b" : "p_c")
+    << " [MPa]'\nset y2label 'spool [mm]'\nset y2tics\nset ytics nomirror\n"
     << "set xlabel 't [s]'\n"
-    << "plot " << GnuplotQuote(csv) << " every ::1 using 1:($" << col("pc")
-    << "*1e-6) with lines title 'p_c', '' every ::1 using 1:($" << col("xv")
+    << "plot " << GnuplotQuote(csv) << " every ::1 using 1:($" << pressures
+    << ", '' every ::1 using 1:($" << col("xv")
     << "*1e3) axes x1y2 with lines title 'x_v', '' every ::1 using 1:($" << col("u")
     << "*1e3) axes x1y2 with lines dt 2 title 'u (saturated)'\n"
     << "unset multiplot\nset output\n";

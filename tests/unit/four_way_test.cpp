@@ -3,6 +3,11 @@
 
 #include <cmath>
 
+#include <algorithm>
+#include <stdexcept>
+
+#include "core/integrators.h"
+#include "core/simulate.h"
 #include "hydtune/dual.h"
 #include "hydtune/four_way.h"
 #include "io/plant_config.h"
@@ -264,6 +269,83 @@ TEST(FourWayFile, WrittenAndReadBackItIsTheSamePlant) {
   EXPECT_FALSE(t.contains("configuration"));
   EXPECT_FALSE(t.contains("dead_volume_a"));
   EXPECT_TRUE(t.contains("dead_volume"));
+}
+
+// --- simulation (the integrators and SimulateRun on a four-way state) ---
+
+TEST(FourWaySimulate, RestStaysAtRestInEveryIntegrator) {
+  const PlantParams<double> p = Example().params;
+  const auto supply = MakeConstant(p.supply_pressure);
+  for (const char* type : {"rk", "cvode", "arkode"}) {
+    IntegratorConfig c;
+    c.type = type;
+    auto integ = MakeIntegrator(c, p, *supply);
+    const FourWayState<double> y0 =
+        FourWayEquilibrium(p, p.retracted_length + 0.15, p.supply_pressure);
+    FourWayState<double> y = y0;
+    for (int i = 0; i < 200; ++i) integ->Advance(i * 1e-3, (i + 1) * 1e-3, y0[kFwXv], y);
+    EXPECT_NEAR(y[kFwX], y0[kFwX], 1e-12) << type;
+    EXPECT_NEAR(y[kFwV], 0.0, 1e-10) << type;
+    EXPECT_NEAR(y[kPa], y0[kPa], 1.0) << type;  // Pa, of 69.5 bar
+    EXPECT_NEAR(y[kPb], y0[kPb], 1.0) << type;
+    // The three-way state is refused by a four-way integrator, not integrated.
+    State<double> wrong{};
+    EXPECT_THROW(integ->Advance(0.0, 1e-3, 0.0, wrong), std::logic_error);
+  }
+}
+
+// A critically lapped valve (d = 0) held open at x_v > 0, no friction or gravity: at steady
+// velocity A v = c x_v sqrt(p_s - p_a), a v = c x_v sqrt(p_b) (p_t = 0) and A p_a = a p_b, so
+// v = c x_v sqrt(A p_s / (A^3 + a^3)).
+TEST(FourWaySimulate, SteadyVelocityMatchesTheClosedFormForACriticallyLappedValve) {
+  PlantParams<double> p = Example().params;
+  p.underlap = 0.0;
+  p.gravity = 0.0;
+  p.friction.viscous = 0.0;
+  p.laminar_pressure = 1.0;  // the turbulent root of the closed form
+  const double A = p.piston_area, a = p.annulus_area, ps = p.supply_pressure;
+  const auto supply = MakeConstant(ps);
+  for (const double xv : {1e-4, 3e-4}) {
+    IntegratorConfig c;
+    c.type = "cvode";
+    auto integ = MakeIntegrator(c, p, *supply);
+    const auto [pa0, pb0] = FourWayStaticPressures(p, ps);
+    FourWayState<double> y{p.retracted_length + 0.02, 0.0, pa0, pb0, xv, 0.0};
+    for (int i = 0; i < 400; ++i) integ->Advance(i * 1e-3, (i + 1) * 1e-3, xv, y);
+    const double v = p.flow_coefficient * xv * std::sqrt(A * ps / (A * A * A + a * a * a));
+    EXPECT_NEAR(y[kFwV] / v, 1.0, 1e-4) << xv;
+    EXPECT_NEAR(A * y[kPa], a * y[kPb], 1e-4 * a * y[kPb]) << xv;
+  }
+}
+
+TEST(FourWaySimulate, RunCsvHasBothChambersAndTheLoadForce) {
+  const PlantParams<double> p = Example().params;
+  PdGains g;
+  g.kp = 0.1;
+  g.kd = 0.0;
+  auto pd = MakePd(g);
+  RunSettings s;
+  s.duration = 0.2;
+  s.initial_four_way = FourWayEquilibrium(p, p.retracted_length + 0.15, p.supply_pressure);
+  s.reference = MakeConstant(p.retracted_length + 0.151);
+  s.sensors.pc.noise = 1e4;  // each chamber through the pc channel
+  const RunTrace tr = SimulateRun(p, *pd, s);
+  const std::vector<std::string> fixed = {"t",  "ref", "x",  "v",     "pa",    "pb",
+                                          "ps", "xv",  "u",  "force", "xv_dot"};
+  ASSERT_GE(tr.columns.size(), fixed.size());
+  EXPECT_TRUE(std::equal(fixed.begin(), fixed.end(), tr.columns.begin()));
+  EXPECT_EQ(tr.measured_columns, kFourWayMeasuredColumns);
+  EXPECT_EQ(tr.measured.size(), tr.rows() * kFourWayMeasuredColumns.size());
+  for (std::size_t i = 0; i < tr.rows(); ++i) {
+    EXPECT_DOUBLE_EQ(tr.at(i, tr.Column("force")),
+                     FourWayForce(p, tr.at(i, tr.Column("pa")), tr.at(i, tr.Column("pb"))));
+  }
+  // The step of 1 mm is followed: PD closes the loop on the four-way plant.
+  EXPECT_NEAR(tr.at(tr.rows() - 1, tr.Column("x")), p.retracted_length + 0.151, 1e-4);
+  // The measured chambers are noisy copies of the true ones.
+  const double pa_true = tr.at(5, tr.Column("pa")), pa_meas = tr.measured[5 * 7 + 3];
+  EXPECT_NE(pa_true, pa_meas);
+  EXPECT_NEAR(pa_true, pa_meas, 6e4);
 }
 
 }  // namespace
