@@ -1,5 +1,6 @@
 // hydtune simulate EXPERIMENT.json|DIR [--out DIR]
 // hydtune simulate --replay LOG.csv --model PLANT.json [--columns MAP.json] [--out DIR]
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -63,6 +64,15 @@ int Run(const SimulateArgs& a) {
     const ReplayFit f =
         ReplayFiles(a.replay, a.model, ic, a.out, !a.no_plots, &warnings, limits, a.columns);
     for (const auto& w : warnings) std::fprintf(stderr, "hydtune: warning: %s\n", w.c_str());
+    if (std::isnan(f.pc_rms_Pa)) {  // a four-way plant
+      std::printf("replay of %s through %s\n  x : rms %.4g m, NRMSE %.3g %%\n"
+                  "  pa: rms %.4g Pa, NRMSE %.3g %%\n  pb: rms %.4g Pa, NRMSE %.3g %%\n"
+                  "written: %s/replay.csv, %s/replay_metrics.json\n",
+                  a.replay.c_str(), a.model.c_str(), f.x_rms_m, f.x_nrmse_percent, f.pa_rms_Pa,
+                  f.pa_nrmse_percent, f.pb_rms_Pa, f.pb_nrmse_percent, a.out.c_str(),
+                  a.out.c_str());
+      return 0;
+    }
     std::printf("replay of %s through %s\n  x : rms %.4g m, NRMSE %.3g %%\n"
                 "  pc: rms %.4g Pa, NRMSE %.3g %%\nwritten: %s/replay.csv, %s/replay_metrics.json\n",
                 a.replay.c_str(), a.model.c_str(), f.x_rms_m, f.x_nrmse_percent, f.pc_rms_Pa,

@@ -9,7 +9,8 @@ namespace hydtune {
 
 struct LogData {
   std::string path;
-  std::vector<double> t, x, xv, pc, u;      // required [s, m, m, Pa, m]
+  std::vector<double> t, x, xv, pc, u;      // required [s, m, m, Pa, m]; pc empty for four-way
+  std::vector<double> pa, pb;               // a four-way plant's chambers [Pa]; else empty
   std::vector<double> ps;                   // empty if the log has no ps column
   std::vector<double> v, xv_dot;            // empty if absent
   std::vector<std::size_t> line;            // 1-based source line of each row

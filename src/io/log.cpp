@@ -38,7 +38,12 @@ constexpr Signal kSignals[] = {
     {"u", Dimension::kLength, true, &LogData::u},
     {"v", Dimension::kVelocity, false, &LogData::v},
     {"xv_dot", Dimension::kVelocity, false, &LogData::xv_dot},
+    // A four-way plant's chamber pressures, required in place of pc (ReadLog).
+    {"pa", Dimension::kPressure, false, &LogData::pa},
+    {"pb", Dimension::kPressure, false, &LogData::pb},
 };
+
+bool IsFourWayPressure(std::string_view key) { return key == "pa" || key == "pb"; }
 
 std::vector<std::string> SignalKeys() {
   std::vector<std::string> keys;
@@ -381,12 +386,24 @@ void CheckLogUnits(const std::string& path, const LogData& log,
   // Supply pressure: within a factor 2 of the plant's nominal one.
   const double ps_plant = plant.supply_pressure;
   const Binding* ps = log.ps.empty() ? nullptr : find("ps");
-  const Binding* pc = find("pc");
-  const double pc_median = Median(log.pc), pc_max = MaxAbs(log.pc);
-  // The control pressure is a fraction of the supply; it is implausible above 3 p_s or when it
-  // never reaches 1 % of p_s.
-  const auto pc_plausible = [&](double scale, double ps_ref) {
-    return pc_median * scale <= 3.0 * ps_ref && pc_max * scale >= 0.01 * ps_ref;
+  // The pressures a log of this plant holds: p_c, or a four-way plant's p_a and p_b.
+  const bool four_way = plant.configuration == Configuration::kFourWay;
+  struct Pressure {
+    const Binding* b;
+    double median, max;
+    const char* symbol;
+  };
+  std::vector<Pressure> pressures;
+  if (four_way) {
+    pressures.push_back({find("pa"), Median(log.pa), MaxAbs(log.pa), "p_a"});
+    pressures.push_back({find("pb"), Median(log.pb), MaxAbs(log.pb), "p_b"});
+  } else {
+    pressures.push_back({find("pc"), Median(log.pc), MaxAbs(log.pc), "p_c"});
+  }
+  // A control (chamber) pressure is a fraction of the supply; it is implausible above 3 p_s or
+  // when it never reaches 1 % of p_s.
+  const auto plausible = [&](const Pressure& q, double scale, double ps_ref) {
+    return q.median * scale <= 3.0 * ps_ref && q.max * scale >= 0.01 * ps_ref;
   };
   double ps_ref = ps_plant;
   if (ps != nullptr) {
@@ -394,9 +411,11 @@ void CheckLogUnits(const std::string& path, const LogData& log,
     if (!(ps_median >= 0.5 * ps_plant && ps_median <= 2.0 * ps_plant)) {
       const std::string unit = LikelyUnit(*ps, ps_median, 0.5 * ps_plant, 2.0 * ps_plant, ps_plant);
       std::vector<const Binding*> mapped = {ps};
-      if (!unit.empty() && !pc_plausible(1.0, ps_plant)) {
-        const double scale = UnitFactor(unit, Dimension::kPressure) / pc->factor;
-        if (pc_plausible(scale, ps_plant)) mapped.insert(mapped.begin(), pc);
+      for (auto q = pressures.rbegin(); q != pressures.rend(); ++q) {
+        if (!unit.empty() && !plausible(*q, 1.0, ps_plant)) {
+          const double scale = UnitFactor(unit, Dimension::kPressure) / q->b->factor;
+          if (plausible(*q, scale, ps_plant)) mapped.insert(mapped.begin(), q->b);
+        }
       }
       fail(*ps, "median " + ShortNumber(4, ps_median) + " Pa is far from the plant's supply_pressure " +
                     ShortNumber(4, ps_plant) + " Pa (expected within a factor 2)" +
@@ -404,12 +423,13 @@ void CheckLogUnits(const std::string& path, const LogData& log,
     }
     ps_ref = ps_median;
   }
-  if (!pc_plausible(1.0, ps_ref)) {
-    const std::string unit = LikelyUnit(*pc, pc_median, 0.01 * ps_ref, 1.5 * ps_ref, 0.5 * ps_ref);
-    fail(*pc, "median " + ShortNumber(4, pc_median) + " Pa, largest |p_c| " + ShortNumber(4, pc_max) +
-                  " Pa: a control pressure between 1 % and 3 x the supply pressure " +
-                  ShortNumber(4, ps_ref) + " Pa was expected" +
-                  ColumnsPointer({pc}, unit));
+  for (const Pressure& q : pressures) {
+    if (plausible(q, 1.0, ps_ref)) continue;
+    const std::string unit = LikelyUnit(*q.b, q.median, 0.01 * ps_ref, 1.5 * ps_ref, 0.5 * ps_ref);
+    fail(*q.b, "median " + ShortNumber(4, q.median) + " Pa, largest |" + q.symbol + "| " +
+                   ShortNumber(4, q.max) + " Pa: a " + (four_way ? "chamber" : "control") +
+                   " pressure between 1 % and 3 x the supply pressure " + ShortNumber(4, ps_ref) +
+                   " Pa was expected" + ColumnsPointer({q.b}, unit));
   }
 
   // Position: x includes L; the extension must fit the stroke (3 x, for logs past a stop).
@@ -455,20 +475,35 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
     }
   }
 
+  // A four-way plant's log has pa and pb in place of pc; without a plant, a three-way log.
+  const bool four_way = plant != nullptr && plant->configuration == Configuration::kFourWay;
+  for (const auto& [key, spec] : columns) {
+    if (four_way && key == "pc")
+      throw InputError(path + ": column map: signal 'pc' is no signal of a four_way plant (did "
+                       "you mean 'pa' and 'pb', the chamber pressures?)");
+    if (!four_way && IsFourWayPressure(key))
+      throw InputError(path + ": column map: signal '" + key + "' is a four_way plant's (did you "
+                       "mean 'pc', the control pressure?)");
+  }
   CsvReader csv(path, limits);
   LogData log;
   log.path = path;
   std::vector<Binding> bindings;
   for (const auto& s : kSignals) {
+    const std::string_view key = s.key;
+    if (four_way ? key == "pc" : IsFourWayPressure(key)) continue;  // the other configuration's
+    const bool required = s.required || (four_way && IsFourWayPressure(key));
     const auto it = columns.find(s.key);
     const ColumnSpec* spec = it == columns.end() ? nullptr : &it->second;
     const std::string name = spec && !spec->column.empty() ? spec->column : s.key;
     const std::optional<std::size_t> col = csv.Find(name);
     if (!col) {
-      if (!s.required && spec == nullptr) continue;
+      if (!required && spec == nullptr) continue;
       std::string msg = path + ":1: missing column '" + name + "'";
       if (name != s.key) msg += " (mapped to '" + std::string(s.key) + "' by the column map)";
-      msg += s.required ? "; required columns: t, x, xv, pc, u" : "";
+      if (required)
+        msg += four_way ? "; required columns of a four_way plant's log: t, x, xv, pa, pb, u"
+                        : "; required columns: t, x, xv, pc, u";
       throw InputError(msg);
     }
     double factor = 1.0;
