@@ -40,6 +40,8 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
                        "the law's inline model unless --plant or --tune gives a plant");
     in.plant = PlantFromReference(*model, DirName(file), controller_file, "controller.model");
   }
+  RequireThreeWay(in.plant.params, in.plant.source.empty() ? controller_file : in.plant.source,
+                  "check and analyze");
   const Json ref = {{"file", file}, {"use", use}};
   in.controller =
       ControllerConfigFromJson(ObjectReader(ref, controller_file, ""), in.plant.params, ".");

@@ -130,6 +130,7 @@ int Run(const IdentifyArgs& a) {
   // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
   const std::atomic<bool>* sigint = InstallSigintFlag();
   const PlantConfig guess = LoadPlantFile(a.model);
+  RequireThreeWay(guess.params, a.model, "identify");
   for (const auto& n : guess.notes) std::printf("%s: %s\n", a.model.c_str(), n.c_str());
   std::vector<std::string> inputs = a.logs;
   inputs.push_back(a.model);

@@ -37,6 +37,7 @@ int Run(const Args& a) {
   o.rate_limit = a.rate_limit;
   deploy::Runtime rt = deploy::Runtime::Load(a.controller, a.use, o);
   const PlantParams<double> p = LoadPlantFile(a.plant).params;
+  RequireThreeWay(p, a.plant, "the deploy demo");
   const double L = p.retracted_length, dt = rt.sample_period(), ps = p.supply_pressure;
   if (!(a.start > 0.0 && a.start < p.stroke))
     throw InputError("--start: " + std::to_string(a.start) + " m lies outside the stroke (0, " +

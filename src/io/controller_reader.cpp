@@ -13,9 +13,17 @@ void ReadObserver(ObjectReader& r, BacksteppingConfig& c);
 void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParams<double>& plant,
                       const std::string& base_dir, ControllerConfig& out) {
   BacksteppingConfig& c = out.backstepping;
+  // The law is eq. (6)'s, on p_c: a four-way plant (or model) would be read as a three-way one.
+  const std::string four_way_law =
+      "\"" + type + "\" is designed on a three-way plant; the four-way law (on the load force "
+      "A p_a - a p_b) is not implemented yet (issue 15, a later phase): use \"pd\" or "
+      "\"open_loop\" on a four_way plant";
+  if (plant.configuration == Configuration::kFourWay) r.Fail("type", four_way_law);
   c.model = plant;
-  if (const Json* mj = r.OptionalRaw("model"))
+  if (const Json* mj = r.OptionalRaw("model")) {
     c.model = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
+    if (c.model.configuration == Configuration::kFourWay) r.Fail("model", four_way_law);
+  }
   auto& g = c.gains;
   g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
   g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);
