@@ -1,5 +1,6 @@
 // Rig and simulation logs: CSV with a header. Canonical SI columns t,x,xv,pc,ps,u (any order);
-// optional v and xv_dot; extra columns are ignored, so a run CSV is also a valid log.
+// optional v and xv_dot; extra columns are ignored, so a run CSV is also a valid log. A
+// four-way plant's log (ReadLog with that plant) has pa and pb in place of pc.
 #pragma once
 
 #include <cstddef>
@@ -23,7 +24,8 @@ struct ColumnSpec {
   double gain = 1.0;
   double offset = 0.0;
 };
-// Keys: t, x, xv, pc, ps, u, v, xv_dot. Missing keys map to the canonical name in SI.
+// Keys: t, x, xv, pc, ps, u, v, xv_dot; pa and pb in place of pc for a four-way plant. Missing
+// keys map to the canonical name in SI.
 using ColumnMap = std::map<std::string, ColumnSpec>;
 ColumnMap LoadColumnMap(const std::string& path);
 

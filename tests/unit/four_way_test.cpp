@@ -4,12 +4,14 @@
 #include <cmath>
 
 #include <algorithm>
+#include <fstream>
 #include <stdexcept>
 
 #include "core/integrators.h"
 #include "core/simulate.h"
 #include "hydtune/dual.h"
 #include "hydtune/four_way.h"
+#include "io/log.h"
 #include "io/plant_config.h"
 #include "test_util.h"
 
@@ -346,6 +348,44 @@ TEST(FourWaySimulate, RunCsvHasBothChambersAndTheLoadForce) {
   const double pa_true = tr.at(5, tr.Column("pa")), pa_meas = tr.measured[5 * 7 + 3];
   EXPECT_NE(pa_true, pa_meas);
   EXPECT_NEAR(pa_true, pa_meas, 6e4);
+}
+
+// --- logs of a four-way plant ---
+
+// A rig log at rest, pressures in bar under the given column names.
+std::string WriteBarLog(const std::string& name, const std::string& pa, const std::string& pb) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream f(path);
+  f << "t,x,xv," << pa << "," << pb << ",ps,u\n";
+  for (int i = 0; i < 100; ++i)
+    f << i * 1e-3 << ",0.65,-1.74e-6,69.5,140.5,2.1e7,-1.74e-6\n";
+  return path;
+}
+
+TEST(FourWayLog, ColumnsMapThePressuresOfBothChambers) {
+  const PlantParams<double> p = Example().params;
+  const std::string path = WriteBarLog("fw_bar.csv", "P_A", "P_B");
+  ColumnMap map;
+  map["pa"] = ColumnSpec{"P_A", "bar"};
+  map["pb"] = ColumnSpec{"P_B", "bar"};
+  const LogData log = ReadLog(path, map, &p);
+  ASSERT_EQ(log.rows(), 100u);
+  EXPECT_DOUBLE_EQ(log.pa[0], 69.5e5);
+  EXPECT_DOUBLE_EQ(log.pb[99], 140.5e5);
+  EXPECT_TRUE(log.pc.empty());
+  // Unmapped, the pressures read as Pa: refused naming the column and the map that reads it.
+  const std::string plain = WriteBarLog("fw_bar_plain.csv", "pa", "pb");
+  std::string err = FailureOf([&] { ReadLog(plain, {}, &p); });
+  EXPECT_TRUE(Contains(err, "column 'pa': median 69.5 Pa")) << err;
+  EXPECT_TRUE(Contains(err, "a chamber pressure")) << err;
+  EXPECT_TRUE(Contains(err, "\"unit\": \"bar\"")) << err;
+  // pc is a three-way signal; a three-way plant's log needs it.
+  map["pc"] = ColumnSpec{"P_A", "bar"};
+  err = FailureOf([&] { ReadLog(path, map, &p); });
+  EXPECT_TRUE(Contains(err, "signal 'pc' is no signal of a four_way plant")) << err;
+  const PlantParams<double> three = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  err = FailureOf([&] { ReadLog(plain, {}, &three); });
+  EXPECT_TRUE(Contains(err, "missing column 'pc'; required columns: t, x, xv, pc, u")) << err;
 }
 
 }  // namespace
