@@ -108,6 +108,41 @@ BENCHMARK_CAPTURE(BM_PdSine10s, rk4_10, std::string("rk"), 10)->Unit(benchmark::
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_4, std::string("rk"), 4)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_2, std::string("rk"), 2)->Unit(benchmark::kMillisecond);
 
+// Issue 15's four-way example plant under PD (kp 0.25, experiments/examples/four_way_pd.json)
+// at 1 kHz, a 2 Hz 20 mm sine, 10 s: the six-state plant's real-time factor per integrator.
+void BM_FourWayPdSine10s(benchmark::State& state, std::string type, int substeps) {
+  static const PlantParams<double> p =
+      LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
+  PdGains g;
+  g.kp = 0.25;
+  auto pd = MakePd(g);
+  RunSettings s;
+  s.duration = kDuration;
+  s.integrator.type = type;
+  s.integrator.substeps = substeps;
+  s.supply = MakeConstant(p.supply_pressure);
+  const double x0 = p.retracted_length + 0.15;
+  std::vector<std::unique_ptr<Signal>> terms;
+  terms.push_back(MakeSine(0.02, 2.0, 0.0, 0.0));
+  terms.push_back(MakeConstant(x0));
+  s.reference = MakeSum(std::move(terms));
+  s.initial_four_way = FourWayEquilibrium(p, x0, p.supply_pressure);
+  RunTrace tr;
+  for (auto _ : state) {
+    tr = SimulateRun(p, *pd, s);
+    benchmark::DoNotOptimize(tr.data.data());
+  }
+  state.counters["realtime_x"] = benchmark::Counter(
+      kDuration * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["rms_error_m"] = Rms(tr);
+}
+BENCHMARK_CAPTURE(BM_FourWayPdSine10s, cvode, std::string("cvode"), 1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FourWayPdSine10s, rk4_10, std::string("rk"), 10)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FourWayPdSine10s, rk4_4, std::string("rk"), 4)
+    ->Unit(benchmark::kMillisecond);
+
 // The rest of `hydtune simulate tests/bench/pd_10s.json --out DIR --no-plots` in one process,
 // without the process start (scripts/bench-simulate.sh times the whole process): read the
 // experiment, simulate, write the run CSV and metrics.json.
