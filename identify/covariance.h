@@ -28,6 +28,15 @@ struct CombinedCovariance {
   bool ok = false;                               // both fits' covariances were computed
 };
 
+// The p-quantile of Student's t distribution with `df` > 0 degrees of freedom, 0 < p < 1.
+double StudentTQuantile(double p, double df);
+
+// The small-sample factor of a cluster-robust sigma over `clusters` clusters:
+// t_{C-1, 0.975} / z_{0.975}, so that value +- 2 sigma is about the t interval with C - 1 degrees
+// of freedom (the sandwich's meat is a sum of C outer products, so it is known to about C - 1
+// degrees of freedom, and a normal quantile over-covers it: 1.094 for C = 15). 1 for C < 2.
+double ClusterSigmaFactor(std::size_t clusters);
+
 // `valve_fit` is null when no valve parameter is free. Each fit's `free` says which of `free`
 // it holds.
 CombinedCovariance CombineCovariance(const std::vector<ParamId>& free,

@@ -5,15 +5,17 @@
 #include <Eigen/SparseCholesky>
 #include <glog/logging.h>
 
+#include "identify/covariance.h"
+
 namespace hydtune::shooting {
 namespace {
 
 // Covariance of the last p parameters (after `first` shooting parameters) that is robust to
 // any correlation of the residuals within a cluster of consecutive segments: the cluster
 // ("sandwich") estimator H^-1 (sum_c g_c g_c^T) H^-1 with H = J^T J and g_c = J_c^T r_c over
-// cluster c's residuals, times C / (C - 1). The residuals are correlated (the spool and supply
-// noise is integrated by the model); clusters far apart are treated as independent. Returns
-// false if H is singular.
+// cluster c's residuals, times C / (C - 1) and (t_{C-1,0.975} / z_{0.975})^2. The residuals
+// are correlated (the spool and supply noise is integrated by the model); clusters far apart are
+// treated as independent. Returns false if H is singular.
 bool SegmentSandwich(ceres::Problem& problem, const std::vector<double*>& order,
                      const std::vector<ceres::ResidualBlockId>& residual_ids,
                      const std::vector<int>& cluster, std::size_t first, std::size_t p,
@@ -48,7 +50,11 @@ bool SegmentSandwich(ceres::Problem& problem, const std::vector<double*>& order,
   }
   const Eigen::MatrixXd m = u * u.transpose();
   const double s = static_cast<double>(nc);
-  *out = m * (s > 1.0 ? s / (s - 1.0) : 1.0);
+  // CR1's C / (C - 1), and the t quantile of C - 1 degrees of freedom over the normal one as
+  // a factor of sigma (covariance.h): with the 15 clusters of a 7.5 s fit, the plain sandwich
+  // put the truth within 2 sigma in 17-19 of 20 seeds (README, Identification).
+  const double f = ClusterSigmaFactor(static_cast<std::size_t>(nc));
+  *out = m * (s > 1.0 ? s / (s - 1.0) * f * f : 1.0);
   return out->allFinite();
 }
 
