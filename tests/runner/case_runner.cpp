@@ -42,6 +42,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -332,6 +333,7 @@ void Check(const Json& c) {
     const std::string path = c["path"];
     const double target = c["target"].get<double>();
     int n2 = 0, n4 = 0, n = 0;
+    double sum_z = 0.0, max_z = 0.0;
     for (const auto& f : c["sigma_honesty"]) {
       const std::string file = Expand(f);
       Json j;
@@ -343,11 +345,14 @@ void Check(const Json& c) {
       const double z = std::abs(x - target) / sd;
       std::cout << file << ": " << path << " = " << x << " +- " << sd << " (|z| = " << z
                 << ")\n";
+      sum_z += (x - target) / sd;
+      max_z = std::max(max_z, z);
       ++n;
       n2 += z <= 2.0;
       n4 += z <= 4.0;
     }
-    std::cout << path << ": " << n2 << " of " << n << " within 2 sigma, " << n4 << " within 4\n";
+    std::cout << path << ": " << n2 << " of " << n << " within 2 sigma, " << n4 << " within 4, mean z "
+              << (n ? sum_z / n : 0.0) << ", max |z| " << max_z << "\n";
     if (n2 < c.value("min_within_2", n)) Fail(path + ": only " + std::to_string(n2) + " within 2 sigma");
     if (n4 < c.value("min_within_4", n)) Fail(path + ": only " + std::to_string(n4) + " within 4 sigma");
     return;
