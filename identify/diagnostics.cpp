@@ -1,5 +1,7 @@
 #include "identify/diagnostics.h"
 
+#include "identify/covariance.h"
+
 #include <cmath>
 
 namespace hydtune {
@@ -27,17 +29,8 @@ WhitenessTest LjungBox(const std::string& channel, const std::vector<double>& ac
 }
 
 double CriticalZ(double level, std::size_t clusters) {
-  // The normal quantile: erfc(z / sqrt 2) = level, by bisection (erfc is monotone).
-  double lo = 0.0, hi = 40.0;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (std::erfc(mid / std::sqrt(2.0)) > level ? lo : hi) = mid;
-  }
-  const double z = 0.5 * (lo + hi);
   if (clusters < 3) return std::numeric_limits<double>::infinity();
-  const double nu = static_cast<double>(clusters) - 1.0;
-  const double z3 = z * z * z, z5 = z3 * z * z;
-  return z + (z3 + z) / (4.0 * nu) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu * nu);
+  return StudentTQuantile(1.0 - level / 2.0, static_cast<double>(clusters) - 1.0);
 }
 
 }  // namespace hydtune

@@ -76,8 +76,8 @@ WhitenessTest LjungBox(const std::string& channel, const std::vector<double>& ac
 double ChiSquareUpperTail(double q, int k);
 
 // The two-sided critical |z| at `level` for a score whose variance rests on `clusters`
-// clusters: the normal quantile widened to Student's t with clusters - 1 degrees of freedom
-// (Cornish-Fisher), since a cluster-robust variance over few clusters is itself uncertain.
+// independent blocks: Student's t with clusters - 1 degrees of freedom, since a robust variance
+// over few blocks is itself uncertain.
 double CriticalZ(double level, std::size_t clusters);
 
 }  // namespace hydtune

@@ -49,7 +49,8 @@ void FitJson(const OutputErrorResult& fit, Json* j) {
       {"x", {{"lag1", fit.x.rho1}, {"positive_sum", fit.x.acf_sum}}},
       {"pc", {{"lag1", fit.pc.rho1}, {"positive_sum", fit.pc.acf_sum}}}};
   id["sigma_method"] =
-      "std: cluster-robust (sandwich) covariance H^-1 (sum_c g_c g_c^T) H^-1 x C/(C-1) over "
+      "std: cluster-robust (sandwich) covariance H^-1 (sum_c g_c g_c^T) H^-1 x C/(C-1), and "
+      "sigma x t_{C-1,0.975}/z_{0.975} (few clusters), over "
       "clusters of consecutive shooting segments (cluster_s), H = J^T J including the shooting "
       "states: it accounts for any autocorrelation of the 1 kHz residuals within a cluster. "
       "std_white_residuals: ceres::Covariance (SPARSE_QR) x residual variance "

@@ -250,7 +250,7 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
   } a;
   a.result = Identify(guess, logs, validation, o);
   a.steps.push_back({a.result.free_keys, "", 0.0, a.result.fit.final_cost,
-                     a.result.diagnostics.consistent, {}});
+                     a.result.diagnostics.consistent, {}, {}});
   std::vector<std::string> refused;  // candidates the data cannot pin, never retried
   for (int added = 0;;) {
     if (a.result.diagnostics.consistent) {

@@ -170,9 +170,13 @@ TEST_F(WrongModelTest, DefaultFreeSetIsNotConsistentAndNamesTheWrongParameters) 
   EXPECT_GT(d.validation_nrmse, 3.0 * d.validation_noise_floor);
   // The score tests' one-step estimates point the right way.
   for (const ScoreTest& s : d.scores) {
-    if (s.key == "mass") EXPECT_GT(s.step, 0.0);
-    if (s.key == "valve.natural_frequency") EXPECT_LT(s.step, 0.0);
-    if (s.key == "friction.stribeck") EXPECT_GT(s.step, 0.0);
+    if (s.key == "mass") {
+      EXPECT_GT(s.step, 0.0);
+    } else if (s.key == "valve.natural_frequency") {
+      EXPECT_LT(s.step, 0.0);
+    } else if (s.key == "friction.stribeck") {
+      EXPECT_GT(s.step, 0.0);
+    }
   }
 }
 
