@@ -154,10 +154,13 @@ std::vector<ReportPlot> Plot(const std::string& dir, const std::vector<tune::Ana
   return drawn;
 }
 
-int Run(const AnalyzeArgs& a) {
-  if (a.corners && a.tune.empty())
-    throw InputError("--corners: needs --tune TUNE.json: a controller file does not record "
-                     "its stability corners");
+int Run(const AnalyzeArgs& args) {
+  AnalyzeArgs a = args;
+  // --corners without --tune: the controller file's own corners, from the tune it records.
+  if (a.corners && a.tune.empty()) {
+    a.tune = ProvenanceTune(a.controller);
+    std::printf("corners from %s (the controller file's provenance.tune)\n", a.tune.c_str());
+  }
   const ControllerInputs in =
       ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
   std::vector<std::string> inputs = {a.controller};
@@ -257,7 +260,9 @@ Action AddAnalyze(CLI::App& app) {
   s->add_option("--frequencies", args->frequencies,
                 "frequencies [Hz] added to the response grid (0.1 Hz to Nyquist), comma-separated")
       ->delimiter(',');
-  s->add_flag("--corners", args->corners, "also at the tune's stability corners (needs --tune)");
+  s->add_flag("--corners", args->corners,
+              "at the tune's stability corners: --tune's, or the tune the controller file "
+              "records (provenance.tune, found beside it or one folder up, checked by SHA-256)");
   s->add_option("--out", args->out,
                 "directory for analysis.json, *.mat.json, the SVG plots and report.html");
   s->add_flag("--no-plots", args->no_plots, "do not render the SVG plots");

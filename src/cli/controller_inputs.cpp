@@ -7,6 +7,7 @@
 #include "io/controller_reader.h"
 #include "io/experiment.h"
 #include "io/json_reader.h"
+#include "io/sha256.h"
 
 namespace hydtune::cli {
 
@@ -54,6 +55,32 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
     if (k.type == "pd" && k.pd.velocity == PdVelocity::kMeasured) k.pd.velocity = PdVelocity::kFilter;
   }
   return in;
+}
+
+std::string ProvenanceTune(const std::string& controller_file) {
+  const Json j = LoadJsonFile(controller_file);
+  const Json* t = j.contains("provenance") && j["provenance"].is_object() &&
+                          j["provenance"].contains("tune") && j["provenance"]["tune"].is_object()
+                      ? &j["provenance"]["tune"]
+                      : nullptr;
+  if (!t || !(*t).contains("file") || !(*t)["file"].is_string() || !(*t).contains("sha256"))
+    throw InputError(controller_file + ": provenance.tune: the file does not record the tune "
+                     "it was made from; pass --tune TUNE.json");
+  const std::string name = (*t)["file"].get<std::string>();
+  const std::string sha = (*t)["sha256"].is_string() ? (*t)["sha256"].get<std::string>() : "";
+  const std::string dir = DirName(controller_file);
+  std::vector<std::string> tried;
+  for (const std::string& c : {dir + "/" + name, dir + "/../" + name, name}) {
+    tried.push_back(c);
+    std::FILE* f = std::fopen(c.c_str(), "rb");
+    if (!f) continue;
+    std::fclose(f);
+    if (Sha256File(c) == sha) return c;
+  }
+  std::string list;
+  for (const auto& c : tried) list += (list.empty() ? "" : ", ") + c;
+  throw InputError(controller_file + ": provenance.tune: no file \"" + name + "\" with SHA-256 " +
+                   sha.substr(0, 12) + "... (tried " + list + "); pass --tune TUNE.json");
 }
 
 std::string Num(double v, const char* fmt) {

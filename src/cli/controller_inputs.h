@@ -29,6 +29,11 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
                                       const std::string& tune_file, const std::string& plant_file,
                                       bool as_deployed);
 
+// The tune a controller file was made from (its provenance.tune: file name and SHA-256), found
+// beside the controller file, one folder up, or in the working directory with that content.
+// InputError, naming the key, when the file records none or no such file matches.
+std::string ProvenanceTune(const std::string& controller_file);
+
 // A margin or figure for check's and analyze's tables: printf `fmt`, "-" for NaN (none: an
 // unstable loop, no crossing), "inf" for infinity.
 std::string Num(double v, const char* fmt);
