@@ -25,6 +25,10 @@ foreach(case_file ${HYDTUNE_CASES})
   add_test(NAME case.${case_name} COMMAND hydtune_case_runner ${case_file})
   set_tests_properties(case.${case_name} PROPERTIES TIMEOUT 600)
 endforeach()
+# The 20-seed sigma coverage (40 simulate + identify runs, 4 min in Release) is statistics, not
+# memory safety: the sanitizer suite leaves it out (label statistical); every path it runs is in
+# the other identify cases, which the sanitizers do run.
+set_tests_properties(case.identify_sigma_coverage PROPERTIES LABELS statistical)
 
 # Benchmarks: built, not run by CTest.
 file(GLOB HYDTUNE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
