@@ -212,6 +212,24 @@ TEST_F(WrongModelTest, FreeAutoRecoversTheParameters) {
               Estimate(id, "friction.stribeck").value);
 }
 
+// One step of --free auto, cheap enough for the sanitizer suite (which leaves out the full run):
+// the step adds the largest significant candidate it refitted, records it, and stops at the
+// limit.
+TEST_F(WrongModelTest, FreeAutoOneStepRecordsTheSequence) {
+  IdentifyOptions o;
+  o.max_auto_steps = 1;
+  o.auto_trials = 1;
+  const Identification start = Identify(Guess(), {*log_}, std::nullopt, o);
+  const Identification id = IdentifyAuto(Guess(), {*log_}, std::nullopt, o);
+  ASSERT_EQ(id.auto_steps.size(), 2u);
+  ASSERT_FALSE(start.diagnostics.suggested_free.empty());
+  EXPECT_EQ(id.auto_steps[1].added, start.diagnostics.suggested_free.front());
+  EXPECT_EQ(id.auto_steps[1].tried.size(), 1u);
+  EXPECT_EQ(id.free_keys.size(), DefaultFreeParams().size() + 1);
+  EXPECT_EQ(id.free_keys.back(), id.auto_steps[1].added);
+  EXPECT_NE(id.auto_stop.find("limit of 1"), std::string::npos) << id.auto_stop;
+}
+
 // A right model (the generator without beta(p) and Stribeck, with the guess's mass and valve)
 // is consistent and no fixed parameter tests significant.
 TEST(RightModelTest, ConsistentAndNothingSuggested) {
