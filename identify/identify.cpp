@@ -8,6 +8,7 @@
 
 #include "core/errors.h"
 #include "io/json_reader.h"
+#include "io/units.h"
 #include "identify/valve_fit.h"
 
 namespace hydtune {
@@ -81,11 +82,8 @@ void Validate(const std::vector<LogData>& logs, const std::optional<LogData>& va
              &id->validation);
 }
 
-std::string Percent(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
-  return b;
-}
+// A figure in a sentence: 3 significant digits (io's message formatter).
+std::string Figure(double v) { return ShortNumber(3, v); }
 
 // The diagnostics of one identification (diagnostics.h).
 void Diagnose(const ConsistencyLimits& lim, Identification* id) {
@@ -132,20 +130,20 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
   std::vector<std::string>& w = d.warnings;
   for (const NoiseRatio& n : d.noise) {
     if (n.ratio > lim.max_noise_ratio)
-      w.push_back("The " + n.channel + " residuals are " + Percent(n.ratio) +
-                  " times the measurement noise (at most " + Percent(lim.max_noise_ratio) +
+      w.push_back("The " + n.channel + " residuals are " + Figure(n.ratio) +
+                  " times the measurement noise (at most " + Figure(lim.max_noise_ratio) +
                   " for a right model): the model does not explain the " + n.channel + " data.");
   }
   if (d.autocorrelation_factor > lim.max_autocorrelation_factor)
     w.push_back("The residuals are strongly autocorrelated (factor " +
-                Percent(d.autocorrelation_factor) + ", at most " +
-                Percent(lim.max_autocorrelation_factor) +
+                Figure(d.autocorrelation_factor) + ", at most " +
+                Figure(lim.max_autocorrelation_factor) +
                 " for a right model): a systematic error is left in them.");
   if (std::isfinite(d.validation_nrmse) && std::isfinite(d.validation_noise_floor) &&
       d.validation_nrmse > lim.max_validation_ratio * d.validation_noise_floor)
-    w.push_back("The validation x NRMSE is " + Percent(d.validation_nrmse) + " %, " +
-                Percent(d.validation_nrmse / d.validation_noise_floor) +
-                " times the " + Percent(d.validation_noise_floor) +
+    w.push_back("The validation x NRMSE is " + Figure(d.validation_nrmse) + " %, " +
+                Figure(d.validation_nrmse / d.validation_noise_floor) +
+                " times the " + Figure(d.validation_noise_floor) +
                 " % a perfect model would get from the noise alone: the model does not predict "
                 "data it was not fitted to.");
   if (!id->validation.ok)
@@ -156,7 +154,7 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
     // the piston fit is driven by the measured (noisy) x_v and p_s, which colours even a right
     // model's x and p_c residuals, so their tests are reported but do not decide.
     if (t.channel == "xv" && t.p_value < lim.whiteness_level)
-      w.push_back("The xv residuals are not white (Ljung-Box p = " + Percent(t.p_value) +
+      w.push_back("The xv residuals are not white (Ljung-Box p = " + Figure(t.p_value) +
                   "): the valve model does not explain the command-to-spool response.");
   }
   if (!d.suggested_free.empty()) {
@@ -301,11 +299,11 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
       const double sigma = std::sqrt(trial.covariance(k, k));
       std::string why;
       if (worst > 0.99)
-        why = s.key + ": correlated " + Percent(worst) + " with " + with +
+        why = s.key + ": correlated " + Figure(worst) + " with " + with +
               ", so the data cannot tell them apart";
       else if (!(sigma <= std::abs(value)))
-        why = s.key + ": its sigma (" + Percent(sigma) + ") exceeds its value (" +
-              Percent(value) + ")";
+        why = s.key + ": its sigma (" + Figure(sigma) + ") exceeds its value (" +
+              Figure(value) + ")";
       if (!why.empty()) {
         step.rejected.push_back(why);
         refused.push_back(s.key);
@@ -313,7 +311,7 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
       }
       double misfit = 0.0;
       for (const NoiseRatio& n : trial.diagnostics.noise) misfit += n.ratio * n.ratio;
-      step.tried.push_back(s.key + ": misfit " + Percent(misfit));
+      step.tried.push_back(s.key + ": misfit " + Figure(misfit));
       if (misfit < best_misfit) {
         best_misfit = misfit;
         step.added = s.key;

@@ -20,23 +20,13 @@ bool SegmentSandwich(ceres::Problem& problem, const std::vector<double*>& order,
                      const std::vector<ceres::ResidualBlockId>& residual_ids,
                      const std::vector<int>& cluster, std::size_t first, std::size_t p,
                      Eigen::MatrixXd* out) {
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = order;
-  eo.residual_blocks = residual_ids;
-  eo.apply_loss_function = true;
-  eo.num_threads = 1;
   std::vector<double> res;
-  ceres::CRSMatrix crs;
-  if (!problem.Evaluate(eo, nullptr, &res, nullptr, &crs)) return false;
-  using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const Eigen::Map<const Sparse> j(crs.num_rows, crs.num_cols,
-                                   static_cast<Eigen::Index>(crs.values.size()), crs.rows.data(),
-                                   crs.cols.data(), crs.values.data());
-  const Eigen::SparseMatrix<double> jc = j;
+  Eigen::SparseMatrix<double> jc;
+  if (!EvaluateJacobian(problem, order, residual_ids, &res, &jc)) return false;
   const Eigen::SparseMatrix<double> h = jc.transpose() * jc;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(h);
   if (ldlt.info() != Eigen::Success) return false;
-  Eigen::MatrixXd e = Eigen::MatrixXd::Zero(crs.num_cols, p);
+  Eigen::MatrixXd e = Eigen::MatrixXd::Zero(jc.cols(), p);
   for (std::size_t i = 0; i < p; ++i) e(first + i, i) = 1.0;
   const Eigen::MatrixXd b = ldlt.solve(e);  // columns of H^-1 for the parameters
   if (ldlt.info() != Eigen::Success || !b.allFinite()) return false;
@@ -59,6 +49,23 @@ bool SegmentSandwich(ceres::Problem& problem, const std::vector<double*>& order,
 }
 
 }  // namespace
+
+bool EvaluateJacobian(ceres::Problem& problem, const std::vector<double*>& order,
+                      const std::vector<ceres::ResidualBlockId>& ids, std::vector<double>* res,
+                      Eigen::SparseMatrix<double>* jacobian) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = order;
+  eo.residual_blocks = ids;
+  eo.apply_loss_function = true;
+  eo.num_threads = 1;
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(eo, nullptr, res, nullptr, &crs)) return false;
+  using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  *jacobian = Eigen::Map<const RowSparse>(crs.num_rows, crs.num_cols,
+                                          static_cast<Eigen::Index>(crs.values.size()),
+                                          crs.rows.data(), crs.cols.data(), crs.values.data());
+  return true;
+}
 
 ceres::CallbackReturnType ProgressCallback::operator()(const ceres::IterationSummary& s) {
   if (fn_) {

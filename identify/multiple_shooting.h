@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/SparseCore>
 #include <ceres/ceres.h>
 
 #include "core/errors.h"
@@ -165,6 +166,12 @@ std::vector<std::size_t> SegmentCuts(const std::vector<double>& t, double segmen
 ceres::Solver::Options FitSolverOptions(int max_iterations);
 // Ceres' glog output off (FATAL only, to stderr, never to files), once per process.
 void QuietSolverLogging();
+
+// The residuals (after the loss) and their Jacobian over `order`'s parameter blocks, one thread
+// (byte-identical reruns); false if an evaluation fails.
+bool EvaluateJacobian(ceres::Problem& problem, const std::vector<double*>& order,
+                      const std::vector<ceres::ResidualBlockId>& ids, std::vector<double>* res,
+                      Eigen::SparseMatrix<double>* jacobian);
 
 // ceres::Covariance x the residual variance (white residuals), in parameter units; false if
 // the Jacobian is rank-deficient. `out` is left as it is then.

@@ -8,22 +8,13 @@
 namespace hydtune::shooting {
 
 bool ScoreCore(ceres::Problem& problem, const std::vector<double*>& order,
-               const std::vector<ceres::ResidualBlockId>& ids, std::size_t n_candidates, const std::vector<double>& candidate_scale, int lags,
+               const std::vector<ceres::ResidualBlockId>& ids, std::size_t n_candidates,
+               const std::vector<double>& candidate_scale, int lags,
                std::vector<ScoreTest>* out) {
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = order;
-  eo.residual_blocks = ids;
-  eo.apply_loss_function = true;
-  eo.num_threads = 1;
   std::vector<double> res;
-  ceres::CRSMatrix crs;
-  if (!problem.Evaluate(eo, nullptr, &res, nullptr, &crs)) return false;
-  using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const Eigen::Map<const RowSparse> jr(crs.num_rows, crs.num_cols,
-                                       static_cast<Eigen::Index>(crs.values.size()),
-                                       crs.rows.data(), crs.cols.data(), crs.values.data());
-  const Eigen::SparseMatrix<double> j = jr;
-  const Eigen::Index nn = crs.num_cols - static_cast<Eigen::Index>(n_candidates);
+  Eigen::SparseMatrix<double> j;
+  if (!EvaluateJacobian(problem, order, ids, &res, &j)) return false;
+  const Eigen::Index nn = j.cols() - static_cast<Eigen::Index>(n_candidates);
   const Eigen::SparseMatrix<double> jn = j.leftCols(nn);
   const Eigen::MatrixXd jc = Eigen::MatrixXd(j.rightCols(n_candidates));
   const Eigen::Map<const Eigen::VectorXd> r(res.data(), static_cast<Eigen::Index>(res.size()));
