@@ -24,8 +24,8 @@ target_compile_definitions(hydtune_core PUBLIC HYDTUNE_VERSION="${PROJECT_VERSIO
 add_library(hydtune_sim STATIC ${HYDTUNE_SIM_SOURCES})
 target_link_libraries(hydtune_sim
   PUBLIC hydtune_core
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
-          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
+  PRIVATE SUNDIALS::cvode_static SUNDIALS::arkode_static SUNDIALS::nvecserial_static
+          SUNDIALS::sunmatrixdense_static SUNDIALS::sunlinsoldense_static)
 
 add_library(hydtune_io STATIC ${HYDTUNE_IO_SOURCES})
 target_link_libraries(hydtune_io PUBLIC hydtune_core nlohmann_json::nlohmann_json)
@@ -33,6 +33,21 @@ target_link_libraries(hydtune_io PUBLIC hydtune_core nlohmann_json::nlohmann_jso
 add_library(hydtune_io_sim STATIC ${HYDTUNE_IO_SIM_SOURCES})
 target_link_libraries(hydtune_io_sim PUBLIC hydtune_io hydtune_sim)
 
-file(GLOB HYDTUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+# The command line: `hydtune` has every subcommand but identify, which is `hydtune-identify`
+# (identify/CMakeLists.txt) so that Ceres' libraries load only for it (cli/app.h).
+set(CLI ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+add_library(hydtune_cli_common STATIC ${CLI}/app.cpp ${CLI}/interrupt.cpp)
+target_link_libraries(hydtune_cli_common PUBLIC hydtune_core CLI11::CLI11)
+file(GLOB HYDTUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CLI}/*.cpp)
+set(HYDTUNE_IDENTIFY_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.cpp
+                                 ${CLI}/identify_main.cpp PARENT_SCOPE)
+list(REMOVE_ITEM HYDTUNE_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.cpp
+     ${CLI}/identify_main.cpp ${CLI}/app.cpp ${CLI}/interrupt.cpp)
 add_executable(hydtune ${HYDTUNE_CLI_SOURCES})
-target_link_libraries(hydtune PRIVATE hydtune_io_sim CLI11::CLI11)
+target_link_libraries(hydtune PRIVATE hydtune_io_sim hydtune_cli_common)
+# Static SUNDIALS (above) and C++ runtime: hydtune then loads only libnlopt, libm and libc, and
+# starts in about 1.5 ms instead of 5 (README "Speed"). Not under the sanitizers, whose runtimes
+# expect the shared C++ library.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_link_options(hydtune PRIVATE -static-libstdc++ -static-libgcc)
+endif()

@@ -18,15 +18,6 @@ namespace hydtune::cli {
 using report::Escape;
 using report::Value;
 
-ReportPlot MakeReportPlot(const std::string& svg, bool plots,
-                          const std::optional<std::string>& warning) {
-  ReportPlot p;
-  p.svg = svg;
-  p.written = plots && !warning;
-  p.missing_reason = !plots ? "--no-plots was given" : warning ? *warning : "";
-  return p;
-}
-
 // The convergence CSV's searches in file order, each as a step line of best feasible cost.
 std::vector<PlotLine> ConvergenceLines(const report::Csv& c) {
   std::vector<PlotLine> lines;

@@ -20,8 +20,14 @@ struct ReportPlot {
 };
 // `warning` is what the plot function returned (empty: written); `plots` is false for
 // --no-plots.
-ReportPlot MakeReportPlot(const std::string& svg, bool plots,
-                          const std::optional<std::string>& warning);
+inline ReportPlot MakeReportPlot(const std::string& svg, bool plots,
+                                 const std::optional<std::string>& warning) {
+  ReportPlot p;
+  p.svg = svg;
+  p.written = plots && !warning;
+  p.missing_reason = !plots ? "--no-plots was given" : warning ? *warning : "";
+  return p;
+}
 
 // The convergence CSV (tune::ConvergenceCsv) read back and drawn: one step line per search.
 std::optional<std::string> PlotConvergence(const std::string& csv, const std::string& svg,
