@@ -74,7 +74,9 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
   const std::size_t base = tr.columns.size();
   for (const auto& c : controller.LogColumns()) tr.columns.push_back(c);
   const std::size_t ncol = tr.columns.size();
-  tr.data.resize(static_cast<std::size_t>(n) * ncol);  // rows written in place below
+  // Rows are appended whole (no zero-fill of n * ncol doubles first: it was 5 % of a 10 s run).
+  tr.data.reserve(static_cast<std::size_t>(n) * ncol);
+  std::vector<double> row(ncol);
   tr.u_raw.reserve(n);
   const bool measured = s.sensors.any();
   if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * tr.measured_columns.size());
@@ -103,9 +105,9 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
     const double u = SaturateCommand(plant, u_raw);
     controller.LogValues(extra.data());
 
-    double* row = tr.data.data() + static_cast<std::size_t>(i) * ncol;
-    FixedRow(plant, t, ref[0], y, ps, u, row);
-    std::copy(extra.begin(), extra.end(), row + base);
+    FixedRow(plant, t, ref[0], y, ps, u, row.data());
+    std::copy(extra.begin(), extra.end(), row.begin() + base);
+    tr.data.insert(tr.data.end(), row.begin(), row.end());
     tr.u_raw.push_back(u_raw);
     if (measured) MeasuredRow(y, t, m, u, &tr.measured);
 

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -87,8 +88,9 @@ class CsvFileWriter {
   std::string path_, tmp_;
   std::size_t columns_;
   int fd_ = -1;
-  std::vector<char> buf_;
-  std::size_t used_ = 0;
+  // Not value-initialised: zeroing 256 KiB cost more than formatting a short run's rows.
+  std::unique_ptr<char[]> buf_;
+  std::size_t capacity_ = 0, used_ = 0;
 };
 
 }  // namespace hydtune
