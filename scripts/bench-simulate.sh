@@ -3,9 +3,9 @@
 # start, read, simulate, write the run CSV and metrics.json, no plots), against the SciPy
 # prototype of the same work (scripts/scipy_prototype.py).
 #   scripts/bench-simulate.sh [HYDTUNE_BINARY] [N]      (defaults: build/src/hydtune, 7)
-# Each path runs N times (the prototype SCIPY_N times, default N); the script prints the median
-# wall and CPU (user + sys) time, the real-time factor (simulated 10 s / median wall time) and the
-# ratios. On a shared machine wall time includes waiting for a core, so the CPU columns are the
+# Each path runs N times (the prototype SCIPY_N times, default N), in interleaved rounds; the
+# script prints the median wall and CPU (user + sys) time, the real-time factor (simulated 10 s /
+# median wall time) and the ratios. On a shared machine wall time includes waiting for a core, so the CPU columns are the
 # steadier measure; the load average is printed with the figures.
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
@@ -46,18 +46,24 @@ import os, resource, shlex, statistics, subprocess, sys, time
 
 n, scipy_n = int(sys.argv[1]), int(sys.argv[2])
 simulated = 10.0  # [s], tests/bench/pd_10s*.json
-results = {}
-for line in open(sys.argv[3]).read().splitlines():
-    name, cmd = line.split("|", 1)
-    walls, cpus = [], []
-    for _ in range(scipy_n if name.startswith("scipy") else n):
+paths = [line.split("|", 1) for line in open(sys.argv[3]).read().splitlines()]
+# Rounds: each round runs every path once (hydtune's paths n times, the prototype scipy_n), so a
+# machine whose speed drifts over minutes (a shared VM) slows every path alike and the ratios
+# compare runs made side by side.
+walls = {name: [] for name, _ in paths}
+cpus = {name: [] for name, _ in paths}
+for r in range(max(n, scipy_n)):
+    for name, cmd in paths:
+        if r >= (scipy_n if name.startswith("scipy") else n):
+            continue
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(shlex.split(cmd), check=True, stdout=subprocess.DEVNULL)
-        walls.append(time.perf_counter() - t0)
+        walls[name].append(time.perf_counter() - t0)
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpus.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
-    results[name] = (statistics.median(walls), statistics.median(cpus), len(walls))
+        cpus[name].append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+results = {name: (statistics.median(walls[name]), statistics.median(cpus[name]), len(walls[name]))
+           for name, _ in paths}
 
 print("load average %s (cores: %d)" % (" ".join("%.2f" % x for x in os.getloadavg()),
                                       os.cpu_count()))
