@@ -10,6 +10,7 @@
 
 #include "core/controller.h"
 #include "core/integrators.h"
+#include "core/large_allocator.h"
 #include "core/sensors.h"
 #include "core/signals.h"
 #include "hydtune/plant.h"
@@ -43,7 +44,7 @@ struct RunSettings {
 // A four-way plant's columns have pa, pb in place of pc (kFourWay*Columns).
 struct RunTrace {
   std::vector<std::string> columns;  // t,ref,x,v,pc,ps,xv,u,force,xv_dot, then controller columns
-  std::vector<double> data;          // row-major
+  std::vector<double, LargeAllocator<double>> data;  // row-major
   std::vector<double> u_raw;         // the controller's unsaturated command per row
   std::vector<double> measured;      // measured_columns rows as the sensors saw them
   std::vector<std::string> measured_columns = kMeasuredColumns;

@@ -665,13 +665,12 @@ CsvFileWriter::CsvFileWriter(const std::string& path, const std::vector<std::str
     : path_(path),
       tmp_(path + ".tmp." + std::to_string(::getpid())),
       columns_(header.size()),
-      capacity_(std::max(kFileBufferBytes, 2 * columns_ * kMaxFieldBytes)) {
+      buf_(std::max(kFileBufferBytes, 2 * columns_ * kMaxFieldBytes)) {
   const std::string line = HeaderLine("CsvFileWriter", header);
   fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (fd_ < 0) Fail(errno, nullptr);
-  capacity_ = std::max(capacity_, line.size());
-  buf_ = std::make_unique_for_overwrite<char[]>(capacity_);
-  std::memcpy(buf_.get(), line.data(), line.size());
+  if (line.size() > buf_.size()) buf_.resize(line.size());
+  std::memcpy(buf_.data(), line.data(), line.size());
   used_ = line.size();
 }
 
@@ -684,12 +683,12 @@ CsvFileWriter::~CsvFileWriter() {
 
 void CsvFileWriter::Row(const double* values, std::size_t n) {
   CheckRowSize("CsvFileWriter", n, columns_);
-  if (capacity_ - used_ < n * kMaxFieldBytes) Flush();
-  used_ = FormatRow(buf_.get() + used_, values, n) - buf_.get();
+  if (buf_.size() - used_ < n * kMaxFieldBytes) Flush();
+  used_ = FormatRow(buf_.data() + used_, values, n) - buf_.data();
 }
 
 void CsvFileWriter::Flush() {
-  const char* p = buf_.get();
+  const char* p = buf_.data();
   std::size_t left = used_;
   while (left > 0) {
     const ssize_t w = ::write(fd_, p, left);

@@ -5,11 +5,11 @@
 
 #include <cstddef>
 #include <map>
-#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "core/large_allocator.h"
 #include "core/log_data.h"
 #include "io/json_reader.h"
 #include "hydtune/plant.h"
@@ -88,9 +88,8 @@ class CsvFileWriter {
   std::string path_, tmp_;
   std::size_t columns_;
   int fd_ = -1;
-  // Not value-initialised: zeroing 256 KiB cost more than formatting a short run's rows.
-  std::unique_ptr<char[]> buf_;
-  std::size_t capacity_ = 0, used_ = 0;
+  std::vector<char, LargeAllocator<char>> buf_;  // one huge page, not 64 faults (a VM's)
+  std::size_t used_ = 0;
 };
 
 }  // namespace hydtune

@@ -1,0 +1,81 @@
+// An allocator for the few large, short-lived buffers of a run (the trace, the CSV buffer):
+// blocks of at least kLargeBlockBytes are mapped 2 MiB-aligned and advised as transparent huge
+// pages, so they fault in once instead of once per 4 KiB page. On this project's VMs a page
+// fault costs about 13 us: an 800 KB trace took 2.6 ms to touch, 0.07 ms as one huge page
+// (README "Speed"). Smaller blocks go to operator new. Where the kernel has no huge pages (THP
+// "never") the advice is ignored and the pages fault in as before.
+#pragma once
+
+#include <sys/mman.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <new>
+
+namespace hydtune {
+
+// Under AddressSanitizer every block goes to operator new, so that the sanitizer still guards
+// the trace and the CSV buffer.
+#if defined(__SANITIZE_ADDRESS__)
+#define HYDTUNE_LARGE_BLOCKS_MAPPED 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HYDTUNE_LARGE_BLOCKS_MAPPED 0
+#endif
+#endif
+#ifndef HYDTUNE_LARGE_BLOCKS_MAPPED
+#define HYDTUNE_LARGE_BLOCKS_MAPPED 1
+#endif
+
+inline constexpr std::size_t kLargeBlockBytes =
+    HYDTUNE_LARGE_BLOCKS_MAPPED ? 256 * 1024 : SIZE_MAX;
+inline constexpr std::size_t kHugePageBytes = 2 * 1024 * 1024;
+
+// Returns a kHugePageBytes-aligned block of whole huge pages, or nullptr.
+inline void* MapLargeBlock(std::size_t bytes) {
+  const std::size_t size = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  void* raw = ::mmap(nullptr, size + kHugePageBytes, PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) return nullptr;
+  // Trim to an aligned block: the slack before and after goes back.
+  const auto base = reinterpret_cast<std::uintptr_t>(raw);
+  const std::uintptr_t aligned = (base + kHugePageBytes - 1) & ~(kHugePageBytes - 1);
+  if (aligned > base) ::munmap(raw, aligned - base);
+  const std::uintptr_t end = base + size + kHugePageBytes;
+  if (end > aligned + size) ::munmap(reinterpret_cast<void*>(aligned + size), end - aligned - size);
+  void* p = reinterpret_cast<void*>(aligned);
+#ifdef MADV_HUGEPAGE
+  ::madvise(p, size, MADV_HUGEPAGE);  // advice only: ignored without THP
+#endif
+  return p;
+}
+
+inline void UnmapLargeBlock(void* p, std::size_t bytes) {
+  ::munmap(p, (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes);
+}
+
+template <class T>
+struct LargeAllocator {
+  using value_type = T;
+  LargeAllocator() = default;
+  template <class U>
+  LargeAllocator(const LargeAllocator<U>&) noexcept {}
+
+  T* allocate(std::size_t n) {
+    if (n > (SIZE_MAX - 2 * kHugePageBytes) / sizeof(T)) throw std::bad_alloc();
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < kLargeBlockBytes) return static_cast<T*>(::operator new(bytes));
+    if (void* p = MapLargeBlock(bytes)) return static_cast<T*>(p);
+    throw std::bad_alloc();
+  }
+  // The size tells which of the two a block came from.
+  void deallocate(T* p, std::size_t n) noexcept {
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < kLargeBlockBytes) ::operator delete(p);
+    else UnmapLargeBlock(p, bytes);
+  }
+  template <class U>
+  bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
+};
+
+}  // namespace hydtune
