@@ -108,7 +108,7 @@ std::vector<ParamEstimate> Estimates(const PlantParams<double>& guess,
                                      const CombinedCovariance& covariance) {
   PlantParams<double> g = guess, e = equation_error, f = identified;
   std::vector<ParamEstimate> out;
-  for (const ParamInfo& info : AllParams()) {
+  for (const ParamInfo& info : ParamsOf(guess.configuration)) {
     ParamEstimate pe;
     pe.key = info.key;
     pe.guess = ParamRef(g, info.id);

@@ -43,7 +43,7 @@ CombinedCovariance CombineCovariance(const std::vector<ParamId>& free,
                                      const OutputErrorResult& fit,
                                      const OutputErrorResult* valve_fit);
 
-// Every identifiable parameter, free or not, in AllParams() order.
+// Every identifiable parameter of the guess's configuration, free or not, in AllParams() order.
 std::vector<ParamEstimate> Estimates(const PlantParams<double>& guess,
                                      const PlantParams<double>& equation_error,
                                      const PlantParams<double>& identified,

@@ -13,7 +13,7 @@ namespace hydtune {
 // One fixed parameter's score test (score_test.h). Units: the parameter's SI unit.
 struct ScoreTest {
   std::string key;
-  std::string channel;       // "x, pc" (the piston fit) or "xv" (the valve fit)
+  std::string channel;       // "x, pc" or "x, pa, pb" (the piston fit) or "xv" (the valve fit)
   double value = 0.0;        // its fixed value
   double step = 0.0;         // the change one Gauss-Newton step of freeing it would make
   double step_sigma = 0.0;   // that step's cluster-robust sigma
@@ -55,13 +55,17 @@ struct Diagnostics {
   bool consistent = true;
   double residual_variance = 0.0;       // sum r^2 / (N - n), r in noise units
   double autocorrelation_factor = 0.0;  // N / N_eff = 1 + 2 sum rho_k, worst channel
-  std::vector<NoiseRatio> noise;        // x, pc and, with a valve fit, xv
+  std::vector<NoiseRatio> noise;        // x, pc (or pa, pb) and, with a valve fit, xv
   std::vector<WhitenessTest> whiteness;
   // Validation x and pc NRMSE [%], and what a perfect model would get from the noise alone:
   // the replay of a synthetic copy of the validation data (the identified model's own replay
   // plus noise at the estimated levels), NaN when the validation failed.
   double validation_nrmse = 0.0, validation_pc_nrmse = 0.0;
   double validation_noise_floor = 0.0, validation_pc_noise_floor = 0.0;
+  // A four-way plant's chambers in place of pc (whose figures are NaN there).
+  bool four_way = false;
+  double validation_pa_nrmse = 0.0, validation_pb_nrmse = 0.0;
+  double validation_pa_noise_floor = 0.0, validation_pb_noise_floor = 0.0;
   std::vector<ScoreTest> scores;            // every fixed parameter tested, largest z^2 first
   std::vector<std::string> suggested_free;  // the significant ones, in that order
   std::vector<std::string> warnings;        // plain sentences, also printed

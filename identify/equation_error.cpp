@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 
+#include "hydtune/four_way.h"
 #include "identify/savitzky_golay.h"
 
 namespace hydtune {
@@ -72,40 +73,40 @@ struct Rows {
   }
 };
 
-// The smoothed signals at one sample.
+// The smoothed signals at one sample; a four-way plant's chambers are pc = p_a and pb = p_b.
 struct Sample {
   double x, v, acc, pc, pcdot, xv, ps;
+  double pb = 0.0, pbdot = 0.0;
 };
 
-// Eqs. (1)-(3): p_c' V / beta_unit(p_c) = beta (-A v) + beta c Q1 + beta c_l (p_s - p_c),
-// with Q1 = eq. (3) at c = 1 and beta_unit the cavitation factor.
-void AddPressureRow(const PlantParams<double>& guess, const UnitPlants& u, const FreeSet& f,
-                    const Sample& s, Rows* rows) {
-  const double lhs = s.pcdot * ControlVolume(guess, s.x) / EffectiveBulkModulus(u.beta, s.pc);
-  const double q1 = Flow(u.flow, s.pc, s.xv, s.ps);
-  const double av = -guess.piston_area * s.v;
-  const double leak = s.ps - s.pc;
+// One chamber's pressure equation, LHS = p' V / beta_unit(p) with beta_unit the cavitation
+// factor, against beta (av) + beta c q1 + beta c_l leak; `leak_coefficient` is the guess's c_l.
+// Three-way, eqs. (1)-(3): av = -A v, q1 = eq. (3) at c = 1, leak = p_s - p_c. Four-way, (F4) and
+// (F5): av = -A v or +a v, q1 = (F1) or (F2) at c = 1, leak = -(p_a - p_b) or +(p_a - p_b).
+void AddPressureRow(const PlantParams<double>& guess, double leak_coefficient, const FreeSet& f,
+                    double lhs, double q1, double av, double leak, Rows* rows) {
   std::vector<double> row;
   double y = lhs;
   if (f.beta) {
     double known = av;
     if (!f.c) known += guess.flow_coefficient * q1;
-    if (!f.cl) known += guess.leakage * leak;
+    if (!f.cl) known += leak_coefficient * leak;
     row.push_back(known);
     if (f.c) row.push_back(q1);
     if (f.cl) row.push_back(leak);
   } else {
     y = lhs / guess.bulk_modulus - av;
     if (f.c) row.push_back(q1); else y -= guess.flow_coefficient * q1;
-    if (f.cl) row.push_back(leak); else y -= guess.leakage * leak;
+    if (f.cl) row.push_back(leak); else y -= leak_coefficient * leak;
   }
   rows->Add(std::move(row), y);
 }
 
-// Eq. (6): A p_c - a p_s + F_stop - f_known(v) = m (x'' - g) + b v + F_c phi_c + F_s phi_s.
+// Eq. (6): F_hyd + F_stop - f_known(v) = m (x'' - g) + b v + F_c phi_c + F_s phi_s, with the
+// hydraulic force F_hyd = A p_c - a p_s (three-way) or A p_a - a p_b (four-way, (F6)).
 void AddLoadRow(const PlantParams<double>& guess, const UnitPlants& u, const FreeSet& f,
-                const Sample& s, Rows* rows) {
-  const double force = HydraulicForce(guess, s.pc, s.ps) + EndStopForce(guess, s.x, s.v) -
+                const Sample& s, double hydraulic_force, Rows* rows) {
+  const double force = hydraulic_force + EndStopForce(guess, s.x, s.v) -
                        FrictionForce(u.known_friction, s.v);
   std::vector<double> row;
   double y = force;
@@ -116,21 +117,42 @@ void AddLoadRow(const PlantParams<double>& guess, const UnitPlants& u, const Fre
   rows->Add(std::move(row), y);
 }
 
-// Both fits' rows over every record's interior samples (SG derivatives need the window).
+// Both fits' rows over every record's interior samples (SG derivatives need the window); a
+// four-way plant gives two pressure rows per sample, one per chamber, in the same unknowns.
 void BuildRows(const std::vector<FitRecord>& records, const PlantParams<double>& guess,
                const FreeSet& f, const EquationErrorOptions& options, Rows* pressure,
                Rows* load) {
   const UnitPlants u = MakeUnitPlants(guess, f);
+  const bool four_way = guess.configuration == Configuration::kFourWay;
   for (const FitRecord& r : records) {
     const int hw = SgHalfWidth(r.t, options.window_s, options.order);
     if (static_cast<int>(r.rows()) < 4 * hw + 1) continue;
     const SgResult sx = SavitzkyGolay(r.t, r.x, hw, options.order);
-    const SgResult sp = SavitzkyGolay(r.t, r.pc, hw, options.order);
+    const SgResult sp = SavitzkyGolay(r.t, four_way ? r.pa : r.pc, hw, options.order);
+    const SgResult sb = four_way ? SavitzkyGolay(r.t, r.pb, hw, options.order) : SgResult{};
     for (std::size_t k = hw; k + hw < r.rows(); ++k) {
-      const Sample s = {sx.value[k], sx.d1[k], sx.d2[k], sp.value[k], sp.d1[k], r.xv[k], r.ps[k]};
+      Sample s = {sx.value[k], sx.d1[k], sx.d2[k], sp.value[k], sp.d1[k], r.xv[k], r.ps[k]};
+      if (four_way) {
+        s.pb = sb.value[k];
+        s.pbdot = sb.d1[k];
+        const double va = VolumeA(guess, s.x), vb = VolumeB(guess, s.x);
+        if (!(va > 0.0 && vb > 0.0)) continue;
+        const double dp = s.pc - s.pb;
+        AddPressureRow(guess, guess.leakage_internal, f,
+                       s.pcdot * va / EffectiveBulkModulus(u.beta, s.pc),
+                       FlowA(u.flow, s.pc, s.xv, s.ps), -guess.piston_area * s.v, -dp, pressure);
+        AddPressureRow(guess, guess.leakage_internal, f,
+                       s.pbdot * vb / EffectiveBulkModulus(u.beta, s.pb),
+                       FlowB(u.flow, s.pb, s.xv, s.ps), guess.annulus_area * s.v, dp, pressure);
+        AddLoadRow(guess, u, f, s, FourWayForce(guess, s.pc, s.pb), load);
+        continue;
+      }
       if (!(ControlVolume(guess, s.x) > 0.0)) continue;
-      AddPressureRow(guess, u, f, s, pressure);
-      AddLoadRow(guess, u, f, s, load);
+      AddPressureRow(guess, guess.leakage, f,
+                     s.pcdot * ControlVolume(guess, s.x) / EffectiveBulkModulus(u.beta, s.pc),
+                     Flow(u.flow, s.pc, s.xv, s.ps), -guess.piston_area * s.v, s.ps - s.pc,
+                     pressure);
+      AddLoadRow(guess, u, f, s, HydraulicForce(guess, s.pc, s.ps), load);
     }
   }
 }
@@ -173,8 +195,12 @@ EquationErrorResult EquationErrorFit(const std::vector<FitRecord>& records,
                                      const EquationErrorOptions& options) {
   EquationErrorResult out;
   out.plant = guess;
+  // The leakage of the pressure equation: c_l to supply (three-way) or c_i across the piston.
+  const ParamId leakage = guess.configuration == Configuration::kFourWay
+                              ? ParamId::kLeakageInternal
+                              : ParamId::kLeakage;
   const FreeSet f = {IsFree(free, ParamId::kBulkModulus), IsFree(free, ParamId::kFlowCoefficient),
-                     IsFree(free, ParamId::kLeakage),     IsFree(free, ParamId::kMass),
+                     IsFree(free, leakage),               IsFree(free, ParamId::kMass),
                      IsFree(free, ParamId::kViscous),     IsFree(free, ParamId::kCoulomb),
                      IsFree(free, ParamId::kStribeck)};
   Rows pressure, load;
@@ -186,10 +212,10 @@ EquationErrorResult EquationErrorFit(const std::vector<FitRecord>& records,
       Accept(ParamId::kBulkModulus, th(j++), &out);
       const double bb = out.plant.bulk_modulus;
       if (f.c) Accept(ParamId::kFlowCoefficient, th(j++) / bb, &out);
-      if (f.cl) Accept(ParamId::kLeakage, th(j++) / bb, &out);
+      if (f.cl) Accept(leakage, th(j++) / bb, &out);
     } else {
       if (f.c) Accept(ParamId::kFlowCoefficient, th(j++), &out);
-      if (f.cl) Accept(ParamId::kLeakage, th(j++), &out);
+      if (f.cl) Accept(leakage, th(j++), &out);
     }
   }
   if (!load.y.empty()) {

@@ -14,7 +14,8 @@ namespace hydtune {
 
 struct FitRecord {
   std::string source;  // log path
-  std::vector<double> t, x, xv, pc, ps, u;
+  std::vector<double> t, x, xv, pc, ps, u;  // pc empty for a four-way plant
+  std::vector<double> pa, pb;               // a four-way plant's chambers; else empty
   std::size_t rows() const { return t.size(); }
 };
 
@@ -27,7 +28,9 @@ inline FitRecord MakeRecord(const LogData& log, const PlantParams<double>& plant
     r.t.push_back(log.t[k]);
     r.x.push_back(log.x[k]);
     r.xv.push_back(log.xv[k]);
-    r.pc.push_back(log.pc[k]);
+    if (!log.pc.empty()) r.pc.push_back(log.pc[k]);
+    if (!log.pa.empty()) r.pa.push_back(log.pa[k]);
+    if (!log.pb.empty()) r.pb.push_back(log.pb[k]);
     r.ps.push_back(log.ps.empty() ? plant.supply_pressure : log.ps[k]);
     r.u.push_back(log.u[k]);
   }

@@ -28,6 +28,8 @@ LogData SliceForReplay(const LogData& log, std::size_t begin) {
   s.x = cut(log.x);
   s.xv = cut(log.xv);
   s.pc = cut(log.pc);
+  s.pa = cut(log.pa);
+  s.pb = cut(log.pb);
   s.u = cut(log.u);
   s.ps = cut(log.ps);
   s.line = std::vector<std::size_t>(log.line.begin() + begin, log.line.end());
@@ -139,7 +141,13 @@ void NoiseFloor(const LogData& log, std::size_t begin, const PlantParams<double>
     for (std::size_t k = 0; k < out->size(); ++k) (*out)[k] = tr.at(k, c) + sigma * normal(rng);
   };
   noisy(slice.x, "x", &syn.x);
-  noisy(slice.pc, "pc", &syn.pc);
+  const bool four_way = plant.configuration == Configuration::kFourWay;
+  if (four_way) {
+    noisy(slice.pa, "pa", &syn.pa);
+    noisy(slice.pb, "pb", &syn.pb);
+  } else {
+    noisy(slice.pc, "pc", &syn.pc);
+  }
   noisy(slice.xv, "xv", &syn.xv);
   if (!slice.ps.empty()) {
     // The replay was driven by the measured p_s, which is the synthetic truth; its noise again.
@@ -154,6 +162,8 @@ void NoiseFloor(const LogData& log, std::size_t begin, const PlantParams<double>
     const ReplayResult r = Replay(s2, plant, ic);
     v->x_noise_floor_percent = r.fit.x_nrmse_percent;
     v->pc_noise_floor_percent = r.fit.pc_nrmse_percent;
+    v->pa_noise_floor_percent = r.fit.pa_nrmse_percent;
+    v->pb_noise_floor_percent = r.fit.pb_nrmse_percent;
   } catch (const NumericalError&) {
     // Left NaN: the report says the floor could not be estimated.
   }

@@ -25,6 +25,9 @@ struct Validation {
   // or when its replay fails.
   double x_noise_floor_percent = std::numeric_limits<double>::quiet_NaN();
   double pc_noise_floor_percent = std::numeric_limits<double>::quiet_NaN();
+  // A four-way plant's chambers (pc's is NaN there, and these are NaN for a three-way plant).
+  double pa_noise_floor_percent = std::numeric_limits<double>::quiet_NaN();
+  double pb_noise_floor_percent = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Replays `log` from row `begin` on with `plant`. The initial velocity (and, without a logged
@@ -38,9 +41,9 @@ Validation ReplayHoldout(const LogData& log, std::size_t begin, const PlantParam
 namespace hydtune {
 
 // The validation's noise floor: a synthetic copy of the replayed data, the identified model's
-// own replay plus Gaussian noise at each channel's noise level (DifferenceNoise) (x, p_c, x_v,
-// p_s), replayed by the same procedure (initial state fit, CVODE). The model is exact for it,
-// so its NRMSE is what the noise and the procedure alone leave. Seeded; needs v.ok.
+// own replay plus Gaussian noise at each channel's noise level (DifferenceNoise) (x, p_c or
+// p_a and p_b, x_v, p_s), replayed by the same procedure (initial state fit, CVODE). The model
+// is exact for it, so its NRMSE is what the noise and the procedure alone leave. Seeded; needs v.ok.
 void NoiseFloor(const LogData& log, std::size_t begin, const PlantParams<double>& plant,
                 const OutputErrorOptions& options, std::uint64_t seed, Validation* v);
 

@@ -37,17 +37,24 @@ Json CorrelationJson(const Identification& id) {
   return {{"parameters", id.free_keys}, {"matrix", matrix}};
 }
 
-// The piston fit's costs, residual statistics and sigma method, into `j`.
-void FitJson(const OutputErrorResult& fit, Json* j) {
+// The piston fit's costs, residual statistics (x and p_c, or x, p_a and p_b) and sigma
+// method, into `j`.
+void FitJson(const OutputErrorResult& fit, bool four_way, Json* j) {
   Json& id = *j;
   id["final_cost"] = fit.final_cost;
   id["initial_cost"] = fit.initial_cost;
   id["iterations"] = fit.iterations;
   id["converged"] = fit.converged;
-  id["residual_rms"] = {{"x_m", fit.x.rms}, {"pc_Pa", fit.pc.rms}};
-  id["residual_autocorrelation"] = {
-      {"x", {{"lag1", fit.x.rho1}, {"positive_sum", fit.x.acf_sum}}},
-      {"pc", {{"lag1", fit.pc.rho1}, {"positive_sum", fit.pc.acf_sum}}}};
+  auto acf = [](const ChannelStats& c) {
+    return Json{{"lag1", c.rho1}, {"positive_sum", c.acf_sum}};
+  };
+  if (four_way) {
+    id["residual_rms"] = {{"x_m", fit.x.rms}, {"pa_Pa", fit.pa.rms}, {"pb_Pa", fit.pb.rms}};
+    id["residual_autocorrelation"] = {{"x", acf(fit.x)}, {"pa", acf(fit.pa)}, {"pb", acf(fit.pb)}};
+  } else {
+    id["residual_rms"] = {{"x_m", fit.x.rms}, {"pc_Pa", fit.pc.rms}};
+    id["residual_autocorrelation"] = {{"x", acf(fit.x)}, {"pc", acf(fit.pc)}};
+  }
   id["sigma_method"] =
       "std: cluster-robust (sandwich) covariance H^-1 (sum_c g_c g_c^T) H^-1 x C/(C-1), and "
       "sigma x t_{C-1,0.975}/z_{0.975} (few clusters), over "
@@ -62,7 +69,7 @@ void FitJson(const OutputErrorResult& fit, Json* j) {
   id["correlation_factor"] = fit.correlation_factor;
 }
 
-Json MethodJson(const OutputErrorResult& fit, const IdentifyOptions& options) {
+Json MethodJson(const OutputErrorResult& fit, bool four_way, const IdentifyOptions& options) {
   const OutputErrorOptions& oe = options.output_error;
   return {
       {"equation_error", {{"savitzky_golay_window_s", options.equation_error.window_s},
@@ -72,7 +79,7 @@ Json MethodJson(const OutputErrorResult& fit, const IdentifyOptions& options) {
         {"integrator", "RK4 on ceres::Jet, " + std::to_string(oe.substeps) +
                            " step(s) per sample, x_v and p_s cubic (4-point Lagrange) "
                            "between samples"},
-        {"shooting_states", "x, v, pc per segment"},
+        {"shooting_states", four_way ? "x, v, pa, pb per segment" : "x, v, pc per segment"},
         {"loss", "Huber per sample (square-root transform inside the residual), scale in "
                  "noise sigmas of the channel"},
         {"huber_scale", oe.huber_scale},
@@ -81,13 +88,20 @@ Json MethodJson(const OutputErrorResult& fit, const IdentifyOptions& options) {
         {"residuals", fit.residuals}}}};
 }
 
-Json ValidationJson(const Validation& v) {
+Json ValidationJson(const Validation& v, bool four_way) {
   Json val = {{"source", v.source}, {"ok", v.ok}};
   if (v.ok) {
     val["x_nrmse_percent"] = v.replay.fit.x_nrmse_percent;
-    val["pc_nrmse_percent"] = v.replay.fit.pc_nrmse_percent;
     val["x_rms_m"] = v.replay.fit.x_rms_m;
-    val["pc_rms_Pa"] = v.replay.fit.pc_rms_Pa;
+    if (four_way) {
+      val["pa_nrmse_percent"] = v.replay.fit.pa_nrmse_percent;
+      val["pb_nrmse_percent"] = v.replay.fit.pb_nrmse_percent;
+      val["pa_rms_Pa"] = v.replay.fit.pa_rms_Pa;
+      val["pb_rms_Pa"] = v.replay.fit.pb_rms_Pa;
+    } else {
+      val["pc_nrmse_percent"] = v.replay.fit.pc_nrmse_percent;
+      val["pc_rms_Pa"] = v.replay.fit.pc_rms_Pa;
+    }
   } else {
     val["error"] = v.error;
   }
@@ -129,7 +143,7 @@ Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
   Json suggested = Json::array();
   for (const ScoreTest& s : d.scores)
     if (s.significant) suggested.push_back(s.key);
-  return {{"consistent", d.consistent},
+  Json out = {{"consistent", d.consistent},
           {"residual_variance", d.residual_variance},
           {"autocorrelation_factor", d.autocorrelation_factor},
           {"noise", noise},
@@ -146,6 +160,15 @@ Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
             {"max_validation_ratio", lim.max_validation_ratio},
             {"score_level", lim.score_level},
             {"whiteness_level_xv", lim.whiteness_level}}}};
+  if (d.four_way) {  // the chambers in place of pc (a three-way file is written as before)
+    out.erase("validation_pc_nrmse");
+    out.erase("validation_pc_noise_floor");
+    out["validation_pa_nrmse"] = FiniteOrNull(d.validation_pa_nrmse);
+    out["validation_pa_noise_floor"] = FiniteOrNull(d.validation_pa_noise_floor);
+    out["validation_pb_nrmse"] = FiniteOrNull(d.validation_pb_nrmse);
+    out["validation_pb_noise_floor"] = FiniteOrNull(d.validation_pb_noise_floor);
+  }
+  return out;
 }
 
 Json AutoJson(const Identification& id) {
@@ -185,9 +208,10 @@ Json IdentificationJson(const Identification& id, const IdentifyOptions& options
   j["hydtune_version"] = HYDTUNE_VERSION;
   j["parameters"] = ParametersJson(id);
   j["correlation"] = CorrelationJson(id);
-  FitJson(id.fit, &j);
-  j["method"] = MethodJson(id.fit, options);
-  j["validation"] = ValidationJson(id.validation);
+  const bool four_way = id.plant.configuration == Configuration::kFourWay;
+  FitJson(id.fit, four_way, &j);
+  j["method"] = MethodJson(id.fit, four_way, options);
+  j["validation"] = ValidationJson(id.validation, four_way);
   if (id.valve_fitted) j["valve_fit"] = ValveFitJson(id.valve_fit);
   j["logs"] = LogsJson(id.logs);
   if (!id.validation.log_path.empty()) j["validation_log"] = FileJson(id.validation.log_path);

@@ -23,7 +23,7 @@ void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& s
              const std::vector<ParamId>& free, const OutputErrorOptions& options,
              Identification* id) {
   std::vector<ParamId> piston_free, valve_free, piston_fixed, valve_fixed;
-  for (const ParamInfo& p : AllParams()) {
+  for (const ParamInfo& p : ParamsOf(start.configuration)) {
     const bool is_free = std::find(free.begin(), free.end(), p.id) != free.end();
     if (!is_free) (p.valve ? valve_fixed : piston_fixed).push_back(p.id);
   }
@@ -99,16 +99,28 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
     d.noise.push_back({name, st.rms, n, n > 0.0 ? st.rms / n : 0.0});
     d.whiteness.push_back(LjungBox(name, st.acf, st.samples));
   };
+  d.four_way = id->plant.configuration == Configuration::kFourWay;
   channel("x", f.x);
-  channel("pc", f.pc);
+  if (d.four_way) {
+    channel("pa", f.pa);
+    channel("pb", f.pb);
+  } else {
+    channel("pc", f.pc);
+  }
   if (has_valve) channel("xv", vf.x);
   d.validation_nrmse = d.validation_pc_nrmse = std::numeric_limits<double>::quiet_NaN();
+  d.validation_pa_nrmse = d.validation_pb_nrmse = std::numeric_limits<double>::quiet_NaN();
   if (id->validation.ok) {
-    d.validation_nrmse = id->validation.replay.fit.x_nrmse_percent;
-    d.validation_pc_nrmse = id->validation.replay.fit.pc_nrmse_percent;
+    const ReplayFit& rf = id->validation.replay.fit;
+    d.validation_nrmse = rf.x_nrmse_percent;
+    d.validation_pc_nrmse = rf.pc_nrmse_percent;
+    d.validation_pa_nrmse = rf.pa_nrmse_percent;
+    d.validation_pb_nrmse = rf.pb_nrmse_percent;
   }
   d.validation_noise_floor = id->validation.x_noise_floor_percent;
   d.validation_pc_noise_floor = id->validation.pc_noise_floor_percent;
+  d.validation_pa_noise_floor = id->validation.pa_noise_floor_percent;
+  d.validation_pb_noise_floor = id->validation.pb_noise_floor_percent;
 
   // Score tests: one-sided for a parameter at 0 that may not go below it.
   d.scores = f.scores;
@@ -172,16 +184,32 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
 
 }  // namespace
 
-std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys) {
+std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys,
+                                     Configuration configuration, const std::string& model) {
+  const std::vector<ParamInfo>& params = ParamsOf(configuration);
   std::vector<std::string> names;
   std::string list;
-  for (const auto& p : AllParams()) {
+  for (const auto& p : params) {
     names.push_back(p.key);
     list += (list.empty() ? "" : ", ") + std::string(p.key);
   }
+  const bool four_way = configuration == Configuration::kFourWay;
   std::vector<ParamId> out;
   for (const std::string& k : keys.empty() ? DefaultFreeParams() : keys) {
     const auto info = FindParam(k);
+    const bool here = info && std::any_of(params.begin(), params.end(),
+                                          [&](const ParamInfo& p) { return p.id == info->id; });
+    if (info && !here) {
+      // A parameter of the other configuration: named with the plant file's key that says so.
+      const std::string other = four_way ? "three_way" : "four_way";
+      std::string hint;
+      if (k == "leakage") hint = " (did you mean 'leakage_internal'?)";
+      if (k == "leakage_internal") hint = " (did you mean 'leakage'?)";
+      throw InputError("--free: '" + k + "' is a parameter of a \"" + other + "\" plant only; " +
+                       (model.empty() ? std::string("the plant") : model) +
+                       " is \"" + (four_way ? "four_way" : "three_way") +
+                       "\" (key 'configuration')" + hint + "; expected some of " + list);
+    }
     if (!info) {
       const std::string near = NearestName(k, names);
       throw InputError("--free: unknown parameter '" + k + "'" +
@@ -199,7 +227,16 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
                         const std::optional<LogData>& validation,
                         const IdentifyOptions& options) {
   if (logs.empty()) throw InputError("identify needs at least one --log");
-  const std::vector<ParamId> free = options.free.empty() ? ParseFreeParams({}) : options.free;
+  const std::vector<ParamId> free =
+      options.free.empty() ? ParseFreeParams({}, guess.configuration) : options.free;
+  for (ParamId p : free) {
+    const ParamInfo& info = AllParams()[static_cast<int>(p)];
+    const auto& mine = ParamsOf(guess.configuration);
+    if (std::none_of(mine.begin(), mine.end(), [&](const ParamInfo& q) { return q.id == p; }))
+      throw InputError(std::string("identify: ") + info.key + " is no parameter of a " +
+                       (guess.configuration == Configuration::kFourWay ? "four-way" : "three-way") +
+                       " plant");
+  }
   for (std::size_t i = 0; i < free.size(); ++i)
     HYDTUNE_CHECK(std::find(free.begin() + i + 1, free.end(), free[i]) == free.end(),
                   "IdentifyOptions::free holds a parameter twice");
@@ -240,7 +277,7 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
                                 const IdentifyOptions& options) {
   IdentifyOptions o = options;
   o.free_auto = false;
-  if (o.free.empty()) o.free = ParseFreeParams({});
+  if (o.free.empty()) o.free = ParseFreeParams({}, guess.configuration);
   struct {
     Identification result;
     std::vector<AutoStep> steps;

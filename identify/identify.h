@@ -94,7 +94,11 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
                             const IdentifyOptions& options);
 
 // --free's plant keys, in order; empty = DefaultFreeParams(). InputError naming an unknown key
-// (with the nearest name) or one given twice.
-std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys);
+// (with the nearest name), one given twice, or one of the other configuration's plant (a
+// three-way plant's dead_volume or leakage on a four-way one; `model`, the guess's file, is
+// named with its 'configuration' key).
+std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys,
+                                     Configuration configuration = Configuration::kThreeWay,
+                                     const std::string& model = "");
 
 }  // namespace hydtune

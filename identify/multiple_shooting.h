@@ -336,7 +336,8 @@ void BuildProblem(const std::vector<FitRecord>& records, Fit<Model>* fit,
 template <class Model>
 std::array<ChannelStats*, Model::kChannels> Channels(OutputErrorResult* out) {
   if constexpr (Model::kChannels == 1) return {&out->x};
-  else return {&out->x, &out->pc};
+  else if constexpr (Model::kChannels == 2) return {&out->x, &out->pc};
+  else return {&out->x, &out->pa, &out->pb};
 }
 
 // Unweighted residual statistics of each channel at the current solution.
@@ -358,7 +359,7 @@ void MeasureChannels(const std::vector<FitRecord>& records, const Fit<Model>& fi
     for (int c = 0; c < kC; ++c) seqs[c].emplace_back();
     for (std::size_t k = 0; k < kC * (sg.end - sg.begin); k += kC) {
       const std::size_t row = sg.begin + k / kC;
-      FitSample fs{sg.record, rec.t[row], {NAN, NAN}, {NAN, NAN}};
+      FitSample fs{sg.record, rec.t[row], {NAN, NAN, NAN}, {NAN, NAN, NAN}};
       for (int c = 0; c < kC; ++c) {
         seqs[c].back().push_back(r[k + c]);
         s2[c] += r[k + c] * r[k + c];

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "hydtune/four_way.h"
 #include "hydtune/rk.h"
 #include "identify/multiple_shooting.h"
 #include "identify/score_test.h"
@@ -35,14 +36,36 @@ class Cubic {
   std::size_t lo_, hi_;
 };
 
-// The piston: states (x, x', p_c), channels x and p_c (multiple_shooting.h).
-struct PistonModel {
-  static constexpr int kStates = 3, kChannels = 2, kStride = 10;
+// What the piston's configuration sets: its states and channels (multiple_shooting.h).
+// Three-way: states (x, x', p_c), channels x and p_c.
+template <Configuration C>
+struct PistonLayout {
+  static constexpr int kStates = 3, kChannels = 2;
   static constexpr std::array<int, 3> kChannelOf = {0, 0, 1};
   static constexpr std::array<bool, 3> kDerivative = {false, true, false};
   static constexpr std::array<int, 2> kMeasuredState = {0, 2};
-  static constexpr double kSgWindow = 0.015;
   static constexpr std::array<double, 2> kSigmaFloor = {1e-9, 1.0}, kRmsFloor = {1e-12, 1e-6};
+  static constexpr const char* kChannelNames = "x, pc";
+};
+// Four-way: states (x, x', p_a, p_b), channels x, p_a and p_b.
+template <>
+struct PistonLayout<Configuration::kFourWay> {
+  static constexpr int kStates = 4, kChannels = 3;
+  static constexpr std::array<int, 4> kChannelOf = {0, 0, 1, 2};
+  static constexpr std::array<bool, 4> kDerivative = {false, true, false, false};
+  static constexpr std::array<int, 3> kMeasuredState = {0, 2, 3};
+  static constexpr std::array<double, 3> kSigmaFloor = {1e-9, 1.0, 1.0},
+                                         kRmsFloor = {1e-12, 1e-6, 1e-6};
+  static constexpr const char* kChannelNames = "x, pa, pb";
+};
+
+// The piston of either configuration, driven by the measured x_v and p_s.
+template <Configuration C>
+struct PistonModel : PistonLayout<C> {
+  static constexpr bool kFourWay = C == Configuration::kFourWay;
+  using Layout = PistonLayout<C>;
+  static constexpr int kStride = 10;
+  static constexpr double kSgWindow = 0.015;
   static constexpr bool kParametersFirst = true;
   static constexpr const char* kStage = "output error";
   static constexpr const char* kTooShort =
@@ -50,36 +73,72 @@ struct PistonModel {
   static constexpr const char* kFailed = "identify: the output-error fit failed: ";
 
   static const std::vector<double>& Measured(const FitRecord& r, int channel) {
-    return channel == 0 ? r.x : r.pc;
+    if constexpr (kFourWay) return channel == 0 ? r.x : channel == 1 ? r.pa : r.pb;
+    else return channel == 0 ? r.x : r.pc;
   }
   static double Rate(const PlantParams<double>& start, double mean_x) {
-    return HydraulicNaturalFrequency(start, mean_x);
+    if constexpr (kFourWay) return FourWayHydraulicNaturalFrequency(start, mean_x);
+    else return HydraulicNaturalFrequency(start, mean_x);
   }
-  // Eq. (6) needs x > L.
+  // Eq. (6) needs x > L; the four-way rod-side volume (F3) also x < L + stroke + V_b0 / a.
   template <class T>
-  static bool InDomain(const std::array<T, 3>& y, const PlantParams<double>& base) {
+  static bool InDomain(const std::array<T, Layout::kStates>& y, const PlantParams<double>& base) {
     using std::isfinite;
-    return y[0] > T(base.retracted_length) && isfinite(y[0]) && isfinite(y[1]) &&
-           isfinite(y[2]);
+    bool ok = y[0] > T(base.retracted_length);
+    if constexpr (kFourWay)
+      ok = ok && y[0] < T(base.retracted_length + base.stroke +
+                          base.dead_volume_b / base.annulus_area);
+    for (const T& v : y) ok = ok && isfinite(v);
+    return ok;
   }
   template <class T>
-  static std::array<T, 3> Step(const PlantParams<T>& P, const PlantParams<double>& base,
-                               int substeps, const FitRecord& rec, std::size_t k,
-                               const std::array<T, 3>& y) {
+  static std::array<T, Layout::kStates> Step(const PlantParams<T>& P,
+                                             const PlantParams<double>& base, int substeps,
+                                             const FitRecord& rec, std::size_t k,
+                                             const std::array<T, Layout::kStates>& y) {
     const double t0 = rec.t[k], t1 = rec.t[k + 1];
-    // The measured spool and supply drive eqs. (1)-(3) and (6). Interpolated by a cubic
-    // through samples k-1..k+2: linear interpolation of a 40-70 Hz dither leaves a systematic
-    // ~1 um spool error at mid-interval, which biased beta by 0.4 % on noise-free data.
+    // The measured spool and supply drive eqs. (1)-(3) and (6) (four-way: (F1)-(F6)).
+    // Interpolated by a cubic through samples k-1..k+2: linear interpolation of a 40-70 Hz
+    // dither leaves a systematic ~1 um spool error at mid-interval, which biased beta by 0.4 %
+    // on noise-free data.
     const Cubic cu(rec.t, k);
-    auto f = [&](double t, const std::array<T, 3>& s) {
+    auto f = [&](double t, const std::array<T, Layout::kStates>& s) {
       const T xv = T(cu(rec.xv, t));
       const T ps = T(cu(rec.ps, t));
-      return std::array<T, 3>{s[1], Acceleration(P, s[0], s[1], s[2], ps),
-                              PressureRate(P, s[0], s[1], s[2], xv, ps)};
+      if constexpr (kFourWay)
+        return std::array<T, 4>{
+            s[1], LoadAcceleration(P, s[0], s[1], FourWayForce(P, s[2], s[3])),
+            PressureRateA(P, s[0], s[1], s[2], s[3], xv, ps),
+            PressureRateB(P, s[0], s[1], s[2], s[3], xv, ps)};
+      else
+        return std::array<T, 3>{s[1], Acceleration(P, s[0], s[1], s[2], ps),
+                                PressureRate(P, s[0], s[1], s[2], xv, ps)};
     };
     return Rk4Integrate(f, t0, t1, y, substeps);
   }
 };
+
+template <Configuration C>
+OutputErrorResult PistonFit(const std::vector<FitRecord>& records,
+                            const PlantParams<double>& start, const std::vector<ParamId>& free,
+                            const OutputErrorOptions& options) {
+  using Model = PistonModel<C>;
+  shooting::Fit<Model> fit;
+  OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
+  out.scores = shooting::ScoreTests(
+      records, fit, options.score_candidates, options.score_bandwidth_s);
+  for (ScoreTest& s : out.scores) s.channel = Model::kChannelNames;
+  const auto& ss = fit.shared.state_scale;
+  for (std::size_t i = 0; i < fit.segs.size(); ++i) {
+    if (i == 0 || fit.segs[i].record != fit.segs[i - 1].record) {
+      const double* st = fit.states[fit.segs[i].state];
+      std::array<double, 4> first{NAN, NAN, NAN, NAN};
+      for (int j = 0; j < Model::kStates; ++j) first[j] = st[j] * ss[j];
+      out.first_states.push_back(first);
+    }
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -87,19 +146,9 @@ OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
                                  const PlantParams<double>& start,
                                  const std::vector<ParamId>& free,
                                  const OutputErrorOptions& options) {
-  shooting::Fit<PistonModel> fit;
-  OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
-  out.scores = shooting::ScoreTests(
-      records, fit, options.score_candidates, options.score_bandwidth_s);
-  for (ScoreTest& s : out.scores) s.channel = "x, pc";
-  const auto& ss = fit.shared.state_scale;
-  for (std::size_t i = 0; i < fit.segs.size(); ++i) {
-    if (i == 0 || fit.segs[i].record != fit.segs[i - 1].record) {
-      const double* st = fit.states[fit.segs[i].state];
-      out.first_states.push_back({st[0] * ss[0], st[1] * ss[1], st[2] * ss[2]});
-    }
-  }
-  return out;
+  if (start.configuration == Configuration::kFourWay)
+    return PistonFit<Configuration::kFourWay>(records, start, free, options);
+  return PistonFit<Configuration::kThreeWay>(records, start, free, options);
 }
 
 }  // namespace hydtune

@@ -61,12 +61,12 @@ struct ChannelStats {
 };
 
 // One fitted sample at the solution: where it is and, per channel, the measured value and the
-// model's (integrated from its segment's shooting state) [SI]; a one-channel fit leaves the
-// second NaN.
+// model's (integrated from its segment's shooting state) [SI]; a fit of fewer than three
+// channels leaves the rest NaN.
 struct FitSample {
   std::size_t record = 0;  // index into the fitted records
   double t = 0.0;          // log time [s]
-  std::array<double, 2> measured{}, simulated{};
+  std::array<double, 3> measured{}, simulated{};  // x, p_c (NaN) or x, p_a, p_b
 };
 
 struct OutputErrorResult {
@@ -80,11 +80,13 @@ struct OutputErrorResult {
   int iterations = 0;
   std::string termination;
   bool converged = false;
-  ChannelStats x, pc;
+  ChannelStats x, pc;  // the valve fit: x is x_v
+  ChannelStats pa, pb;  // a four-way plant's piston fit has these in place of pc
   double residual_variance = 1.0;   // sum r^2 / (N - n_parameters), r in noise units
   double correlation_factor = 1.0;  // N / N_eff = 1 + 2 sum rho_k (worst channel)
   std::size_t segments = 0, residuals = 0, shooting_parameters = 0, clusters = 0;
-  std::vector<std::array<double, 3>> first_states;  // (x, v, p_c) at each record's start
+  // (x, v, p_c, NaN) or, four-way, (x, v, p_a, p_b) at each record's start.
+  std::vector<std::array<double, 4>> first_states;
   // Every sample of the segments that evaluate at the solution, in record and time order: the
   // residuals the channel statistics (rms, acf) are computed from, for the report's plots.
   std::vector<FitSample> fit_samples;

@@ -25,15 +25,18 @@ constexpr Row kRows[] = {
     {ParamId::kValveFrequency, "valve.natural_frequency", 300.0, true},
     {ParamId::kValveDamping, "valve.damping", 0.7, true},
     {ParamId::kDeadVolume, "dead_volume", 1e-5, false},
+    {ParamId::kLeakageInternal, "leakage_internal", 1e-12, false},
 };
 
 // Rows in ParamId order, each naming a scalar field that tune may vary too (the same names and
-// the same parameters on both sides of an identified plant file).
+// the same parameters on both sides of an identified plant file). A four-way-only field is
+// exempt from `variable`: tune does not yet work on a four-way plant (issue 15).
 static_assert([] {
   int i = 0;
   for (const Row& r : kRows) {
     const auto f = FindField(r.key);
-    if (static_cast<int>(r.id) != i++ || !f || !f->variable || f->unit.empty()) return false;
+    if (static_cast<int>(r.id) != i++ || !f || f->unit.empty()) return false;
+    if (!f->variable && f->AppliesTo(Configuration::kThreeWay)) return false;
   }
   return true;
 }());
@@ -50,6 +53,22 @@ const std::vector<ParamInfo>& AllParams() {
     return all;
   }();
   return kAll;
+}
+
+const std::vector<ParamInfo>& ParamsOf(Configuration c) {
+  static const std::vector<ParamInfo> kThree = [] {
+    std::vector<ParamInfo> out;
+    for (const ParamInfo& p : AllParams())
+      if (FindField(p.key)->AppliesTo(Configuration::kThreeWay)) out.push_back(p);
+    return out;
+  }();
+  static const std::vector<ParamInfo> kFour = [] {
+    std::vector<ParamInfo> out;
+    for (const ParamInfo& p : AllParams())
+      if (FindField(p.key)->AppliesTo(Configuration::kFourWay)) out.push_back(p);
+    return out;
+  }();
+  return c == Configuration::kFourWay ? kFour : kThree;
 }
 
 std::optional<ParamInfo> FindParam(const std::string& key) {

@@ -13,7 +13,7 @@ namespace hydtune {
 // In the order of AllParams(); identification's equation-error stage names them directly.
 enum class ParamId {
   kBulkModulus, kFlowCoefficient, kViscous, kCoulomb, kStribeck, kUnderlap, kLeakage, kMass,
-  kValveFrequency, kValveDamping, kDeadVolume
+  kValveFrequency, kValveDamping, kDeadVolume, kLeakageInternal
 };
 
 struct ParamInfo {
@@ -26,7 +26,12 @@ struct ParamInfo {
                            // others may reach 0
 };
 
+// Every parameter of either configuration, indexed by ParamId.
 const std::vector<ParamInfo>& AllParams();
+// The parameters of a plant of configuration c (its fields, plant_fields.h's AppliesTo), in
+// AllParams() order: a three-way plant's are AllParams() without leakage_internal, a four-way
+// plant's have leakage_internal in place of dead_volume and leakage.
+const std::vector<ParamInfo>& ParamsOf(Configuration c);
 std::optional<ParamInfo> FindParam(const std::string& key);
 const std::vector<std::string>& DefaultFreeParams();
 

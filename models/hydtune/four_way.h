@@ -97,6 +97,14 @@ DomainStatus CheckFourWayDomain(const PlantParams<T>& p, const FourWayState<T>& 
   return DomainStatus::kOk;
 }
 
+// Undamped hydraulic natural frequency sqrt(beta (A^2 / V_a + a^2 / V_b) / m) [rad/s] at x.
+template <class T>
+T FourWayHydraulicNaturalFrequency(const PlantParams<T>& p, const T& x) {
+  using std::sqrt;
+  const T A = p.piston_area, a = p.annulus_area;
+  return sqrt(p.bulk_modulus * (A * A / VolumeA(p, x) + a * a / VolumeB(p, x)) / p.mass);
+}
+
 // Chamber pressures at rest [Pa]. (F6) at rest: A p_a - a p_b = -m g; (F4), (F5) at rest need
 // q_a = c_i (p_a - p_b) = -q_b at one spool, which the mirror identity of FlowB meets with
 // p_a + p_b = p_s + p_t. Hence p_a = (a (p_s + p_t) - m g) / (A + a), p_b = p_s + p_t - p_a.

@@ -55,10 +55,16 @@ void PrintDiagnostics(const Identification& r) {
   for (const WhitenessTest& w : d.whiteness)
     std::printf("  %-3s Ljung-Box Q(%d) = %.4g, p = %.3g\n", w.channel.c_str(), w.lags,
                 w.statistic, w.p_value);
-  std::printf("  validation x NRMSE %.3g %% (noise floor %.3g %%), pc NRMSE %.3g %% (floor "
-              "%.3g %%)\n",
-              d.validation_nrmse, d.validation_noise_floor, d.validation_pc_nrmse,
-              d.validation_pc_noise_floor);
+  if (d.four_way)
+    std::printf("  validation x NRMSE %.3g %% (noise floor %.3g %%), pa NRMSE %.3g %% (floor "
+                "%.3g %%), pb NRMSE %.3g %% (floor %.3g %%)\n",
+                d.validation_nrmse, d.validation_noise_floor, d.validation_pa_nrmse,
+                d.validation_pa_noise_floor, d.validation_pb_nrmse, d.validation_pb_noise_floor);
+  else
+    std::printf("  validation x NRMSE %.3g %% (noise floor %.3g %%), pc NRMSE %.3g %% (floor "
+                "%.3g %%)\n",
+                d.validation_nrmse, d.validation_noise_floor, d.validation_pc_nrmse,
+                d.validation_pc_noise_floor);
   if (!d.scores.empty()) {
     std::printf("\nscore tests of the fixed parameters (freeing one, one Gauss-Newton step)\n");
     std::printf("  %-23s %7s %12s %12s %12s %8s %10s %s\n", "parameter", "channel", "value",
@@ -109,11 +115,21 @@ void PrintTable(const Identification& r) {
   std::printf("\noutput error: %zu segments, %d iterations, cost %.6g -> %.6g (%s)\n",
               f.segments, f.iterations, f.initial_cost, f.final_cost,
               f.converged ? "converged" : "not converged");
-  std::printf("residual RMS: x %.4g m, pc %.4g Pa; residual variance %.3f; "
-              "autocorrelation factor %.3f\n",
-              f.x.rms, f.pc.rms, f.residual_variance, f.correlation_factor);
+  const bool four_way = r.plant.configuration == Configuration::kFourWay;
+  if (four_way)
+    std::printf("residual RMS: x %.4g m, pa %.4g Pa, pb %.4g Pa; residual variance %.3f; "
+                "autocorrelation factor %.3f\n",
+                f.x.rms, f.pa.rms, f.pb.rms, f.residual_variance, f.correlation_factor);
+  else
+    std::printf("residual RMS: x %.4g m, pc %.4g Pa; residual variance %.3f; "
+                "autocorrelation factor %.3f\n",
+                f.x.rms, f.pc.rms, f.residual_variance, f.correlation_factor);
   const Validation& v = r.validation;
-  if (v.ok)
+  if (v.ok && four_way)
+    std::printf("validation (%s): x NRMSE %.3g %%, pa NRMSE %.3g %%, pb NRMSE %.3g %%\n",
+                v.source.c_str(), v.replay.fit.x_nrmse_percent, v.replay.fit.pa_nrmse_percent,
+                v.replay.fit.pb_nrmse_percent);
+  else if (v.ok)
     std::printf("validation (%s): x NRMSE %.3g %%, pc NRMSE %.3g %%\n", v.source.c_str(),
                 v.replay.fit.x_nrmse_percent, v.replay.fit.pc_nrmse_percent);
   else
@@ -139,7 +155,9 @@ void ReadLogs(const IdentifyArgs& a, const PlantConfig& guess, std::vector<LogDa
 // fit gives its sigma). InputError for a bad --prior, naming it.
 Json Priors(const IdentifyArgs& a, const PlantConfig& guess, const IdentifyOptions& o) {
   std::vector<std::string> fitted;
-  for (ParamId id : o.free.empty() ? ParseFreeParams(DefaultFreeParams()) : o.free)
+  for (ParamId id : o.free.empty() ? ParseFreeParams(DefaultFreeParams(),
+                                                     guess.params.configuration, a.model)
+                                   : o.free)
     fitted.push_back(AllParams()[static_cast<int>(id)].key);
   auto is_fitted = [&](const std::string& n) {
     return std::find(fitted.begin(), fitted.end(), n) != fitted.end();
@@ -172,7 +190,6 @@ int Run(const IdentifyArgs& a) {
   // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
   const std::atomic<bool>* sigint = InstallSigintFlag();
   const PlantConfig guess = LoadPlantFile(a.model);
-  RequireThreeWay(guess.params, a.model, "identify");
   for (const auto& n : guess.notes) std::printf("%s: %s\n", a.model.c_str(), n.c_str());
   std::vector<std::string> inputs = a.logs;
   inputs.push_back(a.model);
@@ -194,7 +211,14 @@ int Run(const IdentifyArgs& a) {
                        for (const auto& k : DefaultFreeParams()) s += (s.empty() ? "" : ", ") + k;
                        return s;
                      }() + ") and adds what the score tests name");
-  o.free = ParseFreeParams(free_auto ? std::vector<std::string>{} : a.free);
+  // --free auto's score-test-driven sequence is measured on three-way plants only (README,
+  // When the model is wrong); a four-way plant's score tests are reported, not acted on.
+  if (free_auto && guess.params.configuration == Configuration::kFourWay)
+    throw InputError("--free auto: not yet supported for four_way (" + a.model +
+                     ", key 'configuration'); name the free parameters, e.g. --free "
+                     "bulk_modulus,flow_coefficient,friction.viscous,leakage_internal");
+  o.free = ParseFreeParams(free_auto ? std::vector<std::string>{} : a.free,
+                           guess.params.configuration, a.model);
   o.seed = a.seed;
   Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once
   o.output_error.segment_s = a.segment_s;
@@ -246,7 +270,7 @@ int Run(const IdentifyArgs& a) {
   // The fit at its solution and its residuals' autocorrelation, then their plots and the
   // report, each from the files just written.
   WriteFileAtomic(fit_csv, FitCsv(r));
-  WriteFileAtomic(acf_csv, ResidualAcfCsv(r.fit.x.acf, r.fit.pc.acf));
+  WriteFileAtomic(acf_csv, ResidualAcfCsv(r));
   std::printf("written: %s\nwritten: %s\n", fit_csv.c_str(), acf_csv.c_str());
   std::optional<std::string> fw, rw;
   if (!a.no_plots) {

@@ -45,35 +45,75 @@ std::vector<std::pair<int, std::vector<std::size_t>>> ByLog(const report::Csv& c
 
 }  // namespace
 
+namespace {
+
+// The fit's pressure channels: p_c, or a four-way plant's p_a and p_b.
+struct PressureChannel {
+  const char* name;   // CSV column stem and JSON key: "pc", "pa", "pb"
+  const char* label;  // in plots: "p_c"
+};
+std::vector<PressureChannel> PressureChannels(bool four_way) {
+  if (four_way) return {{"pa", "p_a"}, {"pb", "p_b"}};
+  return {{"pc", "p_c"}};
+}
+// As a fit CSV has them.
+std::vector<PressureChannel> PressureChannels(const report::Csv& c) {
+  return PressureChannels(c.Column("pc_measured") < 0 && c.Column("pa_measured") >= 0);
+}
+
+}  // namespace
+
 std::string FitCsv(const Identification& r) {
   // Records are the logs' pieces in order: the 1-based log of each record.
   std::vector<int> log_of;
   for (std::size_t i = 0; i < r.logs.size(); ++i)
     log_of.insert(log_of.end(), std::max<std::size_t>(r.logs[i].pieces, 1),
                   static_cast<int>(i) + 1);
-  std::string out = "log,record,t,x_measured,x_simulated,pc_measured,pc_simulated\n";
+  const auto pressures = PressureChannels(r.plant.configuration == Configuration::kFourWay);
+  std::string out = "log,record,t,x_measured,x_simulated";
+  for (const PressureChannel& p : pressures)
+    out += std::string(",") + p.name + "_measured," + p.name + "_simulated";
+  out += "\n";
   for (const FitSample& f : r.fit.fit_samples) {
     const int log = f.record < log_of.size() ? log_of[f.record] : static_cast<int>(r.logs.size());
     out += std::to_string(log) + "," + std::to_string(f.record + 1) + "," + Field(f.t) + "," +
-           Field(f.measured[0]) + "," + Field(f.simulated[0]) + "," + Field(f.measured[1]) + "," +
-           Field(f.simulated[1]) + "\n";
+           Field(f.measured[0]) + "," + Field(f.simulated[0]);
+    for (std::size_t c = 1; c <= pressures.size(); ++c)
+      out += "," + Field(f.measured[c]) + "," + Field(f.simulated[c]);
+    out += "\n";
   }
   return out;
 }
 
-std::string ResidualAcfCsv(const std::vector<double>& x, const std::vector<double>& pc) {
-  std::string out = "lag,x,pc\n";
-  for (std::size_t k = 0; k < std::max(x.size(), pc.size()); ++k)
-    out += std::to_string(k) + "," + Field(k < x.size() ? x[k] : NAN) + "," +
-           Field(k < pc.size() ? pc[k] : NAN) + "\n";
+std::string ResidualAcfCsv(const Identification& r) {
+  const bool four_way = r.plant.configuration == Configuration::kFourWay;
+  const std::vector<const std::vector<double>*> acfs =
+      four_way ? std::vector<const std::vector<double>*>{&r.fit.x.acf, &r.fit.pa.acf,
+                                                         &r.fit.pb.acf}
+               : std::vector<const std::vector<double>*>{&r.fit.x.acf, &r.fit.pc.acf};
+  std::string out = "lag,x";
+  for (const PressureChannel& p : PressureChannels(four_way)) out += std::string(",") + p.name;
+  out += "\n";
+  std::size_t n = 0;
+  for (const auto* a : acfs) n = std::max(n, a->size());
+  for (std::size_t k = 0; k < n; ++k) {
+    out += std::to_string(k);
+    for (const auto* a : acfs) out += "," + Field(k < a->size() ? (*a)[k] : NAN);
+    out += "\n";
+  }
   return out;
 }
 
 std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string& svg,
                                    double retracted_length, const std::string& title) {
   const report::Csv c = report::ReadCsv(fit_csv);
-  const int t = c.Column("t"), xm = c.Column("x_measured"), xs = c.Column("x_simulated"),
-            pm = c.Column("pc_measured"), ps = c.Column("pc_simulated");
+  const int t = c.Column("t"), xm = c.Column("x_measured"), xs = c.Column("x_simulated");
+  const auto pressures = PressureChannels(c);
+  std::vector<int> pm, ps;
+  for (const PressureChannel& p : pressures) {
+    pm.push_back(c.Column(std::string(p.name) + "_measured"));
+    ps.push_back(c.Column(std::string(p.name) + "_simulated"));
+  }
   const auto logs = ByLog(c);
   // A 0.4 s window in the middle of the first log, where the traces can be told apart.
   double w0 = 0, w1 = 0;
@@ -86,12 +126,18 @@ std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string
   PlotPanel x{"t [s]", "extension x - L [mm]", false, {}, {"set key top right"}};
   PlotPanel xz{"t [s] (" + win + (logs.size() > 1 ? " of log 1" : "") + ")",
                "extension x - L [mm]", false, {}, {"set key top right"}};
-  PlotPanel pz{xz.xlabel, "p_c [MPa]", false, {}, {"set key top right"}};
+  std::vector<PlotPanel> pz;
+  for (const PressureChannel& p : pressures)
+    pz.push_back({xz.xlabel, std::string(p.label) + " [MPa]", false, {}, {"set key top right"}});
   for (const auto& [log, rows] : logs) {
     const std::string of = logs.size() > 1 ? " (log " + std::to_string(log) + ")" : "";
     PlotLine a{"measured x" + of, {}, {}, "lines lw 2"}, b{"simulated x" + of, {}, {}, "lines"};
     PlotLine az{"measured x", {}, {}, "lines lw 3"}, bz{"simulated x", {}, {}, "lines lw 1.5"};
-    PlotLine dz{"measured p_c", {}, {}, "lines lw 3"}, ez{"simulated p_c", {}, {}, "lines lw 1.5"};
+    std::vector<PlotLine> dz, ez;
+    for (const PressureChannel& p : pressures) {
+      dz.push_back({std::string("measured ") + p.label, {}, {}, "lines lw 3"});
+      ez.push_back({std::string("simulated ") + p.label, {}, {}, "lines lw 1.5"});
+    }
     for (std::size_t i : rows) {
       const auto& r = c.rows[i];
       a.x.push_back(r[t]);
@@ -99,53 +145,75 @@ std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string
       b.x.push_back(r[t]);
       b.y.push_back(1e3 * (r[xs] - retracted_length));
       if (log != logs[0].first || r[t] < w0 || r[t] > w1) continue;
-      for (PlotLine* l : {&az, &bz, &dz, &ez}) l->x.push_back(r[t]);
+      for (PlotLine* l : {&az, &bz}) l->x.push_back(r[t]);
       az.y.push_back(1e3 * (r[xm] - retracted_length));
       bz.y.push_back(1e3 * (r[xs] - retracted_length));
-      dz.y.push_back(1e-6 * r[pm]);
-      ez.y.push_back(1e-6 * r[ps]);
+      for (std::size_t j = 0; j < pressures.size(); ++j) {
+        dz[j].x.push_back(r[t]);
+        ez[j].x.push_back(r[t]);
+        dz[j].y.push_back(1e-6 * r[pm[j]]);
+        ez[j].y.push_back(1e-6 * r[ps[j]]);
+      }
     }
     x.lines.push_back(a);
     x.lines.push_back(b);
     if (log == logs[0].first) {
       xz.lines = {az, bz};
-      pz.lines = {dz, ez};
+      for (std::size_t j = 0; j < pressures.size(); ++j) pz[j].lines = {dz[j], ez[j]};
     }
   }
   x.extra.push_back("set arrow from " + report::Num(w0, "%.6g") + ", graph 0 to " +
                     report::Num(w0, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
   x.extra.push_back("set arrow from " + report::Num(w1, "%.6g") + ", graph 0 to " +
                     report::Num(w1, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
-  return PlotPanels(svg, title + " (dashed: the window below)", {x, xz, pz}, 1000, 0);
+  std::vector<PlotPanel> panels = {x, xz};
+  panels.insert(panels.end(), pz.begin(), pz.end());
+  return PlotPanels(svg, title + " (dashed: the window below)", panels, 1000, 0);
 }
 
 std::optional<std::string> PlotResiduals(const std::string& fit_csv, const std::string& acf_csv,
                                          const std::string& svg, const std::string& title) {
   const report::Csv c = report::ReadCsv(fit_csv), a = report::ReadCsv(acf_csv);
-  const int t = c.Column("t"), xm = c.Column("x_measured"), xs = c.Column("x_simulated"),
-            pm = c.Column("pc_measured"), ps = c.Column("pc_simulated");
+  const int t = c.Column("t"), xm = c.Column("x_measured"), xs = c.Column("x_simulated");
+  const auto pressures = PressureChannels(c);
+  std::vector<int> pm, ps;
   PlotPanel x{"t [s]", "x residual, simulated - measured [um]", false, {}, {}};
-  PlotPanel p{"t [s]", "p_c residual, simulated - measured [kPa]", false, {}, {}};
+  std::vector<PlotPanel> p;
+  for (const PressureChannel& ch : pressures) {
+    pm.push_back(c.Column(std::string(ch.name) + "_measured"));
+    ps.push_back(c.Column(std::string(ch.name) + "_simulated"));
+    p.push_back({"t [s]", std::string(ch.label) + " residual, simulated - measured [kPa]", false,
+                 {}, {}});
+  }
   const auto logs = ByLog(c);
   for (const auto& [log, rows] : logs) {
     const std::string of = logs.size() > 1 ? " (log " + std::to_string(log) + ")" : "";
-    PlotLine rx{"x residual" + of, {}, {}, "lines"}, rp{"p_c residual" + of, {}, {}, "lines"};
+    PlotLine rx{"x residual" + of, {}, {}, "lines"};
+    std::vector<PlotLine> rp;
+    for (const PressureChannel& ch : pressures)
+      rp.push_back({std::string(ch.label) + " residual" + of, {}, {}, "lines"});
     for (std::size_t i : rows) {
       const auto& r = c.rows[i];
       rx.x.push_back(r[t]);
       rx.y.push_back(1e6 * (r[xs] - r[xm]));
-      rp.x.push_back(r[t]);
-      rp.y.push_back(1e-3 * (r[ps] - r[pm]));
+      for (std::size_t j = 0; j < pressures.size(); ++j) {
+        rp[j].x.push_back(r[t]);
+        rp[j].y.push_back(1e-3 * (r[ps[j]] - r[pm[j]]));
+      }
     }
     x.lines.push_back(rx);
-    p.lines.push_back(rp);
+    for (std::size_t j = 0; j < pressures.size(); ++j) p[j].lines.push_back(rp[j]);
   }
   PlotPanel acf{"lag [samples]", "residual autocorrelation", false,
-                {{"x", a.Values("lag"), a.Values("x"), "linespoints pt 7 ps 0.5"},
-                 {"p_c", a.Values("lag"), a.Values("pc"), "linespoints pt 7 ps 0.5"}},
+                {{"x", a.Values("lag"), a.Values("x"), "linespoints pt 7 ps 0.5"}},
                 {"set yrange [*<-0.2:1.05]",
                  "set arrow from graph 0, first 0 to graph 1, first 0 nohead dt 2"}};
-  return PlotPanels(svg, title, {x, p, acf}, 1000, 0);
+  for (const PressureChannel& ch : pressures)
+    acf.lines.push_back({ch.label, a.Values("lag"), a.Values(ch.name), "linespoints pt 7 ps 0.5"});
+  std::vector<PlotPanel> panels = {x};
+  panels.insert(panels.end(), p.begin(), p.end());
+  panels.push_back(acf);
+  return PlotPanels(svg, title, panels, 1000, 0);
 }
 
 namespace {
@@ -198,11 +266,16 @@ report::Table FitTable(const Json& id) {
   row("cost at the solution", id.value("final_cost", Json()));
   const Json rms = id.value("residual_rms", Json::object());
   row("residual RMS, x [m]", rms.value("x_m", Json()), "%.4g");
-  row("residual RMS, p_c [Pa]", rms.value("pc_Pa", Json()), "%.4g");
+  const bool four_way = rms.contains("pa_Pa");
+  for (const PressureChannel& p : PressureChannels(four_way))
+    row(std::string("residual RMS, ") + p.label + " [Pa]",
+        rms.value(std::string(p.name) + "_Pa", Json()), "%.4g");
   row("residual variance (noise units; 1 = as the noise)", id.value("residual_variance", Json()),
       "%.4g");
   const Json ac = id.value("residual_autocorrelation", Json::object());
-  for (const char* ch : {"x", "pc"}) {
+  std::vector<const char*> channels = {"x"};
+  for (const PressureChannel& p : PressureChannels(four_way)) channels.push_back(p.name);
+  for (const char* ch : channels) {
     const Json c = ac.value(ch, Json::object());
     row(std::string("residual autocorrelation at lag 1, ") + ch, c.value("lag1", Json()), "%.4g");
     row(std::string("sum over its first positive run, ") + ch, c.value("positive_sum", Json()),
@@ -386,14 +459,23 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
   page.Heading("Validation");
   const Json& v = id.value("validation", Json::object());
   report::Table vt;
-  vt.header = {"source", "replayed", "x NRMSE [%]", "p_c NRMSE [%]", "x RMS [m]", "p_c RMS [Pa]"};
-  vt.rows.push_back({Escape(v.value("source", "")),
-                     v.value("ok", false) ? report::Styled("ok", "yes")
-                                          : report::Styled("bad", "failed: " +
-                                                                      Value(v.value("error", Json()))),
-                     Value(v.value("x_nrmse_percent", Json())),
-                     Value(v.value("pc_nrmse_percent", Json())), Value(v.value("x_rms_m", Json())),
-                     Value(v.value("pc_rms_Pa", Json()))});
+  const auto vp = PressureChannels(v.contains("pa_nrmse_percent") ||
+                                   id.value("residual_rms", Json::object()).contains("pa_Pa"));
+  vt.header = {"source", "replayed", "x NRMSE [%]"};
+  for (const PressureChannel& p : vp) vt.header.push_back(std::string(p.label) + " NRMSE [%]");
+  vt.header.push_back("x RMS [m]");
+  for (const PressureChannel& p : vp) vt.header.push_back(std::string(p.label) + " RMS [Pa]");
+  std::vector<std::string> vrow = {
+      Escape(v.value("source", "")),
+      v.value("ok", false) ? report::Styled("ok", "yes")
+                           : report::Styled("bad", "failed: " + Value(v.value("error", Json()))),
+      Value(v.value("x_nrmse_percent", Json()))};
+  for (const PressureChannel& p : vp)
+    vrow.push_back(Value(v.value(std::string(p.name) + "_nrmse_percent", Json())));
+  vrow.push_back(Value(v.value("x_rms_m", Json())));
+  for (const PressureChannel& p : vp)
+    vrow.push_back(Value(v.value(std::string(p.name) + "_rms_Pa", Json())));
+  vt.rows.push_back(vrow);
   page.Add(vt);
   if (plots.size() > 2) {
     const ReportPlot& vp = plots[2];

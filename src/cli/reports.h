@@ -41,7 +41,9 @@ void WriteOptimizeReport(const std::string& report, const std::string& controlle
 // compute it), their plots from the CSVs read back, and `<stem>_report.html` from the identified
 // plant file and those files. `retracted_length` is the identified plant's.
 std::string FitCsv(const Identification& r);
-std::string ResidualAcfCsv(const std::vector<double>& x, const std::vector<double>& pc);
+// A four-way plant's: pa_measured, pa_simulated, pb_measured, pb_simulated in place of pc's,
+// and lag,x,pa,pb.
+std::string ResidualAcfCsv(const Identification& r);
 std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string& svg,
                                    double retracted_length, const std::string& title);
 std::optional<std::string> PlotResiduals(const std::string& fit_csv, const std::string& acf_csv,
