@@ -166,6 +166,12 @@ T FrictionForce(const PlantParams<T>& p, const T& v) {
   const auto& f = p.friction;
   if (IsStructurallyZero(f.coulomb) && IsStructurallyZero(f.stribeck)) return f.viscous * v;
   const T r = v / f.stribeck_velocity;
+  if constexpr (std::is_floating_point_v<T>) {
+    // No Stribeck term: F_s exp(-r^2) is F_s itself (a signed zero times a value in [0, 1]),
+    // so the exp is skipped, which for |v| > 27 v_s underflows through glibc's slow errno path.
+    if (f.stribeck == T(0.0) && !std::isnan(r))
+      return f.viscous * v + (f.coulomb + f.stribeck) * tanh(v / f.smoothing_velocity);
+  }
   return f.viscous * v + (f.coulomb + f.stribeck * exp(-r * r)) * tanh(v / f.smoothing_velocity);
 }
 
