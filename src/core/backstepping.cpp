@@ -145,7 +145,8 @@ class Backstepping : public Controller {
 
  protected:
   // The law at `in` (analytic or numerical derivatives); remembers its input and output.
-  double Law(const LawInput<double>& in, double dt) {
+  // flatten: the nested-dual law inlined whole (the same operations, so the same bits).
+  __attribute__((flatten)) double Law(const LawInput<double>& in, double dt) {
     if (c_.derivatives == DerivativeMode::kAnalytic) {
       out_ = AnalyticLaw(m_, in);
     } else {

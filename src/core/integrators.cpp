@@ -109,7 +109,8 @@ class RkIntegrator final : public TypedIntegrator<Model> {
   long rhs_evaluations() const override { return evals_; }
 
  private:
-  void AdvanceState(double t0, double t1, double u, Y& y) override {
+  // flatten: the vector field inlined into the RK4 stages (same operations, same bits).
+  __attribute__((flatten)) void AdvanceState(double t0, double t1, double u, Y& y) override {
     // A constant supply is read once, not through a virtual call at every stage: same values.
     if (constant_supply_) {
       const double ps = ps_;

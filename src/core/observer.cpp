@@ -140,7 +140,10 @@ unsigned Observer::Update(double x, double pc, double xv, double ps) {
   return Clamp(z_);
 }
 
-bool Observer::Propagate(double u, double dt, Vector& next, Matrix& f) const {
+// flatten: the dual field and its helpers inlined here (the same operations in the same order,
+// so the same bits: the baseline x86-64 ISA has no FMA to contract into).
+__attribute__((flatten)) bool Observer::Propagate(double u, double dt, Vector& next,
+                                                 Matrix& f) const {
   // One pass for all columns of F: direction j is seeded with z_j's scale, so that
   // F_n(i, j) = dz_i/dz_j s_j / s_i comes out nondimensional.
   const Jd ud(u), psd(ps_);
