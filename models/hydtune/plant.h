@@ -114,6 +114,22 @@ T PositivePart(const T& z) {
   return z > T(0.0) ? z : T(0.0);
 }
 
+// One metering edge of eq. (3), c max(z, 0) R(dp) [m^3/s], evaluated as (c max(z, 0)) R(dp).
+// In floating point a shut edge (c max(z, 0) = +-0) skips R's two square roots: the product is
+// then the signed zero (c max(z, 0)) sgn(dp), which is what R(dp) (finite, with dp's sign)
+// gives, so the bits are the same.
+template <class T, class P>
+T EdgeFlow(const T& c, const T& z, const T& dp, const P& p_lam) {
+  const T open = c * PositivePart(z);
+  if constexpr (std::is_floating_point_v<T>) {
+    using std::copysign;
+    using std::isfinite;
+    if (open == T(0.0) && isfinite(dp) && isfinite(p_lam) && p_lam != P(0.0))
+      return open * copysign(T(1.0), dp);
+  }
+  return open * SignedRoot(dp, p_lam);
+}
+
 // Load flow into the control chamber, eq. (3) in all three regions [m^3/s]:
 //   q_l = c max(x_v + d, 0) R(p_s - p_c) - c max(d - x_v, 0) R(p_c - p_t),  R = SignedRoot.
 // For 0 <= p_c <= p_s and p_t = 0 this is exactly eq. (3); outside that range the signed root
@@ -122,8 +138,8 @@ template <class T>
 T Flow(const PlantParams<T>& p, const T& pc, const T& xv, const T& ps) {
   const T& c = p.flow_coefficient;
   const T& d = p.underlap;
-  return c * PositivePart(xv + d) * SignedRoot(T(ps - pc), p.laminar_pressure) -
-         c * PositivePart(d - xv) * SignedRoot(T(pc - p.tank_pressure), p.laminar_pressure);
+  return EdgeFlow(c, T(xv + d), T(ps - pc), p.laminar_pressure) -
+         EdgeFlow(c, T(d - xv), T(pc - p.tank_pressure), p.laminar_pressure);
 }
 
 // Inverse of eq. (3) in x_v for a required flow q [m^3/s] at given pressures. Eq. (3) is
