@@ -116,15 +116,15 @@ T PositivePart(const T& z) {
 
 // One metering edge of eq. (3), c max(z, 0) R(dp) [m^3/s], evaluated as (c max(z, 0)) R(dp).
 // In floating point a shut edge (c max(z, 0) = +-0) skips R's two square roots: the product is
-// then the signed zero (c max(z, 0)) sgn(dp), which is what R(dp) (finite, with dp's sign)
-// gives, so the bits are the same.
+// then the signed zero (c max(z, 0)) sgn(dp), which is what R(dp) gives whenever it is finite
+// (dp finite and p_lam^2 > 0, so the root's radicand is positive), so the bits are the same.
 template <class T, class P>
 T EdgeFlow(const T& c, const T& z, const T& dp, const P& p_lam) {
   const T open = c * PositivePart(z);
   if constexpr (std::is_floating_point_v<T>) {
     using std::copysign;
     using std::isfinite;
-    if (open == T(0.0) && isfinite(dp) && isfinite(p_lam) && p_lam != P(0.0))
+    if (open == T(0.0) && isfinite(dp) && p_lam * p_lam > P(0.0))
       return open * copysign(T(1.0), dp);
   }
   return open * SignedRoot(dp, p_lam);

@@ -1,7 +1,9 @@
 // Physics facts of the plant, eqs. (1)-(6).
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #include "core/integrators.h"
 #include "io/plant_config.h"
@@ -149,6 +151,34 @@ TEST(Plant, CavitationFloorHoldsPressure) {
   }
   EXPECT_GT(pmin, p.cavitation_pressure);
   EXPECT_LT(pmin, 0.5e6);
+}
+
+// The double fast paths (a shut metering edge, no Stribeck term) give the bits of the full
+// expressions, signed zeros included.
+TEST(Plant, FastPathsAreBitIdentical) {
+  auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+  const double values[] = {-0.0, 0.0, 1e-300, -1e-300, 3e-5, -3e-5, 2.5e6, -2.5e6, 1e200, -1e200};
+  for (const double c : {1.5e-4, -1.5e-4})
+    for (const double z : values)
+      for (const double dp : values)
+        for (const double lam : {1e4, 1e-200, 1e200}) {
+          const double full = c * PositivePart(z) * SignedRoot(dp, lam);
+          EXPECT_EQ(bits(EdgeFlow(c, z, dp, lam)), bits(full)) << c << " " << z << " " << dp;
+        }
+  PlantParams<double> p = Paper();
+  for (const double fc : {0.0, -0.0, 60.0})
+    for (const double fs : {0.0, -0.0}) {
+      p.friction.coulomb = fc;
+      p.friction.stribeck = fs;
+      const auto& f = p.friction;
+      for (const double v : values) {
+        const double r = v / f.stribeck_velocity;
+        const double full = f.viscous * v + (f.coulomb + f.stribeck * std::exp(-r * r)) *
+                                                std::tanh(v / f.smoothing_velocity);
+        if (fc == 0.0) continue;  // no Coulomb term either: the pre-existing viscous path
+        EXPECT_EQ(bits(FrictionForce(p, v)), bits(full)) << fc << " " << fs << " " << v;
+      }
+    }
 }
 
 }  // namespace
