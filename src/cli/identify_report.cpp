@@ -76,10 +76,21 @@ std::string FitCsv(const Identification& r) {
   out += "\n";
   for (const FitSample& f : r.fit.fit_samples) {
     const int log = f.record < log_of.size() ? log_of[f.record] : static_cast<int>(r.logs.size());
-    out += std::to_string(log) + "," + std::to_string(f.record + 1) + "," + Field(f.t) + "," +
-           Field(f.measured[0]) + "," + Field(f.simulated[0]);
-    for (std::size_t c = 1; c <= pressures.size(); ++c)
-      out += "," + Field(f.measured[c]) + "," + Field(f.simulated[c]);
+    // Appended field by field, not as "," + Field(...): GCC 12 warns falsely on that
+    // (-Wrestrict, PR 105329).
+    const auto field = [&out](const std::string& text) {
+      out += ',';
+      out += text;
+    };
+    out += std::to_string(log);
+    field(std::to_string(f.record + 1));
+    field(Field(f.t));
+    field(Field(f.measured[0]));
+    field(Field(f.simulated[0]));
+    for (std::size_t c = 1; c <= pressures.size(); ++c) {
+      field(Field(f.measured[c]));
+      field(Field(f.simulated[c]));
+    }
     out += "\n";
   }
   return out;
@@ -98,7 +109,10 @@ std::string ResidualAcfCsv(const Identification& r) {
   for (const auto* a : acfs) n = std::max(n, a->size());
   for (std::size_t k = 0; k < n; ++k) {
     out += std::to_string(k);
-    for (const auto* a : acfs) out += "," + Field(k < a->size() ? (*a)[k] : NAN);
+    for (const auto* a : acfs) {
+      out += ',';  // as in FitCsv
+      out += Field(k < a->size() ? (*a)[k] : NAN);
+    }
     out += "\n";
   }
   return out;

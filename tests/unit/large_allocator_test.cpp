@@ -16,7 +16,9 @@ TEST(LargeAllocator, LargeBlocksAreHugePageAlignedAndHoldTheirData) {
   LargeAllocator<double> a;
   const std::size_t n = 3 * kHugePageBytes / sizeof(double) + 17;  // spans four huge pages
   double* p = a.allocate(n);
-  if (HYDTUNE_LARGE_BLOCKS_MAPPED) EXPECT_EQ(reinterpret_cast<std::uintptr_t>(p) % kHugePageBytes, 0u);
+  if (HYDTUNE_LARGE_BLOCKS_MAPPED) {
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(p) % kHugePageBytes, 0u);
+  }
   for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<double>(i);
   EXPECT_EQ(p[n - 1], static_cast<double>(n - 1));
   a.deallocate(p, n);
