@@ -34,7 +34,7 @@ TEST(LargeAllocator, SmallBlocksComeFromOperatorNew) {
 
 TEST(LargeAllocator, AVectorGrowingThroughTheThresholdKeepsItsContents) {
   std::vector<double, LargeAllocator<double>> v;
-  const std::size_t n = 4 * kLargeBlockBytes / sizeof(double);
+  const std::size_t n = 1024 * 1024 / sizeof(double);  // past the 256 KiB threshold (not ASan's)
   for (std::size_t i = 0; i < n; ++i) v.push_back(static_cast<double>(i));
   std::vector<double> expected(n);
   std::iota(expected.begin(), expected.end(), 0.0);
