@@ -53,7 +53,7 @@ int RunApp(CLI::App& app, int argc, char** argv,
 
 void AddIdentifyLauncher(CLI::App& app) {
   // Only listed by --help: IsIdentifyCall sends every `identify` call on before parsing.
-  app.add_subcommand("identify", "Fit plant parameters to rig logs (Ceres)")->allow_extras();
+  app.add_subcommand("identify", kIdentifyDescription)->allow_extras();
 }
 
 bool IsIdentifyCall(int argc, char** argv) {

@@ -11,6 +11,8 @@ using Action = std::function<int()>;
 Action AddSimulate(CLI::App& app);
 Action AddOptimize(CLI::App& app);
 Action AddIdentify(CLI::App& app);
+// identify's line in --help, in hydtune-identify's page and in hydtune's launcher (cli/app.h).
+inline constexpr const char* kIdentifyDescription = "Fit plant parameters to rig logs (Ceres)";
 Action AddCheck(CLI::App& app);
 Action AddAnalyze(CLI::App& app);
 

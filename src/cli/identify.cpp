@@ -291,7 +291,7 @@ int Run(const IdentifyArgs& a) {
 
 Action AddIdentify(CLI::App& app) {
   auto args = std::make_shared<IdentifyArgs>();
-  CLI::App* s = app.add_subcommand("identify", "Fit plant parameters to rig logs (Ceres)");
+  CLI::App* s = app.add_subcommand("identify", kIdentifyDescription);
   s->add_option("--model", args->model, "starting guess, a plant file (hydtune.plant/1)")
       ->required();
   s->add_option("--log", args->logs, "log CSV (repeat for several logs)")->required();
