@@ -96,9 +96,14 @@ std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& 
       pts[i] = CheckEquilibrium(plant, proto, ext, c.sample_rate, o, buf);
     } else {
       const Scenario& s = c.scenarios[i - neq];
-      pts[i] = CheckAlongReference(s.plant, proto, *s.settings.reference, s.settings.initial,
-                                   s.settings.duration, s.settings.sample_rate, o,
-                                   "along " + s.name);
+      if (s.plant.configuration == Configuration::kFourWay)
+        pts[i] = CheckAlongReference(s.plant, proto, *s.settings.reference,
+                                     s.settings.initial_four_way, s.settings.duration,
+                                     s.settings.sample_rate, o, "along " + s.name);
+      else
+        pts[i] = CheckAlongReference(s.plant, proto, *s.settings.reference, s.settings.initial,
+                                     s.settings.duration, s.settings.sample_rate, o,
+                                     "along " + s.name);
     }
   });
   return pts;

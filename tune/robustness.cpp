@@ -9,6 +9,7 @@
 #include "core/errors.h"
 #include "core/sensors.h"
 #include "core/signals.h"
+#include "hydtune/four_way.h"
 #include "tune/parallel.h"
 
 namespace hydtune::tune {
@@ -22,6 +23,29 @@ std::shared_ptr<const Signal> Absolute(std::unique_ptr<Signal> ext, double L) {
   return MakeSum(std::move(terms));
 }
 
+// A run's initial state at rest at x on p, in p's configuration.
+void SetRest(RunSettings& s, const PlantParams<double>& p, double x, double ps) {
+  if (p.configuration == Configuration::kFourWay)
+    s.initial_four_way = FourWayEquilibrium(p, x, ps);
+  else
+    s.initial = Equilibrium(p, x, ps);
+}
+
+// The initial position of a run on p [m].
+double InitialX(const RunSettings& s, const PlantParams<double>& p) {
+  return p.configuration == Configuration::kFourWay ? s.initial_four_way[kFwX] : s.initial[kX];
+}
+
+// Whether a run starts at rest at its own position on `a` or on `b` (same configuration).
+bool StartsAtRest(const RunSettings& s, const PlantParams<double>& a, const PlantParams<double>& b,
+                  double ps) {
+  const double x0 = InitialX(s, a);
+  if (a.configuration == Configuration::kFourWay)
+    return s.initial_four_way == FourWayEquilibrium(a, x0, ps) ||
+           s.initial_four_way == FourWayEquilibrium(b, x0, ps);
+  return s.initial == Equilibrium(a, x0, ps) || s.initial == Equilibrium(b, x0, ps);
+}
+
 Scenario DefaultScenario(const std::string& name, const PlantParams<double>& p,
                          std::unique_ptr<Signal> reference_ext, double initial_ext,
                          double duration, const RunSettings& base) {
@@ -31,7 +55,7 @@ Scenario DefaultScenario(const std::string& name, const PlantParams<double>& p,
   s.settings = base;
   s.settings.duration = duration;
   s.settings.reference = Absolute(std::move(reference_ext), p.retracted_length);
-  s.settings.initial = Equilibrium(p, p.retracted_length + initial_ext, p.supply_pressure);
+  SetRest(s.settings, p, p.retracted_length + initial_ext, p.supply_pressure);
   s.max_saturation = kCheckMaxSaturation;
   s.max_rms_error = kCheckMaxRmsError;
   return s;
@@ -106,9 +130,7 @@ MonteCarloResult MonteCarlo(const TuneConfig& c, const Controller& proto, const 
   for (std::size_t j = 0; j < c.scenarios.size(); ++j) {
     const Scenario& s = c.scenarios[j];
     const double ps0 = s.settings.supply ? s.settings.supply->Value(0.0) : s.plant.supply_pressure;
-    const double x0 = s.settings.initial[kX];
-    at_rest[j] = s.settings.initial == Equilibrium(c.plant.params, x0, ps0) ||
-                 s.settings.initial == Equilibrium(s.plant, x0, ps0);
+    at_rest[j] = StartsAtRest(s.settings, c.plant.params, s.plant, ps0);
   }
   auto run = [&](std::size_t k) {
     const PlantParams<double>& plant = plants[k].plant;
@@ -125,7 +147,7 @@ MonteCarloResult MonteCarlo(const TuneConfig& c, const Controller& proto, const 
       s.settings.seed = StreamSeed(sample_seed, j);
       if (at_rest[j]) {
         const double ps0 = s.settings.supply ? s.settings.supply->Value(0.0) : plant.supply_pressure;
-        s.settings.initial = Equilibrium(plant, s.settings.initial[kX], ps0);
+        SetRest(s.settings, plant, InitialX(s.settings, plant), ps0);
       }
       e.scenarios.push_back(RunScenario(c, s, proto));
     }

@@ -6,17 +6,68 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <tuple>
 
 #include <Eigen/Dense>
 
+#include "core/errors.h"
+#include "hydtune/four_way.h"
 #include "hydtune/rk.h"
 
 namespace hydtune::tune {
 namespace {
 
-// Plant state scales [m, m/s, Pa, m, m/s]: typical small-signal sizes near rest, so that the
-// scaled Jacobian is well conditioned for the eigenvalue solver.
-constexpr double kPlantScale[kStateSize] = {1e-4, 1e-3, 1e4, 1e-6, 1e-4};
+// What the map needs of a plant configuration: its state, the state scales (typical
+// small-signal sizes near rest [m, m/s, Pa, ..., m, m/s], so that the scaled Jacobian is well
+// conditioned for the eigenvalue solver; p_a and p_b like p_c), rest, vector field, domain and
+// what a rig measures. The three-way one is the code this was written on, operation for operation.
+template <class Y>
+struct PlantModel;
+
+template <>
+struct PlantModel<State<double>> {
+  static constexpr double kScale[kStateSize] = {1e-4, 1e-3, 1e4, 1e-6, 1e-4};
+  static constexpr std::size_t kSpool = kXv;
+  static State<double> Rest(const PlantParams<double>& p, double x, double ps) {
+    return Equilibrium(p, x, ps);
+  }
+  static State<double> Rate(const PlantParams<double>& p, const State<double>& s, double u,
+                            double ps) {
+    return Derivatives(p, s, u, ps);
+  }
+  static DomainStatus Domain(const PlantParams<double>& p, const State<double>& s) {
+    return CheckDomain(p, s);
+  }
+  // x, p_c, p_s, x_v, and v and x_v' only if read (NaN otherwise, as with sensors "none").
+  static Measurement Measure(unsigned reads, const State<double>& y, double ps) {
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    return Measurement{y[kX], (reads & kChannelV) ? y[kV] : kNaN, y[kPc], ps, y[kXv],
+                       (reads & kChannelXvDot) ? y[kXvDot] : kNaN};
+  }
+};
+
+template <>
+struct PlantModel<FourWayState<double>> {
+  static constexpr double kScale[kFourWayStateSize] = {1e-4, 1e-3, 1e4, 1e4, 1e-6, 1e-4};
+  static constexpr std::size_t kSpool = kFwXv;
+  static FourWayState<double> Rest(const PlantParams<double>& p, double x, double ps) {
+    return FourWayEquilibrium(p, x, ps);
+  }
+  static FourWayState<double> Rate(const PlantParams<double>& p, const FourWayState<double>& s,
+                                   double u, double ps) {
+    return FourWayDerivatives(p, s, u, ps);
+  }
+  static DomainStatus Domain(const PlantParams<double>& p, const FourWayState<double>& s) {
+    return CheckFourWayDomain(p, s);
+  }
+  // As a four-way run's sensors give it: p_a and p_b, p_c NaN.
+  static Measurement Measure(unsigned reads, const FourWayState<double>& y, double ps) {
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    return Measurement{y[kFwX], (reads & kChannelV) ? y[kFwV] : kNaN, kNaN, ps, y[kFwXv],
+                       (reads & kChannelXvDot) ? y[kFwXvDot] : kNaN, y[kPa], y[kPb]};
+  }
+};
+
 constexpr double kCommandScale = 1e-6;  // [m] spool command, and the delay line's entries
 constexpr double kFailViolation = 10.0;
 
@@ -35,17 +86,17 @@ struct DelayLine {
   int size() const { return whole + (frac > 0.0 ? 1 : 0); }
 };
 
-// What the runtime gives a law: x, p_c, p_s, x_v, and the optional channels only where the
-// controller reads them (NaN otherwise, as with sensors "none").
-Measurement MeasureFor(const Controller& c, const State<double>& y, double ps) {
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  const unsigned reads = c.ReadsChannels();
-  return Measurement{y[kX], (reads & kChannelV) ? y[kV] : kNaN, y[kPc], ps, y[kXv],
-                     (reads & kChannelXvDot) ? y[kXvDot] : kNaN};
+// What the runtime gives a law (PlantModel::Measure) for the controller's channels.
+template <class Y>
+Measurement MeasureFor(const Controller& c, const Y& y, double ps) {
+  return PlantModel<Y>::Measure(c.ReadsChannels(), y, ps);
 }
 
-// z = [plant state (5), delay line (DelayLine::size, [m]), controller InternalState].
+// z = [plant state (Y), delay line (DelayLine::size, [m]), controller InternalState].
+template <class Y>
 class SampledMap {
+  static constexpr std::size_t kStateSize = std::tuple_size_v<Y>;
+
  public:
   SampledMap(const PlantParams<double>& p, double dt, int substeps)
       : p_(p), dt_(dt), substeps_(substeps), line_(p.valve.delay, dt), nd_(line_.size()) {}
@@ -64,10 +115,10 @@ class SampledMap {
   }
   // The plant over one period: the valve sees the delay line's commands and then the new
   // (saturated) command `u`, per DelayLine.
-  State<double> PlantStep(const State<double>& y0, const double* line, double t, double u) const {
+  Y PlantStep(const Y& y0, const double* line, double t, double u) const {
     const double ps = p_.supply_pressure;
-    auto seg = [&](const State<double>& y, double t0, double t1, double uv, int n) {
-      auto f = [&](double, const State<double>& s) { return Derivatives(p_, s, uv, ps); };
+    auto seg = [&](const Y& y, double t0, double t1, double uv, int n) {
+      auto f = [&](double, const Y& s) { return PlantModel<Y>::Rate(p_, s, uv, ps); };
       return Rk4Integrate(f, t0, t1, y, std::max(1, n));
     };
     // Command issued m samples ago (m = 0: this sample's).
@@ -75,7 +126,7 @@ class SampledMap {
     if (line_.frac == 0.0) return seg(y0, t, t + dt_, cmd(line_.whole), substeps_);
     const double ts = t + line_.frac * dt_;
     const int n1 = static_cast<int>(std::lround(substeps_ * line_.frac));
-    const State<double> y1 = seg(y0, t, ts, cmd(line_.whole + 1), n1);
+    const Y y1 = seg(y0, t, ts, cmd(line_.whole + 1), n1);
     return seg(y1, ts, t + dt_, cmd(line_.whole), substeps_ - n1);
   }
   // The delay line after this sample's command `u` entered it.
@@ -90,7 +141,7 @@ class SampledMap {
                             const SignalSample& ref) const {
     std::vector<double> internal;
     const double u = SaturateCommand(p_, ControllerStep(c, z, t, ref, &internal));
-    const State<double> y = PlantStep(Plant(z), z.data() + kStateSize, t, u);
+    const Y y = PlantStep(Plant(z), z.data() + kStateSize, t, u);
     std::vector<double> out(y.begin(), y.end());
     out.insert(out.end(), z.begin() + kStateSize, z.begin() + fixed());
     Shift(out.data() + kStateSize, u);
@@ -124,7 +175,7 @@ class SampledMap {
           Aw[i * n + j] = (ip[i - nf] - im[i - nf]) / (2.0 * h) / scale[i];
       }
       if (j < nf) {
-        const State<double> fp = plant_next(zp, u0), fm = plant_next(zm, u0);
+        const Y fp = plant_next(zp, u0), fm = plant_next(zm, u0);
         for (std::size_t i = 0; i < kStateSize; ++i)
           Aw[i * n + j] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
       }
@@ -132,7 +183,7 @@ class SampledMap {
     // The line shifts by one; its newest entry is the command (both on the command's scale).
     for (std::size_t i = kStateSize; i + 1 < nf; ++i) Aw[i * n + i + 1] = 1.0;
     if (nf > kStateSize) Bw[nf - 1] = 1.0;
-    const State<double> fp = plant_next(z, u0 + h * kCommandScale),
+    const Y fp = plant_next(z, u0 + h * kCommandScale),
                         fm = plant_next(z, u0 - h * kCommandScale);
     for (std::size_t i = 0; i < kStateSize; ++i) Bw[i] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
     for (double v : Aw)
@@ -153,7 +204,7 @@ class SampledMap {
     const bool fill = scale.size() != n;
     if (fill) {
       scale.assign(n, 0.0);
-      for (std::size_t i = 0; i < kStateSize; ++i) scale[i] = kPlantScale[i];
+      for (std::size_t i = 0; i < kStateSize; ++i) scale[i] = PlantModel<Y>::kScale[i];
       for (std::size_t i = kStateSize; i < nf; ++i) scale[i] = kCommandScale;
     }
     std::vector<double> raw(n * n, 0.0);  // raw[i*n+j]: dF_i per scaled unit of z_j
@@ -184,8 +235,10 @@ class SampledMap {
   double dt() const { return dt_; }
 
  private:
-  static State<double> Plant(const std::vector<double>& z) {
-    return State<double>{z[0], z[1], z[2], z[3], z[4]};
+  static Y Plant(const std::vector<double>& z) {
+    Y y;
+    std::copy(z.begin(), z.begin() + kStateSize, y.begin());
+    return y;
   }
   PlantParams<double> p_;
   double dt_;
@@ -194,7 +247,8 @@ class SampledMap {
   std::size_t nd_;
 };
 
-std::vector<double> Concat(const State<double>& y, const std::vector<double>& line,
+template <class Y>
+std::vector<double> Concat(const Y& y, const std::vector<double>& line,
                            const std::vector<double>& internal) {
   std::vector<double> z(y.begin(), y.end());
   z.insert(z.end(), line.begin(), line.end());
@@ -379,20 +433,23 @@ LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<d
   return m;
 }
 
-RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Controller& controller,
-                                  double extension, double sample_rate, const StabilityOptions& o,
-                                  const std::string& name, bool for_analysis) {
+namespace {
+
+template <class Y>
+RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant,
+                                    const Controller& controller, double extension, double sample_rate, const StabilityOptions& o,
+                                    const std::string& name, bool for_analysis) {
   RestLinearization out;
   PointReport& r = out.report;
   r.name = name;
   const double dt = 1.0 / sample_rate;
   out.dt = dt;
-  const SampledMap f(plant, dt, o.substeps);
+  const SampledMap<Y> f(plant, dt, o.substeps);
   r.delay_states = f.delay_states();
   const double xr = plant.retracted_length + extension;
   SignalSample ref{};
   ref[0] = xr;
-  const State<double> y0 = Equilibrium(plant, xr, plant.supply_pressure);
+  const Y y0 = PlantModel<Y>::Rest(plant, xr, plant.supply_pressure);
   // Frozen adaptation and observer gain; the filters settle on the equilibrium's measurement
   // before Newton starts.
   auto c = controller.Clone();
@@ -401,7 +458,7 @@ RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Contro
   const Measurement m0 = MeasureFor(*c, y0, plant.supply_pressure);
   double u0 = 0.0;
   for (int i = 0; i < 200; ++i) u0 = c->Step(0.0, m0, ref, dt);
-  if (!std::isfinite(u0)) u0 = y0[kXv];
+  if (!std::isfinite(u0)) u0 = y0[PlantModel<Y>::kSpool];
   std::vector<double> z =
       Concat(y0, std::vector<double>(f.delay_states(), SaturateCommand(plant, u0)),
              c->InternalState());
@@ -427,12 +484,13 @@ RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Contro
     for (std::size_t i = 0; i < n; ++i) z[i] += d[i] * scale[i];
     if (d.cwiseAbs().maxCoeff() < 1e-9) converged = true;  // stagnated at the rounding floor
   }
-  State<double> ye{z[0], z[1], z[2], z[3], z[4]};
+  Y ye;
+  std::copy(z.begin(), z.begin() + ye.size(), ye.begin());
   if (!converged) {
     r.error = "no equilibrium found near rest (Newton on the sampled map did not converge)";
-  } else if (CheckDomain(plant, ye) != DomainStatus::kOk) {
+  } else if (PlantModel<Y>::Domain(plant, ye) != DomainStatus::kOk) {
     r.error = std::string("equilibrium outside the model's domain: ") +
-              DomainStatusName(CheckDomain(plant, ye));
+              DomainStatusName(PlantModel<Y>::Domain(plant, ye));
   } else {
     const ModeSummary s = SummarizeModes(J, static_cast<int>(n), dt);
     r.spectral_radius = s.radius;
@@ -477,21 +535,16 @@ RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Contro
   return out;
 }
 
-PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller& controller,
-                             double extension, double sample_rate, const StabilityOptions& o,
-                             const std::string& name) {
-  return LinearizeAtRest(plant, controller, extension, sample_rate, o, name, false).report;
-}
-
-PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
-                                const Signal& reference, const State<double>& initial,
-                                double duration, double sample_rate, const StabilityOptions& o,
-                                const std::string& name) {
+template <class Y>
+PointReport CheckAlongReferenceIn(const PlantParams<double>& plant, const Controller& controller,
+                                  const Signal& reference, const Y& initial, double duration,
+                                  double sample_rate, const StabilityOptions& o,
+                                  const std::string& name) {
   PointReport r;
   r.name = name;
   const double dt = 1.0 / sample_rate;
   const long N = std::lround(duration * sample_rate);
-  const SampledMap f(plant, dt, o.substeps);
+  const SampledMap<Y> f(plant, dt, o.substeps);
   r.delay_states = f.delay_states();
   // Monodromy window: the last whole number of reference periods (<= 10) that spans a whole
   // number of samples, inside the second half of the run.
@@ -516,7 +569,7 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
   // clone where it stands.
   auto c = controller.Clone();
   c->Reset();
-  State<double> y = initial;
+  Y y = initial;
   std::vector<double> line(f.delay_states(), 0.0);  // SimulateRun commands 0 until the first
   const double ps = plant.supply_pressure;
   std::vector<double> scale, J;
@@ -526,9 +579,9 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
   for (long k = 0; k < N; ++k) {
     const double t = k * dt;
     const SignalSample ref = reference.Eval(t);
-    if (CheckDomain(plant, y) != DomainStatus::kOk) {
+    if (PlantModel<Y>::Domain(plant, y) != DomainStatus::kOk) {
       r.error = std::string("closed loop left the model's domain at t = ") + std::to_string(t) +
-                " s: " + DomainStatusName(CheckDomain(plant, y));
+                " s: " + DomainStatusName(PlantModel<Y>::Domain(plant, y));
       break;
     }
     const bool is_frozen = next_frozen < frozen.size() && frozen[next_frozen] == k;
@@ -589,6 +642,44 @@ PointReport CheckAlongReference(const PlantParams<double>& plant, const Controll
   }
   Judge(r, o, true, dt);
   return r;
+}
+
+}  // namespace
+
+RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Controller& controller,
+                                  double extension, double sample_rate, const StabilityOptions& o,
+                                  const std::string& name, bool for_analysis) {
+  if (plant.configuration == Configuration::kFourWay)
+    return LinearizeAtRestIn<FourWayState<double>>(plant, controller, extension, sample_rate, o,
+                                                   name, for_analysis);
+  return LinearizeAtRestIn<State<double>>(plant, controller, extension, sample_rate, o, name,
+                                          for_analysis);
+}
+
+PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller& controller,
+                             double extension, double sample_rate, const StabilityOptions& o,
+                             const std::string& name) {
+  return LinearizeAtRest(plant, controller, extension, sample_rate, o, name, false).report;
+}
+
+PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
+                                const Signal& reference, const State<double>& initial,
+                                double duration, double sample_rate, const StabilityOptions& o,
+                                const std::string& name) {
+  HYDTUNE_CHECK(plant.configuration == Configuration::kThreeWay,
+                "CheckAlongReference: a three-way state for a four-way plant");
+  return CheckAlongReferenceIn(plant, controller, reference, initial, duration, sample_rate, o,
+                               name);
+}
+
+PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
+                                const Signal& reference, const FourWayState<double>& initial,
+                                double duration, double sample_rate, const StabilityOptions& o,
+                                const std::string& name) {
+  HYDTUNE_CHECK(plant.configuration == Configuration::kFourWay,
+                "CheckAlongReference: a four-way state for a three-way plant");
+  return CheckAlongReferenceIn(plant, controller, reference, initial, duration, sample_rate, o,
+                               name);
 }
 
 }  // namespace hydtune::tune

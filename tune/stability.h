@@ -1,6 +1,8 @@
 // Sampled-data stability check: eigenvalues of the Jacobian of the one-sample closed-loop map
-// z_{k+1} = F(z_k) that a rig runs. z = [plant state, valve delay line, controller state]:
-//   - the controller's Step sees what the runtime gives it: x, p_c, p_s, x_v, and v or x_v'
+// z_{k+1} = F(z_k) that a rig runs. z = [plant state, valve delay line, controller state], the
+// plant state of its configuration (State, or FourWayState for a four_way plant):
+//   - the controller's Step sees what the runtime gives it: x, p_c (four-way: p_a and p_b),
+//     p_s, x_v, and v or x_v'
 //     only if it reads them (NaN otherwise); its filters, observer estimate and held command
 //     (computation_delay) are its InternalState;
 //   - adaptation and an observer's gain are frozen (Controller::FreezeForLinearization);
@@ -23,6 +25,7 @@
 
 #include "core/controller.h"
 #include "core/signals.h"
+#include "hydtune/four_way.h"
 #include "hydtune/plant.h"
 
 namespace hydtune::tune {
@@ -90,7 +93,8 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
                              const std::string& name);
 
 // CheckEquilibrium's fixed point with its linearisations, for `hydtune analyze`. In scaled
-// coordinates w = z / scale (z = [plant (5), valve delay line, controller state] in SI):
+// coordinates w = z / scale (z = [plant (5, four-way 6), valve delay line, controller state]
+// in SI):
 //   w+ = A w + B r,  r = [x^d, x^d', ..., x^d(5)] (the reference's value and derivatives at the
 //   sample [m, m/s, ..., m/s^5]), true position x - x_rest = scale[0] w[0];
 //   the loop broken at the law's command u [m]: w+ = loop_a w + loop_b u, u = loop_k w
@@ -114,6 +118,12 @@ RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Contro
 // also gets the monodromy matrix over its last full period.
 PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
                                 const Signal& reference, const State<double>& initial,
+                                double duration, double sample_rate, const StabilityOptions& o,
+                                const std::string& name);
+// The same on a four_way plant (`initial` a FourWayState). Each overload refuses (logic_error)
+// the other configuration's plant.
+PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
+                                const Signal& reference, const FourWayState<double>& initial,
                                 double duration, double sample_rate, const StabilityOptions& o,
                                 const std::string& name);
 
