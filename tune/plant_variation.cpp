@@ -13,15 +13,26 @@
 
 namespace hydtune::tune {
 
-const std::vector<std::string>& VariableFieldNames() {
-  static const std::vector<std::string> kNames = [] {
+const std::vector<std::string>& VariableFieldNames(Configuration c) {
+  auto names = [](Configuration c) {
     std::vector<std::string> names;
     VisitFieldInfo([&](const FieldInfo& f) {
-      if (f.variable) names.emplace_back(f.name);
+      if (f.variable && f.AppliesTo(c)) names.emplace_back(f.name);
     });
     return names;
-  }();
-  return kNames;
+  };
+  static const std::vector<std::string> kThree = names(Configuration::kThreeWay),
+                                        kFour = names(Configuration::kFourWay);
+  return c == Configuration::kFourWay ? kFour : kThree;
+}
+
+std::optional<PlantIssue> CheckVariableField(const std::string& name,
+                                             const PlantParams<double>& nominal) {
+  const auto field = FindField(name);
+  if (!field || !field->variable) return PlantIssue{name, "not a variable plant parameter"};
+  if (!field->AppliesTo(nominal.configuration))
+    return PlantIssue{name, OtherConfigurationKey(*field, nominal.configuration)};
+  return std::nullopt;
 }
 
 std::optional<PlantIssue> ScalePlant(const PlantParams<double>& nominal,
@@ -29,9 +40,7 @@ std::optional<PlantIssue> ScalePlant(const PlantParams<double>& nominal,
                                      PlantParams<double>* out) {
   PlantParams<double> q = nominal;
   for (const FieldScale& s : scales) {
-    const auto field = FindField(s.name);
-    if (!field || !field->variable)
-      return PlantIssue{s.name, "not a variable plant parameter"};
+    if (auto issue = CheckVariableField(s.name, nominal)) return issue;
     if (!(std::isfinite(s.factor) && s.factor > 0.0))
       return PlantIssue{s.name, "expected a positive scale factor"};
     *ScalarField(q, s.name) *= s.factor;
@@ -45,8 +54,7 @@ std::optional<PlantIssue> SetPlant(const PlantParams<double>& nominal,
                                    const std::vector<FieldValue>& values, PlantParams<double>* out) {
   PlantParams<double> q = nominal;
   for (const FieldValue& v : values) {
-    const auto field = FindField(v.name);
-    if (!field || !field->variable) return PlantIssue{v.name, "not a variable plant parameter"};
+    if (auto issue = CheckVariableField(v.name, nominal)) return issue;
     if (!std::isfinite(v.value)) return PlantIssue{v.name, "expected a finite value"};
     *ScalarField(q, v.name) = v.value;
   }
@@ -172,8 +180,8 @@ std::vector<ParameterRange> DefaultRanges() {
 }
 
 std::optional<PlantIssue> CheckRange(const ParameterRange& r, const PlantParams<double>& nominal) {
+  if (auto issue = CheckVariableField(r.name, nominal)) return issue;
   const auto field = FindField(r.name);
-  if (!field || !field->variable) return PlantIssue{r.name, "not a variable plant parameter"};
   const double nom = *ScalarField(nominal, r.name);
   if ((r.low.relative || r.high.relative) && nom == 0.0)
     return PlantIssue{r.name, "the nominal value is 0, which no percentage moves: give absolute "

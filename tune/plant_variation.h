@@ -20,8 +20,13 @@ struct FieldScale {
   double factor;
 };
 
-// The plant-file keys of the variable fields, in field-list order.
-const std::vector<std::string>& VariableFieldNames();
+// The plant-file keys of the variable fields of a plant of configuration c, in field-list order.
+const std::vector<std::string>& VariableFieldNames(Configuration c);
+
+// Why `name` cannot vary on `nominal`: not a variable field, or one of the other configuration
+// (naming the plant's); nothing if it can.
+std::optional<PlantIssue> CheckVariableField(const std::string& name,
+                                             const PlantParams<double>& nominal);
 
 // `nominal` with each named field multiplied by its factor, into *out; or what is wrong: a name
 // that is not a variable field or a factor that is not positive (key: that name), or the scaled

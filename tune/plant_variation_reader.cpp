@@ -30,8 +30,8 @@ std::vector<std::string_view> Words(std::string_view name) {
 // The variable field a name most likely means: the nearest spelling, or else the one field whose
 // words include all of the name's, which catches a key written without its group or with a word
 // left out ("viscous" -> friction.viscous, "valve_frequency" -> valve.natural_frequency).
-std::string SuggestVariableField(const std::string& name) {
-  const std::vector<std::string>& names = VariableFieldNames();
+std::string SuggestVariableField(const std::string& name, Configuration c) {
+  const std::vector<std::string>& names = VariableFieldNames(c);
   if (std::string near = NearestName(name, names); !near.empty()) return near;
   const std::vector<std::string_view> words = Words(name);
   std::string found;
@@ -46,16 +46,20 @@ std::string SuggestVariableField(const std::string& name) {
   return found;
 }
 
-// `name` must be a variable field: InputError at `r`'s key `name` otherwise.
-void RequireVariableField(const ObjectReader& r, const std::string& name) {
+// `name` must be a variable field of a plant of configuration c: InputError at `r`'s key `name`
+// otherwise (a field of the other configuration names this plant's).
+void RequireVariableField(const ObjectReader& r, const std::string& name, Configuration c) {
   const auto field = FindField(name);
-  if (field && field->variable) return;
+  if (field && field->variable && field->AppliesTo(c)) return;
   std::string list;
-  for (const std::string& n : VariableFieldNames()) list += (list.empty() ? "" : ", ") + n;
+  for (const std::string& n : VariableFieldNames(c)) list += (list.empty() ? "" : ", ") + n;
+  if (field && !field->AppliesTo(c))
+    r.Fail(name, OtherConfigurationKey(*field, c) + "; the variable ones of a \"" +
+                     ConfigurationName(c) + "\" plant are " + list);
   if (field) {
     r.Fail(name, "not a variable plant parameter; the variable ones (plant-file keys) are " + list);
   }
-  const std::string near = SuggestVariableField(name);
+  const std::string near = SuggestVariableField(name, c);
   r.Fail(name, "unknown plant parameter" +
                    (near.empty() ? std::string() : " (did you mean '" + near + "'?)") +
                    "; the variable ones (plant-file keys) are " + list);
@@ -66,7 +70,7 @@ void RequireVariableField(const ObjectReader& r, const std::string& name) {
 PlantParams<double> VaryPlant(const PlantParams<double>& nominal, ObjectReader r) {
   std::vector<FieldScale> scales;
   for (const auto& [name, value] : r.json().items()) {
-    RequireVariableField(r, name);
+    RequireVariableField(r, name, nominal.configuration);
     scales.push_back({name, r.Positive(name, Dimension::kDimensionless)});
   }
   r.Finish();
@@ -79,7 +83,7 @@ PlantParams<double> VaryPlant(const PlantParams<double>& nominal, ObjectReader r
 PlantParams<double> SetPlantFields(const PlantParams<double>& nominal, ObjectReader r) {
   std::vector<FieldValue> values;
   for (const auto& [name, value] : r.json().items()) {
-    RequireVariableField(r, name);
+    RequireVariableField(r, name, nominal.configuration);
     values.push_back({name, r.Number(name, FindField(name)->dimension)});
   }
   r.Finish();
@@ -104,7 +108,7 @@ std::vector<NamedPlant> ReadCornerPlants(const PlantParams<double>& nominal,
     if (!factors && !values)
       stability.Fail(key, "'" + name + "': expected [low, high] scale factors, or [low, high] " +
                               "values with units (\"0 N\", \"60 N\")");
-    RequireVariableField(corners, name);
+    RequireVariableField(corners, name, nominal.configuration);
     if (factors) {
       axes.push_back({name, v[0].get<double>(), v[1].get<double>()});
       for (const double f : {axes.back().low, axes.back().high})
@@ -163,7 +167,7 @@ std::vector<ParameterRange> ReadParameterRanges(const PlantParams<double>& nomin
   const ObjectReader ranges(*rj, r.file(), r.KeyPath(key));
   std::vector<ParameterRange> out;
   for (const auto& [name, v] : rj->items()) {
-    RequireVariableField(ranges, name);
+    RequireVariableField(ranges, name, nominal.configuration);
     if (!v.is_array() || v.size() != 2) ranges.Fail(name, expected);
     const FieldInfo field = *FindField(name);
     ParameterRange range{name, {}, {}};

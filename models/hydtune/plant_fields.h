@@ -181,13 +181,15 @@ constexpr void Visit(Visitor& v, P&... p) {
         .Plausible(0.0, 10.0, 1e-4, "dead volume"),
     p.dead_volume...);
   // Four-way: each chamber's hoses and valve-block volume, capped like dead_volume by its own
-  // chamber's swept volume (plant_config.cpp). Not yet varied by tune (issue 15, later phase).
+  // chamber's swept volume (plant_config.cpp).
   v(F::Defaulted("dead_volume_a", kVolume, "m^3", kNonNegative)
         .Only(kFourWay)
+        .Variable()
         .Plausible(0.0, 10.0, 1e-4, "dead volume of chamber A"),
     p.dead_volume_a...);
   v(F::Defaulted("dead_volume_b", kVolume, "m^3", kNonNegative)
         .Only(kFourWay)
+        .Variable()
         .Plausible(0.0, 10.0, 1e-4, "dead volume of chamber B"),
     p.dead_volume_b...);
   v(F::Required("supply_pressure", kPressure, "Pa", kPositive)
@@ -221,6 +223,7 @@ constexpr void Visit(Visitor& v, P&... p) {
   // Four-way: laminar leakage across the piston, A -> B; the same range as `leakage`.
   v(F::Defaulted("leakage_internal", kDimensionless, "m^3/(s Pa)", kNonNegative)
         .Only(kFourWay)
+        .Variable()
         .Plausible(0.0, 1e-8, 1e-12, "internal leakage coefficient"),
     p.leakage_internal...);
   v(F::Required("mass", kMass, "kg", kPositive)

@@ -352,8 +352,8 @@ PlantParams<double> Nominal() {
 
 TEST(PlantFieldsInTune, PlantScaleTakesEveryVariableFieldByItsPlantFileKey) {
   const PlantParams<double> p = Nominal();
-  ASSERT_GE(VariableFieldNames().size(), 10u);
-  for (const std::string& name : VariableFieldNames()) {
+  ASSERT_GE(VariableFieldNames(p.configuration).size(), 10u);
+  for (const std::string& name : VariableFieldNames(p.configuration)) {
     const Json j = {{name, 1.25}};
     const PlantParams<double> q = VaryPlant(p, ObjectReader(j, "tune.json", "plant_scale"));
     VisitFields(p, q, [&](const FieldInfo& f, const auto& a, const auto& b) {

@@ -164,7 +164,7 @@ TEST(Plausibility, VariationsAreHeldToThePhysicalBoundsOnly) {
   EXPECT_FALSE(CheckPlant(corners[0].second));
   // Every variable field of the paper rig scaled by 0.8 and 1.2 stays plausible.
   const PlantParams<double> paper = LoadPlantFile(kSource + "/models/paper_rig.json").params;
-  for (const std::string& name : tune::VariableFieldNames()) {
+  for (const std::string& name : tune::VariableFieldNames(paper.configuration)) {
     for (const double f : {0.8, 1.2}) {
       PlantParams<double> q;
       ASSERT_FALSE(tune::ScalePlant(paper, {{name, f}}, &q)) << name;
