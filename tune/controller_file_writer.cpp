@@ -222,6 +222,10 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
                                                 : " evaluations, before any feasible gains");
   j["sample_rate"] = c.sample_rate;
   j["saturation"] = {{"spool_limit", c.plant.params.valve.spool_limit}};
+  // A four_way rig: the runtime needs its configuration (which pressures it measures), and a
+  // law without a model of its own (pd) its stroke and pressures. Three-way files stay as they
+  // were (the runtime's default).
+  if (c.plant.params.configuration == Configuration::kFourWay) j["plant"] = PlantToJson(c.plant);
   j["pd_baseline"] = Block(c, r.pd);
   if (!r.pareto.empty()) j["pareto"] = ParetoJson(r);
   j["provenance"] = Provenance(c);

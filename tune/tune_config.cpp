@@ -128,7 +128,6 @@ void ReadPlant(ObjectReader& r, const std::string& plant_file, TuneConfig& c) {
   Json pj = r.Raw("plant");
   if (!plant_file.empty()) pj = AbsolutePath(plant_file, "plant file");
   c.plant = PlantFromReference(pj, DirName(c.file), c.file, "plant");
-  RequireThreeWay(c.plant.params, c.plant.source.empty() ? c.file : c.plant.source, "optimize");
   c.plant_file = c.plant.source;
 }
 

@@ -36,13 +36,16 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
         PlantFromReference(Json(AbsolutePath(plant_file, "plant file")), ".", plant_file, "plant");
   } else {
     const Json* model = main_block.json().contains("model") ? &main_block.json()["model"] : nullptr;
-    if (!model)
-      throw InputError(controller_file + ": key 'controller.model': missing: the check runs on "
-                       "the law's inline model unless --plant or --tune gives a plant");
-    in.plant = PlantFromReference(*model, DirName(file), controller_file, "controller.model");
+    // A four_way tune's file carries its plant (a pd law has no model of its own).
+    if (!model && j.contains("plant")) {
+      in.plant = PlantFromReference(j["plant"], DirName(file), controller_file, "plant");
+    } else {
+      if (!model)
+        throw InputError(controller_file + ": key 'controller.model': missing: the check runs on "
+                         "the law's inline model unless --plant or --tune gives a plant");
+      in.plant = PlantFromReference(*model, DirName(file), controller_file, "controller.model");
+    }
   }
-  RequireThreeWay(in.plant.params, in.plant.source.empty() ? controller_file : in.plant.source,
-                  "check and analyze");
   const Json ref = {{"file", file}, {"use", use}};
   in.controller =
       ControllerConfigFromJson(ObjectReader(ref, controller_file, ""), in.plant.params, ".");

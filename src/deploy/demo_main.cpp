@@ -1,8 +1,9 @@
 // hydtune_deploy_demo: the deploy runtime in a closed loop, as a rig would run it. Loads
 // CONTROLLER.json through deploy::Runtime, starts bumplessly from the rig at rest, and feeds a
 // set-point stream (steps) through StepSetpoint; the "rig" is a plant file simulated with RK4
-// under the held command, by default with a rig's sensor noise (x 1 um, p_c and p_s 10 kPa,
-// x_v 0.1 um; --noise scales it, 0 = none) and a 0.5 ms valve delay the law does not know
+// under the held command (either configuration: a four_way rig measures p_a and p_b in place
+// of p_c), by default with a rig's sensor noise (x 1 um, each pressure 10 kPa, x_v 0.1 um;
+// --noise scales it, 0 = none) and a 0.5 ms valve delay the law does not know
 // (--delay). Prints per-step settling and overshoot, faults, and the median Step time.
 // InputError -> exit 2, a rig leaving its domain -> exit 3 with the time.
 #include <CLI/CLI.hpp>
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -18,9 +20,60 @@
 #include "core/valve_delay.h"
 #include "io/plant_config.h"
 #include "deploy/runtime.h"
+#include "hydtune/four_way.h"
 #include "hydtune/rk.h"
 
 namespace {
+
+// The simulated rig of a configuration: its state, rest, vector field, domain and sensors.
+template <class Y>
+struct Rig;
+template <>
+struct Rig<hydtune::State<double>> {
+  using Y = hydtune::State<double>;
+  static constexpr std::size_t kX = hydtune::kX, kXv = hydtune::kXv;
+  static Y Rest(const hydtune::PlantParams<double>& p, double x, double ps) {
+    return hydtune::Equilibrium(p, x, ps);
+  }
+  static Y Rate(const hydtune::PlantParams<double>& p, const Y& y, double u, double ps) {
+    return hydtune::Derivatives(p, y, u, ps);
+  }
+  static hydtune::DomainStatus Domain(const hydtune::PlantParams<double>& p, const Y& y) {
+    return hydtune::CheckDomain(p, y);
+  }
+  // Noise draws in the order x, p_c, p_s, x_v.
+  template <class N>
+  static hydtune::deploy::RigMeasurement Measure(const Y& y, double ps, double k, N&& n) {
+    const double x = y[kX] + k * 1e-6 * n(), pc = y[hydtune::kPc] + k * 1e4 * n();
+    const double s = ps + k * 1e4 * n();
+    return {x, pc, s, y[kXv] + k * 1e-7 * n()};
+  }
+};
+template <>
+struct Rig<hydtune::FourWayState<double>> {
+  using Y = hydtune::FourWayState<double>;
+  static constexpr std::size_t kX = hydtune::kFwX, kXv = hydtune::kFwXv;
+  static Y Rest(const hydtune::PlantParams<double>& p, double x, double ps) {
+    return hydtune::FourWayEquilibrium(p, x, ps);
+  }
+  static Y Rate(const hydtune::PlantParams<double>& p, const Y& y, double u, double ps) {
+    return hydtune::FourWayDerivatives(p, y, u, ps);
+  }
+  static hydtune::DomainStatus Domain(const hydtune::PlantParams<double>& p, const Y& y) {
+    return hydtune::CheckFourWayDomain(p, y);
+  }
+  template <class N>
+  static hydtune::deploy::RigMeasurement Measure(const Y& y, double ps, double k, N&& n) {
+    hydtune::deploy::RigMeasurement m;
+    m.x = y[kX] + k * 1e-6 * n();
+    m.pc = std::numeric_limits<double>::quiet_NaN();
+    m.pa = y[hydtune::kPa] + k * 1e4 * n();
+    m.pb = y[hydtune::kPb] + k * 1e4 * n();
+    m.ps = ps + k * 1e4 * n();
+    m.xv = y[kXv] + k * 1e-7 * n();
+    return m;
+  }
+};
 
 struct Args {
   std::string controller, plant, use = "controller";
@@ -31,13 +84,10 @@ struct Args {
   std::vector<double> steps = {0.15, 0.12};  // set-points [m extension], 1.5 s each
 };
 
-int Run(const Args& a) {
+template <class Y>
+int RunOn(const Args& a, hydtune::deploy::Runtime& rt, const hydtune::PlantParams<double>& p) {
   using namespace hydtune;
-  deploy::RuntimeOptions o;
-  o.rate_limit = a.rate_limit;
-  deploy::Runtime rt = deploy::Runtime::Load(a.controller, a.use, o);
-  const PlantParams<double> p = LoadPlantFile(a.plant).params;
-  RequireThreeWay(p, a.plant, "the deploy demo");
+  using R = Rig<Y>;
   const double L = p.retracted_length, dt = rt.sample_period(), ps = p.supply_pressure;
   if (!(a.start > 0.0 && a.start < p.stroke))
     throw InputError("--start: " + std::to_string(a.start) + " m lies outside the stroke (0, " +
@@ -50,17 +100,13 @@ int Run(const Args& a) {
     throw InputError("--noise: expected a scale from 0 to 1000, got " + std::to_string(a.noise));
   if (!(std::isfinite(a.delay) && a.delay >= 0.0 && a.delay <= 0.1))
     throw InputError("--delay: expected 0 to 0.1 s, got " + std::to_string(a.delay));
-  State<double> y = Equilibrium(p, L + a.start, ps);
+  Y y = R::Rest(p, L + a.start, ps);
   // What a rig measures: no velocities (the law's observer estimates them), with noise.
   std::mt19937_64 rng(a.seed);
   std::normal_distribution<double> n01;
-  auto measure = [&] {
-    const double k = a.noise;
-    return deploy::RigMeasurement{y[kX] + k * 1e-6 * n01(rng), y[kPc] + k * 1e4 * n01(rng),
-                                  ps + k * 1e4 * n01(rng), y[kXv] + k * 1e-7 * n01(rng)};
-  };
+  auto measure = [&] { return R::Measure(y, ps, a.noise, [&] { return n01(rng); }); };
   // The valve sees each command `delay` later, as in SimulateRun; until then, the spool's.
-  ValveDelay valve(a.delay, y[kXv]);
+  ValveDelay valve(a.delay, y[R::kXv]);
   rt.Start(measure());
   std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m, sensor noise "
               "x%g, valve delay %.3g ms\n",
@@ -71,7 +117,7 @@ int Run(const Args& a) {
   const long per = std::lround(1.5 / dt);
   std::vector<double> step_ns;
   long faults = 0;
-  double max_du = 0.0, last_u = y[kXv];
+  double max_du = 0.0, last_u = y[R::kXv];
   double from = a.start;
   for (std::size_t s = 0; s < a.steps.size(); ++s) {
     const double sp = a.steps[s], t0 = s * per * dt;
@@ -86,25 +132,39 @@ int Run(const Args& a) {
       max_du = std::max(max_du, std::abs(c.u - last_u));
       last_u = c.u;
       valve.Sample(t, t + dt, dt, SaturateCommand(p, c.u), [&](double ta, double tb, double u) {
-        auto f = [&](double, const State<double>& x) { return Derivatives(p, x, u, ps); };
+        auto f = [&](double, const Y& x) { return R::Rate(p, x, u, ps); };
         y = Rk4Integrate(f, ta, tb, y, 10);
       });
-      if (CheckDomain(p, y) != DomainStatus::kOk)
-        throw NumericalError(std::string("rig left its domain: ") + DomainStatusName(CheckDomain(p, y)), t + dt);
-      const double e = y[kX] - (L + sp);
+      if (R::Domain(p, y) != DomainStatus::kOk)
+        throw NumericalError(std::string("rig left its domain: ") + DomainStatusName(R::Domain(p, y)), t + dt);
+      const double e = y[R::kX] - (L + sp);
       over = std::max(over, (sp > from ? e : -e));
       if (std::abs(e) > 1e-4) settle = -1.0;
       else if (settle < 0.0) settle = t + dt - t0;
     }
     std::printf("%10.3f %10.2f %14s %14.3f %12.3f\n", sp, t0,
                 settle < 0.0 ? "never" : std::to_string(settle).substr(0, 6).c_str(),
-                1e3 * std::max(over, 0.0), 1e6 * (y[kX] - (L + sp)));
+                1e3 * std::max(over, 0.0), 1e6 * (y[R::kX] - (L + sp)));
     from = sp;
   }
   std::nth_element(step_ns.begin(), step_ns.begin() + step_ns.size() / 2, step_ns.end());
   std::printf("faults %ld, largest command change per sample %.3g mm, median StepSetpoint %.0f ns\n",
               faults, 1e3 * max_du, step_ns[step_ns.size() / 2]);
   return 0;
+}
+
+int Run(const Args& a) {
+  using namespace hydtune;
+  deploy::RuntimeOptions o;
+  o.rate_limit = a.rate_limit;
+  deploy::Runtime rt = deploy::Runtime::Load(a.controller, a.use, o);
+  const PlantParams<double> p = LoadPlantFile(a.plant).params;
+  if (p.configuration != rt.configuration())
+    throw InputError(a.plant + ": key 'configuration': \"" + ConfigurationName(p.configuration) +
+                     "\", but " + a.controller + " runs a \"" +
+                     ConfigurationName(rt.configuration()) + "\" rig");
+  if (p.configuration == Configuration::kFourWay) return RunOn<FourWayState<double>>(a, rt, p);
+  return RunOn<State<double>>(a, rt, p);
 }
 
 }  // namespace

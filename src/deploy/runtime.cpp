@@ -11,7 +11,9 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/errors.h"
+#include "hydtune/four_way.h"
 #include "io/controller_reader.h"
+#include "io/plant_config.h"
 
 namespace hydtune::deploy {
 
@@ -73,10 +75,19 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   const std::string dir = slash == std::string::npos || slash == 0 ? "." : file.substr(0, slash);
   // Missing or non-object blocks are InputErrors naming the key (ObjectReader::Object).
   PlantParams<double> model;
+  // The tuned plant (a four_way tune writes it): a law without a model of its own (pd) runs on
+  // its configuration, stroke and pressures.
+  const bool has_plant = root.json().contains("plant");
+  if (has_plant) model = PlantFromReference(root.Raw("plant"), dir, file, "plant").params;
   model.valve.spool_limit = root.Object("saturation").Positive("spool_limit", Dimension::kLength);
   const ControllerConfig main = ControllerConfigFromJson(root.Object("controller"), model, dir);
   if (main.type == "backstepping" || main.type == "adaptive_backstepping") {
     const double limit = model.valve.spool_limit;
+    if (has_plant && main.backstepping.model.configuration != model.configuration)
+      throw InputError(file + ": key 'controller.model.configuration': \"" +
+                       ConfigurationName(main.backstepping.model.configuration) +
+                       "\", but the file's plant is \"" + ConfigurationName(model.configuration) +
+                       "\": a law runs on the rig it was tuned for");
     model = main.backstepping.model;
     model.valve.spool_limit = limit;
   }
@@ -94,7 +105,10 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
                      (type == "pd" ? "controller" : "law") + " reads " + ChannelNames(reads) +
                      ", which a rig does not measure: " + ChannelRemedy(type));
   }
-  r.null_ = NullSpool(model, StaticPressure(model, model.supply_pressure), model.supply_pressure);
+  const double ps = model.supply_pressure;
+  r.null_ = model.configuration == Configuration::kFourWay
+                ? FourWayNullSpool(model, FourWayStaticPressures(model, ps)[0], ps)
+                : NullSpool(model, StaticPressure(model, ps), ps);
   if (!(options.min_supply_fraction >= 0.0 && options.min_supply_fraction < 1.0))
     throw InputError("RuntimeOptions.min_supply_fraction: expected 0 <= fraction < 1, got " +
                      std::to_string(options.min_supply_fraction));
@@ -120,8 +134,9 @@ void Runtime::Reset() noexcept {
 }
 
 std::string FaultNames(unsigned faults) {
-  static const char* const kNames[] = {"nonfinite",     "out_of_range",    "bad_command",
-                                       "position_jump", "frozen_position", "supply_loss"};
+  static const char* const kNames[] = {"nonfinite",       "out_of_range", "bad_command",
+                                       "position_jump",   "frozen_position", "supply_loss",
+                                       "missing_channel"};
   std::string out;
   for (unsigned i = 0; i < std::size(kNames); ++i)
     if (faults & (1u << i)) {
@@ -164,15 +179,23 @@ void Runtime::RestPrefilter(double x) noexcept {
 
 unsigned Runtime::Check(const RigMeasurement& m, const SignalSample& ref) const noexcept {
   unsigned faults = kFaultNone;
-  const double vals[] = {m.x, m.pc, m.ps, m.xv};
+  const bool four_way = model_.configuration == Configuration::kFourWay;
+  // The pressures this rig's law reads: p_c, or p_a and p_b.
+  const double p1 = four_way ? m.pa : m.pc, p2 = four_way ? m.pb : m.pc;
+  const double vals[] = {m.x, p1, p2, m.ps, m.xv};
   for (double v : vals)
     if (!std::isfinite(v)) faults |= kFaultNonFinite;
   for (double v : ref)
     if (!std::isfinite(v)) faults |= kFaultNonFinite;
+  const bool other_given = four_way ? std::isfinite(m.pc) : std::isfinite(m.pa) || std::isfinite(m.pb);
+  if ((std::isnan(p1) || std::isnan(p2)) && other_given) faults |= kFaultMissingChannel;
+  auto pressure_ok = [&](double p) {
+    return p > model_.cavitation_pressure && p < 2.0 * model_.supply_pressure;
+  };
   const double ext = m.x - model_.retracted_length;
   if (!faults &&
       (!(ext > 0.0 && ext < model_.stroke) || !(m.ps > 0.0 && m.ps < 2.0 * model_.supply_pressure) ||
-       !(m.pc > model_.cavitation_pressure && m.pc < 2.0 * model_.supply_pressure)))
+       !pressure_ok(p1) || !pressure_ok(p2)))
     faults |= kFaultOutOfRange;
   return faults;
 }
@@ -185,7 +208,11 @@ Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref
   bool stepped = false, replaced = false;
   if (!c.faults) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    u = law_->Step(t, Measurement{m.x, nan, m.pc, m.ps, m.xv, nan}, ref, dt_);
+    const bool four_way = model_.configuration == Configuration::kFourWay;
+    u = law_->Step(t,
+                   four_way ? Measurement{m.x, nan, nan, m.ps, m.xv, nan, m.pa, m.pb}
+                            : Measurement{m.x, nan, m.pc, m.ps, m.xv, nan},
+                   ref, dt_);
     stepped = true;
     if (!std::isfinite(u)) {
       c.faults |= kFaultBadCommand;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -26,18 +27,25 @@ enum Fault : unsigned {
   // p_s below RuntimeOptions::min_supply_fraction of the model's supply: the law's model (and
   // its authority) is gone. Clears when the supply recovers.
   kFaultSupplyLoss = 1u << 5,
+  // A pressure the plant needs is NaN while the other configuration's is given: a three-way
+  // rig's measurement (p_c) for a four-way law (p_a, p_b), or the reverse. Set with
+  // kFaultNonFinite; the command is the safe null until the rig sends the right channels.
+  kFaultMissingChannel = 1u << 6,
 };
 // "nonfinite", "out_of_range", "bad_command", "position_jump", "frozen_position",
-// "supply_loss", comma-separated, for a fault mask.
+// "supply_loss", "missing_channel", comma-separated, for a fault mask.
 std::string FaultNames(unsigned faults);
 
 // What a rig measures at a sample (SI). No velocities: a deployable law estimates them (an
-// "observer"), and Load refuses one that reads v or x_v'.
+// "observer"), and Load refuses one that reads v or x_v'. A three-way rig gives pc (pa, pb
+// NaN); a four-way rig pa and pb (pc NaN).
 struct RigMeasurement {
   double x = 0.0;   // actuator length [m]
-  double pc = 0.0;  // control pressure [Pa]
+  double pc = 0.0;  // control pressure [Pa] (three-way)
   double ps = 0.0;  // supply pressure [Pa]
   double xv = 0.0;  // spool position [m]
+  double pa = std::numeric_limits<double>::quiet_NaN();  // chamber A [Pa] (four-way)
+  double pb = std::numeric_limits<double>::quiet_NaN();  // chamber B [Pa] (four-way)
 };
 
 struct Command {
@@ -68,7 +76,10 @@ class Runtime {
  public:
   // InputError (naming the file and key, or the option) on a bad file or bad options, or a
   // controller that reads v or x_v' (a rig does not measure them: backstepping needs an
-  // "observer", pd "velocity": "filter"). `use`: "controller" | "pd_baseline".
+  // "observer", pd "velocity": "filter"). `use`: "controller" | "pd_baseline". The rig's
+  // configuration (which pressures Step needs) is the file's "plant" (written for a four_way
+  // tune), else the law's model, else three-way.
+
   static Runtime Load(const std::string& controller_file, const std::string& use = "controller",
                       const RuntimeOptions& options = {});
   // One sample; reference: x^d [m] (absolute length) and its derivatives 1..5 [m/s^k]. On a
@@ -94,6 +105,8 @@ class Runtime {
   const SignalSample& last_reference() const { return ref_; }
   double sample_period() const { return dt_; }  // [s]
   double safe_command() const { return null_; }  // [m]
+  // The rig's configuration: kThreeWay needs RigMeasurement::pc, kFourWay pa and pb.
+  Configuration configuration() const { return model_.configuration; }
 
  private:
   static constexpr int kMaxOrder = kSmoothStepMaxOrder;

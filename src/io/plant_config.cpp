@@ -83,6 +83,8 @@ double FlowCoefficientFromDatasheet(const Datasheet& s, double underlap, Configu
   return c;
 }
 
+}  // namespace
+
 const char* ConfigurationName(Configuration c) {
   return c == Configuration::kFourWay ? "four_way" : "three_way";
 }
@@ -106,6 +108,8 @@ std::string OtherConfigurationKey(const FieldInfo& f, Configuration plant) {
                                                             : Configuration::kFourWay) +
          "\" configuration";
 }
+
+namespace {
 
 // One field's key, with the bound of the field list checked as it is read (the message quotes
 // the value as written, "-700 MPa").
@@ -583,14 +587,6 @@ std::string PlantIssueText(const PlantIssue& issue, const std::string& file,
       issue.key.empty() ? path : (path.empty() ? issue.key : path + "." + issue.key);
   return (file.empty() ? "" : file + ": ") + (key_path.empty() ? "" : "key '" + key_path + "': ") +
          issue.message;
-}
-
-void RequireThreeWay(const PlantParams<double>& p, const std::string& file,
-                     const std::string& command) {
-  if (p.configuration == Configuration::kThreeWay) return;
-  throw InputError(file + ": key 'configuration': \"" + ConfigurationName(p.configuration) +
-                   "\": " + command + " works on a three-way plant only so far (the four-way "
-                   "plant runs in simulate and --replay with open_loop and pd; issue 15)");
 }
 
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path) {

@@ -47,11 +47,11 @@ PlantConfig LoadPlantFile(const std::string& path);
 // absolute; `source` is the resolved path) or an inline plant object (`source` "").
 PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
                                const std::string& file, const std::string& key);
-// InputError "file: key 'configuration': ..." for a four-way plant given to `command`, which
-// issue 15's first phase leaves on the three-way plant (identify, optimize, check, analyze,
-// the deploy demo). `file` names where the plant came from.
-void RequireThreeWay(const PlantParams<double>& p, const std::string& file,
-                     const std::string& command);
+// "three_way" or "four_way", as a plant file's "configuration" names it.
+const char* ConfigurationName(Configuration c);
+// Why field f, of the other configuration, is no key of a `plant` plant, and what this one calls
+// it: 'is no key of a "four_way" plant ("configuration"); did you mean ...'.
+std::string OtherConfigurationKey(const FieldInfo& f, Configuration plant);
 // Plain SI numbers, every key, "schema" first.
 Json PlantToJson(const PlantConfig& plant);
 
