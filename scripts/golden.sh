@@ -3,7 +3,8 @@
 #   scripts/golden.sh check  HYDTUNE_BINARY   exit 1 on any difference (CTest: golden_outputs)
 #   scripts/golden.sh update HYDTUNE_BINARY   rewrite tests/golden/outputs.sha256
 # Outputs: every experiment's metrics.json and run CSVs (experiments/ and experiments/examples/),
-# the identify example's identified.json and both tuned controller files. The committed files
+# the identify example's identified.json and the three tuned controller files (the four-way
+# tune's 18 s). The committed files
 # (identified.json, experiments/tuned/*.json) are compared with what the commands give now; the
 # simulation outputs, which are not committed, with the SHA-256 manifest tests/golden/outputs.sha256.
 # A change that is meant to alter an output updates the manifest (or the committed file) in the
@@ -26,6 +27,8 @@ cd "$tmp"
   --quiet >/dev/null
 "$bin" optimize "$src/experiments/examples/tune_identified.json" \
   --out tune_identified.controller.json --quiet >/dev/null
+"$bin" optimize "$src/experiments/tune_four_way.json" --out tune_four_way.controller.json \
+  --quiet >/dev/null
 
 status=0
 same() {  # committed file, regenerated file
@@ -39,7 +42,8 @@ same() {  # committed file, regenerated file
 if [ "$mode" = update ]; then
   cp outputs.sha256 "$manifest"
   cp identified.json "$src/experiments/examples/identify/identified.json"
-  cp tune_backstepping.controller.json tune_identified.controller.json "$src/experiments/tuned/"
+  cp tune_backstepping.controller.json tune_identified.controller.json \
+    tune_four_way.controller.json "$src/experiments/tuned/"
   echo "golden: updated $(wc -l < "$manifest") hashes, identified.json and the tuned controllers"
   exit 0
 fi
@@ -50,5 +54,6 @@ fi
 same "$src/experiments/examples/identify/identified.json" identified.json
 same "$src/experiments/tuned/tune_backstepping.controller.json" tune_backstepping.controller.json
 same "$src/experiments/tuned/tune_identified.controller.json" tune_identified.controller.json
-[ $status -eq 0 ] && echo "golden: $(wc -l < outputs.sha256) simulation outputs, identified.json and 2 tuned controllers byte-identical"
+same "$src/experiments/tuned/tune_four_way.controller.json" tune_four_way.controller.json
+[ $status -eq 0 ] && echo "golden: $(wc -l < outputs.sha256) simulation outputs, identified.json and 3 tuned controllers byte-identical"
 exit $status

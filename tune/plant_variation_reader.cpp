@@ -54,7 +54,7 @@ void RequireVariableField(const ObjectReader& r, const std::string& name, Config
   std::string list;
   for (const std::string& n : VariableFieldNames(c)) list += (list.empty() ? "" : ", ") + n;
   if (field && !field->AppliesTo(c))
-    r.Fail(name, OtherConfigurationKey(*field, c) + "; the variable ones of a \"" +
+    r.Fail(name, OtherConfigurationKey(*field, c) + " The variable ones of a \"" +
                      ConfigurationName(c) + "\" plant are " + list);
   if (field) {
     r.Fail(name, "not a variable plant parameter; the variable ones (plant-file keys) are " + list);
