@@ -183,8 +183,7 @@ class SampledMap {
     // The line shifts by one; its newest entry is the command (both on the command's scale).
     for (std::size_t i = kStateSize; i + 1 < nf; ++i) Aw[i * n + i + 1] = 1.0;
     if (nf > kStateSize) Bw[nf - 1] = 1.0;
-    const Y fp = plant_next(z, u0 + h * kCommandScale),
-                        fm = plant_next(z, u0 - h * kCommandScale);
+    const Y fp = plant_next(z, u0 + h * kCommandScale), fm = plant_next(z, u0 - h * kCommandScale);
     for (std::size_t i = 0; i < kStateSize; ++i) Bw[i] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
     for (double v : Aw)
       if (!std::isfinite(v)) return false;
@@ -436,8 +435,8 @@ LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<d
 namespace {
 
 template <class Y>
-RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant,
-                                    const Controller& controller, double extension, double sample_rate, const StabilityOptions& o,
+RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Controller& controller,
+                                    double extension, double sample_rate, const StabilityOptions& o,
                                     const std::string& name, bool for_analysis) {
   RestLinearization out;
   PointReport& r = out.report;

@@ -136,7 +136,8 @@ int RunOn(const Args& a, hydtune::deploy::Runtime& rt, const hydtune::PlantParam
         y = Rk4Integrate(f, ta, tb, y, 10);
       });
       if (R::Domain(p, y) != DomainStatus::kOk)
-        throw NumericalError(std::string("rig left its domain: ") + DomainStatusName(R::Domain(p, y)), t + dt);
+        throw NumericalError(
+            std::string("rig left its domain: ") + DomainStatusName(R::Domain(p, y)), t + dt);
       const double e = y[R::kX] - (L + sp);
       over = std::max(over, (sp > from ? e : -e));
       if (std::abs(e) > 1e-4) settle = -1.0;

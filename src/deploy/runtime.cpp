@@ -134,8 +134,8 @@ void Runtime::Reset() noexcept {
 }
 
 std::string FaultNames(unsigned faults) {
-  static const char* const kNames[] = {"nonfinite",       "out_of_range", "bad_command",
-                                       "position_jump",   "frozen_position", "supply_loss",
+  static const char* const kNames[] = {"nonfinite",      "out_of_range",    "bad_command",
+                                       "position_jump",  "frozen_position", "supply_loss",
                                        "missing_channel"};
   std::string out;
   for (unsigned i = 0; i < std::size(kNames); ++i)
@@ -187,15 +187,16 @@ unsigned Runtime::Check(const RigMeasurement& m, const SignalSample& ref) const 
     if (!std::isfinite(v)) faults |= kFaultNonFinite;
   for (double v : ref)
     if (!std::isfinite(v)) faults |= kFaultNonFinite;
-  const bool other_given = four_way ? std::isfinite(m.pc) : std::isfinite(m.pa) || std::isfinite(m.pb);
+  const bool other_given =
+      four_way ? std::isfinite(m.pc) : std::isfinite(m.pa) || std::isfinite(m.pb);
   if ((std::isnan(p1) || std::isnan(p2)) && other_given) faults |= kFaultMissingChannel;
   auto pressure_ok = [&](double p) {
     return p > model_.cavitation_pressure && p < 2.0 * model_.supply_pressure;
   };
   const double ext = m.x - model_.retracted_length;
-  if (!faults &&
-      (!(ext > 0.0 && ext < model_.stroke) || !(m.ps > 0.0 && m.ps < 2.0 * model_.supply_pressure) ||
-       !pressure_ok(p1) || !pressure_ok(p2)))
+  if (!faults && (!(ext > 0.0 && ext < model_.stroke) ||
+                  !(m.ps > 0.0 && m.ps < 2.0 * model_.supply_pressure) || !pressure_ok(p1) ||
+                  !pressure_ok(p2)))
     faults |= kFaultOutOfRange;
   return faults;
 }

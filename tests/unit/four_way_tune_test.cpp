@@ -58,13 +58,15 @@ TEST(FourWayStability, PdAtRestAgreesWithSimulation) {
   tune::StabilityOptions o;
   // kp 0.25 holds still at all three points in simulate (four_way_pd.json): stable here too.
   for (const double ext : {0.05, 0.15, 0.25}) {
-    const tune::PointReport r = tune::CheckEquilibrium(p, *FilteredPd(0.25), ext, 1000.0, o, "rest");
+    const tune::PointReport r =
+        tune::CheckEquilibrium(p, *FilteredPd(0.25), ext, 1000.0, o, "rest");
     EXPECT_TRUE(r.error.empty()) << r.error;
     EXPECT_LT(r.spectral_radius, 1.0) << ext;
     EXPECT_TRUE(std::isfinite(r.gain_margin)) << ext;
   }
   // kp 0.8 is unstable anywhere in simulate: the map's spectral radius exceeds 1.
-  const tune::PointReport bad = tune::CheckEquilibrium(p, *FilteredPd(0.8), 0.15, 1000.0, o, "rest");
+  const tune::PointReport bad =
+      tune::CheckEquilibrium(p, *FilteredPd(0.8), 0.15, 1000.0, o, "rest");
   EXPECT_GT(bad.spectral_radius, 1.0);
   EXPECT_FALSE(bad.pass);
 }
