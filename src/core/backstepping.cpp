@@ -272,11 +272,15 @@ class AdaptiveBackstepping final : public Backstepping {
 }  // namespace
 
 std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c, int computation_delay) {
+  if (c.model.configuration == Configuration::kFourWay)
+    return MakeFourWayBackstepping(c, computation_delay);
   return std::make_unique<Backstepping>(c, computation_delay);
 }
 std::unique_ptr<Controller> MakeAdaptiveBackstepping(const BacksteppingConfig& c,
                                                      const AdaptiveConfig& a,
                                                      int computation_delay) {
+  HYDTUNE_CHECK(c.model.configuration == Configuration::kThreeWay,
+                "adaptive backstepping is not implemented for four_way");
   return std::make_unique<AdaptiveBackstepping>(c, a, computation_delay);
 }
 

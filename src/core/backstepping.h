@@ -71,8 +71,14 @@ struct AdaptiveConfig {
 // each part present only when configured. Log columns after the law's (and the adaptive
 // estimates): with an observer x_hat, v_hat, pc_hat, xv_hat, xv_dot_hat, d_hat (the estimate
 // the law used), with a delay u_computed (the command computed at this sample).
+// On a four-way model (c.model.configuration) MakeBackstepping builds the force law of
+// core/four_way_law.h (MakeFourWayBackstepping): log columns force_desired, xv_desired,
+// xv_dot_desired (and u_computed with a delay); "paper" flow and the adaptive law are not
+// implemented for it.
 std::unique_ptr<Controller> MakeBackstepping(const BacksteppingConfig& c,
                                              int computation_delay = 0);
+std::unique_ptr<Controller> MakeFourWayBackstepping(const BacksteppingConfig& c,
+                                                    int computation_delay = 0);
 std::unique_ptr<Controller> MakeAdaptiveBackstepping(const BacksteppingConfig& c,
                                                      const AdaptiveConfig& a,
                                                      int computation_delay = 0);

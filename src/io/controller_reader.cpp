@@ -1,6 +1,7 @@
 #include "io/controller_reader.h"
 
 #include "core/errors.h"
+#include "core/four_way_law.h"
 #include "io/plant_config.h"
 #include "io/signal_reader.h"
 
@@ -13,17 +14,22 @@ void ReadObserver(ObjectReader& r, BacksteppingConfig& c);
 void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParams<double>& plant,
                       const std::string& base_dir, ControllerConfig& out) {
   BacksteppingConfig& c = out.backstepping;
-  // The law is eq. (6)'s, on p_c: a four-way plant (or model) would be read as a three-way one.
-  const std::string four_way_law =
-      "\"" + type + "\" is designed on a three-way plant; the four-way law (on the load force "
-      "A p_a - a p_b) is not implemented yet (issue 15, a later phase): use \"pd\" or "
-      "\"open_loop\" on a four_way plant";
-  if (plant.configuration == Configuration::kFourWay) r.Fail("type", four_way_law);
+  const bool four_way = plant.configuration == Configuration::kFourWay;
+  if (four_way && type == "adaptive_backstepping")
+    r.Fail("type", "\"adaptive_backstepping\" is not implemented for four_way (issue 15): use "
+                   "\"backstepping\" (the law on the load force A p_a - a p_b), \"pd\" or "
+                   "\"open_loop\" on a four_way plant");
   c.model = plant;
   if (const Json* mj = r.OptionalRaw("model")) {
     c.model = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
-    if (c.model.configuration == Configuration::kFourWay) r.Fail("model", four_way_law);
+    // The three-way law is on eq. (6)'s p_c, the four-way one on (F6)'s force: a model of the
+    // other configuration would be read as the wrong plant.
+    if (c.model.configuration != plant.configuration)
+      r.Fail("model", std::string("expected a \"") + (four_way ? "four_way" : "three_way") +
+                          "\" model (\"configuration\"), as the experiment's plant; got a \"" +
+                          (four_way ? "three_way" : "four_way") + "\" one");
   }
+  if (four_way) out.backstepping.gains = FourWayDefaultGains();
   auto& g = c.gains;
   g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
   g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);
@@ -38,6 +44,9 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
                       : DerivativeMode::kNumerical;
   c.flow = r.Choice("flow", {"exact", "paper"}, "exact") == "exact" ? FlowVariant::kExact
                                                                      : FlowVariant::kPaper;
+  if (four_way && c.flow == FlowVariant::kPaper)
+    r.Fail("flow", "expected \"exact\": eq. (6)'s \"paper\" approximation is a three-way "
+                   "flow model, not implemented for four_way");
   c.guard = r.Number("guard", Dimension::kDimensionless, c.guard);
   if (!(c.guard > 0.0 && c.guard < 0.5)) r.Fail("guard", "expected 0 < guard < 0.5");
   if (auto f = r.OptionalObject("filter")) {
@@ -45,6 +54,9 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
     ReadAlphaBeta(*f, c.alpha, c.beta);
     f->Finish();
   }
+  if (four_way && r.Has("observer"))
+    r.Fail("observer", "the two-pressure observer is not implemented for four_way yet: run "
+                       "\"backstepping\" on a four_way plant with the velocities measured");
   ReadObserver(r, c);
   if (type == "backstepping") return;
   AdaptiveConfig& a = out.adaptive;
