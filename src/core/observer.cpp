@@ -11,19 +11,110 @@ namespace hydtune {
 namespace {
 
 using Index = Eigen::Index;
-// Rows of z that y = [x, p_c, x_v] selects (H).
-constexpr std::array<Index, kObserverMeasurementSize> kMeasured = {kX, kPc, kXv};
 
-// The model's vector field with the disturbance force: v' gains d/m, d' = 0 (its random walk is
-// the process noise).
-template <class T>
-std::array<T, kObserverStateSize> AugmentedField(const PlantParams<T>& p,
-                                                 const std::array<T, kObserverStateSize>& z,
-                                                 const T& u, const T& ps) {
-  const State<T> s = {z[kX], z[kV], z[kPc], z[kXv], z[kXvDot]};
-  const State<T> f = Derivatives(p, s, u, ps);
-  return {f[kX], f[kV] + z[kDisturbance] / p.mass, f[kPc], f[kXv], f[kXvDot], T(0.0)};
-}
+// Per plant: the rows of z that y selects (H), z's scales, the augmented field, the process,
+// initial and measurement standard deviations in z's and y's order, the clamp, and the state.
+template <class Model>
+struct Spec;
+
+template <>
+struct Spec<ThreeWayObserverModel> {
+  static constexpr std::size_t kN = kObserverStateSize, kM = kObserverMeasurementSize;
+  static constexpr std::array<Index, kM> kMeasured = {kX, kPc, kXv};
+  static constexpr std::array<double, kN> kScale = kObserverScale;
+  // The model's vector field with the disturbance force: v' gains d/m, d' = 0 (its random walk
+  // is the process noise).
+  template <class T>
+  static std::array<T, kN> Field(const PlantParams<T>& p, const std::array<T, kN>& z, const T& u,
+                                 const T& ps) {
+    const State<T> s = {z[kX], z[kV], z[kPc], z[kXv], z[kXvDot]};
+    const State<T> f = Derivatives(p, s, u, ps);
+    return {f[kX], f[kV] + z[kDisturbance] / p.mass, f[kPc], f[kXv], f[kXvDot], T(0.0)};
+  }
+  static std::array<double, kN> Process(const ObserverConfig& c) {
+    return {c.x_process, c.v_process, c.pc_process, c.xv_process, c.xv_dot_process,
+            c.disturbance_process};
+  }
+  static std::array<double, kN> Initial(const ObserverConfig& c) {
+    return {c.x_initial, c.v_initial, c.pc_initial, c.xv_initial, c.xv_dot_initial,
+            c.disturbance_initial};
+  }
+  static std::array<double, kM> Noise(const ObserverConfig& c) {
+    return {c.x_noise, c.pc_noise, c.xv_noise};
+  }
+  template <class V>
+  static unsigned Clamp(const PlantParams<double>& p, const ObserverConfig& c, V& z) {
+    unsigned flags = kObserverOk;
+    const double x_min = p.retracted_length + c.min_extension;
+    if (z[kX] < x_min) {
+      z[kX] = x_min;
+      flags |= kObserverClamped;
+    }
+    if (z[kPc] < c.pc_min || z[kPc] > c.pc_max) {
+      z[kPc] = z[kPc] < c.pc_min ? c.pc_min : c.pc_max;
+      flags |= kObserverClamped;
+    }
+    return flags;
+  }
+  template <class V>
+  static State<double> StateOf(const V& z) {
+    return {z[kX], z[kV], z[kPc], z[kXv], z[kXvDot]};
+  }
+  static State<double> Rest(const PlantParams<double>& p, double ps) {
+    return Equilibrium(p, p.retracted_length + 0.5 * p.stroke, ps);
+  }
+};
+
+template <>
+struct Spec<FourWayObserverModel> {
+  static constexpr std::size_t kN = kFourWayObserverStateSize;
+  static constexpr std::size_t kM = kFourWayObserverMeasurementSize;
+  static constexpr std::size_t kD = kFourWayDisturbance;
+  static constexpr std::array<Index, kM> kMeasured = {kFwX, kPa, kPb, kFwXv};
+  static constexpr std::array<double, kN> kScale = {0.1, 0.1, 1e7, 1e7, 1e-3, 0.1, 1e3};
+  template <class T>
+  static std::array<T, kN> Field(const PlantParams<T>& p, const std::array<T, kN>& z, const T& u,
+                                 const T& ps) {
+    const FourWayState<T> s = {z[kFwX], z[kFwV], z[kPa], z[kPb], z[kFwXv], z[kFwXvDot]};
+    const FourWayState<T> f = FourWayDerivatives(p, s, u, ps);
+    return {f[kFwX], f[kFwV] + z[kD] / p.mass, f[kPa], f[kPb], f[kFwXv], f[kFwXvDot], T(0.0)};
+  }
+  static std::array<double, kN> Process(const ObserverConfig& c) {
+    return {c.x_process, c.v_process, c.pc_process, c.pc_process, c.xv_process,
+            c.xv_dot_process, c.disturbance_process};
+  }
+  static std::array<double, kN> Initial(const ObserverConfig& c) {
+    return {c.x_initial, c.v_initial, c.pc_initial, c.pc_initial, c.xv_initial,
+            c.xv_dot_initial, c.disturbance_initial};
+  }
+  static std::array<double, kM> Noise(const ObserverConfig& c) {
+    return {c.x_noise, c.pc_noise, c.pc_noise, c.xv_noise};
+  }
+  template <class V>
+  static unsigned Clamp(const PlantParams<double>& p, const ObserverConfig& c, V& z) {
+    unsigned flags = kObserverOk;
+    const double x_min = p.retracted_length + c.min_extension;
+    const double x_max =
+        p.retracted_length + p.stroke + p.dead_volume_b / p.annulus_area - c.min_extension;
+    if (z[kFwX] < x_min || z[kFwX] > x_max) {
+      z[kFwX] = z[kFwX] < x_min ? x_min : x_max;
+      flags |= kObserverClamped;
+    }
+    for (const std::size_t i : {kPa, kPb})
+      if (z[i] < c.pc_min || z[i] > c.pc_max) {
+        z[i] = z[i] < c.pc_min ? c.pc_min : c.pc_max;
+        flags |= kObserverClamped;
+      }
+    return flags;
+  }
+  template <class V>
+  static FourWayState<double> StateOf(const V& z) {
+    return {z[kFwX], z[kFwV], z[kPa], z[kPb], z[kFwXv], z[kFwXvDot]};
+  }
+  static FourWayState<double> Rest(const PlantParams<double>& p, double ps) {
+    return FourWayEquilibrium(p, p.retracted_length + 0.5 * p.stroke, ps);
+  }
+};
 
 bool Finite(double v) { return std::isfinite(v); }
 
@@ -59,29 +150,35 @@ std::string ValidateObserverConfig(const ObserverConfig& c) {
   return "";
 }
 
-Observer::Observer(const PlantParams<double>& model, const ObserverConfig& config)
+template <class Model>
+BasicObserver<Model>::BasicObserver(const PlantParams<double>& model, const ObserverConfig& config)
     : model_(model), model_dual_(model.Cast<Jd>()), c_(config) {
+  using S = Spec<Model>;
   const std::string bad = ValidateObserverConfig(c_);
   if (!bad.empty()) throw std::invalid_argument("observer: " + bad);
   if (!(Finite(model_.mass) && model_.mass > 0.0))
     throw std::invalid_argument("observer: the model's mass must be positive");
-  for (std::size_t i = 0; i < kObserverStateSize; ++i) scale_[i] = kObserverScale[i];
-  const Vector q = (Vector() << c_.x_process, c_.v_process, c_.pc_process, c_.xv_process,
-                    c_.xv_dot_process, c_.disturbance_process).finished();
-  const Vector s0 = (Vector() << c_.x_initial, c_.v_initial, c_.pc_initial, c_.xv_initial,
-                     c_.xv_dot_initial, c_.disturbance_initial).finished();
+  for (std::size_t i = 0; i < kN; ++i) scale_[i] = S::kScale[i];
+  const std::array<double, kN> qa = S::Process(c_), s0a = S::Initial(c_);
+  const std::array<double, kM> ra = S::Noise(c_);
+  Vector q, s0;
+  for (std::size_t i = 0; i < kN; ++i) {
+    q[i] = qa[i];
+    s0[i] = s0a[i];
+  }
   q_ = q.cwiseQuotient(scale_).array().square().matrix();
   p0_ = s0.cwiseQuotient(scale_).array().square().matrix().asDiagonal();
-  const Measurement3 r(c_.x_noise / scale_[kX], c_.pc_noise / scale_[kPc],
-                       c_.xv_noise / scale_[kXv]);
+  Measurement3 r;
+  for (std::size_t m = 0; m < kM; ++m) r[m] = ra[m] / scale_[S::kMeasured[m]];
   r_ = r.array().square().matrix().asDiagonal();
   const double ps = model_.supply_pressure;
-  Reset(Equilibrium(model_, model_.retracted_length + 0.5 * model_.stroke, ps), ps);
+  Reset(S::Rest(model_, ps), ps);
 }
 
-void Observer::Reset(const State<double>& initial, double ps, double disturbance) {
-  for (std::size_t i = 0; i < kStateSize; ++i) z_[i] = initial[i];
-  z_[kDisturbance] = disturbance;
+template <class Model>
+void BasicObserver<Model>::Reset(const PlantState& initial, double ps, double disturbance) {
+  for (std::size_t i = 0; i < kN - 1; ++i) z_[i] = initial[i];
+  z_[Model::kD] = disturbance;
   if (Finite(ps)) ps_ = ps;
   ResetCovariance();
   f_.setZero();
@@ -89,35 +186,36 @@ void Observer::Reset(const State<double>& initial, double ps, double disturbance
   if (frozen_) k_frozen_ = GainOf(p_);
 }
 
-void Observer::ResetCovariance() { p_ = p0_; }
+template <class Model>
+void BasicObserver<Model>::ResetCovariance() {
+  p_ = p0_;
+}
 
-Observer::Gain Observer::GainOf(const Matrix& pn) const {
+template <class Model>
+typename BasicObserver<Model>::Gain BasicObserver<Model>::GainOf(const Matrix& pn) const {
+  constexpr auto& kMeasured = Spec<Model>::kMeasured;
   Gain pht;  // P H'
-  for (std::size_t m = 0; m < kObserverMeasurementSize; ++m) pht.col(m) = pn.col(kMeasured[m]);
+  for (std::size_t m = 0; m < kM; ++m) pht.col(m) = pn.col(kMeasured[m]);
   Matrix3 s = r_;  // H P H' + R
-  for (std::size_t m = 0; m < kObserverMeasurementSize; ++m) s.row(m) += pht.row(kMeasured[m]);
+  for (std::size_t m = 0; m < kM; ++m) s.row(m) += pht.row(kMeasured[m]);
   return s.llt().solve(pht.transpose()).transpose();
 }
 
-unsigned Observer::Clamp(Vector& z) const {
-  unsigned flags = kObserverOk;
-  const double x_min = model_.retracted_length + c_.min_extension;
-  if (z[kX] < x_min) {
-    z[kX] = x_min;
-    flags |= kObserverClamped;
-  }
-  if (z[kPc] < c_.pc_min || z[kPc] > c_.pc_max) {
-    z[kPc] = z[kPc] < c_.pc_min ? c_.pc_min : c_.pc_max;
-    flags |= kObserverClamped;
-  }
-  return flags;
+template <class Model>
+unsigned BasicObserver<Model>::Clamp(Vector& z) const {
+  return Spec<Model>::Clamp(model_, c_, z);
 }
 
-unsigned Observer::Update(double x, double pc, double xv, double ps) {
-  if (!(Finite(x) && Finite(pc) && Finite(xv) && Finite(ps))) return kObserverRejected;
+template <class Model>
+unsigned BasicObserver<Model>::UpdateMeasured(const Measured& y, double ps) {
+  constexpr auto& kMeasured = Spec<Model>::kMeasured;
+  for (std::size_t m = 0; m < kM; ++m)
+    if (!Finite(y[m])) return kObserverRejected;
+  if (!Finite(ps)) return kObserverRejected;
   ps_ = ps;
-  const Measurement3 innovation((x - z_[kX]) / scale_[kX], (pc - z_[kPc]) / scale_[kPc],
-                                (xv - z_[kXv]) / scale_[kXv]);
+  Measurement3 innovation;
+  for (std::size_t m = 0; m < kM; ++m)
+    innovation[m] = (y[m] - z_[kMeasured[m]]) / scale_[kMeasured[m]];
   const Gain k = frozen_ ? k_frozen_ : GainOf(p_);
   const Vector dz = k * innovation;
   if (!AllFinite(dz)) {
@@ -128,7 +226,7 @@ unsigned Observer::Update(double x, double pc, double xv, double ps) {
   if (!frozen_) {
     // Joseph form: P = (I - K H) P (I - K H)' + K R K', symmetric and positive by construction.
     Matrix a = Matrix::Identity();
-    for (std::size_t m = 0; m < kObserverMeasurementSize; ++m) a.col(kMeasured[m]) -= k.col(m);
+    for (std::size_t m = 0; m < kM; ++m) a.col(kMeasured[m]) -= k.col(m);
     Matrix pn = a * p_ * a.transpose() + k * r_ * k.transpose();
     pn = 0.5 * (pn + pn.transpose()).eval();
     if (!AllFinite(pn)) {
@@ -142,26 +240,27 @@ unsigned Observer::Update(double x, double pc, double xv, double ps) {
 
 // flatten: the dual field and its helpers inlined here (the same operations in the same order,
 // so the same bits: the baseline x86-64 ISA has no FMA to contract into).
-__attribute__((flatten)) bool Observer::Propagate(double u, double dt, Vector& next,
-                                                 Matrix& f) const {
+template <class Model>
+__attribute__((flatten)) bool BasicObserver<Model>::Propagate(double u, double dt, Vector& next,
+                                                              Matrix& f) const {
   // One pass for all columns of F: direction j is seeded with z_j's scale, so that
   // F_n(i, j) = dz_i/dz_j s_j / s_i comes out nondimensional.
   const Jd ud(u), psd(ps_);
-  auto field = [&](double, const std::array<Jd, kObserverStateSize>& s) {
-    return AugmentedField(model_dual_, s, ud, psd);
+  auto field = [&](double, const std::array<Jd, kN>& s) {
+    return Spec<Model>::Field(model_dual_, s, ud, psd);
   };
-  std::array<Jd, kObserverStateSize> y;
-  for (std::size_t i = 0; i < kObserverStateSize; ++i)
-    y[i] = Jd(z_[i], Jd::Grad::Unit(i) * scale_[i]);
+  std::array<Jd, kN> y;
+  for (std::size_t i = 0; i < kN; ++i) y[i] = Jd(z_[i], Jd::Grad::Unit(i) * scale_[i]);
   y = Rk4Integrate(field, 0.0, dt, y, c_.substeps);
-  for (std::size_t i = 0; i < kObserverStateSize; ++i) {
+  for (std::size_t i = 0; i < kN; ++i) {
     next[i] = y[i].v;
     f.row(i) = y[i].d.transpose() / scale_[i];
   }
   return AllFinite(next) && AllFinite(f);
 }
 
-unsigned Observer::Predict(double u, double ps, double dt) {
+template <class Model>
+unsigned BasicObserver<Model>::Predict(double u, double ps, double dt) {
   if (!(Finite(u) && Finite(dt) && dt > 0.0)) {
     has_before_ = false;  // z_ is still the posterior: nothing to redo
     return kObserverRejected;
@@ -172,13 +271,13 @@ unsigned Observer::Predict(double u, double ps, double dt) {
   has_before_ = true;
   Vector next;
   if (frozen_) {
-    std::array<double, kObserverStateSize> y;
-    for (std::size_t i = 0; i < kObserverStateSize; ++i) y[i] = z_[i];
-    auto field = [&](double, const std::array<double, kObserverStateSize>& s) {
-      return AugmentedField(model_, s, u, ps_);
+    std::array<double, kN> y;
+    for (std::size_t i = 0; i < kN; ++i) y[i] = z_[i];
+    auto field = [&](double, const std::array<double, kN>& s) {
+      return Spec<Model>::Field(model_, s, u, ps_);
     };
     y = Rk4Integrate(field, 0.0, dt, y, c_.substeps);
-    for (std::size_t i = 0; i < kObserverStateSize; ++i) next[i] = y[i];
+    for (std::size_t i = 0; i < kN; ++i) next[i] = y[i];
     if (!AllFinite(next)) return kObserverDiverged;
   } else {
     Matrix f;
@@ -197,14 +296,17 @@ unsigned Observer::Predict(double u, double ps, double dt) {
   return Clamp(z_);
 }
 
-unsigned Observer::RedoPredict(double u, double ps, double dt) {
+template <class Model>
+unsigned BasicObserver<Model>::RedoPredict(double u, double ps, double dt) {
   if (!has_before_ || !(Finite(u) && Finite(dt) && dt > 0.0)) return kObserverRejected;
   z_ = z_before_;
   p_ = p_before_;
   return Predict(u, ps, dt);
 }
 
-bool Observer::SettleCovariance(double u, double ps, double dt, int max_iterations) {
+template <class Model>
+bool BasicObserver<Model>::SettleCovariance(double u, double ps, double dt, int max_iterations) {
+  constexpr auto& kMeasured = Spec<Model>::kMeasured;
   if (frozen_ || !(Finite(u) && Finite(dt) && dt > 0.0) || max_iterations < 1) return false;
   if (Finite(ps)) ps_ = ps;
   Vector next;
@@ -214,7 +316,7 @@ bool Observer::SettleCovariance(double u, double ps, double dt, int max_iteratio
   for (int it = 0; it < max_iterations; ++it) {
     const Gain k = GainOf(p);
     Matrix a = Matrix::Identity();
-    for (std::size_t m = 0; m < kObserverMeasurementSize; ++m) a.col(kMeasured[m]) -= k.col(m);
+    for (std::size_t m = 0; m < kM; ++m) a.col(kMeasured[m]) -= k.col(m);
     const Matrix post = a * p * a.transpose() + k * r_ * k.transpose();
     Matrix prior = f * post * f.transpose();
     prior.diagonal() += q_ * dt;
@@ -231,30 +333,42 @@ bool Observer::SettleCovariance(double u, double ps, double dt, int max_iteratio
   return false;
 }
 
-State<double> Observer::state() const { return {z_[kX], z_[kV], z_[kPc], z_[kXv], z_[kXvDot]}; }
+template <class Model>
+typename BasicObserver<Model>::PlantState BasicObserver<Model>::state() const {
+  return Spec<Model>::StateOf(z_);
+}
 
-Observer::Matrix Observer::Covariance() const {
+template <class Model>
+typename BasicObserver<Model>::Matrix BasicObserver<Model>::Covariance() const {
   return scale_.asDiagonal() * p_ * scale_.asDiagonal();
 }
 
-Observer::Vector Observer::CovarianceDiagonal() const {
+template <class Model>
+typename BasicObserver<Model>::Vector BasicObserver<Model>::CovarianceDiagonal() const {
   return p_.diagonal().cwiseProduct(scale_.cwiseProduct(scale_));
 }
 
-Observer::Gain Observer::KalmanGain() const {
+template <class Model>
+typename BasicObserver<Model>::Gain BasicObserver<Model>::KalmanGain() const {
+  constexpr auto& kMeasured = Spec<Model>::kMeasured;
   Gain k = frozen_ ? k_frozen_ : GainOf(p_);
-  for (std::size_t m = 0; m < kObserverMeasurementSize; ++m)
+  for (std::size_t m = 0; m < kM; ++m)
     k.col(m) = k.col(m).cwiseProduct(scale_) / scale_[kMeasured[m]];
   return k;
 }
 
-void Observer::FreezeCovariance(bool frozen) {
+template <class Model>
+void BasicObserver<Model>::FreezeCovariance(bool frozen) {
   if (frozen && !frozen_) k_frozen_ = GainOf(p_);
   frozen_ = frozen;
 }
 
-Observer::Matrix Observer::Transition() const {
+template <class Model>
+typename BasicObserver<Model>::Matrix BasicObserver<Model>::Transition() const {
   return scale_.asDiagonal() * f_ * scale_.cwiseInverse().asDiagonal();
 }
+
+template class BasicObserver<ThreeWayObserverModel>;
+template class BasicObserver<FourWayObserverModel>;
 
 }  // namespace hydtune

@@ -11,6 +11,12 @@
 // linear measurement y = [x, p_c, x_v] with a Joseph-form covariance update. The covariance is
 // kept in nondimensional states (kObserverScale), since p_c ~ 1e7 Pa while x_v ~ 1e-3 m.
 //
+// The four-way plant (models/hydtune/four_way.h) has its own instantiation, FourWayObserver:
+// z = [x, v, p_a, p_b, x_v, x_v', d] and y = [x, p_a, p_b, x_v], over FourWayDerivatives. The
+// same ObserverConfig tunes it: pc_noise, pc_process and pc_initial serve each chamber, pc_min,
+// pc_max bound each, and x is also kept below the rod-side volume's end
+// (L + stroke + V_b0 / a - min_extension).
+//
 // Fixed-size Eigen only: Reset, Update and Predict allocate nothing and throw nothing.
 // Not modelled: the valve's pure command delay (valve.delay); u is assumed to act at once.
 #pragma once
@@ -21,6 +27,7 @@
 #include <string>
 
 #include "core/multi_dual.h"
+#include "hydtune/four_way.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -76,22 +83,55 @@ enum ObserverFlag : unsigned {
   kObserverDiverged = 1u << 2,  // non-finite prediction or covariance: state kept, P reset to P0
 };
 
-class Observer {
+// The plant an observer runs on: the sizes, the measured rows, the scales and the augmented
+// vector field (observer.cpp).
+struct ThreeWayObserverModel {
+  static constexpr std::size_t kN = kObserverStateSize, kM = kObserverMeasurementSize;
+  static constexpr std::size_t kD = kDisturbance;
+  using PlantState = State<double>;
+};
+inline constexpr std::size_t kFourWayObserverStateSize = 7;
+inline constexpr std::size_t kFourWayObserverMeasurementSize = 4;  // x, p_a, p_b, x_v
+inline constexpr std::size_t kFourWayDisturbance = 6;
+struct FourWayObserverModel {
+  static constexpr std::size_t kN = kFourWayObserverStateSize;
+  static constexpr std::size_t kM = kFourWayObserverMeasurementSize;
+  static constexpr std::size_t kD = kFourWayDisturbance;
+  using PlantState = FourWayState<double>;
+};
+
+template <class Model>
+class BasicObserver {
  public:
-  using Vector = Eigen::Matrix<double, kObserverStateSize, 1>;
-  using Matrix = Eigen::Matrix<double, kObserverStateSize, kObserverStateSize>;
-  using Gain = Eigen::Matrix<double, kObserverStateSize, kObserverMeasurementSize>;
+  static constexpr std::size_t kN = Model::kN, kM = Model::kM;
+  using PlantState = typename Model::PlantState;
+  using Vector = Eigen::Matrix<double, kN, 1>;
+  using Matrix = Eigen::Matrix<double, kN, kN>;
+  using Gain = Eigen::Matrix<double, kN, kM>;
+  using Measured = Eigen::Matrix<double, kM, 1>;  // y [m, Pa (, Pa), m]
 
   // std::invalid_argument with ValidateObserverConfig's message on a bad config. The observer
   // starts at the model's equilibrium at mid-stroke under its nominal supply (call Reset).
-  Observer(const PlantParams<double>& model, const ObserverConfig& config);
+  BasicObserver(const PlantParams<double>& model, const ObserverConfig& config);
 
   // Estimate := initial (and d := disturbance [N]), P := P0 (a frozen gain becomes P0's); ps
   // [Pa] is the supply pressure used until a finite one is given.
-  void Reset(const State<double>& initial, double ps, double disturbance = 0.0);
+  void Reset(const PlantState& initial, double ps, double disturbance = 0.0);
   // Measurement update at a sample instant: x [m], p_c [Pa], x_v [m], p_s [Pa] (p_s is kept
   // for Predict). A non-finite value is kObserverRejected and changes nothing.
-  unsigned Update(double x, double pc, double xv, double ps);
+  unsigned Update(double x, double pc, double xv, double ps)
+    requires(kM == kObserverMeasurementSize)
+  {
+    return UpdateMeasured(Measured(x, pc, xv), ps);
+  }
+  // The four-way plant's: x [m], p_a [Pa], p_b [Pa], x_v [m], p_s [Pa].
+  unsigned Update(double x, double pa, double pb, double xv, double ps)
+    requires(kM == kFourWayObserverMeasurementSize)
+  {
+    return UpdateMeasured(Measured(x, pa, pb, xv), ps);
+  }
+  // y in the order above.
+  unsigned UpdateMeasured(const Measured& y, double ps);
   // Propagates to the next sample, dt [s] later, with the applied command u [m] held (zero-order
   // hold) under supply ps [Pa]. A non-finite or non-positive dt or non-finite u is
   // kObserverRejected; a non-finite ps falls back to the last finite one (no flag).
@@ -113,8 +153,8 @@ class Observer {
   bool SettleCovariance(double u, double ps, double dt, int max_iterations = 20000);
 
   // The estimate in SI units.
-  State<double> state() const;
-  double disturbance() const { return z_[kDisturbance]; }  // [N]
+  PlantState state() const;
+  double disturbance() const { return z_[Model::kD]; }  // [N]
   // z = [x, v, p_c, x_v, x_v', d] [m, m/s, Pa, m, m/s, N]: the observer's whole dynamic state
   // for a sampled-data linearisation. SetInternalState leaves the covariance (or frozen gain).
   const Vector& InternalState() const { return z_; }
@@ -141,9 +181,9 @@ class Observer {
   const PlantParams<double>& model() const { return model_; }
 
  private:
-  using Jd = MultiDual<kObserverStateSize>;
-  using Measurement3 = Eigen::Matrix<double, kObserverMeasurementSize, 1>;
-  using Matrix3 = Eigen::Matrix<double, kObserverMeasurementSize, kObserverMeasurementSize>;
+  using Jd = MultiDual<kN>;
+  using Measurement3 = Measured;
+  using Matrix3 = Eigen::Matrix<double, kM, kM>;
   // Nondimensional gain from the nondimensional covariance pn.
   Gain GainOf(const Matrix& pn) const;
   // One RK4 sample of the augmented field from z_ with u held: the next z and, by duals, the
@@ -170,5 +210,10 @@ class Observer {
   Matrix p_before_ = Matrix::Zero();
   bool has_before_ = false;
 };
+
+using Observer = BasicObserver<ThreeWayObserverModel>;
+using FourWayObserver = BasicObserver<FourWayObserverModel>;
+extern template class BasicObserver<ThreeWayObserverModel>;
+extern template class BasicObserver<FourWayObserverModel>;
 
 }  // namespace hydtune

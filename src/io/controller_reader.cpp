@@ -54,9 +54,6 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
     ReadAlphaBeta(*f, c.alpha, c.beta);
     f->Finish();
   }
-  if (four_way && r.Has("observer"))
-    r.Fail("observer", "the two-pressure observer is not implemented for four_way yet: run "
-                       "\"backstepping\" on a four_way plant with the velocities measured");
   ReadObserver(r, c);
   if (type == "backstepping") return;
   AdaptiveConfig& a = out.adaptive;
@@ -77,7 +74,8 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
   if (!(a.theta2_min < a.theta2_max)) r.Fail("theta2_max", "expected theta2_min < theta2_max");
 }
 
-// "observer" {...} (ObserverConfig's fields; processes in SI per sqrt(s), see core/observer.h),
+// "observer" {...} (ObserverConfig's fields; processes in SI per sqrt(s), see core/observer.h;
+// on a four-way plant the pc_* keys serve each chamber),
 // "disturbance_compensation" (only with an observer) and "friction_smoothing" [m/s] of a
 // backstepping object.
 void ReadObserver(ObjectReader& r, BacksteppingConfig& c) {
