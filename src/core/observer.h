@@ -188,7 +188,8 @@ class BasicObserver {
   Gain GainOf(const Matrix& pn) const;
   // One RK4 sample of the augmented field from z_ with u held: the next z and, by duals, the
   // nondimensional transition Jacobian. False if either is not finite.
-  bool Propagate(double u, double dt, Vector& next, Matrix& f) const;
+  // flatten here, on the declaration: GCC drops it from an out-of-class template definition.
+  __attribute__((flatten)) bool Propagate(double u, double dt, Vector& next, Matrix& f) const;
   unsigned Clamp(Vector& z) const;
   void ResetCovariance();
 
