@@ -109,15 +109,20 @@ BENCHMARK_CAPTURE(BM_PdSine10s, rk4_4, std::string("rk"), 4)->Unit(benchmark::kM
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_2, std::string("rk"), 2)->Unit(benchmark::kMillisecond);
 
 // Issue 15's four-way example plant under PD (kp 0.25, experiments/examples/four_way_pd.json)
-// at 1 kHz, a 2 Hz 20 mm sine, 10 s: the six-state plant's real-time factor per integrator.
-void BM_FourWayPdSine10s(benchmark::State& state, std::string type, int substeps) {
+// at 1 kHz, a 2 Hz 20 mm sine, 10 s: the six-state plant's real-time factor per integrator and
+// its max |x - x_ref| against a tight CVODE run (rtol 1e-10), as the paper plant's above. Issue
+// 15's fast path: the fewest RK4 substeps that keep that deviation <= 1e-6 m.
+const PlantParams<double>& FourWayExample() {
   static const PlantParams<double> p =
       LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
-  PdGains g;
-  g.kp = 0.25;
-  auto pd = MakePd(g);
+  return p;
+}
+
+RunSettings FourWayScenario(const std::string& type, int substeps) {
+  const auto& p = FourWayExample();
   RunSettings s;
   s.duration = kDuration;
+  s.sample_rate = 1000.0;
   s.integrator.type = type;
   s.integrator.substeps = substeps;
   s.supply = MakeConstant(p.supply_pressure);
@@ -127,6 +132,29 @@ void BM_FourWayPdSine10s(benchmark::State& state, std::string type, int substeps
   terms.push_back(MakeConstant(x0));
   s.reference = MakeSum(std::move(terms));
   s.initial_four_way = FourWayEquilibrium(p, x0, p.supply_pressure);
+  return s;
+}
+
+PdGains FourWayPdGains() {
+  PdGains g;
+  g.kp = 0.25;
+  return g;
+}
+
+const RunTrace& FourWayCvodeReference() {
+  static const RunTrace tr = [] {
+    auto pd = MakePd(FourWayPdGains());
+    RunSettings s = FourWayScenario("cvode", 1);
+    s.integrator.rtol = 1e-10;
+    return SimulateRun(FourWayExample(), *pd, s);
+  }();
+  return tr;
+}
+
+void BM_FourWayPdSine10s(benchmark::State& state, std::string type, int substeps) {
+  const auto& p = FourWayExample();
+  auto pd = MakePd(FourWayPdGains());
+  const RunSettings s = FourWayScenario(type, substeps);
   RunTrace tr;
   for (auto _ : state) {
     tr = SimulateRun(p, *pd, s);
@@ -134,6 +162,7 @@ void BM_FourWayPdSine10s(benchmark::State& state, std::string type, int substeps
   }
   state.counters["realtime_x"] = benchmark::Counter(
       kDuration * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["dev_vs_cvode_m"] = MaxDeviation(tr, FourWayCvodeReference());
   state.counters["rms_error_m"] = Rms(tr);
 }
 BENCHMARK_CAPTURE(BM_FourWayPdSine10s, cvode, std::string("cvode"), 1)
@@ -141,6 +170,10 @@ BENCHMARK_CAPTURE(BM_FourWayPdSine10s, cvode, std::string("cvode"), 1)
 BENCHMARK_CAPTURE(BM_FourWayPdSine10s, rk4_10, std::string("rk"), 10)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_FourWayPdSine10s, rk4_4, std::string("rk"), 4)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FourWayPdSine10s, rk4_2, std::string("rk"), 2)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FourWayPdSine10s, rk4_1, std::string("rk"), 1)
     ->Unit(benchmark::kMillisecond);
 
 // The rest of `hydtune simulate tests/bench/pd_10s.json --out DIR --no-plots` in one process,
