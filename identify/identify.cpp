@@ -205,6 +205,8 @@ std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys,
       std::string hint;
       if (k == "leakage") hint = " (did you mean 'leakage_internal'?)";
       if (k == "leakage_internal") hint = " (did you mean 'leakage'?)";
+      if (k == "dead_volume") hint = " (did you mean 'dead_volume_a' or 'dead_volume_b'?)";
+      if (k == "dead_volume_a" || k == "dead_volume_b") hint = " (did you mean 'dead_volume'?)";
       throw InputError("--free: '" + k + "' is a parameter of a \"" + other + "\" plant only; " +
                        (model.empty() ? std::string("the plant") : model) +
                        " is \"" + (four_way ? "four_way" : "three_way") +

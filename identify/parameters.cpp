@@ -26,6 +26,8 @@ constexpr Row kRows[] = {
     {ParamId::kValveDamping, "valve.damping", 0.7, true},
     {ParamId::kDeadVolume, "dead_volume", 1e-5, false},
     {ParamId::kLeakageInternal, "leakage_internal", 1e-12, false},
+    {ParamId::kDeadVolumeA, "dead_volume_a", 1e-5, false},
+    {ParamId::kDeadVolumeB, "dead_volume_b", 1e-5, false},
 };
 
 // Rows in ParamId order, each naming a scalar field that tune may vary too (the same names and

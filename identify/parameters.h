@@ -13,7 +13,7 @@ namespace hydtune {
 // In the order of AllParams(); identification's equation-error stage names them directly.
 enum class ParamId {
   kBulkModulus, kFlowCoefficient, kViscous, kCoulomb, kStribeck, kUnderlap, kLeakage, kMass,
-  kValveFrequency, kValveDamping, kDeadVolume, kLeakageInternal
+  kValveFrequency, kValveDamping, kDeadVolume, kLeakageInternal, kDeadVolumeA, kDeadVolumeB
 };
 
 struct ParamInfo {
@@ -29,8 +29,9 @@ struct ParamInfo {
 // Every parameter of either configuration, indexed by ParamId.
 const std::vector<ParamInfo>& AllParams();
 // The parameters of a plant of configuration c (its fields, plant_fields.h's AppliesTo), in
-// AllParams() order: a three-way plant's are AllParams() without leakage_internal, a four-way
-// plant's have leakage_internal in place of dead_volume and leakage.
+// AllParams() order: a three-way plant's are AllParams() without leakage_internal,
+// dead_volume_a and dead_volume_b; a four-way plant's have those three in place of dead_volume
+// and leakage.
 const std::vector<ParamInfo>& ParamsOf(Configuration c);
 std::optional<ParamInfo> FindParam(const std::string& key);
 const std::vector<std::string>& DefaultFreeParams();

@@ -188,6 +188,54 @@ TEST(IdentifyFourWay, RecoversInternalLeakageWhenFreed) {
   EXPECT_LT(std::fabs(ci.value - truth.leakage_internal), 4.0 * ci.std);
 }
 
+// --free dead_volume_a,dead_volume_b with beta, c and friction: each chamber's dead volume from
+// a guess 30 % off (V_a0 high, V_b0 low). They enter only through beta / (V_0 + area * travel),
+// so they are told from beta by how the pressure rates' gain changes along the travel
+// (0.12-0.18 m of extension here: V_a 260-380 cm^3 around V_a0 = 20 cm^3, V_b 120-180 cm^3
+// around V_b0 = 20 cm^3); the sigmas say how weakly.
+TEST(IdentifyFourWay, RecoversDeadVolumesWhenFreed) {
+  const PlantParams<double> truth = Example();
+  const LogData log = FourWayLog(truth, 10.0, 24);
+  IdentifyOptions o;
+  o.free = ParseFreeParams({"bulk_modulus", "flow_coefficient", "friction.viscous",
+                            "friction.coulomb", "dead_volume_a", "dead_volume_b"},
+                           Configuration::kFourWay);
+  PlantParams<double> guess = Guess(truth);
+  guess.dead_volume_a *= 1.3;
+  guess.dead_volume_b *= 0.7;
+  const Identification id = Identify(guess, {log}, std::nullopt, o);
+  Print(id, truth);
+  EXPECT_TRUE(id.fit.converged) << id.fit.termination;
+  // Measured: V_a0 -0.61 % (sigma 6.3 %), V_b0 -0.53 % (sigma 2.9 %), beta -0.04 % (sigma
+  // 0.36 %, against 0.013 % with the dead volumes fixed); corr(beta, V_a0) 0.995,
+  // corr(beta, V_b0) 0.994, corr(V_a0, V_b0) 0.981.
+  EXPECT_NEAR(id.plant.dead_volume_a / truth.dead_volume_a, 1.0, 0.05);
+  EXPECT_NEAR(id.plant.dead_volume_b / truth.dead_volume_b, 1.0, 0.05);
+  EXPECT_NEAR(id.plant.bulk_modulus / truth.bulk_modulus, 1.0, 0.02);
+  EXPECT_NEAR(id.plant.flow_coefficient / truth.flow_coefficient, 1.0, 0.03);
+  PlantParams<double> t = truth;
+  for (const char* key : {"dead_volume_a", "dead_volume_b", "bulk_modulus"}) {
+    const ParamEstimate& e = Estimate(id, key);
+    EXPECT_TRUE(e.free) << key;
+    ASSERT_TRUE(std::isfinite(e.std) && e.std > 0.0) << key;
+    EXPECT_LT(std::fabs(e.value - ParamRef(t, FindParam(key)->id)), 4.0 * e.std) << key;
+  }
+  // Weakly identifiable: each dead volume is nearly beta's shadow (the sigmas above carry it).
+  std::printf("  correlation (free_keys order):\n");
+  for (Eigen::Index i = 0; i < id.correlation.rows(); ++i) {
+    std::printf("   ");
+    for (Eigen::Index j = 0; j < id.correlation.cols(); ++j)
+      std::printf(" %+.3f", id.correlation(i, j));
+    std::printf("\n");
+  }
+  ASSERT_EQ(id.free_keys.size(), 6u);
+  ASSERT_EQ(id.free_keys[0], "bulk_modulus");
+  ASSERT_EQ(id.free_keys[4], "dead_volume_a");
+  ASSERT_EQ(id.free_keys[5], "dead_volume_b");
+  EXPECT_GT(std::fabs(id.correlation(0, 4)), 0.9);
+  EXPECT_GT(std::fabs(id.correlation(0, 5)), 0.9);
+}
+
 // The valve pair on request: the u -> x_v fit, as on a three-way plant.
 TEST(IdentifyFourWay, RecoversTheValvePairWhenFreed) {
   const PlantParams<double> truth = Example();
@@ -223,7 +271,15 @@ TEST(IdentifyFourWay, OtherConfigurationsParametersAreRefused) {
   const std::string ci = FailureOf([] { ParseFreeParams({"leakage_internal"}); });
   EXPECT_TRUE(Contains(ci, "a parameter of a \"four_way\" plant only")) << ci;
   EXPECT_EQ(ParseFreeParams({}).size(), DefaultFreeParams().size());
-  EXPECT_EQ(ParamsOf(Configuration::kThreeWay).size(), AllParams().size() - 1);
+  // leakage_internal, dead_volume_a and dead_volume_b are four-way only.
+  EXPECT_EQ(ParamsOf(Configuration::kThreeWay).size(), AllParams().size() - 3);
+  const std::string dva =
+      FailureOf([] { ParseFreeParams({"dead_volume_a"}, Configuration::kThreeWay, "g.json"); });
+  EXPECT_TRUE(Contains(dva, "a parameter of a \"four_way\" plant only")) << dva;
+  EXPECT_TRUE(Contains(dva, "did you mean 'dead_volume'?")) << dva;
+  EXPECT_TRUE(Contains(dv, "did you mean 'dead_volume_a' or 'dead_volume_b'?")) << dv;
+  EXPECT_EQ(ParseFreeParams({"dead_volume_a", "dead_volume_b"}, Configuration::kFourWay).size(),
+            2u);
 }
 
 }  // namespace
