@@ -119,14 +119,18 @@ class BasicObserver {
   void Reset(const PlantState& initial, double ps, double disturbance = 0.0);
   // Measurement update at a sample instant: x [m], p_c [Pa], x_v [m], p_s [Pa] (p_s is kept
   // for Predict). A non-finite value is kObserverRejected and changes nothing.
+  // Member templates (M = kM), so that the explicit instantiation of the class does not
+  // instantiate the other plant's overload (clang 14 does, despite the constraint).
+  template <std::size_t M = kM>
   unsigned Update(double x, double pc, double xv, double ps)
-    requires(kM == kObserverMeasurementSize)
+    requires(M == kObserverMeasurementSize)
   {
     return UpdateMeasured(Measured(x, pc, xv), ps);
   }
   // The four-way plant's: x [m], p_a [Pa], p_b [Pa], x_v [m], p_s [Pa].
+  template <std::size_t M = kM>
   unsigned Update(double x, double pa, double pb, double xv, double ps)
-    requires(kM == kFourWayObserverMeasurementSize)
+    requires(M == kFourWayObserverMeasurementSize)
   {
     return UpdateMeasured(Measured(x, pa, pb, xv), ps);
   }
