@@ -12,6 +12,11 @@ namespace {
 
 using Index = Eigen::Index;
 
+PlantParams<double> WithFrictionSmoothing(PlantParams<double> p, double smoothing) {
+  if (smoothing > 0.0) p.friction.smoothing_velocity = smoothing;
+  return p;
+}
+
 // Per plant: the rows of z that y selects (H), z's scales, the augmented field, the process,
 // initial and measurement standard deviations in z's and y's order, the clamp, and the state.
 template <class Model>
@@ -144,6 +149,8 @@ std::string ValidateObserverConfig(const ObserverConfig& c) {
   for (const auto& [v, name] : initial)
     if (!positive(v)) return std::string(name) + " must be positive and finite";
   if (c.substeps < 1 || c.substeps > 1000) return "substeps must be in [1, 1000]";
+  if (!non_negative(c.friction_smoothing))
+    return "friction_smoothing must be >= 0 and finite [m/s]";
   if (!non_negative(c.min_extension)) return "min_extension must be >= 0 and finite [m]";
   if (!(Finite(c.pc_min) && Finite(c.pc_max) && c.pc_min < c.pc_max))
     return "expected finite pc_min < pc_max [Pa]";
@@ -152,7 +159,8 @@ std::string ValidateObserverConfig(const ObserverConfig& c) {
 
 template <class Model>
 BasicObserver<Model>::BasicObserver(const PlantParams<double>& model, const ObserverConfig& config)
-    : model_(model), model_dual_(model.Cast<Jd>()), c_(config) {
+    : model_(WithFrictionSmoothing(model, config.friction_smoothing)),
+      model_dual_(model_.Cast<Jd>()), c_(config) {
   using S = Spec<Model>;
   const std::string bad = ValidateObserverConfig(c_);
   if (!bad.empty()) throw std::invalid_argument("observer: " + bad);

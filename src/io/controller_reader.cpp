@@ -104,6 +104,8 @@ void ReadObserver(ObjectReader& r, BacksteppingConfig& c) {
     oc.min_extension = o->NonNegative("min_extension", Dimension::kLength, oc.min_extension);
     oc.pc_min = o->Number("pc_min", Dimension::kPressure, oc.pc_min);
     oc.pc_max = o->Number("pc_max", Dimension::kPressure, oc.pc_max);
+    if (o->Has("friction_smoothing"))
+      oc.friction_smoothing = o->Positive("friction_smoothing", Dimension::kVelocity);
     const std::string bad = ValidateObserverConfig(oc);
     if (!bad.empty()) r.Fail("observer", bad);
     o->Finish();
@@ -212,7 +214,7 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
 
 // The observer block, every field (so the file states the tuning it ran with).
 Json ObserverToJson(const ObserverConfig& o) {
-  return {{"x_noise", o.x_noise}, {"pc_noise", o.pc_noise}, {"xv_noise", o.xv_noise},
+  Json j = {{"x_noise", o.x_noise}, {"pc_noise", o.pc_noise}, {"xv_noise", o.xv_noise},
           {"x_process", o.x_process}, {"v_process", o.v_process}, {"pc_process", o.pc_process},
           {"xv_process", o.xv_process}, {"xv_dot_process", o.xv_dot_process},
           {"disturbance_process", o.disturbance_process}, {"x_initial", o.x_initial},
@@ -220,6 +222,9 @@ Json ObserverToJson(const ObserverConfig& o) {
           {"xv_initial", o.xv_initial}, {"xv_dot_initial", o.xv_dot_initial},
           {"disturbance_initial", o.disturbance_initial}, {"substeps", o.substeps},
           {"min_extension", o.min_extension}, {"pc_min", o.pc_min}, {"pc_max", o.pc_max}};
+  // Only where set, so files without it keep their bytes.
+  if (o.friction_smoothing > 0.0) j["friction_smoothing"] = o.friction_smoothing;
+  return j;
 }
 
 Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model) {

@@ -333,6 +333,24 @@ TEST(Observer, ConfigValidationNamesTheProblem) {
   c.disturbance_process = std::numeric_limits<double>::quiet_NaN();
   EXPECT_NE(ValidateObserverConfig(c).find("disturbance_process"), std::string::npos);
   EXPECT_THROW(Observer(PlantParams<double>{}, c), std::invalid_argument);
+  c = {};
+  c.friction_smoothing = -1e-3;
+  EXPECT_NE(ValidateObserverConfig(c).find("friction_smoothing"), std::string::npos);
+}
+
+// friction_smoothing replaces the model's tanh width in the observer's own model only; 0 keeps
+// the model's. Near rest the wider tanh gives the observer a much smaller friction slope.
+TEST(Observer, FrictionSmoothingSetsTheObserversOwnWidth) {
+  PlantParams<double> p;
+  p.friction.coulomb = 40.0;
+  p.friction.smoothing_velocity = 1e-3;
+  ObserverConfig c;
+  EXPECT_EQ(Observer(p, c).model().friction.smoothing_velocity, 1e-3);
+  c.friction_smoothing = 0.05;
+  const Observer wide(p, c);
+  EXPECT_EQ(wide.model().friction.smoothing_velocity, 0.05);
+  EXPECT_EQ(wide.model().friction.coulomb, 40.0);
+  EXPECT_EQ(p.friction.smoothing_velocity, 1e-3);
 }
 
 }  // namespace
