@@ -11,7 +11,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp"
 "$bin" simulate "$src/experiments/fig2_sine_6hz.json" --out sim >/dev/null
-"$bin" analyze "$src/experiments/tuned/tune_backstepping.controller.json" --out ana >/dev/null
+"$bin" analyze "$src/experiments/tuned/tune_backstepping_ideal.controller.json" --out ana >/dev/null
 mkdir -p opt id
 "$bin" optimize "$src/tests/data/pareto_tune.json" --out opt/ctl.json --threads 2 --quiet >/dev/null
 "$bin" simulate "$src/experiments/examples/identify/rig_log.json" --out rig --no-plots \

@@ -64,12 +64,12 @@ endif()
 
 # The deploy demo closes the loop through the runtime on the identification example's true
 # plant: it must run fault-free and settle both steps. A rig measures no velocities, so the
-# runtime refuses the committed tuned files (their laws read v); tests/data's hand-written file
-# has the same tuned gains and identified model on an observer.
+# runtime refuses the committed idealised tunes (their laws read v); tests/data's hand-written
+# file has tune_identified_ideal's gains and identified model on an observer.
 # The demo on the rig defaults (sensor noise, an unmodelled 0.5 ms valve delay): the PD
-# baseline settles; the backstepping on its observer settles only with exact sensors and no
-# delay (deploy_demo_ideal), and does not on the rig defaults (deploy_demo_rig_backstepping,
-# README: Worked example 2).
+# baseline settles; the idealised gains on an observer settle only with exact sensors and no
+# delay (deploy_demo_ideal), and do not on the rig defaults (deploy_demo_rig_backstepping,
+# README: Worked example 2); the rig-tuned gains do (deploy_demo_rig_tuned).
 add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5
@@ -95,6 +95,14 @@ add_test(NAME deploy_demo_rig_backstepping COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
 set_tests_properties(deploy_demo_rig_backstepping PROPERTIES PASS_REGULAR_EXPRESSION "never")
+# Worked example 2 tuned under rig conditions (experiments/examples/tune_identified.json): the
+# backstepping on its observer settles on the same rig defaults (noise, 0.5 ms delay).
+add_test(NAME deploy_demo_rig_tuned COMMAND hydtune_deploy_demo
+         ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_identified.controller.json
+         ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
+set_tests_properties(deploy_demo_rig_tuned PROPERTIES
+  PASS_REGULAR_EXPRESSION "faults 0,"
+  FAIL_REGULAR_EXPRESSION "never")
 
 # Every committed output, regenerated and compared byte for byte (scripts/golden.sh): each
 # experiment's metrics.json and run CSVs, identified.json and the tuned controllers. Release only

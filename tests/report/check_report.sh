@@ -42,7 +42,7 @@ make_report() {
                "claim" "measured" "as expected")
       plots=6 ;;
     analyze)
-      "$bin" analyze "$src/experiments/tuned/tune_backstepping.controller.json" --out "$out" \
+      "$bin" analyze "$src/experiments/tuned/tune_backstepping_ideal.controller.json" --out "$out" \
         "$@" >/dev/null
       report=$out/report.html
       headers=("point" "stable" "gain margin" "phase margin [deg]" "delay margin [s]"

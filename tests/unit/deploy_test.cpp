@@ -510,7 +510,7 @@ TEST(Deploy, LawsThatReadVelocitiesAreRefusedAtLoad) {
   }
   // The committed tuned files predate the observer: simulate still runs them, the runtime
   // does not.
-  EXPECT_THROW(Runtime::Load(HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_identified.controller.json"),
+  EXPECT_THROW(Runtime::Load(HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_identified_ideal.controller.json"),
                InputError);
 }
 

@@ -267,7 +267,7 @@ TEST(Optimize, ObserverAndVelocityFilterGainsCanBeFree) {
 // The typed writer's controller objects read back to the same config, and reproduce the
 // committed controller files' blocks exactly (keys, values, the inline model).
 TEST(Optimize, ControllerBlocksRoundTripThroughTheTypedWriter) {
-  for (const char* name : {"tune_backstepping", "tune_identified"}) {
+  for (const char* name : {"tune_backstepping", "tune_backstepping_ideal", "tune_identified", "tune_identified_ideal"}) {
     const std::string file =
         std::string(HYDTUNE_SOURCE_DIR "/experiments/tuned/") + name + ".controller.json";
     const Json j = LoadJsonFile(file);

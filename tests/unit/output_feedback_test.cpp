@@ -69,7 +69,7 @@ BacksteppingConfig ObserverLaw(const PlantParams<double>& model) {
 // x_v noise), the tuned ones do not.
 BacksteppingConfig TunedObserverLaw(const PlantParams<double>& p) {
   const Json spec = {
-      {"file", HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_backstepping.controller.json"}};
+      {"file", HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_backstepping_ideal.controller.json"}};
   ControllerConfig c = ControllerConfigFromJson(ObjectReader(spec, "test", "controller"), p, ".");
   c.backstepping.observer = ObserverConfig{};
   return c.backstepping;
