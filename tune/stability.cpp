@@ -11,7 +11,7 @@
 #include <Eigen/Dense>
 
 #include "core/errors.h"
-#include "hydtune/four_way.h"
+#include "hydtune/configuration.h"
 #include "hydtune/rk.h"
 
 namespace hydtune::tune {
@@ -25,19 +25,8 @@ template <class Y>
 struct PlantModel;
 
 template <>
-struct PlantModel<State<double>> {
+struct PlantModel<State<double>> : ThreeWayPlant {
   static constexpr double kScale[kStateSize] = {1e-4, 1e-3, 1e4, 1e-6, 1e-4};
-  static constexpr std::size_t kSpool = kXv;
-  static State<double> Rest(const PlantParams<double>& p, double x, double ps) {
-    return Equilibrium(p, x, ps);
-  }
-  static State<double> Rate(const PlantParams<double>& p, const State<double>& s, double u,
-                            double ps) {
-    return Derivatives(p, s, u, ps);
-  }
-  static DomainStatus Domain(const PlantParams<double>& p, const State<double>& s) {
-    return CheckDomain(p, s);
-  }
   // x, p_c, p_s, x_v, and v and x_v' only if read (NaN otherwise, as with sensors "none").
   static Measurement Measure(unsigned reads, const State<double>& y, double ps) {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -47,19 +36,8 @@ struct PlantModel<State<double>> {
 };
 
 template <>
-struct PlantModel<FourWayState<double>> {
+struct PlantModel<FourWayState<double>> : FourWayPlant {
   static constexpr double kScale[kFourWayStateSize] = {1e-4, 1e-3, 1e4, 1e4, 1e-6, 1e-4};
-  static constexpr std::size_t kSpool = kFwXv;
-  static FourWayState<double> Rest(const PlantParams<double>& p, double x, double ps) {
-    return FourWayEquilibrium(p, x, ps);
-  }
-  static FourWayState<double> Rate(const PlantParams<double>& p, const FourWayState<double>& s,
-                                   double u, double ps) {
-    return FourWayDerivatives(p, s, u, ps);
-  }
-  static DomainStatus Domain(const PlantParams<double>& p, const FourWayState<double>& s) {
-    return CheckFourWayDomain(p, s);
-  }
   // As a four-way run's sensors give it: p_a and p_b, p_c NaN.
   static Measurement Measure(unsigned reads, const FourWayState<double>& y, double ps) {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

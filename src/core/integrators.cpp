@@ -17,7 +17,7 @@
 #include "core/errors.h"
 #include "core/fixed_lu.h"
 #include "hydtune/dual.h"
-#include "hydtune/four_way.h"
+#include "hydtune/configuration.h"
 #include "hydtune/rk.h"
 
 namespace hydtune {
@@ -26,37 +26,18 @@ namespace {
 // What an integrator needs of a configuration: its state, vector field, domain, a state to
 // initialise the solver with, and per-component tolerances. The integrators below are written
 // once over it; the three-way instantiation performs the operations it did before it existed.
-struct ThreeWayModel {
-  static constexpr std::size_t kN = kStateSize;
-  template <class T>
-  using StateT = State<T>;
-  template <class T>
-  static State<T> F(const PlantParams<T>& p, const State<T>& s, const T& u, const T& ps) {
-    return Derivatives(p, s, u, ps);
-  }
-  static DomainStatus Domain(const PlantParams<double>& p, const State<double>& s) {
-    return CheckDomain(p, s);
-  }
+// The integrators' view of a configuration (hydtune/configuration.h): its start, mid-stroke at
+// rest, and its absolute tolerances.
+struct ThreeWayModel : ThreeWayPlant {
   static State<double> Start(const PlantParams<double>& p) {
-    return Equilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure);
+    return Rest(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure);
   }
   static State<double> Atol(const IntegratorConfig& c) { return c.atol; }
 };
 
-struct FourWayModel {
-  static constexpr std::size_t kN = kFourWayStateSize;
-  template <class T>
-  using StateT = FourWayState<T>;
-  template <class T>
-  static FourWayState<T> F(const PlantParams<T>& p, const FourWayState<T>& s, const T& u,
-                           const T& ps) {
-    return FourWayDerivatives(p, s, u, ps);
-  }
-  static DomainStatus Domain(const PlantParams<double>& p, const FourWayState<double>& s) {
-    return CheckFourWayDomain(p, s);
-  }
+struct FourWayModel : FourWayPlant {
   static FourWayState<double> Start(const PlantParams<double>& p) {
-    return FourWayEquilibrium(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure);
+    return Rest(p, p.retracted_length + 0.5 * p.stroke, p.supply_pressure);
   }
   // The p_c tolerance holds for each chamber pressure.
   static FourWayState<double> Atol(const IntegratorConfig& c) {
@@ -114,9 +95,9 @@ class RkIntegrator final : public TypedIntegrator<Model> {
     // A constant supply is read once, not through a virtual call at every stage: same values.
     if (constant_supply_) {
       const double ps = ps_;
-      Steps([&](double, const Y& s) { return Model::F(p_, s, u, ps); }, t0, t1, y);
+      Steps([&](double, const Y& s) { return Model::Rate(p_, s, u, ps); }, t0, t1, y);
     } else {
-      Steps([&](double t, const Y& s) { return Model::F(p_, s, u, supply_.Value(t)); }, t0, t1,
+      Steps([&](double t, const Y& s) { return Model::Rate(p_, s, u, supply_.Value(t)); }, t0, t1,
             y);
     }
     evals_ += 4L * n_;
@@ -276,7 +257,7 @@ class SundialsBase : public TypedIntegrator<Model> {
       if (d == DomainStatus::kNotFinite || d == DomainStatus::kRetracted ||
           d == DomainStatus::kExtended)
         return 1;
-      const Y f = Model::F(self->p_, s, self->u_, self->Supply(t));
+      const Y f = Model::Rate(self->p_, s, self->u_, self->Supply(t));
       for (std::size_t i = 0; i < kN; ++i) {
         if (!std::isfinite(f[i])) return 1;
         NV_Ith_S(ydot, i) = f[i];
@@ -305,7 +286,7 @@ class SundialsBase : public TypedIntegrator<Model> {
       for (std::size_t j = 0; j < kN; ++j) {
         YD s;
         for (std::size_t i = 0; i < kN; ++i) s[i] = Dual<double>(NV_Ith_S(y, i), i == j);
-        const YD f = Model::F(self->pd_, s, u, ps);
+        const YD f = Model::Rate(self->pd_, s, u, ps);
         for (std::size_t i = 0; i < kN; ++i) {
           if (!std::isfinite(f[i].d)) return 1;
           SM_ELEMENT_D(J, i, j) = f[i].d;

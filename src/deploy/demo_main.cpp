@@ -20,7 +20,7 @@
 #include "core/valve_delay.h"
 #include "io/plant_config.h"
 #include "deploy/runtime.h"
-#include "hydtune/four_way.h"
+#include "hydtune/configuration.h"
 #include "hydtune/rk.h"
 
 namespace {
@@ -29,48 +29,28 @@ namespace {
 template <class Y>
 struct Rig;
 template <>
-struct Rig<hydtune::State<double>> {
-  using Y = hydtune::State<double>;
-  static constexpr std::size_t kX = hydtune::kX, kXv = hydtune::kXv;
-  static Y Rest(const hydtune::PlantParams<double>& p, double x, double ps) {
-    return hydtune::Equilibrium(p, x, ps);
-  }
-  static Y Rate(const hydtune::PlantParams<double>& p, const Y& y, double u, double ps) {
-    return hydtune::Derivatives(p, y, u, ps);
-  }
-  static hydtune::DomainStatus Domain(const hydtune::PlantParams<double>& p, const Y& y) {
-    return hydtune::CheckDomain(p, y);
-  }
+struct Rig<hydtune::State<double>> : hydtune::ThreeWayPlant {
   // Noise draws in the order x, p_c, p_s, x_v.
   template <class N>
-  static hydtune::deploy::RigMeasurement Measure(const Y& y, double ps, double k, N&& n) {
-    const double x = y[kX] + k * 1e-6 * n(), pc = y[hydtune::kPc] + k * 1e4 * n();
+  static hydtune::deploy::RigMeasurement Measure(const hydtune::State<double>& y, double ps,
+                                                 double k, N&& n) {
+    const double x = y[kPosition] + k * 1e-6 * n(), pc = y[hydtune::kPc] + k * 1e4 * n();
     const double s = ps + k * 1e4 * n();
-    return {x, pc, s, y[kXv] + k * 1e-7 * n()};
+    return {x, pc, s, y[kSpool] + k * 1e-7 * n()};
   }
 };
 template <>
-struct Rig<hydtune::FourWayState<double>> {
-  using Y = hydtune::FourWayState<double>;
-  static constexpr std::size_t kX = hydtune::kFwX, kXv = hydtune::kFwXv;
-  static Y Rest(const hydtune::PlantParams<double>& p, double x, double ps) {
-    return hydtune::FourWayEquilibrium(p, x, ps);
-  }
-  static Y Rate(const hydtune::PlantParams<double>& p, const Y& y, double u, double ps) {
-    return hydtune::FourWayDerivatives(p, y, u, ps);
-  }
-  static hydtune::DomainStatus Domain(const hydtune::PlantParams<double>& p, const Y& y) {
-    return hydtune::CheckFourWayDomain(p, y);
-  }
+struct Rig<hydtune::FourWayState<double>> : hydtune::FourWayPlant {
   template <class N>
-  static hydtune::deploy::RigMeasurement Measure(const Y& y, double ps, double k, N&& n) {
+  static hydtune::deploy::RigMeasurement Measure(const hydtune::FourWayState<double>& y,
+                                                 double ps, double k, N&& n) {
     hydtune::deploy::RigMeasurement m;
-    m.x = y[kX] + k * 1e-6 * n();
+    m.x = y[kPosition] + k * 1e-6 * n();
     m.pc = std::numeric_limits<double>::quiet_NaN();
     m.pa = y[hydtune::kPa] + k * 1e4 * n();
     m.pb = y[hydtune::kPb] + k * 1e4 * n();
     m.ps = ps + k * 1e4 * n();
-    m.xv = y[kXv] + k * 1e-7 * n();
+    m.xv = y[kSpool] + k * 1e-7 * n();
     return m;
   }
 };
@@ -106,7 +86,7 @@ int RunOn(const Args& a, hydtune::deploy::Runtime& rt, const hydtune::PlantParam
   std::normal_distribution<double> n01;
   auto measure = [&] { return R::Measure(y, ps, a.noise, [&] { return n01(rng); }); };
   // The valve sees each command `delay` later, as in SimulateRun; until then, the spool's.
-  ValveDelay valve(a.delay, y[R::kXv]);
+  ValveDelay valve(a.delay, y[R::kSpool]);
   rt.Start(measure());
   std::printf("%s (%s) on %s: %.0f Hz, start at rest at %.3f m, safe null %.4g m, sensor noise "
               "x%g, valve delay %.3g ms\n",
@@ -117,7 +97,7 @@ int RunOn(const Args& a, hydtune::deploy::Runtime& rt, const hydtune::PlantParam
   const long per = std::lround(1.5 / dt);
   std::vector<double> step_ns;
   long faults = 0;
-  double max_du = 0.0, last_u = y[R::kXv];
+  double max_du = 0.0, last_u = y[R::kSpool];
   double from = a.start;
   for (std::size_t s = 0; s < a.steps.size(); ++s) {
     const double sp = a.steps[s], t0 = s * per * dt;
@@ -138,14 +118,14 @@ int RunOn(const Args& a, hydtune::deploy::Runtime& rt, const hydtune::PlantParam
       if (R::Domain(p, y) != DomainStatus::kOk)
         throw NumericalError(
             std::string("rig left its domain: ") + DomainStatusName(R::Domain(p, y)), t + dt);
-      const double e = y[R::kX] - (L + sp);
+      const double e = y[R::kPosition] - (L + sp);
       over = std::max(over, (sp > from ? e : -e));
       if (std::abs(e) > 1e-4) settle = -1.0;
       else if (settle < 0.0) settle = t + dt - t0;
     }
     std::printf("%10.3f %10.2f %14s %14.3f %12.3f\n", sp, t0,
                 settle < 0.0 ? "never" : std::to_string(settle).substr(0, 6).c_str(),
-                1e3 * std::max(over, 0.0), 1e6 * (y[R::kX] - (L + sp)));
+                1e3 * std::max(over, 0.0), 1e6 * (y[R::kPosition] - (L + sp)));
     from = sp;
   }
   std::nth_element(step_ns.begin(), step_ns.begin() + step_ns.size() / 2, step_ns.end());
