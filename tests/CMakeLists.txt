@@ -77,11 +77,20 @@ add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
 set_tests_properties(deploy_demo PROPERTIES
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
-# A four_way rig (p_a, p_b in place of p_c): the four-way tune's PD, from its file's plant block.
+# A four_way rig (p_a, p_b in place of p_c): the four-way tune's PD baseline, from its file's
+# plant block.
 add_test(NAME deploy_demo_four_way COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_four_way.controller.json
-         ${CMAKE_SOURCE_DIR}/models/four_way_example.json --rate-limit 0.5)
+         ${CMAKE_SOURCE_DIR}/models/four_way_example.json --rate-limit 0.5 --use pd_baseline)
 set_tests_properties(deploy_demo_four_way PROPERTIES
+  PASS_REGULAR_EXPRESSION "faults 0,"
+  FAIL_REGULAR_EXPRESSION "never")
+# The same rig with the tune's backstepping on its two-pressure observer (x 1 um, each chamber
+# 10 kPa, 0.5 ms valve delay the law does not know).
+add_test(NAME deploy_demo_four_way_backstepping COMMAND hydtune_deploy_demo
+         ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_four_way.controller.json
+         ${CMAKE_SOURCE_DIR}/models/four_way_example.json --rate-limit 0.5)
+set_tests_properties(deploy_demo_four_way_backstepping PROPERTIES
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
 add_test(NAME deploy_demo_ideal COMMAND hydtune_deploy_demo
