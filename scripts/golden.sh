@@ -4,7 +4,7 @@
 #   scripts/golden.sh update HYDTUNE_BINARY   rewrite tests/golden/outputs.sha256
 # Outputs: every experiment's metrics.json and run CSVs (experiments/ and experiments/examples/),
 # the identify example's identified.json and the four tuned controller files (the rig tune's
-# regeneration takes about 1 min, the four-way tune's 18 s). The committed files
+# regeneration takes about 1 min, the four-way tune's 35 s). The committed files
 # (identified.json, experiments/tuned/*.json) are compared with what the commands give now; the
 # simulation outputs, which are not committed, with the SHA-256 manifest tests/golden/outputs.sha256.
 # A change that is meant to alter an output updates the manifest (or the committed file) in the
