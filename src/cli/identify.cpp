@@ -211,12 +211,6 @@ int Run(const IdentifyArgs& a) {
                        for (const auto& k : DefaultFreeParams()) s += (s.empty() ? "" : ", ") + k;
                        return s;
                      }() + ") and adds what the score tests name");
-  // --free auto's score-test-driven sequence is measured on three-way plants only (README,
-  // When the model is wrong); a four-way plant's score tests are reported, not acted on.
-  if (free_auto && guess.params.configuration == Configuration::kFourWay)
-    throw InputError("--free auto: not yet supported for four_way (" + a.model +
-                     ", key 'configuration'); name the free parameters, e.g. --free "
-                     "bulk_modulus,flow_coefficient,friction.viscous,leakage_internal");
   o.free = ParseFreeParams(free_auto ? std::vector<std::string>{} : a.free,
                            guess.params.configuration, a.model);
   o.seed = a.seed;
