@@ -15,6 +15,7 @@ cmake --build build-asan -j2
 # --free auto runs (13 refits each, 15x slower under ASan: 15 min; the four-way one 73 s in Release)
 # are run by the Release suite,
 # and their code paths here by the other identify tests (the same fits, score tests and
-# diagnostics, on the same generator).
+# diagnostics, on the same generator). The 1000-plant Monte Carlo case (150 s here) is the same
+# code as case.check_samples_deterministic and the other check cases, which run here.
 ctest --test-dir build-asan -j2 --output-on-failure --timeout 1800 -LE "regen|statistical" \
-  -E "WrongModelTest.FreeAutoRecoversTheParameters|case.identify_wrong_model_auto|case.identify_four_way_free_auto"
+  -E "WrongModelTest.FreeAutoRecoversTheParameters|WrongModelTest.FreeAutoOneStepRecordsTheSequence|case.identify_wrong_model_auto|case.identify_four_way_free_auto|case.check_rig_tuned_monte_carlo"
