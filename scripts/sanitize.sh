@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds everything with clang's AddressSanitizer + UndefinedBehaviorSanitizer (the "asan" preset,
 # in build-asan) and runs the whole CTest suite under it. Any sanitizer report aborts the process
-# it happens in, which fails that test (all but the "regen" and "statistical" cases and the three --free auto runs, which the Release
+# it happens in, which fails that test (all but the "regen" and "statistical" cases and the --free auto runs, which the Release
 # suite runs).
 # Expects scripts/install-deps.sh to have run.
 set -euo pipefail
@@ -11,7 +11,7 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 cmake --preset asan
 cmake --build build-asan -j2
 # The "regen" cases (full worked tunes, checked in the Release suite) would hit the tunes'
-# maxtime under the sanitizers' slowdown; the "statistical" sigma coverage (40 fits) and the three
+# maxtime under the sanitizers' slowdown; the "statistical" sigma coverage (40 fits) and the
 # --free auto runs (13 refits each, 15x slower under ASan: 15 min; the four-way one 73 s in Release)
 # are run by the Release suite,
 # and their code paths here by the other identify tests (the same fits, score tests and
