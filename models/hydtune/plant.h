@@ -191,6 +191,14 @@ T FrictionForce(const PlantParams<T>& p, const T& v) {
   return f.viscous * v + (f.coulomb + f.stribeck * exp(-r * r)) * tanh(v / f.smoothing_velocity);
 }
 
+// p with the friction's tanh width v_eps replaced by `smoothing` [m/s] when it is > 0: a law's or
+// an observer's own width (backstepping.h, observer.h), wider than the plant's so that a Coulomb
+// term is not a steep damping at rest; p unchanged otherwise.
+inline PlantParams<double> WithFrictionSmoothing(PlantParams<double> p, double smoothing) {
+  if (smoothing > 0.0) p.friction.smoothing_velocity = smoothing;
+  return p;
+}
+
 // End-stop contact force [N] along +x; zero unless the stops are modelled.
 template <class T>
 T EndStopForce(const PlantParams<T>& p, const T& x, const T& v) {

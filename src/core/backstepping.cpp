@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <tuple>
 
 #include "core/backstepping_wrapper.h"
 #include "core/errors.h"

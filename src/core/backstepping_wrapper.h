@@ -33,9 +33,7 @@ class BacksteppingWrapper : public Controller {
       : c_(c),
         r3_(c.filter == "alpha_beta", c.alpha, c.beta),
         r4_(r3_), r5_(r3_), hold_(computation_delay) {
-    PlantParams<double> law = c.model;
-    if (c.friction_smoothing > 0.0) law.friction.smoothing_velocity = c.friction_smoothing;
-    m_.SetPlant(law);
+    m_.SetPlant(WithFrictionSmoothing(c.model, c.friction_smoothing));
     m_.g = c.gains;
     m_.flow = c.flow;
     m_.guard = c.guard;

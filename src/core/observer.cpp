@@ -12,11 +12,6 @@ namespace {
 
 using Index = Eigen::Index;
 
-PlantParams<double> WithFrictionSmoothing(PlantParams<double> p, double smoothing) {
-  if (smoothing > 0.0) p.friction.smoothing_velocity = smoothing;
-  return p;
-}
-
 // Per plant: the rows of z that y selects (H), z's scales, the augmented field, the process,
 // initial and measurement standard deviations in z's and y's order, the clamp, and the state.
 template <class Model>
