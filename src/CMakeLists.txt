@@ -33,21 +33,30 @@ target_link_libraries(hydtune_io PUBLIC hydtune_core nlohmann_json::nlohmann_jso
 add_library(hydtune_io_sim STATIC ${HYDTUNE_IO_SIM_SOURCES})
 target_link_libraries(hydtune_io_sim PUBLIC hydtune_io hydtune_sim)
 
-# The command line: `hydtune` has every subcommand but identify, which is `hydtune-identify`
-# (identify/CMakeLists.txt) so that Ceres' libraries load only for it (cli/app.h).
+# The command line: `hydtune` has every subcommand but identify and optimize, which are
+# `hydtune-identify` (identify/CMakeLists.txt) and `hydtune-optimize` (tune/CMakeLists.txt), so
+# that Ceres' and NLopt's libraries load only for them (cli/app.h).
 set(CLI ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 add_library(hydtune_cli_common STATIC ${CLI}/app.cpp ${CLI}/interrupt.cpp)
 target_link_libraries(hydtune_cli_common PUBLIC hydtune_core CLI11::CLI11)
 file(GLOB HYDTUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CLI}/*.cpp)
 set(HYDTUNE_IDENTIFY_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.cpp
                                  ${CLI}/identify_main.cpp PARENT_SCOPE)
+set(HYDTUNE_OPTIMIZE_CLI_SOURCES ${CLI}/optimize.cpp ${CLI}/optimize_report.cpp
+                                 ${CLI}/optimize_main.cpp PARENT_SCOPE)
 list(REMOVE_ITEM HYDTUNE_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.cpp
-     ${CLI}/identify_main.cpp ${CLI}/app.cpp ${CLI}/interrupt.cpp)
+     ${CLI}/identify_main.cpp ${CLI}/optimize.cpp ${CLI}/optimize_report.cpp
+     ${CLI}/optimize_main.cpp ${CLI}/app.cpp ${CLI}/interrupt.cpp)
 add_executable(hydtune ${HYDTUNE_CLI_SOURCES})
 target_link_libraries(hydtune PRIVATE hydtune_io_sim hydtune_cli_common)
-# Static SUNDIALS (above) and C++ runtime: hydtune then loads only libnlopt, libm and libc, and
-# starts in about 1.5 ms instead of 5 (README "Speed"). Not under the sanitizers, whose runtimes
-# expect the shared C++ library.
-if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
-  target_link_options(hydtune PRIVATE -static-libstdc++ -static-libgcc)
-endif()
+# A quick start for hydtune and hydtune-optimize (README "Speed"): static SUNDIALS (above) and
+# C++ runtime, a fixed load address (no PIE: its few thousand relocations cost 0.6 ms of every
+# start) and only the shared libraries a program calls (--as-needed: hydtune then loads libm and
+# libc alone). Not under the sanitizers, whose runtimes expect the shared C++ library and PIE.
+function(hydtune_quick_start target)
+  if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc -no-pie
+                                          -Wl,--as-needed)
+  endif()
+endfunction()
+hydtune_quick_start(hydtune)

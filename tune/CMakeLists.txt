@@ -6,3 +6,10 @@ add_library(hydtune_tune STATIC ${HYDTUNE_TUNE_SOURCES})
 target_include_directories(hydtune_tune PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hydtune_tune PUBLIC hydtune_io_sim NLopt::nlopt Threads::Threads)
 target_link_libraries(hydtune PRIVATE hydtune_tune)
+add_executable(hydtune-optimize ${HYDTUNE_OPTIMIZE_CLI_SOURCES})
+target_link_libraries(hydtune-optimize PRIVATE hydtune_tune hydtune_cli_common)
+hydtune_quick_start(hydtune-optimize)
+# Beside hydtune, which runs it from its own directory; building hydtune builds it.
+set_target_properties(hydtune-optimize PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                                                  $<TARGET_FILE_DIR:hydtune>)
+add_dependencies(hydtune hydtune-optimize)

@@ -94,4 +94,11 @@ std::string ParetoCsv(const TuneResult& r) {
   return out;
 }
 
+long TotalEvaluations(const TuneResult& r) {
+  long n = r.pd.evaluations;
+  if (r.pareto.empty()) return n + r.controller.evaluations;
+  for (const ParetoPoint& p : r.pareto) n += p.tuned.evaluations;
+  return n;
+}
+
 }  // namespace hydtune::tune

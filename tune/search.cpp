@@ -357,11 +357,4 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
   return r;
 }
 
-long TotalEvaluations(const TuneResult& r) {
-  long n = r.pd.evaluations;
-  if (r.pareto.empty()) return n + r.controller.evaluations;
-  for (const ParetoPoint& p : r.pareto) n += p.tuned.evaluations;
-  return n;
-}
-
 }  // namespace hydtune::tune

@@ -51,35 +51,40 @@ int RunApp(CLI::App& app, int argc, char** argv,
   }
 }
 
-void AddIdentifyLauncher(CLI::App& app) {
-  // Only listed by --help: IsIdentifyCall sends every `identify` call on before parsing.
-  app.add_subcommand("identify", kIdentifyDescription)->allow_extras();
+void AddHelperLaunchers(CLI::App& app) {
+  // Only listed by --help: HelperCall sends every call of theirs on before parsing.
+  for (const HelperCommand& h : kHelperCommands)
+    app.add_subcommand(h.subcommand, h.description)->allow_extras();
 }
 
-bool IsIdentifyCall(int argc, char** argv) {
+const HelperCommand* HelperCall(int argc, char** argv) {
   // The subcommand is the first argument that is not an option (hydtune has no top-level
   // option that takes a value).
-  for (int i = 1; i < argc; ++i)
-    if (argv[i][0] != '-') return std::strcmp(argv[i], "identify") == 0;
-  return false;
+  for (int i = 1; i < argc; ++i) {
+    if (argv[i][0] == '-') continue;
+    for (const HelperCommand& h : kHelperCommands)
+      if (std::strcmp(argv[i], h.subcommand) == 0) return &h;
+    return nullptr;
+  }
+  return nullptr;
 }
 
-int LaunchIdentify(char** argv) {
+int LaunchHelper(const HelperCommand& helper, char** argv) {
   char self[4096];
   const ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
   std::string path;
   if (n > 0) {
     self[n] = '\0';
     path = self;
-    path = path.substr(0, path.find_last_of('/') + 1) + "hydtune-identify";
-    // argv[0] stays as typed, so usage lines and messages read `hydtune identify`.
+    path = path.substr(0, path.find_last_of('/') + 1) + helper.executable;
+    // argv[0] stays as typed, so usage lines and messages read `hydtune <subcommand>`.
     execv(path.c_str(), argv);
   }
   std::fprintf(stderr,
-               "hydtune: error: `identify` runs hydtune-identify from the directory of this "
-               "executable (%s), which could not be started: %s; build the target "
-               "hydtune-identify or reinstall\n",
-               path.empty() ? "unknown" : path.c_str(), std::strerror(errno));
+               "hydtune: error: `%s` runs %s from the directory of this executable (%s), which "
+               "could not be started: %s; build the target %s or reinstall\n",
+               helper.subcommand, helper.executable, path.empty() ? "unknown" : path.c_str(),
+               std::strerror(errno), helper.executable);
   return 1;
 }
 

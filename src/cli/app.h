@@ -1,5 +1,5 @@
 // The one place that parses the command line and catches: InputError -> exit 2,
-// NumericalError -> exit 3. Shared by `hydtune` and `hydtune-identify`.
+// NumericalError -> exit 3. Shared by `hydtune`, `hydtune-identify` and `hydtune-optimize`.
 #pragma once
 
 #include <string>
@@ -20,12 +20,24 @@ void ConfigureApp(CLI::App& app);
 int RunApp(CLI::App& app, int argc, char** argv,
            const std::vector<std::pair<std::string, Action>>& actions);
 
-// `hydtune identify ...` runs `hydtune-identify` from the directory of this executable with the
-// same arguments: identification links Ceres and its sparse and dense linear algebra, whose
-// loading would cost every other subcommand about 8 ms of its start (README "Speed"). Registers
-// the page for --help; Launch replaces the process and returns only on failure.
-void AddIdentifyLauncher(CLI::App& app);
-bool IsIdentifyCall(int argc, char** argv);
-int LaunchIdentify(char** argv);
+// Subcommands that run an executable of their own, found in the directory of `hydtune`, with
+// the same arguments (as git runs its subcommands): `identify` runs hydtune-identify, which
+// links Ceres and its sparse and dense linear algebra (loading them cost every other subcommand
+// about 8 ms of its start); `optimize` runs hydtune-optimize, the one user of NLopt (0.5 ms).
+struct HelperCommand {
+  const char* subcommand;
+  const char* executable;
+  const char* description;
+};
+inline constexpr HelperCommand kHelperCommands[] = {
+    {"identify", "hydtune-identify", kIdentifyDescription},
+    {"optimize", "hydtune-optimize", kOptimizeDescription},
+};
+// Registers their pages for --help.
+void AddHelperLaunchers(CLI::App& app);
+// The helper the command line calls, or nullptr.
+const HelperCommand* HelperCall(int argc, char** argv);
+// Replaces the process with the helper; returns (exit code 1) only on failure.
+int LaunchHelper(const HelperCommand& helper, char** argv);
 
 }  // namespace hydtune::cli

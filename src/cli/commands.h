@@ -11,8 +11,11 @@ using Action = std::function<int()>;
 Action AddSimulate(CLI::App& app);
 Action AddOptimize(CLI::App& app);
 Action AddIdentify(CLI::App& app);
-// identify's line in --help, in hydtune-identify's page and in hydtune's launcher (cli/app.h).
+// identify's and optimize's lines in --help, in their own executables' pages and in hydtune's
+// launchers (cli/app.h).
 inline constexpr const char* kIdentifyDescription = "Fit plant parameters to rig logs (Ceres)";
+inline constexpr const char* kOptimizeDescription =
+    "Tune controller gains under a stability check";
 Action AddCheck(CLI::App& app);
 Action AddAnalyze(CLI::App& app);
 

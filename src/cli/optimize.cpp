@@ -217,7 +217,7 @@ int Run(const OptimizeArgs& a) {
 
 Action AddOptimize(CLI::App& app) {
   auto args = std::make_shared<OptimizeArgs>();
-  CLI::App* s = app.add_subcommand("optimize", "Tune controller gains under a stability check");
+  CLI::App* s = app.add_subcommand("optimize", kOptimizeDescription);
   s->add_option("tune", args->tune, "tune file (hydtune.tune/1)")->required();
   s->add_option("--out", args->out, "controller file to write (hydtune.controller/1)")->required();
   s->add_option("--threads", args->threads, "scenario threads (default: all cores)")
