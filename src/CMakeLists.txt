@@ -10,7 +10,7 @@ set(HYDTUNE_SIM_SOURCES ${CORE}/integrators.cpp ${CORE}/simulate.cpp ${CORE}/rep
                         ${CORE}/metrics.cpp)
 set(HYDTUNE_IO_SIM_SOURCES ${IO}/experiment.cpp ${IO}/replay_file.cpp ${IO}/plot.cpp
                            ${IO}/metrics_json.cpp ${IO}/claims.cpp ${IO}/report.cpp
-                           ${IO}/simulate_report.cpp)
+                           ${IO}/simulate_report.cpp ${IO}/trace_stream.cpp)
 file(GLOB HYDTUNE_CORE_SOURCES CONFIGURE_DEPENDS ${CORE}/*.cpp)
 list(REMOVE_ITEM HYDTUNE_CORE_SOURCES ${HYDTUNE_SIM_SOURCES})
 file(GLOB HYDTUNE_IO_SOURCES CONFIGURE_DEPENDS ${IO}/*.cpp)
@@ -31,7 +31,8 @@ add_library(hydtune_io STATIC ${HYDTUNE_IO_SOURCES})
 target_link_libraries(hydtune_io PUBLIC hydtune_core nlohmann_json::nlohmann_json)
 
 add_library(hydtune_io_sim STATIC ${HYDTUNE_IO_SIM_SOURCES})
-target_link_libraries(hydtune_io_sim PUBLIC hydtune_io hydtune_sim)
+find_package(Threads REQUIRED)
+target_link_libraries(hydtune_io_sim PUBLIC hydtune_io hydtune_sim Threads::Threads)
 
 # The command line: `hydtune` has every subcommand but identify and optimize, which are
 # `hydtune-identify` (identify/CMakeLists.txt) and `hydtune-optimize` (tune/CMakeLists.txt), so

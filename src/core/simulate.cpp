@@ -55,7 +55,7 @@ void MeasuredRow(const FourWayState<double>&, double t, const Measurement& m, do
 
 template <class Y>
 RunTrace Run(const PlantParams<double>& plant, Controller& controller, const RunSettings& s,
-             Y y) {
+             Y y, RowObserver* rows) {
   const double dt = 1.0 / s.sample_rate;
   const long n = std::lround(s.duration * s.sample_rate);
   // No supply signal: the plant's nominal supply pressure.
@@ -85,6 +85,10 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
   ValveDelay valve(plant.valve.delay, 0.0);
 
   std::vector<double> extra(ncol - base, 0.0);
+  // The reserves hold for the whole run: checked at each Ready.
+  const double* const data_at = tr.data.data();
+  const double* const measured_at = measured ? tr.measured.data() : nullptr;
+  if (rows) rows->Begin(tr.columns, tr.measured_columns, data_at, measured_at);
   const auto wall_start = std::chrono::steady_clock::now();
   for (long i = 0; i < n; ++i) {
     const double t = i * dt;
@@ -110,6 +114,11 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
     tr.data.insert(tr.data.end(), row.begin(), row.end());
     tr.u_raw.push_back(u_raw);
     if (measured) MeasuredRow(y, t, m, u, &tr.measured);
+    if (rows && ((i + 1) % RowObserver::kRowsPerReady == 0 || i + 1 == n)) {
+      if (tr.data.data() != data_at || (measured && tr.measured.data() != measured_at))
+        throw std::logic_error("SimulateRun: the trace moved");
+      rows->Ready(static_cast<std::size_t>(i + 1));
+    }
 
     valve.Sample(t, (i + 1) * dt, dt, u,
                  [&](double ta, double tb, double uv) { integrator->Advance(ta, tb, uv, y); });
@@ -120,10 +129,10 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
 }  // namespace
 
 RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
-                     const RunSettings& s) {
+                     const RunSettings& s, RowObserver* rows) {
   if (plant.configuration == Configuration::kFourWay)
-    return Run(plant, controller, s, s.initial_four_way);
-  return Run(plant, controller, s, s.initial);
+    return Run(plant, controller, s, s.initial_four_way, rows);
+  return Run(plant, controller, s, s.initial, rows);
 }
 
 }  // namespace hydtune

@@ -53,9 +53,25 @@ struct RunTrace {
   std::size_t Column(const std::string& name) const;  // throws std::out_of_range
 };
 
+// Sees a run's rows while SimulateRun appends them, called from the simulating thread, so that
+// a writer can format them while the run goes on (io/trace_stream.h). Begin comes once, after
+// the columns are set and both buffers are reserved for the whole run; Ready then gives the
+// number of whole rows written so far, every kRowsPerReady rows and at the end. Rows below that
+// count stay where they are and unchanged until SimulateRun returns; the trace itself may be
+// read by no other thread until then.
+class RowObserver {
+ public:
+  static constexpr std::size_t kRowsPerReady = 256;
+  virtual ~RowObserver() = default;
+  virtual void Begin(const std::vector<std::string>& columns,
+                     const std::vector<std::string>& measured_columns, const double* data,
+                     const double* measured) = 0;
+  virtual void Ready(std::size_t rows) = 0;
+};
+
 // Throws NumericalError with the simulated time if the plant leaves its domain, a solver fails,
-// or the controller returns a non-finite command.
+// or the controller returns a non-finite command. `rows`, when given, sees the rows as they come.
 RunTrace SimulateRun(const PlantParams<double>& plant, Controller& controller,
-                     const RunSettings& settings);
+                     const RunSettings& settings, RowObserver* rows = nullptr);
 
 }  // namespace hydtune

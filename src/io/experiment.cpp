@@ -16,6 +16,7 @@
 #include "io/plot.h"
 #include "io/signal_reader.h"
 #include "io/simulate_report.h"
+#include "io/trace_stream.h"
 
 namespace hydtune {
 namespace {
@@ -330,20 +331,17 @@ ExperimentOutcome SimulateExperiment(const ExperimentConfig& e, const std::strin
   for (const RunConfig& rc : e.runs) {
     RunOutcome ro;
     auto controller = rc.controller->Clone();
+    const std::string csv = out_dir + "/" + rc.name + ".csv";
+    // The CSVs are written while the run goes on and put in place once it has returned.
+    TraceCsvStream stream(csv, out_dir + "/" + rc.name + "_measured.csv");
     const auto t0 = std::chrono::steady_clock::now();
-    ro.trace = SimulateRun(e.plant.params, *controller, rc.settings);
+    ro.trace = SimulateRun(e.plant.params, *controller, rc.settings, &stream);
+    stream.Finish(ro.trace);
     ro.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ro.metrics = ComputeMetrics(rc.name, ro.trace, e.plant.params, rc.settings, rc.step);
     ro.metrics.controller = controller->type();
-    const std::string csv = out_dir + "/" + rc.name + ".csv";
-    WriteTraceCsv(csv, ro.trace);
-    out.written.push_back(csv);
-    if (!ro.trace.measured.empty()) {
-      const std::string mcsv = out_dir + "/" + rc.name + "_measured.csv";
-      WriteMeasuredCsv(mcsv, ro.trace);
-      out.written.push_back(mcsv);
-    }
+    for (std::string& w : stream.Commit()) out.written.push_back(std::move(w));
     if (options.plots) {
       const std::string svg = out_dir + "/" + rc.name + ".svg";
       if (auto warn = PlotRun(ro.trace, e.plant.params, csv, svg, rc.name, ro.metrics.window))
