@@ -54,6 +54,47 @@ inline void UnmapLargeBlock(void* p, std::size_t bytes) {
   ::munmap(p, (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes);
 }
 
+// One freed block kept per thread for the next large allocation of as many huge pages, so that
+// a thread running one scenario after another (a Monte Carlo check: a 320 KB trace per plant)
+// maps, faults in and has the kernel zero its huge page once, not once per run (kernel page
+// clearing and unmapping were ~2 % of the check benchmark's profile). Only the memory is reused:
+// every element is still written by the container before it is read.
+class LargeBlockCache {
+ public:
+  ~LargeBlockCache() {
+    if (block_) ::munmap(block_, size_);
+  }
+  // A block of `size` (a multiple of kHugePageBytes) bytes, or nullptr.
+  void* Take(std::size_t size) {
+    if (!block_ || size != size_) return nullptr;
+    void* p = block_;
+    block_ = nullptr;
+    return p;
+  }
+  // Blocks above this are unmapped at once, not held until the thread ends.
+  static constexpr std::size_t kMaxBytes = 32 * kHugePageBytes;
+  // True if the block (`size` bytes) was kept; false if the cache holds one already or the
+  // block is larger than kMaxBytes.
+  bool Keep(void* p, std::size_t size) {
+    if (block_ || size > kMaxBytes) return false;
+    block_ = p;
+    size_ = size;
+    return true;
+  }
+  static LargeBlockCache& ThisThread() {
+    thread_local LargeBlockCache cache;
+    return cache;
+  }
+
+ private:
+  void* block_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+inline std::size_t LargeBlockSize(std::size_t bytes) {
+  return (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+}
+
 template <class T>
 struct LargeAllocator {
   using value_type = T;
@@ -65,14 +106,18 @@ struct LargeAllocator {
     if (n > (SIZE_MAX - 2 * kHugePageBytes) / sizeof(T)) throw std::bad_alloc();
     const std::size_t bytes = n * sizeof(T);
     if (bytes < kLargeBlockBytes) return static_cast<T*>(::operator new(bytes));
+    if (void* p = LargeBlockCache::ThisThread().Take(LargeBlockSize(bytes)))
+      return static_cast<T*>(p);
     if (void* p = MapLargeBlock(bytes)) return static_cast<T*>(p);
     throw std::bad_alloc();
   }
-  // The size tells which of the two a block came from.
+  // The size tells which of the two a block came from; a mapped one goes back to this thread's
+  // cache (which hands out a block only for the same number of huge pages) or is unmapped.
   void deallocate(T* p, std::size_t n) noexcept {
     const std::size_t bytes = n * sizeof(T);
     if (bytes < kLargeBlockBytes) ::operator delete(p);
-    else UnmapLargeBlock(p, bytes);
+    else if (!LargeBlockCache::ThisThread().Keep(p, LargeBlockSize(bytes)))
+      UnmapLargeBlock(p, bytes);
   }
   template <class U>
   bool operator==(const LargeAllocator<U>&) const noexcept { return true; }

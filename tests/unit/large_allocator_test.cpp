@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <new>
 #include <numeric>
+#include <thread>
 #include <vector>
 
 namespace hydtune {
@@ -43,6 +44,33 @@ TEST(LargeAllocator, AVectorGrowingThroughTheThresholdKeepsItsContents) {
   v.clear();
   v.shrink_to_fit();  // back below the threshold: every block returned by its own size
   EXPECT_EQ(v.capacity(), 0u);
+}
+
+TEST(LargeAllocator, AFreedBlockIsReusedForTheSameNumberOfHugePagesOnly) {
+  LargeAllocator<double> a;
+  const std::size_t n = kLargeBlockBytes / sizeof(double) + 1;  // one huge page
+  double* p = a.allocate(n);
+  for (std::size_t i = 0; i < n; ++i) p[i] = 1.0;
+  a.deallocate(p, n);
+  double* q = a.allocate(n / 2 + kLargeBlockBytes / sizeof(double) / 2);  // the same page count
+  if (HYDTUNE_LARGE_BLOCKS_MAPPED) {
+    EXPECT_EQ(q, p);
+  }
+  // Two huge pages: not the cached one-page block.
+  const std::size_t m = kHugePageBytes / sizeof(double) + 1;
+  double* r = a.allocate(m);
+  EXPECT_NE(r, q);
+  for (std::size_t i = 0; i < m; ++i) r[i] = 2.0;  // all of it is writable
+  EXPECT_EQ(r[m - 1], 2.0);
+  a.deallocate(r, m);
+  a.deallocate(q, n / 2 + kLargeBlockBytes / sizeof(double) / 2);
+  // A block freed on another thread is that thread's to reuse or unmap.
+  double* s = a.allocate(n);
+  std::thread([&] { a.deallocate(s, n); }).join();
+  double* t = a.allocate(n);
+  t[n - 1] = 3.0;
+  EXPECT_EQ(t[n - 1], 3.0);
+  a.deallocate(t, n);
 }
 
 TEST(LargeAllocator, AnImpossibleSizeIsBadAlloc) {
