@@ -47,15 +47,14 @@ TEST(LargeAllocator, AVectorGrowingThroughTheThresholdKeepsItsContents) {
 }
 
 TEST(LargeAllocator, AFreedBlockIsReusedForTheSameNumberOfHugePagesOnly) {
+  if (!HYDTUNE_LARGE_BLOCKS_MAPPED) GTEST_SKIP() << "under the sanitizer every block is new'd";
   LargeAllocator<double> a;
   const std::size_t n = kLargeBlockBytes / sizeof(double) + 1;  // one huge page
   double* p = a.allocate(n);
   for (std::size_t i = 0; i < n; ++i) p[i] = 1.0;
   a.deallocate(p, n);
   double* q = a.allocate(n / 2 + kLargeBlockBytes / sizeof(double) / 2);  // the same page count
-  if (HYDTUNE_LARGE_BLOCKS_MAPPED) {
-    EXPECT_EQ(q, p);
-  }
+  EXPECT_EQ(q, p);
   // Two huge pages: not the cached one-page block.
   const std::size_t m = kHugePageBytes / sizeof(double) + 1;
   double* r = a.allocate(m);
