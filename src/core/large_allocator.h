@@ -31,9 +31,14 @@ inline constexpr std::size_t kLargeBlockBytes =
     HYDTUNE_LARGE_BLOCKS_MAPPED ? 256 * 1024 : SIZE_MAX;
 inline constexpr std::size_t kHugePageBytes = 2 * 1024 * 1024;
 
+// The bytes of the whole huge pages a block of `bytes` takes.
+inline std::size_t LargeBlockSize(std::size_t bytes) {
+  return (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+}
+
 // Returns a kHugePageBytes-aligned block of whole huge pages, or nullptr.
 inline void* MapLargeBlock(std::size_t bytes) {
-  const std::size_t size = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  const std::size_t size = LargeBlockSize(bytes);
   void* raw = ::mmap(nullptr, size + kHugePageBytes, PROT_READ | PROT_WRITE,
                      MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (raw == MAP_FAILED) return nullptr;
@@ -50,9 +55,7 @@ inline void* MapLargeBlock(std::size_t bytes) {
   return p;
 }
 
-inline void UnmapLargeBlock(void* p, std::size_t bytes) {
-  ::munmap(p, (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes);
-}
+inline void UnmapLargeBlock(void* p, std::size_t bytes) { ::munmap(p, LargeBlockSize(bytes)); }
 
 // One freed block kept per thread for the next large allocation of as many huge pages, so that
 // a thread running one scenario after another (a Monte Carlo check: a 320 KB trace per plant)
@@ -90,10 +93,6 @@ class LargeBlockCache {
   void* block_ = nullptr;
   std::size_t size_ = 0;
 };
-
-inline std::size_t LargeBlockSize(std::size_t bytes) {
-  return (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
-}
 
 template <class T>
 struct LargeAllocator {
