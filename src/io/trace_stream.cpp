@@ -56,8 +56,7 @@ void TraceCsvStream::Finish(const RunTrace& trace) {
     throw std::logic_error("TraceCsvStream::Finish: not the trace of this run");
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    total_ = trace.rows();
-    ready_ = total_;
+    ready_ = trace.rows();
     finished_ = true;
   }
   cv_.notify_one();
@@ -121,13 +120,14 @@ void TraceCsvStream::Work() {
 }
 
 std::vector<std::string> TraceCsvStream::Commit() {
+  std::size_t rows;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!finished_) throw std::logic_error("TraceCsvStream::Commit before Finish");
+    rows = ready_;
   }
-  if (!thread_.joinable()) {  // one core, or committed already (PutInPlace then refuses)
-    if (!csv_) throw std::logic_error("TraceCsvStream: committed already");
-    Write(written_, total_);
+  if (!thread_.joinable()) {  // one core, or committed already (nothing left; PutInPlace refuses)
+    Write(written_, rows);
     return PutInPlace();
   }
   thread_.join();

@@ -2,7 +2,7 @@
 // second thread, which formats and writes it through CsvFileWriter and, once the run has
 // returned, puts the files in place. On two cores the text and the file system's work then cost
 // almost no wall time (they were a third of a 10 s `simulate`; README "Speed"). The bytes are
-// WriteTraceCsv's and WriteMeasuredCsv's. With one core, Commit writes everything after the run.
+// TraceCsv's and MeasuredCsv's (io/experiment.h). With one core, Commit writes everything after the run.
 #pragma once
 
 #include <condition_variable>
@@ -57,13 +57,12 @@ class TraceCsvStream final : public RowObserver {
   const double* measured_data_ = nullptr;
   std::size_t columns_ = 0, measured_columns_ = 0;
   std::size_t written_ = 0;         // rows written; the thread's while it runs
-  std::size_t total_ = 0;           // the run's rows, known at Finish
   std::vector<std::string> paths_;  // the files put in place
 
   std::mutex mutex_;
   std::condition_variable cv_;
   std::size_t ready_ = 0;  // guarded by mutex_
-  bool finished_ = false;  // guarded by mutex_: Finish came, total_ is set
+  bool finished_ = false;  // guarded by mutex_: Finish came, ready_ is every row
   bool abandon_ = false;   // guarded by mutex_
   bool failed_ = false;    // guarded by mutex_; error_ is set before it
   std::exception_ptr error_;
