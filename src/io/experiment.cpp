@@ -283,12 +283,6 @@ void WriteTraceCsv(const std::string& path, const RunTrace& tr) {
   w.Commit();
 }
 
-void WriteMeasuredCsv(const std::string& path, const RunTrace& tr) {
-  CsvFileWriter w(path, tr.measured_columns);
-  MeasuredRows(tr, w);
-  w.Commit();
-}
-
 std::string TraceCsv(const RunTrace& tr) {
   CsvWriter w(tr.columns);
   TraceRows(tr, w);

@@ -88,10 +88,10 @@ FolderOutcome SimulateFolder(const std::string& dir, const std::string& out_dir,
 bool IsDirectory(const std::string& path);
 
 // A trace as CSV (round-trip precision): the run's columns, and the sensors' view
-// (kMeasuredColumns). Write* stream the same bytes into `path` atomically (CsvFileWriter);
-// the string forms are for tests and small outputs.
+// (kMeasuredColumns). WriteTraceCsv streams the same bytes into `path` atomically
+// (CsvFileWriter); a simulated run's files go through TraceCsvStream (io/trace_stream.h) as the
+// run goes on. The string forms are for tests and small outputs.
 void WriteTraceCsv(const std::string& path, const RunTrace& tr);
-void WriteMeasuredCsv(const std::string& path, const RunTrace& tr);
 std::string TraceCsv(const RunTrace& tr);
 std::string MeasuredCsv(const RunTrace& tr);
 

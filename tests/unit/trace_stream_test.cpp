@@ -1,4 +1,4 @@
-// TraceCsvStream: a run's CSVs written while it runs are WriteTraceCsv's bytes; a run that throws
+// TraceCsvStream: a run's CSVs written while it runs are TraceCsv's bytes; a run that throws
 // leaves neither its files nor temporaries; a failed write names the path.
 #include "io/trace_stream.h"
 
@@ -62,12 +62,12 @@ class TraceStreamTest : public ::testing::Test {
   PlantParams<double> p_;
 };
 
-TEST_F(TraceStreamTest, WritesTheBytesOfTheWritersAfterTheRun) {
+TEST_F(TraceStreamTest, WritesTheBytesOfTheTextWriters) {
   const RunSettings s = Sine(2.345);  // 2345 rows: 9 whole blocks and a part
   auto pd = MakePd({0.3, 0.0005});
   const RunTrace plain = SimulateRun(p_, *pd, s);
-  WriteTraceCsv(dir_ + "/plain.csv", plain);
-  WriteMeasuredCsv(dir_ + "/plain_measured.csv", plain);
+  const std::string plain_csv = TraceCsv(plain), plain_measured = MeasuredCsv(plain);
+  ASSERT_FALSE(plain.measured.empty());
   for (const bool threaded : {true, false}) {
     SCOPED_TRACE(threaded ? "threaded" : "after the run");
     std::filesystem::remove(dir_ + "/run.csv");
@@ -80,9 +80,9 @@ TEST_F(TraceStreamTest, WritesTheBytesOfTheWritersAfterTheRun) {
     EXPECT_EQ(tr.data, plain.data);  // watching the rows does not change the run
     const std::string text = ReadAll(dir_ + "/run.csv");
     EXPECT_GT(text.size(), 256u * 1024);  // more than one buffer
-    EXPECT_EQ(text, ReadAll(dir_ + "/plain.csv"));
-    EXPECT_EQ(ReadAll(dir_ + "/run_measured.csv"), ReadAll(dir_ + "/plain_measured.csv"));
-    EXPECT_EQ(Entries(), 4);  // no temporaries
+    EXPECT_EQ(text, plain_csv);
+    EXPECT_EQ(ReadAll(dir_ + "/run_measured.csv"), plain_measured);
+    EXPECT_EQ(Entries(), 2);  // no temporaries
   }
 }
 
