@@ -16,9 +16,12 @@
 #include "io/plant_config.h"
 #include "core/signals.h"
 #include "core/simulate.h"
+#include "test_util.h"
 
 namespace hydtune {
 namespace {
+
+using testing::NanAfter;
 
 PlantParams<double> Paper() {
   return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
@@ -138,21 +141,6 @@ TEST(Simulate, LeavingTheDomainIsANumericalErrorWithTime) {
     EXPECT_NE(std::string(e.what()).find("end stop"), std::string::npos) << e.what();
   }
 }
-
-// A controller that goes NaN mid-run (e.g. a division by a vanishing estimate).
-class NanAfter final : public Controller {
- public:
-  explicit NanAfter(double t) : t_(t) {}
-  std::string type() const override { return "nan_after"; }
-  void Reset() override {}
-  double Step(double t, const Measurement&, const SignalSample&, double) override {
-    return t >= t_ ? std::nan("") : 0.0;
-  }
-  std::unique_ptr<Controller> Clone() const override { return std::make_unique<NanAfter>(*this); }
-
- private:
-  double t_;
-};
 
 TEST(Simulate, NanCommandIsANumericalErrorWithTime) {
   const auto p = Paper();

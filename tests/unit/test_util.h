@@ -1,9 +1,12 @@
 // Helpers shared by the unit tests.
 #pragma once
 
+#include <cmath>
 #include <functional>
+#include <memory>
 #include <string>
 
+#include "core/controller.h"
 #include "core/errors.h"
 
 namespace hydtune::testing {
@@ -21,5 +24,21 @@ inline std::string FailureOf(const std::function<void()>& f) {
 inline bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
+
+// A controller that goes NaN mid-run (e.g. a division by a vanishing estimate): 0 before t [s],
+// NaN from then on.
+class NanAfter final : public Controller {
+ public:
+  explicit NanAfter(double t) : t_(t) {}
+  std::string type() const override { return "nan_after"; }
+  void Reset() override {}
+  double Step(double t, const Measurement&, const SignalSample&, double) override {
+    return t >= t_ ? std::nan("") : 0.0;
+  }
+  std::unique_ptr<Controller> Clone() const override { return std::make_unique<NanAfter>(*this); }
+
+ private:
+  double t_;
+};
 
 }  // namespace hydtune::testing

@@ -18,9 +18,12 @@
 #include "core/simulate.h"
 #include "io/experiment.h"
 #include "io/plant_config.h"
+#include "test_util.h"
 
 namespace hydtune {
 namespace {
+
+using testing::NanAfter;
 
 class TraceStreamTest : public ::testing::Test {
  protected:
@@ -96,21 +99,6 @@ TEST_F(TraceStreamTest, WithoutSensorsThereIsNoMeasuredFile) {
   EXPECT_EQ(stream.Commit(), std::vector<std::string>{dir_ + "/run.csv"});
   EXPECT_EQ(Entries(), 1);
 }
-
-// A command that goes NaN mid-run.
-class NanAfter final : public Controller {
- public:
-  explicit NanAfter(double t) : t_(t) {}
-  std::string type() const override { return "nan_after"; }
-  void Reset() override {}
-  double Step(double t, const Measurement&, const SignalSample&, double) override {
-    return t >= t_ ? std::nan("") : 0.0;
-  }
-  std::unique_ptr<Controller> Clone() const override { return std::make_unique<NanAfter>(*this); }
-
- private:
-  double t_;
-};
 
 TEST_F(TraceStreamTest, ARunThatThrowsLeavesNoFiles) {
   // Blocks were handed to the thread before the failure at 1.5 s; the old file stays as it was.
