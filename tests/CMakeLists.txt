@@ -1,9 +1,10 @@
 include(GoogleTest)
 
-# GoogleTest units: one executable, each test its own CTest entry, each run in its own folder.
+# GoogleTest units: one executable, each test its own CTest entry, each process its own scratch
+# folder (unit/main.cpp).
 file(GLOB HYDTUNE_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
-add_executable(hydtune_unit_tests ${HYDTUNE_UNIT_SOURCES})
-target_link_libraries(hydtune_unit_tests PRIVATE hydtune_io_sim GTest::gtest GTest::gtest_main)
+add_executable(hydtune_unit_tests unit/main.cpp ${HYDTUNE_UNIT_SOURCES})
+target_link_libraries(hydtune_unit_tests PRIVATE hydtune_io_sim GTest::gtest)
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_identify)
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_tune hydtune_deploy)
 target_compile_definitions(hydtune_unit_tests PRIVATE
