@@ -90,38 +90,42 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
   const double* const measured_at = measured ? tr.measured.data() : nullptr;
   if (rows) rows->Begin(tr.columns, tr.measured_columns, data_at, measured_at);
   const auto wall_start = std::chrono::steady_clock::now();
-  for (long i = 0; i < n; ++i) {
-    const double t = i * dt;
-    if (s.wall_budget_s > 0.0 && i % 256 == 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count() >
-            s.wall_budget_s)
-      throw NumericalError("run exceeded its wall-time budget of " +
-                               std::to_string(s.wall_budget_s) + " s",
-                           t);
-    const double ps = supply.Value(t);
-    const Measurement m = sensors.Measure(y, ps, dt);
-    const SignalSample ref = s.reference->Eval(t);
-    double u_raw = controller.Step(t, m, ref, dt);
-    if (s.dither) u_raw += s.dither->Value(t);
-    if (!std::isfinite(u_raw))
-      throw NumericalError("controller '" + controller.type() + "' returned a non-finite command",
-                           t);
-    const double u = SaturateCommand(plant, u_raw);
-    controller.LogValues(extra.data());
+  try {
+    for (long i = 0; i < n; ++i) {
+      const double t = i * dt;
+      if (s.wall_budget_s > 0.0 && i % 256 == 0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count() >
+              s.wall_budget_s)
+        throw NumericalError(
+            "run exceeded its wall-time budget of " + std::to_string(s.wall_budget_s) + " s", t);
+      const double ps = supply.Value(t);
+      const Measurement m = sensors.Measure(y, ps, dt);
+      const SignalSample ref = s.reference->Eval(t);
+      double u_raw = controller.Step(t, m, ref, dt);
+      if (s.dither) u_raw += s.dither->Value(t);
+      if (!std::isfinite(u_raw))
+        throw NumericalError("controller '" + controller.type() + "' returned a non-finite command",
+                             t);
+      const double u = SaturateCommand(plant, u_raw);
+      controller.LogValues(extra.data());
 
-    FixedRow(plant, t, ref[0], y, ps, u, row.data());
-    std::copy(extra.begin(), extra.end(), row.begin() + base);
-    tr.data.insert(tr.data.end(), row.begin(), row.end());
-    tr.u_raw.push_back(u_raw);
-    if (measured) MeasuredRow(y, t, m, u, &tr.measured);
-    if (rows && ((i + 1) % RowObserver::kRowsPerReady == 0 || i + 1 == n)) {
-      if (tr.data.data() != data_at || (measured && tr.measured.data() != measured_at))
-        throw std::logic_error("SimulateRun: the trace moved");
-      rows->Ready(static_cast<std::size_t>(i + 1));
+      FixedRow(plant, t, ref[0], y, ps, u, row.data());
+      std::copy(extra.begin(), extra.end(), row.begin() + base);
+      tr.data.insert(tr.data.end(), row.begin(), row.end());
+      tr.u_raw.push_back(u_raw);
+      if (measured) MeasuredRow(y, t, m, u, &tr.measured);
+      if (rows && ((i + 1) % RowObserver::kRowsPerReady == 0 || i + 1 == n)) {
+        if (tr.data.data() != data_at || (measured && tr.measured.data() != measured_at))
+          throw std::logic_error("SimulateRun: the trace moved");
+        rows->Ready(static_cast<std::size_t>(i + 1));
+      }
+
+      valve.Sample(t, (i + 1) * dt, dt, u,
+                   [&](double ta, double tb, double uv) { integrator->Advance(ta, tb, uv, y); });
     }
-
-    valve.Sample(t, (i + 1) * dt, dt, u,
-                 [&](double ta, double tb, double uv) { integrator->Advance(ta, tb, uv, y); });
+  } catch (...) {
+    if (rows) rows->Abandon();  // the observer stops reading before tr's rows are freed
+    throw;
   }
   return tr;
 }

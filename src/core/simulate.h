@@ -58,7 +58,8 @@ struct RunTrace {
 // the columns are set and both buffers are reserved for the whole run; Ready then gives the
 // number of whole rows written so far, every kRowsPerReady rows and at the end. Rows below that
 // count stay where they are and unchanged until SimulateRun returns; the trace itself may be
-// read by no other thread until then.
+// read by no other thread until then. A run that throws calls Abandon before its buffers are
+// freed: once Abandon returns, no row may be read.
 class RowObserver {
  public:
   static constexpr std::size_t kRowsPerReady = 256;
@@ -67,6 +68,7 @@ class RowObserver {
                      const std::vector<std::string>& measured_columns, const double* data,
                      const double* measured) = 0;
   virtual void Ready(std::size_t rows) = 0;
+  virtual void Abandon() noexcept = 0;
 };
 
 // Throws NumericalError with the simulated time if the plant leaves its domain, a solver fails,

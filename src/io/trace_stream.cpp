@@ -50,6 +50,8 @@ void TraceCsvStream::Ready(std::size_t rows) {
   cv_.notify_one();
 }
 
+void TraceCsvStream::Abandon() noexcept { Stop(); }
+
 void TraceCsvStream::Finish(const RunTrace& trace) {
   if (!begun_) throw std::logic_error("TraceCsvStream::Finish: no run began");
   if (trace.data.data() != data_ || (measured_data_ && trace.measured.data() != measured_data_))

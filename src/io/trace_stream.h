@@ -33,6 +33,8 @@ class TraceCsvStream final : public RowObserver {
              const std::vector<std::string>& measured_columns, const double* data,
              const double* measured) override;
   void Ready(std::size_t rows) override;
+  // The run is throwing: the thread stops (joined) before the rows it reads are freed.
+  void Abandon() noexcept override;
 
   // Right after SimulateRun has returned `trace` (it must stay alive and unchanged until
   // Commit): the thread writes the last rows and renames the files into place, while the caller

@@ -112,6 +112,44 @@ TEST_F(TraceStreamTest, ARunThatThrowsLeavesNoFiles) {
   EXPECT_EQ(Entries(), 1);
 }
 
+// What the stream relies on: a run that throws calls Abandon while the rows it handed over are
+// still alive (read here: after a free, ASan would report it), and a run that returns does not.
+// Without it the writer thread could still be formatting rows the unwinding run had freed.
+class Recorder final : public RowObserver {
+ public:
+  void Begin(const std::vector<std::string>& columns, const std::vector<std::string>&,
+             const double* data, const double*) override {
+    columns_ = columns.size();
+    data_ = data;
+  }
+  void Ready(std::size_t rows) override { ready = rows; }
+  void Abandon() noexcept override {
+    abandoned = true;
+    for (std::size_t i = 0; i < ready * columns_; ++i) sum += data_[i];
+  }
+  std::size_t ready = 0;
+  bool abandoned = false;
+  double sum = 0.0;
+
+ private:
+  std::size_t columns_ = 0;
+  const double* data_ = nullptr;
+};
+
+TEST_F(TraceStreamTest, ARunThatThrowsAbandonsItsObserverBeforeFreeingTheRows) {
+  NanAfter c(1.5);
+  Recorder thrown;
+  EXPECT_THROW(SimulateRun(p_, c, Sine(3.0), &thrown), NumericalError);
+  EXPECT_TRUE(thrown.abandoned);
+  EXPECT_EQ(thrown.ready, 1280u);  // the last whole block before t = 1.5 s
+  EXPECT_TRUE(std::isfinite(thrown.sum));
+  auto pd = MakePd({0.3, 0.0005});
+  Recorder returned;
+  const RunTrace tr = SimulateRun(p_, *pd, Sine(0.3), &returned);
+  EXPECT_FALSE(returned.abandoned);
+  EXPECT_EQ(returned.ready, tr.rows());
+}
+
 TEST_F(TraceStreamTest, AFailedWriteNamesThePathAndLeavesNoTemporary) {
   // The rename onto a non-empty directory fails after the text was written.
   const std::string target = dir_ + "/run.csv";
