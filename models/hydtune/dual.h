@@ -35,6 +35,24 @@ struct Dual {
     const T q = a.v * inv;
     return {q, (a.d - q * b.d) * inv};
   }
+  // With a double constant (a parameter): its zero derivative is not multiplied through. The
+  // values are the all-Dual form's (the same operations in the same order); a derivative that
+  // comes out zero may differ in its sign.
+  friend Dual operator+(const Dual& a, double b) { return {a.v + b, a.d}; }
+  friend Dual operator+(double a, const Dual& b) { return {a + b.v, b.d}; }
+  friend Dual operator-(const Dual& a, double b) { return {a.v - b, a.d}; }
+  friend Dual operator-(double a, const Dual& b) { return {a - b.v, -b.d}; }
+  friend Dual operator*(const Dual& a, double b) { return {a.v * b, a.d * b}; }
+  friend Dual operator*(double a, const Dual& b) { return {a * b.v, a * b.d}; }
+  friend Dual operator/(const Dual& a, double b) {
+    const double inv = 1.0 / b;
+    return {a.v * inv, a.d * inv};
+  }
+  friend Dual operator/(double a, const Dual& b) {
+    const T inv = T(1.0) / b.v;
+    const T q = a * inv;
+    return {q, -(q * b.d) * inv};
+  }
   friend Dual operator-(const Dual& a) { return {-a.v, -a.d}; }
   friend Dual operator+(const Dual& a) { return a; }
   // Comparisons look at the value only: branches are taken on the primal.

@@ -28,51 +28,51 @@ template <class T>
 using FourWayState = std::array<T, kFourWayStateSize>;
 
 // (F1): flow into chamber A [m^3/s].
-template <class T>
-T FlowA(const PlantParams<T>& p, const T& pa, const T& xv, const T& ps) {
+template <class T, class P>
+T FlowA(const PlantParams<P>& p, const T& pa, const T& xv, const T& ps) {
   return Flow(p, pa, xv, ps);
 }
 
 // (F2): flow into chamber B [m^3/s]. Its edges are A's with the spool mirrored, so (F1) holds
 // for B with x_v -> -x_v; hence q_b(x_v, p) = -q_a(x_v, p_s + p_t - p) for the odd root R.
-template <class T>
-T FlowB(const PlantParams<T>& p, const T& pb, const T& xv, const T& ps) {
+template <class T, class P>
+T FlowB(const PlantParams<P>& p, const T& pb, const T& xv, const T& ps) {
   return Flow(p, pb, T(-xv), ps);
 }
 
 // (F3) [m^3].
-template <class T>
-T VolumeA(const PlantParams<T>& p, const T& x) {
+template <class T, class P>
+T VolumeA(const PlantParams<P>& p, const T& x) {
   return p.dead_volume_a + p.piston_area * (x - p.retracted_length);
 }
-template <class T>
-T VolumeB(const PlantParams<T>& p, const T& x) {
+template <class T, class P>
+T VolumeB(const PlantParams<P>& p, const T& x) {
   return p.dead_volume_b + p.annulus_area * (p.retracted_length + p.stroke - x);
 }
 
 // Load force A p_a - a p_b [N], the left side of (F6).
-template <class T>
-T FourWayForce(const PlantParams<T>& p, const T& pa, const T& pb) {
+template <class T, class P>
+T FourWayForce(const PlantParams<P>& p, const T& pa, const T& pb) {
   return pa * p.piston_area - pb * p.annulus_area;
 }
 
 // (F4) and (F5) [Pa/s]. EffectiveBulkModulus is plant.h's floor, applied to each chamber.
-template <class T>
-T PressureRateA(const PlantParams<T>& p, const T& x, const T& v, const T& pa, const T& pb,
+template <class T, class P>
+T PressureRateA(const PlantParams<P>& p, const T& x, const T& v, const T& pa, const T& pb,
                 const T& xv, const T& ps) {
   return EffectiveBulkModulus(p, pa) / VolumeA(p, x) *
          (FlowA(p, pa, xv, ps) - p.piston_area * v - p.leakage_internal * (pa - pb));
 }
-template <class T>
-T PressureRateB(const PlantParams<T>& p, const T& x, const T& v, const T& pa, const T& pb,
+template <class T, class P>
+T PressureRateB(const PlantParams<P>& p, const T& x, const T& v, const T& pa, const T& pb,
                 const T& xv, const T& ps) {
   return EffectiveBulkModulus(p, pb) / VolumeB(p, x) *
          (FlowB(p, pb, xv, ps) + p.annulus_area * v + p.leakage_internal * (pa - pb));
 }
 
 // The sixth-order vector field (F4)-(F6) with eq. (4), for command u [m] and supply p_s [Pa].
-template <class T>
-FourWayState<T> FourWayDerivatives(const PlantParams<T>& p, const FourWayState<T>& s, const T& u,
+template <class T, class P>
+FourWayState<T> FourWayDerivatives(const PlantParams<P>& p, const FourWayState<T>& s, const T& u,
                                    const T& ps) {
   return {s[kFwV], LoadAcceleration(p, s[kFwX], s[kFwV], FourWayForce(p, s[kPa], s[kPb])),
           PressureRateA(p, s[kFwX], s[kFwV], s[kPa], s[kPb], s[kFwXv], ps),

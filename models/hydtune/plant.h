@@ -4,7 +4,10 @@
 // Written once, templated on the scalar type T, as stateless free functions over a parameter
 // struct. The same code runs in double (simulate), in ceres::Jet (identify) and in nested
 // hydtune::Dual (the backstepping law's exact derivatives). Write `using std::sqrt;` and call
-// unqualified so that argument-dependent lookup finds the Jet and Dual overloads.
+// unqualified so that argument-dependent lookup finds the Jet and Dual overloads. The vector
+// field (Derivatives and its terms) takes the parameters' scalar P apart from the state's T:
+// P = T when the parameters are differentiated (identify), P = double when only the state is
+// (the observer's Jacobian), so that no derivative of a constant is carried.
 //
 // All quantities are SI. Pressures are gauge pressures [Pa].
 #pragma once
@@ -119,7 +122,7 @@ T PositivePart(const T& z) {
 // then the signed zero (c max(z, 0)) sgn(dp), which is what R(dp) gives whenever it is finite
 // (dp finite and p_lam^2 > 0, so the root's radicand is positive), so the bits are the same.
 template <class T, class P>
-T EdgeFlow(const T& c, const T& z, const T& dp, const P& p_lam) {
+T EdgeFlow(const P& c, const T& z, const T& dp, const P& p_lam) {
   const T open = c * PositivePart(z);
   if constexpr (std::is_floating_point_v<T>) {
     using std::copysign;
@@ -134,10 +137,10 @@ T EdgeFlow(const T& c, const T& z, const T& dp, const P& p_lam) {
 //   q_l = c max(x_v + d, 0) R(p_s - p_c) - c max(d - x_v, 0) R(p_c - p_t),  R = SignedRoot.
 // For 0 <= p_c <= p_s and p_t = 0 this is exactly eq. (3); outside that range the signed root
 // lets p_c rise above p_s when a motion is braked (back-flow into supply).
-template <class T>
-T Flow(const PlantParams<T>& p, const T& pc, const T& xv, const T& ps) {
-  const T& c = p.flow_coefficient;
-  const T& d = p.underlap;
+template <class T, class P>
+T Flow(const PlantParams<P>& p, const T& pc, const T& xv, const T& ps) {
+  const P& c = p.flow_coefficient;
+  const P& d = p.underlap;
   return EdgeFlow(c, T(xv + d), T(ps - pc), p.laminar_pressure) -
          EdgeFlow(c, T(d - xv), T(pc - p.tank_pressure), p.laminar_pressure);
 }
@@ -145,10 +148,10 @@ T Flow(const PlantParams<T>& p, const T& pc, const T& xv, const T& ps) {
 // Inverse of eq. (3) in x_v for a required flow q [m^3/s] at given pressures. Eq. (3) is
 // continuous and monotone in x_v when p_t < p_c < p_s; the caller guarantees that range (the
 // controller clamps its pressure arguments, see backstepping.h).
-template <class T>
-T SpoolForFlow(const PlantParams<T>& p, const T& pc, const T& ps, const T& q) {
-  const T& c = p.flow_coefficient;
-  const T& d = p.underlap;
+template <class T, class P>
+T SpoolForFlow(const PlantParams<P>& p, const T& pc, const T& ps, const T& q) {
+  const P& c = p.flow_coefficient;
+  const P& d = p.underlap;
   const T rs = SignedRoot(T(ps - pc), p.laminar_pressure);
   const T rc = SignedRoot(T(pc - p.tank_pressure), p.laminar_pressure);
   if (q >= T(2.0) * c * d * rs) return q / (c * rs) - d;   // x_v > d
@@ -157,8 +160,8 @@ T SpoolForFlow(const PlantParams<T>& p, const T& pc, const T& ps, const T& q) {
 }
 
 // Control-side volume, eq. (2) with a dead volume: V = V0 + A (x - L) [m^3].
-template <class T>
-T ControlVolume(const PlantParams<T>& p, const T& x) {
+template <class T, class P>
+T ControlVolume(const PlantParams<P>& p, const T& x) {
   return p.dead_volume + p.piston_area * (x - p.retracted_length);
 }
 
@@ -166,8 +169,8 @@ T ControlVolume(const PlantParams<T>& p, const T& x) {
 // small below it, so that a chamber being emptied holds its pressure near the cavitation floor
 // (the fluid outgasses instead of carrying tension). It stays positive, so an inflow always
 // raises p_c. Deviation from beta: 1e-10 relative at 12 widths above p_cav (0.5 MPa).
-template <class T>
-T EffectiveBulkModulus(const PlantParams<T>& p, const T& pc) {
+template <class T, class P>
+T EffectiveBulkModulus(const PlantParams<P>& p, const T& pc) {
   using std::tanh;
   const T z = (pc - p.cavitation_pressure) / p.cavitation_width;
   if (z > T(20.0)) return p.bulk_modulus;  // 1 - tanh(20) < 1e-17: exact in double (fast path)
@@ -175,8 +178,8 @@ T EffectiveBulkModulus(const PlantParams<T>& p, const T& pc) {
 }
 
 // Friction force f_f(v) [N], opposing motion (eq. 5).
-template <class T>
-T FrictionForce(const PlantParams<T>& p, const T& v) {
+template <class T, class P>
+T FrictionForce(const PlantParams<P>& p, const T& v) {
   using std::exp;
   using std::tanh;
   const auto& f = p.friction;
@@ -200,8 +203,8 @@ inline PlantParams<double> WithFrictionSmoothing(PlantParams<double> p, double s
 }
 
 // End-stop contact force [N] along +x; zero unless the stops are modelled.
-template <class T>
-T EndStopForce(const PlantParams<T>& p, const T& x, const T& v) {
+template <class T, class P>
+T EndStopForce(const PlantParams<P>& p, const T& x, const T& v) {
   const auto& s = p.end_stops;
   if (!s.modelled) return T(0.0);
   const T ext = x - p.retracted_length;
@@ -217,13 +220,13 @@ T EndStopForce(const PlantParams<T>& p, const T& x, const T& v) {
 }
 
 // Net hydraulic force on the load, eq. (5) left side: p_c A - p_s a [N].
-template <class T>
-T HydraulicForce(const PlantParams<T>& p, const T& pc, const T& ps) {
+template <class T, class P>
+T HydraulicForce(const PlantParams<P>& p, const T& pc, const T& ps) {
   return pc * p.piston_area - ps * p.annulus_area;
 }
 
-template <class T>
-T SaturateCommand(const PlantParams<T>& p, const T& u) {
+template <class T, class P>
+T SaturateCommand(const PlantParams<P>& p, const T& u) {
   if (u > p.valve.spool_limit) return p.valve.spool_limit;
   if (u < -p.valve.spool_limit) return -p.valve.spool_limit;
   return u;
@@ -231,37 +234,37 @@ T SaturateCommand(const PlantParams<T>& p, const T& u) {
 
 // Load acceleration for a hydraulic force F [N] on the piston (either configuration):
 //   v' = (F - f_f(v) + m g + F_stop) / m.
-template <class T>
-T LoadAcceleration(const PlantParams<T>& p, const T& x, const T& v, const T& force) {
+template <class T, class P>
+T LoadAcceleration(const PlantParams<P>& p, const T& x, const T& v, const T& force) {
   return (force - FrictionForce(p, v) + p.mass * p.gravity + EndStopForce(p, x, v)) / p.mass;
 }
 
 // Load acceleration, eq. (6) second line: x2' = (A p_c - a p_s - f_f(x2) + m g + F_stop) / m.
-template <class T>
-T Acceleration(const PlantParams<T>& p, const T& x, const T& v, const T& pc, const T& ps) {
+template <class T, class P>
+T Acceleration(const PlantParams<P>& p, const T& x, const T& v, const T& pc, const T& ps) {
   return LoadAcceleration(p, x, v, HydraulicForce(p, pc, ps));
 }
 
 // Control pressure rate, eqs. (1)-(3):
 //   p_c' = beta_eff / V (q_l + c_l (p_s - p_c) - A x').
-template <class T>
-T PressureRate(const PlantParams<T>& p, const T& x, const T& v, const T& pc, const T& xv,
+template <class T, class P>
+T PressureRate(const PlantParams<P>& p, const T& x, const T& v, const T& pc, const T& xv,
                const T& ps) {
   return EffectiveBulkModulus(p, pc) / ControlVolume(p, x) *
          (Flow(p, pc, xv, ps) + p.leakage * (ps - pc) - p.piston_area * v);
 }
 
 // Valve acceleration, eq. (4), with the command saturated here.
-template <class T>
-T SpoolAcceleration(const PlantParams<T>& p, const T& xv, const T& xv_dot, const T& u) {
-  const T& w = p.valve.natural_frequency;
+template <class T, class P>
+T SpoolAcceleration(const PlantParams<P>& p, const T& xv, const T& xv_dot, const T& u) {
+  const P& w = p.valve.natural_frequency;
   return w * w * (SaturateCommand(p, u) - xv) - T(2.0) * p.valve.damping * w * xv_dot;
 }
 
 // The fifth-order vector field of eq. (6) (with c_l, V0, friction and end stops) for command u
 // [m] and supply pressure p_s [Pa].
-template <class T>
-State<T> Derivatives(const PlantParams<T>& p, const State<T>& s, const T& u, const T& ps) {
+template <class T, class P>
+State<T> Derivatives(const PlantParams<P>& p, const State<T>& s, const T& u, const T& ps) {
   return {s[kV], Acceleration(p, s[kX], s[kV], s[kPc], ps),
           PressureRate(p, s[kX], s[kV], s[kPc], s[kXv], ps), s[kXvDot],
           SpoolAcceleration(p, s[kXv], s[kXvDot], u)};

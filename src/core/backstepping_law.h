@@ -75,11 +75,11 @@ using D1 = Dual<double>;
 using D2 = Dual<D1>;
 using D3 = Dual<D2>;
 
-// The controller's model, cast once to every scalar level the nested derivatives use.
+// The controller's model. The nested derivatives differentiate the state, never a parameter, so
+// every level reads the double parameters (no zero derivative carried through D1..D3); the
+// long double copy is the finite-difference reference's (tests/unit/law_finite_differences.h).
 struct LawModel {
-  std::tuple<PlantParams<double>, PlantParams<D1>, PlantParams<D2>, PlantParams<D3>,
-             PlantParams<long double>>
-      params;
+  std::tuple<PlantParams<double>, PlantParams<long double>> params;
   BacksteppingGains g;
   FlowVariant flow = FlowVariant::kExact;
   // g3 guard: inside the flow model the pressures are clamped to
@@ -101,7 +101,7 @@ struct LawModel {
   }
 
   void SetPlant(const PlantParams<double>& p) {
-    params = {p, p.Cast<D1>(), p.Cast<D2>(), p.Cast<D3>(), p.Cast<long double>()};
+    params = {p, p.Cast<long double>()};
   }
   // Adaptive estimates: theta1 = beta, theta2 = beta c.
   void SetHydraulics(double theta1, double theta2) {
@@ -130,7 +130,7 @@ struct LawInput {
 // controls x3d..x5d depend on x1..x4 only (strict-feedback form), so its seed is zero.
 template <class T>
 LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const State<T>& x = in.x;
   LawInput<Dual<T>> o;
   o.x = {Dual<T>(x[kX], x[kV]), Dual<T>(x[kV], Acceleration(p, x[kX], x[kV], x[kPc], in.ps)),
@@ -146,7 +146,7 @@ LawInput<Dual<T>> Lift(const LawModel& m, const LawInput<T>& in) {
 //   x3d = (1/A) [a p_s - m g + f_f(x2) + k1 (x1d - x1) + k2 (x2d - x2) + m x2d'].
 template <class T>
 T DesiredPressure(const LawModel& m, const LawInput<T>& in) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const T e1 = in.x[kX] - in.r[0], e2 = in.x[kV] - in.r[1];
   return (p.annulus_area * in.ps - p.mass * p.gravity + FrictionForce(p, in.x[kV]) -
           m.g.k1 * e1 - m.g.k2 * e2 + p.mass * in.r[2]) /
@@ -159,8 +159,8 @@ T Clamp(const T& v, const T& lo, const T& hi) {
 }
 
 // Spool gain dq/dx_v / c in the region of `xv_region` (eq. 3, or eq. 26 times A (x1 - L)).
-template <class T>
-T SpoolGainPerC(const PlantParams<T>& p, const T& rs, const T& rc, const T& xv_region) {
+template <class T, class P>
+T SpoolGainPerC(const PlantParams<P>& p, const T& rs, const T& rc, const T& xv_region) {
   if (xv_region > p.underlap) return rs;
   if (xv_region < -p.underlap) return rc;
   return rs + rc;
@@ -190,8 +190,8 @@ template <class T>
 struct SmoothFlowPerC {
   T phi, dphi;
 };
-template <class T>
-SmoothFlowPerC<T> SmoothFlow(const T& d, const T& rs, const T& rc, const T& xv, double eps) {
+template <class T, class L>
+SmoothFlowPerC<T> SmoothFlow(const L& d, const T& rs, const T& rc, const T& xv, double eps) {
   const SoftPlusValue<T> s = SoftPlus(T(xv + d), eps), c = SoftPlus(T(d - xv), eps);
   return {s.sp * rs - c.sp * rc, s.sp / s.r * rs + c.sp / c.r * rc};
 }
@@ -201,14 +201,14 @@ SmoothFlowPerC<T> SmoothFlow(const T& d, const T& rs, const T& rc, const T& xv, 
 // pressure by 0.20 um at eps = d/2, 0.70 um at d), and a law holding still would hold the load
 // off target (0.92 um with the paper's gains at 5 kHz and eps = d; 7..23 um with the gains a
 // 1 kHz tune found at d/2). C-infinity in the pressures, like phi.
-template <class T>
-T SmoothFlowAtNull(const T& d, const T& rs, const T& rc, double eps) {
+template <class T, class L>
+T SmoothFlowAtNull(const L& d, const T& rs, const T& rc, double eps) {
   return SmoothFlow(d, rs, rc, T(d * (rc - rs) / (rs + rc)), eps).phi;
 }
 
 // Exact inverse of eq. (3) / c in x_v at fixed roots: the three linear pieces (as SpoolForFlow).
-template <class T>
-T PiecewiseSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c) {
+template <class T, class L>
+T PiecewiseSpoolForFlow(const L& d, const T& rs, const T& rc, const T& q_per_c) {
   if (q_per_c >= T(2.0) * d * rs) return q_per_c / rs - d;   // x_v > d
   if (q_per_c <= T(-2.0) * d * rc) return q_per_c / rc + d;  // x_v < -d
   return (q_per_c - d * (rs - rc)) / (rs + rc);              // underlap
@@ -217,8 +217,8 @@ T PiecewiseSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c) 
 // x_v with phi(x_v) = q_per_c [m]: Newton from the piecewise inverse, the primal in double, then
 // steps in T itself, so that nested duals carry the exact derivatives of the implicit function
 // (x' = (q' - phi_t) / phi', and so on). phi is strictly increasing: the root is unique.
-template <class T>
-T SmoothSpoolForFlow(const T& d, const T& rs, const T& rc, const T& q_per_c, double eps) {
+template <class T, class L>
+T SmoothSpoolForFlow(const L& d, const T& rs, const T& rc, const T& q_per_c, double eps) {
   const double dv = Value(d), rsv = Value(rs), rcv = Value(rc), qv = Value(q_per_c);
   double xv = PiecewiseSpoolForFlow(dv, rsv, rcv, qv);
   for (int i = 0; i < kFlowNewtonSteps; ++i) {
@@ -255,7 +255,7 @@ struct Stage4 {
 template <class T>
 Stage4<T> SpoolDemand(const LawModel& m, const LawInput<T>& in, const T& x3d, const T& dx3d) {
   using std::sqrt;
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const T e2 = in.x[kV] - in.r[1], e3 = in.x[kPc] - x3d;
   const T target = dx3d - p.piston_area * e2 / m.g.gamma3 - m.g.k3 * e3;  // wanted p_c'
   const T V = ControlVolume(p, in.x[kX]);

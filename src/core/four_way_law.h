@@ -88,7 +88,7 @@ struct FourWayLawInput {
 // reference's and p_s's derivatives; x_v'' (the only rate that needs u) is not needed.
 template <class T>
 FourWayLawInput<Dual<T>> Lift(const LawModel& m, const FourWayLawInput<T>& in) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const FourWayState<T>& x = in.x;
   FourWayLawInput<Dual<T>> o;
   o.x = {Dual<T>(x[kFwX], x[kFwV]),
@@ -105,7 +105,7 @@ FourWayLawInput<Dual<T>> Lift(const LawModel& m, const FourWayLawInput<T>& in) {
 // (W9) [N].
 template <class T>
 T DesiredForce(const LawModel& m, const FourWayLawInput<T>& in) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const T e1 = in.x[kFwX] - in.r[0], e2 = in.x[kFwV] - in.r[1];
   return -p.mass * p.gravity + FrictionForce(p, in.x[kFwV]) - m.g.k1 * e1 - m.g.k2 * e2 +
          p.mass * in.r[2];
@@ -121,7 +121,7 @@ struct FourWayForceRate {
 template <class T>
 FourWayForceRate<T> ForceRateParts(const LawModel& m, const FourWayLawInput<T>& in,
                                    double eps) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const T &x = in.x[kFwX], &v = in.x[kFwV], &pa = in.x[kPa], &pb = in.x[kPb];
   const T ka = p.piston_area * EffectiveBulkModulus(p, pa) / VolumeA(p, x);
   const T kb = p.annulus_area * EffectiveBulkModulus(p, pb) / VolumeB(p, x);
@@ -147,7 +147,7 @@ FourWayForceRate<T> ForceRateParts(const LawModel& m, const FourWayLawInput<T>& 
 // and guard): for the Lyapunov identity and the adaptive regressor's analogue.
 template <class T>
 T LawForceRate(const LawModel& m, const FourWayLawInput<T>& in, const T& xv) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const double eps = m.FlowSmoothing();
   const FourWayForceRate<T> f = ForceRateParts(m, in, eps);
   if (eps > 0.0)
@@ -161,7 +161,7 @@ T LawForceRate(const LawModel& m, const FourWayLawInput<T>& in, const T& xv) {
 template <class T>
 Stage4<T> FourWaySpoolDemand(const LawModel& m, const FourWayLawInput<T>& in, const T& fd,
                              const T& dfd) {
-  const auto& p = m.P<T>();
+  const auto& p = m.P<double>();
   const T e2 = in.x[kFwV] - in.r[1];
   const T e3 = FourWayForce(p, in.x[kPa], in.x[kPb]) - fd;
   const T target = dfd - e2 / m.g.gamma3 - m.g.k3 * e3;  // wanted F'
@@ -191,7 +191,7 @@ Stage4<T> FourWayStage4Analytic(const LawModel& m, const FourWayLawInput<T>& in)
 template <class T>
 LawInput<T> ValveStageInput(const LawModel& m, const FourWayLawInput<T>& in) {
   LawInput<T> o;
-  o.x = {in.x[kFwX], in.x[kFwV], FourWayForce(m.P<T>(), in.x[kPa], in.x[kPb]), in.x[kFwXv],
+  o.x = {in.x[kFwX], in.x[kFwV], FourWayForce(m.P<double>(), in.x[kPa], in.x[kPb]), in.x[kFwXv],
          in.x[kFwXvDot]};
   o.r = in.r;
   o.ps = in.ps;

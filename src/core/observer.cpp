@@ -24,8 +24,8 @@ struct Spec<ThreeWayObserverModel> {
   static constexpr std::array<double, kN> kScale = kObserverScale;
   // The model's vector field with the disturbance force: v' gains d/m, d' = 0 (its random walk
   // is the process noise).
-  template <class T>
-  static std::array<T, kN> Field(const PlantParams<T>& p, const std::array<T, kN>& z, const T& u,
+  template <class T, class P>
+  static std::array<T, kN> Field(const PlantParams<P>& p, const std::array<T, kN>& z, const T& u,
                                  const T& ps) {
     const State<T> s = {z[kX], z[kV], z[kPc], z[kXv], z[kXvDot]};
     const State<T> f = Derivatives(p, s, u, ps);
@@ -72,8 +72,8 @@ struct Spec<FourWayObserverModel> {
   static constexpr std::size_t kD = kFourWayDisturbance;
   static constexpr std::array<Index, kM> kMeasured = {kFwX, kPa, kPb, kFwXv};
   static constexpr std::array<double, kN> kScale = {0.1, 0.1, 1e7, 1e7, 1e-3, 0.1, 1e3};
-  template <class T>
-  static std::array<T, kN> Field(const PlantParams<T>& p, const std::array<T, kN>& z, const T& u,
+  template <class T, class P>
+  static std::array<T, kN> Field(const PlantParams<P>& p, const std::array<T, kN>& z, const T& u,
                                  const T& ps) {
     const FourWayState<T> s = {z[kFwX], z[kFwV], z[kPa], z[kPb], z[kFwXv], z[kFwXvDot]};
     const FourWayState<T> f = FourWayDerivatives(p, s, u, ps);
@@ -154,8 +154,7 @@ std::string ValidateObserverConfig(const ObserverConfig& c) {
 
 template <class Model>
 BasicObserver<Model>::BasicObserver(const PlantParams<double>& model, const ObserverConfig& config)
-    : model_(WithFrictionSmoothing(model, config.friction_smoothing)),
-      model_dual_(model_.Cast<Jd>()), c_(config) {
+    : model_(WithFrictionSmoothing(model, config.friction_smoothing)), c_(config) {
   using S = Spec<Model>;
   const std::string bad = ValidateObserverConfig(c_);
   if (!bad.empty()) throw std::invalid_argument("observer: " + bad);
@@ -247,10 +246,11 @@ template <class Model>
 __attribute__((flatten)) bool BasicObserver<Model>::Propagate(double u, double dt, Vector& next,
                                                               Matrix& f) const {
   // One pass for all columns of F: direction j is seeded with z_j's scale, so that
-  // F_n(i, j) = dz_i/dz_j s_j / s_i comes out nondimensional.
+  // F_n(i, j) = dz_i/dz_j s_j / s_i comes out nondimensional. The parameters stay double: a
+  // constant's zero derivative would only be multiplied through.
   const Jd ud(u), psd(ps_);
   auto field = [&](double, const std::array<Jd, kN>& s) {
-    return Spec<Model>::Field(model_dual_, s, ud, psd);
+    return Spec<Model>::Field(model_, s, ud, psd);
   };
   std::array<Jd, kN> y;
   for (std::size_t i = 0; i < kN; ++i) y[i] = Jd(z_[i], Jd::Grad::Unit(i) * scale_[i]);

@@ -203,7 +203,6 @@ class BasicObserver {
   void ResetCovariance();
 
   PlantParams<double> model_;
-  PlantParams<Jd> model_dual_;
   ObserverConfig c_;
   Vector z_ = Vector::Zero();      // SI
   Vector scale_;                   // kObserverScale
