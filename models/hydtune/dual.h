@@ -31,7 +31,7 @@ struct Dual {
   friend Dual operator-(Dual a, const Dual& b) { return a -= b; }
   friend Dual operator*(const Dual& a, const Dual& b) { return {a.v * b.v, a.d * b.v + a.v * b.d}; }
   friend Dual operator/(const Dual& a, const Dual& b) {
-    const T inv = T(1.0) / b.v;
+    const T inv = 1.0 / b.v;
     const T q = a.v * inv;
     return {q, (a.d - q * b.d) * inv};
   }
@@ -49,7 +49,7 @@ struct Dual {
     return {a.v * inv, a.d * inv};
   }
   friend Dual operator/(double a, const Dual& b) {
-    const T inv = T(1.0) / b.v;
+    const T inv = 1.0 / b.v;
     const T q = a * inv;
     return {q, -(q * b.d) * inv};
   }
@@ -68,7 +68,7 @@ template <class T>
 Dual<T> sqrt(const Dual<T>& a) {
   using std::sqrt;
   const T s = sqrt(a.v);
-  return {s, a.d / (T(2.0) * s)};
+  return {s, a.d / (2.0 * s)};
 }
 template <class T>
 Dual<T> exp(const Dual<T>& a) {
@@ -80,7 +80,7 @@ template <class T>
 Dual<T> tanh(const Dual<T>& a) {
   using std::tanh;
   const T t = tanh(a.v);
-  return {t, a.d * (T(1.0) - t * t)};
+  return {t, a.d * (1.0 - t * t)};
 }
 template <class T>
 Dual<T> sin(const Dual<T>& a) {
