@@ -43,10 +43,8 @@ void TraceCsvStream::Ready(std::size_t rows) {
     ready_ = rows;
     failed = failed_;
   }
-  if (failed) {  // a write failed: the run stops with its error
-    Stop();
-    std::rethrow_exception(error_);
-  }
+  // A write failed: the run stops with its error (and its Abandon joins the finished thread).
+  if (failed) std::rethrow_exception(error_);
   cv_.notify_one();
 }
 

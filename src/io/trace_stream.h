@@ -2,7 +2,8 @@
 // second thread, which formats and writes it through CsvFileWriter and, once the run has
 // returned, puts the files in place. On two cores the text and the file system's work then cost
 // almost no wall time (they were a third of a 10 s `simulate`; README "Speed"). The bytes are
-// TraceCsv's and MeasuredCsv's (io/experiment.h). With one core, Commit writes everything after the run.
+// TraceCsv's and MeasuredCsv's (io/experiment.h). With one core, Commit writes everything after
+// the run.
 #pragma once
 
 #include <condition_variable>
