@@ -10,6 +10,8 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(HYDTUNE_BUILD_TESTS "Build tests and benchmarks" ON)
+# The sanitizer build leaves the benchmarks out: timings under ASan mean nothing.
+option(HYDTUNE_BENCHMARKS "Build the Google Benchmark executables (tests/bench)" ON)
 # libFuzzer targets (tests/fuzz, needs clang and HYDTUNE_BUILD_TESTS): use the "fuzz" preset.
 option(HYDTUNE_FUZZ "Build the libFuzzer targets" OFF)
 
@@ -22,7 +24,9 @@ find_package(CLI11 2.1 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 if(HYDTUNE_BUILD_TESTS)
   find_package(GTest REQUIRED)
-  find_package(benchmark REQUIRED)
+  if(HYDTUNE_BENCHMARKS)
+    find_package(benchmark REQUIRED)
+  endif()
 endif()
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)

@@ -16,6 +16,9 @@ cmake --build build-asan -j2
 # are run by the Release suite,
 # and their code paths here by the other identify tests (the same fits, score tests and
 # diagnostics, on the same generator). The 1000-plant Monte Carlo case (150 s here) is the same
-# code as case.check_samples_deterministic and the other check cases, which run here.
+# code as case.check_samples_deterministic and the other check cases, which run here. The two
+# longest four-way fits (IdentifyFourWay's default free set and its freed dead volumes: 170 s and
+# 140 s here) run the same residual, Jacobian and covariance code as case.identify_four_way and
+# IdentifyFourWay's leakage and valve-pair fits, which run here; only the free set differs.
 ctest --test-dir build-asan -j2 --output-on-failure --timeout 1800 -LE "regen|statistical" \
-  -E "WrongModelTest.FreeAutoRecoversTheParameters|WrongModelTest.FreeAutoOneStepRecordsTheSequence|case.identify_wrong_model_auto|case.identify_four_way_free_auto|case.check_rig_tuned_monte_carlo"
+  -E "WrongModelTest.FreeAutoRecoversTheParameters|WrongModelTest.FreeAutoOneStepRecordsTheSequence|case.identify_wrong_model_auto|case.identify_four_way_free_auto|case.check_rig_tuned_monte_carlo|IdentifyFourWay.RecoversBetaFlowCoefficientAndFriction|IdentifyFourWay.RecoversDeadVolumesWhenFreed"

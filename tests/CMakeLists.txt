@@ -31,19 +31,21 @@ endforeach()
 # the other identify cases, which the sanitizers do run.
 set_tests_properties(case.identify_sigma_coverage PROPERTIES LABELS statistical)
 
-# Benchmarks: built, not run by CTest.
-file(GLOB HYDTUNE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
-foreach(bench_src ${HYDTUNE_BENCH_SOURCES})
-  get_filename_component(bench_name ${bench_src} NAME_WE)
-  add_executable(${bench_name} ${bench_src})
-  target_link_libraries(${bench_name} PRIVATE hydtune_io_sim benchmark::benchmark)
-  if(bench_name STREQUAL "tune_bench")
-    target_link_libraries(${bench_name} PRIVATE hydtune_tune)
+# Benchmarks: built (not under the sanitizers: HYDTUNE_BENCHMARKS), not run by CTest.
+if(HYDTUNE_BENCHMARKS)
+  file(GLOB HYDTUNE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+  foreach(bench_src ${HYDTUNE_BENCH_SOURCES})
+    get_filename_component(bench_name ${bench_src} NAME_WE)
+    add_executable(${bench_name} ${bench_src})
+    target_link_libraries(${bench_name} PRIVATE hydtune_io_sim benchmark::benchmark)
+    if(bench_name STREQUAL "tune_bench")
+      target_link_libraries(${bench_name} PRIVATE hydtune_tune)
+    endif()
+    target_compile_definitions(${bench_name} PRIVATE HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endforeach()
+  if(TARGET identify_bench)
+    target_link_libraries(identify_bench PRIVATE hydtune_identify)
   endif()
-  target_compile_definitions(${bench_name} PRIVATE HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-endforeach()
-if(TARGET identify_bench)
-  target_link_libraries(identify_bench PRIVATE hydtune_identify)
 endif()
 
 # libFuzzer targets, one per parser (scripts/fuzz.sh; the "fuzz" preset compiles everything with
