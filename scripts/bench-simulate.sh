@@ -3,11 +3,11 @@
 # start, read, simulate, write the run CSV and metrics.json; no plots, no report page), against
 # the SciPy prototype of the same work (scripts/scipy_prototype.py).
 #   scripts/bench-simulate.sh [HYDTUNE_BINARY] [N]      (defaults: build/src/hydtune, 7)
-# Each path runs N times (the prototype SCIPY_N times, default N), in interleaved rounds; the
-# script prints the median wall and CPU (user + sys) time, the real-time factor (simulated 10 s /
-# median wall time) and the ratios, the prototype at its faster core (below). On a shared machine
-# wall time includes waiting for a core, so the CPU columns are the steadier measure; the load
-# average is printed with the figures.
+# Each path runs N times (the prototype SCIPY_N times on each core, default N), in interleaved
+# rounds; the script prints the median wall and CPU (user + sys) time, the real-time factor
+# (simulated 10 s / median wall time) and the ratios, the prototype at its faster core (below).
+# On a shared machine wall time includes waiting for a core, so the CPU columns are the steadier
+# measure; the load average is printed with the figures.
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
 bin=$(realpath "${1:-$src/build/src/hydtune}")
