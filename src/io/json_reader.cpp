@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "core/errors.h"
+#include "io/replace_file.h"
 
 namespace hydtune {
 namespace {
@@ -565,8 +566,7 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     std::remove(tmp.c_str());
     throw InputError(path + ": cannot write (" + std::strerror(err != 0 ? err : EIO) + ")");
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    err = errno;
+  if ((err = ReplaceFile(tmp, path)) != 0) {
     std::remove(tmp.c_str());
     throw InputError(path + ": cannot write (rename failed: " + std::strerror(err) + ")");
   }

@@ -81,8 +81,9 @@ class ObjectReader {
 // Levenshtein-nearest candidate within a small distance, or "" if none is close.
 std::string NearestName(const std::string& name, const std::vector<std::string>& candidates);
 
-// Every file hydtune writes: written to a temporary name in the same folder and renamed, so an
-// interrupted run leaves no half-written file. Throws InputError if the folder is not writable.
+// Every file hydtune writes: written to a temporary name in the same folder and put in place by
+// ReplaceFile (replace_file.h), so an interrupted run leaves no half-written file. Throws
+// InputError if the folder is not writable.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 // Stable, pretty JSON text (2-space indent, round-trip doubles) with a trailing newline.
 std::string DumpJson(const Json& j);

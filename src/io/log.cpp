@@ -17,6 +17,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "io/replace_file.h"
 #include "io/units.h"
 
 namespace hydtune {
@@ -712,8 +713,7 @@ void CsvFileWriter::Commit() {
     ::unlink(tmp_.c_str());
     Fail(err, nullptr);
   }
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    const int err = errno;
+  if (const int err = ReplaceFile(tmp_, path_); err != 0) {
     ::unlink(tmp_.c_str());
     Fail(err, "rename failed: ");
   }

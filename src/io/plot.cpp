@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/replace_file.h"
+
 extern char** environ;
 
 namespace hydtune {
@@ -54,7 +56,7 @@ std::optional<std::string> RunGnuplot(const std::string& script_text, const std:
     return rc < 0 ? "plot skipped: gnuplot is not installed (apt-get install gnuplot-nox)"
                   : "plot skipped: gnuplot failed on " + svg;
   }
-  if (std::rename(tmp_svg.c_str(), svg.c_str()) != 0) {
+  if (ReplaceFile(tmp_svg, svg) != 0) {
     std::remove(tmp_svg.c_str());
     return "plot skipped: cannot rename to " + svg;
   }

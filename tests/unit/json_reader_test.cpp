@@ -13,6 +13,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "io/replace_file.h"
 
 namespace hydtune {
 namespace {
@@ -322,6 +323,71 @@ TEST_F(JsonReaderTest, WriteFileAtomicFailureNamesThePath) {
   EXPECT_TRUE(Contains(FailureOf([&] { WriteFileAtomic(sub, "x"); }), sub + ": cannot write"));
   struct stat st {};
   EXPECT_NE(::stat((sub + ".tmp." + std::to_string(::getpid())).c_str(), &st), 0);
+}
+
+namespace {
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+void Spit(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+bool Exists(const std::string& path) {
+  struct stat st {};
+  return ::lstat(path.c_str(), &st) == 0;
+}
+}  // namespace
+
+// The exchange path (an existing file) and the rename path (none) both leave the new content at
+// `path` and nothing at the temporary name.
+TEST_F(JsonReaderTest, ReplaceFileSwapsInTheNewFileAndRemovesTheOld) {
+  const std::string path = dir_ + "/run.csv", tmp = dir_ + "/run.csv.tmp";
+  Spit(tmp, "new\n");
+  ASSERT_EQ(ReplaceFile(tmp, path), 0);  // no previous file
+  EXPECT_EQ(Slurp(path), "new\n");
+  EXPECT_FALSE(Exists(tmp));
+  // A second name for the previous file keeps its content: it was replaced, not overwritten.
+  const std::string other = dir_ + "/kept.csv";
+  ASSERT_EQ(::link(path.c_str(), other.c_str()), 0);
+  Spit(tmp, "newer\n");
+  ASSERT_EQ(ReplaceFile(tmp, path), 0);
+  EXPECT_EQ(Slurp(path), "newer\n");
+  EXPECT_EQ(Slurp(other), "new\n");
+  EXPECT_FALSE(Exists(tmp));
+}
+
+TEST_F(JsonReaderTest, ReplaceFileReplacesALinkAndNotItsTarget) {
+  const std::string target = dir_ + "/target.csv", path = dir_ + "/link.csv";
+  const std::string tmp = dir_ + "/link.csv.tmp";
+  Spit(target, "target\n");
+  ASSERT_EQ(::symlink(target.c_str(), path.c_str()), 0);
+  Spit(tmp, "new\n");
+  ASSERT_EQ(ReplaceFile(tmp, path), 0);
+  struct stat st {};
+  ASSERT_EQ(::lstat(path.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISREG(st.st_mode));
+  EXPECT_EQ(Slurp(path), "new\n");
+  EXPECT_EQ(Slurp(target), "target\n");
+  EXPECT_FALSE(Exists(tmp));
+}
+
+// An exchange with a folder would succeed and move the folder to the temporary name.
+TEST_F(JsonReaderTest, ReplaceFileRefusesAFolderAndLeavesIt) {
+  const std::string path = dir_ + "/out", tmp = dir_ + "/out.tmp";
+  ASSERT_EQ(::mkdir(path.c_str(), 0700), 0);
+  Spit(path + "/inside", "x");
+  Spit(tmp, "new\n");
+  EXPECT_NE(ReplaceFile(tmp, path), 0);
+  struct stat st {};
+  ASSERT_EQ(::lstat(path.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISDIR(st.st_mode));
+  EXPECT_EQ(Slurp(path + "/inside"), "x");
+  EXPECT_EQ(Slurp(tmp), "new\n");  // left to the caller, which removes it
+  // An empty folder too: rename(2) of a file onto any folder fails (EISDIR).
+  const std::string empty = dir_ + "/empty";
+  ASSERT_EQ(::mkdir(empty.c_str(), 0700), 0);
+  EXPECT_NE(ReplaceFile(tmp, empty), 0);
+  ASSERT_EQ(::lstat(empty.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISDIR(st.st_mode));
 }
 
 TEST(DumpJsonTest, PrettyRoundTripWithNewline) {
