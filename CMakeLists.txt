@@ -20,6 +20,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(NLopt 2.7 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
 find_package(SUNDIALS 6.4 REQUIRED)
+# Debian's static dense solver names the shared dense matrix as its dependency; the static one
+# holds the same code and lets `hydtune` link with no shared library at all (src/CMakeLists.txt).
+set_target_properties(SUNDIALS::sunlinsoldense_static PROPERTIES INTERFACE_LINK_LIBRARIES
+                      "$<LINK_ONLY:-lm>;SUNDIALS::sunmatrixdense_static")
 find_package(CLI11 2.1 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 if(HYDTUNE_BUILD_TESTS)
