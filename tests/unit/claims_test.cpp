@@ -109,7 +109,7 @@ Json Runs() {
 Claim ValueClaim(const std::string& value, const std::string& op, double threshold,
                  double margin = 0.25) {
   Claim c;
-  c.id = "t";
+  c.id = std::string("t");  // not = "t", which GCC 12 flags (a false -Wrestrict)
   c.value = value;
   c.op = op;
   c.threshold = threshold;
