@@ -67,8 +67,8 @@ class CsvWriter {
 };
 
 // The same CSV text as CsvWriter, streamed through a fixed 256 KiB buffer into a temporary file
-// beside `path` (path + ".tmp.<pid>") and renamed onto `path` by Commit(): the text is never
-// held whole, and `path` is either the old file or the complete new one. No fsync, as
+// beside `path` (path + ".tmp.<pid>") and put in place by Commit() (ReplaceFile): the text is
+// never held whole, and `path` is either the old file or the complete new one. No fsync, as
 // WriteFileAtomic. Destroyed without Commit() (an exception on the way), the temporary file is
 // removed. InputError "<path>: cannot write (<reason>)" on any failure.
 class CsvFileWriter {
