@@ -80,8 +80,8 @@ void WriteAnalyzeReport(const std::string& dir, const std::string& what,
   static const char* kCaptions[] = {
       "Loop at the valve command: Bode magnitude and phase",
       "Closed loop x / x_ref (dotted: each point's -3 dB bandwidth)",
-      "Gain, phase and delay margins against the extension (red: the floors GM 2 and one "
-      "sample)",
+      ("Gain, phase and delay margins against the extension (red: the floors GM 2 and one "
+       "sample)"),
       "Closed-loop poles in the z-plane (dashed: the unit circle)"};
   page.Heading("Plots");
   std::vector<std::string> sources = {json};
