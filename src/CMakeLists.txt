@@ -52,8 +52,9 @@ add_executable(hydtune ${HYDTUNE_CLI_SOURCES})
 target_link_libraries(hydtune PRIVATE hydtune_io_sim hydtune_cli_common)
 # A quick start for hydtune and hydtune-optimize (README "Speed"): static SUNDIALS (above) and
 # C++ runtime, a fixed load address (no PIE: its few thousand relocations cost 0.6 ms of every
-# start) and only the shared libraries a program calls (--as-needed: hydtune then loads libm and
-# libc alone). Not under the sanitizers, whose runtimes expect the shared C++ library and PIE.
+# start) and only the shared libraries a program calls (--as-needed: hydtune-optimize then loads
+# NLopt, libm and libc; hydtune, below, none). Not under the sanitizers, whose runtimes expect the
+# shared C++ library and PIE.
 function(hydtune_quick_start target)
   if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
     target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc -no-pie
