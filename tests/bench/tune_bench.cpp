@@ -1,5 +1,7 @@
 // optimize's cost per candidate: the stability check (RK4/4 map) plus N scenarios of 2 s at
-// 1 kHz (RK4/4), backstepping with exact derivatives. items_per_second = candidate evaluations per second.
+// 1 kHz (RK4/4), backstepping with exact derivatives. The candidate must pass the check, or
+// nothing is simulated: the paper's gains with k3 = 100, used until 17 Dec 2026, no longer do
+// (spectral radius 1.10 along the 6 Hz sine). items_per_second = candidate evaluations per second.
 // Issue target: >= 2000 candidates x 3 scenarios x 2 s in < 60 s on 2 cores (>= 33 evals/s).
 #include <benchmark/benchmark.h>
 
@@ -25,19 +27,36 @@ TuneConfig Config(int scenarios) {
   WriteFileAtomic(path, std::string(R"({"schema": "hydtune.tune/1", "name": "bench",
     "plant": ")") + HYDTUNE_SOURCE_DIR + R"(/models/paper_rig.json",
     "defaults": { "duration": "2 s", "integrator": { "type": "rk", "substeps": 4 } },
-    "controller": { "type": "backstepping", "k1": 4e5, "k2": 1e4, "k3": 100, "k4": 200, "k5": 200,
-                    "gamma4": 3e10, "gamma5": 3e7, "free": { "k3": [1, 1e4] } },
+    "controller": { "type": "backstepping", "k1": 1448490.9805653845, "k2": 16978.73605493751,
+                    "k3": 454.97547203567655, "k4": 64.02544412455795, "k5": 285.63354029955957,
+                    "gamma4": 149085384088.27637, "gamma5": 1063593.0128875042,
+                    "free": { "k3": [1, 1e4] } },
+    "stability": { "extensions": ["0.15 m", "0.2 m", "0.25 m", "0.292 m"],
+                   "min_gain_margin": 1.5, "min_delay_margin": "0.25 ms" },
     "scenarios": [)" + list + "]}");
   return LoadTune(path);
 }
+
+// The candidate: the gains of the worked example's deployable backstepping
+// (experiments/tuned/tune_backstepping.controller.json), here on true states, with k3 the free
+// gain evaluated, at that tune's stroke points. Tuned on the observer, these gains have on true
+// states a gain margin of 1.67 at rest and a delay margin of 0.41 ms along the 6 Hz sine, so the
+// floors here are 1.5 and 0.25 ms, not the defaults 2 and 1 ms: the check's work is the same at
+// any floor, and only a candidate that passes it is simulated.
+constexpr double kK3 = 454.97547203567655;
 
 // Arg 0: scenarios, arg 1: threads.
 void BM_EvaluateCandidate(benchmark::State& state) {
   const TuneConfig c = Config(static_cast<int>(state.range(0)));
   double sum = 0.0;
   for (auto _ : state) {
-    const Evaluation e = EvaluateCandidate(c, c.controller, {100.0}, static_cast<int>(state.range(1)));
-    if (!e.feasible) state.SkipWithError("candidate unexpectedly infeasible");
+    const Evaluation e = EvaluateCandidate(c, c.controller, {kK3}, static_cast<int>(state.range(1)));
+    if (!e.feasible) {
+      const std::string why = "candidate unexpectedly infeasible: " +
+                              DescribeViolation(e, c.controller.stability, c.sample_rate);
+      state.SkipWithError(why.c_str());
+      break;
+    }
     sum += e.cost;
   }
   benchmark::DoNotOptimize(sum);
