@@ -50,7 +50,8 @@ void BM_EvaluateCandidate(benchmark::State& state) {
   const TuneConfig c = Config(static_cast<int>(state.range(0)));
   double sum = 0.0;
   for (auto _ : state) {
-    const Evaluation e = EvaluateCandidate(c, c.controller, {kK3}, static_cast<int>(state.range(1)));
+    const Evaluation e =
+        EvaluateCandidate(c, c.controller, {kK3}, static_cast<int>(state.range(1)));
     if (!e.feasible) {
       const std::string why = "candidate unexpectedly infeasible: " +
                               DescribeViolation(e, c.controller.stability, c.sample_rate);
