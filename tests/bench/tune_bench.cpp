@@ -6,8 +6,10 @@
 #include <benchmark/benchmark.h>
 
 #include <string>
+#include <vector>
 
 #include "io/json_reader.h"
+#include "tune/evaluation.h"
 #include "tune/optimize.h"
 
 namespace hydtune::tune {
@@ -24,6 +26,12 @@ TuneConfig Config(int scenarios) {
     list += refs[i];
   }
   const std::string path = "/tmp/hydtune_tune_bench_" + std::to_string(scenarios) + ".json";
+  // The candidate is the spec's start: the gains of the worked example's deployable backstepping
+  // (experiments/tuned/tune_backstepping.controller.json), here on true states, at that tune's
+  // stroke points. Tuned on the observer, these gains have on true states a gain margin of 1.67
+  // at rest and a delay margin of 0.41 ms along the 6 Hz sine, so the floors here are 1.5 and
+  // 0.25 ms, not the defaults 2 and 1 ms: the check's work is the same at any floor, and only a
+  // candidate that passes it is simulated.
   WriteFileAtomic(path, std::string(R"({"schema": "hydtune.tune/1", "name": "bench",
     "plant": ")") + HYDTUNE_SOURCE_DIR + R"(/models/paper_rig.json",
     "defaults": { "duration": "2 s", "integrator": { "type": "rk", "substeps": 4 } },
@@ -37,21 +45,14 @@ TuneConfig Config(int scenarios) {
   return LoadTune(path);
 }
 
-// The candidate: the gains of the worked example's deployable backstepping
-// (experiments/tuned/tune_backstepping.controller.json), here on true states, with k3 the free
-// gain evaluated, at that tune's stroke points. Tuned on the observer, these gains have on true
-// states a gain margin of 1.67 at rest and a delay margin of 0.41 ms along the 6 Hz sine, so the
-// floors here are 1.5 and 0.25 ms, not the defaults 2 and 1 ms: the check's work is the same at
-// any floor, and only a candidate that passes it is simulated.
-constexpr double kK3 = 454.97547203567655;
-
 // Arg 0: scenarios, arg 1: threads.
 void BM_EvaluateCandidate(benchmark::State& state) {
   const TuneConfig c = Config(static_cast<int>(state.range(0)));
+  const std::vector<double> gains = StartGains(c.controller);
   double sum = 0.0;
   for (auto _ : state) {
     const Evaluation e =
-        EvaluateCandidate(c, c.controller, {kK3}, static_cast<int>(state.range(1)));
+        EvaluateCandidate(c, c.controller, gains, static_cast<int>(state.range(1)));
     if (!e.feasible) {
       const std::string why = "candidate unexpectedly infeasible: " +
                               DescribeViolation(e, c.controller.stability, c.sample_rate);
