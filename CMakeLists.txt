@@ -8,6 +8,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# ccache (scripts/install-deps.sh installs it) makes a rebuild of unchanged units, in this tree
+# or a second clone (CCACHE_BASEDIR, scripts/test.sh), a cache lookup.
+option(HYDTUNE_CCACHE "Compile through ccache when it is installed" ON)
+find_program(HYDTUNE_CCACHE_PROGRAM ccache)
+if(HYDTUNE_CCACHE AND HYDTUNE_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HYDTUNE_CCACHE_PROGRAM})
+endif()
 
 option(HYDTUNE_BUILD_TESTS "Build tests and benchmarks" ON)
 # The sanitizer build leaves the benchmarks out: timings under ASan mean nothing.
