@@ -1,7 +1,17 @@
-include(GoogleTest)
+# Test tiers (docs/testing.md). Every CTest test carries exactly one tier label:
+#   quick        seconds each; scripts/test.sh runs it in Release and under the sanitizers
+#   slow         up to a few minutes each in Release; scripts/test.sh runs it in Release
+#   statistical  many seeds of a fit or a Monte Carlo: coverage figures, not single facts
+#   regen        regenerates committed outputs (full worked tunes, the golden files)
+#   browser      opens a report in headless Chromium
+# scripts/test.sh --full runs every tier, and quick and slow under the sanitizers, except the
+# tests also labelled no_sanitizer: those whose sanitizer run would take tens of minutes while
+# the same code runs there in another test (each says which).
+include(tiers.cmake)
 
-# GoogleTest units: one executable, each test its own CTest entry, each process its own scratch
-# folder (unit/main.cpp).
+# GoogleTest units: one executable. CTest runs it once per suite (--gtest_filter=Suite.*), so a
+# suite's SetUpTestSuite fixture runs once; each process gets its own scratch folder
+# (unit/main.cpp). A single test whose tier differs from its suite's runs as its own entry.
 file(GLOB HYDTUNE_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 add_executable(hydtune_unit_tests unit/main.cpp ${HYDTUNE_UNIT_SOURCES})
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_io_sim GTest::gtest)
@@ -10,8 +20,7 @@ target_link_libraries(hydtune_unit_tests PRIVATE hydtune_tune_search hydtune_dep
 target_compile_definitions(hydtune_unit_tests PRIVATE
   HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HYDTUNE_BINARY="$<TARGET_FILE:hydtune>")
 add_dependencies(hydtune_unit_tests hydtune)
-gtest_discover_tests(hydtune_unit_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "HYDTUNE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+hydtune_add_unit_suites(hydtune_unit_tests ${HYDTUNE_UNIT_SOURCES})
 
 # JSON-driven cases: every tests/cases/*.json is its own CTest test (adding a case is adding a
 # file; CONFIGURE_DEPENDS re-globs on the next build).
@@ -21,15 +30,11 @@ target_compile_definitions(hydtune_case_runner PRIVATE
   HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HYDTUNE_BINARY="$<TARGET_FILE:hydtune>")
 add_dependencies(hydtune_case_runner hydtune)
 file(GLOB HYDTUNE_CASES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.json)
+# Each case file names its tier(s) in "labels" (tiers.cmake); a case whose command runs
+# "--threads" N reserves N processors.
 foreach(case_file ${HYDTUNE_CASES})
-  get_filename_component(case_name ${case_file} NAME_WE)
-  add_test(NAME case.${case_name} COMMAND hydtune_case_runner ${case_file})
-  set_tests_properties(case.${case_name} PROPERTIES TIMEOUT 600)
+  hydtune_add_case(${case_file})
 endforeach()
-# The 20-seed sigma coverage (40 simulate + identify runs, 4 min in Release) is statistics, not
-# memory safety: the sanitizer suite leaves it out (label statistical); every path it runs is in
-# the other identify cases, which the sanitizers do run.
-set_tests_properties(case.identify_sigma_coverage PROPERTIES LABELS statistical)
 
 # Benchmarks: built (not under the sanitizers: HYDTUNE_BENCHMARKS), not run by CTest.
 if(HYDTUNE_BENCHMARKS)
@@ -52,7 +57,7 @@ endif()
 # -fsanitize=fuzzer-no-link,address,undefined so hydtune_core is coverage-instrumented).
 if(HYDTUNE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "HYDTUNE_FUZZ needs clang (libFuzzer): cmake --preset fuzz")
+    message(FATAL_ERROR "HYDTUNE_FUZZ needs clang (libFuzzer): cmake --preset sanitize")
   endif()
   set(HYDTUNE_FUZZ_TARGETS fuzz_plant fuzz_experiment fuzz_column_map fuzz_log)
   foreach(fuzz_target ${HYDTUNE_FUZZ_TARGETS})
@@ -63,6 +68,13 @@ if(HYDTUNE_FUZZ)
     target_link_options(${fuzz_target} PRIVATE -fsanitize=fuzzer,address,undefined)
   endforeach()
   add_custom_target(fuzz_targets DEPENDS ${HYDTUNE_FUZZ_TARGETS})
+  # The corpora (seeds and regression-* reproducers) replayed as tests: each input runs once
+  # through its parser under the sanitizers (libFuzzer's reproduce mode, files as arguments).
+  foreach(fuzz_target ${HYDTUNE_FUZZ_TARGETS})
+    file(GLOB corpus_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${fuzz_target}/*)
+    add_test(NAME fuzz_replay.${fuzz_target} COMMAND ${fuzz_target} ${corpus_files})
+    set_tests_properties(fuzz_replay.${fuzz_target} PROPERTIES LABELS quick TIMEOUT 600)
+  endforeach()
 endif()
 
 # The deploy demo closes the loop through the runtime on the identification example's true
@@ -77,7 +89,7 @@ add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5
          --use pd_baseline)
-set_tests_properties(deploy_demo PROPERTIES
+set_tests_properties(deploy_demo PROPERTIES LABELS quick
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
 # A four_way rig (p_a, p_b in place of p_c): the four-way tune's PD baseline, from its file's
@@ -85,7 +97,7 @@ set_tests_properties(deploy_demo PROPERTIES
 add_test(NAME deploy_demo_four_way COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_four_way.controller.json
          ${CMAKE_SOURCE_DIR}/models/four_way_example.json --rate-limit 0.5 --use pd_baseline)
-set_tests_properties(deploy_demo_four_way PROPERTIES
+set_tests_properties(deploy_demo_four_way PROPERTIES LABELS quick
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
 # The same rig with the tune's backstepping on its two-pressure observer (x 1 um, each chamber
@@ -93,26 +105,27 @@ set_tests_properties(deploy_demo_four_way PROPERTIES
 add_test(NAME deploy_demo_four_way_backstepping COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_four_way.controller.json
          ${CMAKE_SOURCE_DIR}/models/four_way_example.json --rate-limit 0.5)
-set_tests_properties(deploy_demo_four_way_backstepping PROPERTIES
+set_tests_properties(deploy_demo_four_way_backstepping PROPERTIES LABELS quick
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
 add_test(NAME deploy_demo_ideal COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5
          --noise 0 --delay 0)
-set_tests_properties(deploy_demo_ideal PROPERTIES
+set_tests_properties(deploy_demo_ideal PROPERTIES LABELS quick
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
 add_test(NAME deploy_demo_rig_backstepping COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
-set_tests_properties(deploy_demo_rig_backstepping PROPERTIES PASS_REGULAR_EXPRESSION "never")
+set_tests_properties(deploy_demo_rig_backstepping PROPERTIES LABELS quick
+  PASS_REGULAR_EXPRESSION "never")
 # Worked example 2 tuned under rig conditions (experiments/examples/tune_identified.json): the
 # backstepping on its observer settles on the same rig defaults (noise, 0.5 ms delay).
 add_test(NAME deploy_demo_rig_tuned COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/experiments/tuned/tune_identified.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5)
-set_tests_properties(deploy_demo_rig_tuned PROPERTIES
+set_tests_properties(deploy_demo_rig_tuned PROPERTIES LABELS quick
   PASS_REGULAR_EXPRESSION "faults 0,"
   FAIL_REGULAR_EXPRESSION "never")
 
@@ -136,6 +149,13 @@ foreach(report_kind simulate identify optimize analyze)
   add_test(NAME report_browser.${report_kind}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/check_report.sh browser ${report_kind}
                    $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(report.${report_kind} PROPERTIES TIMEOUT 600)
-  set_tests_properties(report_browser.${report_kind} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+  set(report_tier slow)  # simulate, identify and optimize run their command: 15-30 s
+  if(report_kind STREQUAL "analyze")
+    set(report_tier quick)
+  endif()
+  set_tests_properties(report.${report_kind} PROPERTIES TIMEOUT 600 LABELS ${report_tier})
+  set_tests_properties(report_browser.${report_kind} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+                       LABELS browser)
 endforeach()
+
+hydtune_check_tiers()

@@ -4,6 +4,7 @@
 //
 // Case keys:
 //   "description": text
+//   "labels": ["quick"]  the case's test tier (tests/tiers.cmake; read by CMake, not here)
 //   "files": {"name": <JSON value written as JSON> | "<text written verbatim>"}
 //   "command": ["simulate", "{source}/experiments/x.json", "--out", "{tmp}/out"]  (or a list of
 //              such lists, run in order; each must exit 0 except the last)
