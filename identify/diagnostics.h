@@ -42,7 +42,8 @@ struct NoiseRatio {
   double ratio = 0.0;         // residual_rms / noise_sigma
 };
 
-// Thresholds of `consistent`, calibrated on right-model logs (README "When the model is wrong").
+// Thresholds of `consistent`, calibrated on right-model logs (docs/identification.md, "When the
+// model is wrong").
 struct ConsistencyLimits {
   double max_noise_ratio = 1.6;              // residual RMS / noise sigma, each channel
   double max_autocorrelation_factor = 5.0;  // N / N_eff of the worst channel

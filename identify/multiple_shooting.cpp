@@ -42,7 +42,7 @@ bool SegmentSandwich(ceres::Problem& problem, const std::vector<double*>& order,
   const double s = static_cast<double>(nc);
   // CR1's C / (C - 1), and the t quantile of C - 1 degrees of freedom over the normal one as
   // a factor of sigma (covariance.h): with the 15 clusters of a 7.5 s fit, the plain sandwich
-  // put the truth within 2 sigma in 17-19 of 20 seeds (README, Identification).
+  // put the truth within 2 sigma in 17-19 of 20 seeds (docs/identification.md).
   const double f = ClusterSigmaFactor(static_cast<std::size_t>(nc));
   *out = m * (s > 1.0 ? s / (s - 1.0) * f * f : 1.0);
   return out->allFinite();

@@ -32,7 +32,7 @@ constexpr Row kRows[] = {
 
 // Rows in ParamId order, each naming a scalar field that tune may vary too (the same names and
 // the same parameters on both sides of an identified plant file). A four-way-only field is
-// exempt from `variable`: tune does not yet work on a four-way plant (issue 15).
+// exempt from the `variable` requirement.
 static_assert([] {
   int i = 0;
   for (const Row& r : kRows) {

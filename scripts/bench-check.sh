@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Timed Monte Carlo check for issue 12's target: 1000 plants x 2 s of closed-loop backstepping
+# Timed Monte Carlo check against its target: 1000 plants x 2 s of closed-loop backstepping
 # with the observer in <= 3 s on 2 cores (tests/bench/check_1000.tune.json,
 # tests/bench/check_observer.controller.json). Runs N times (default 3) and prints each run's
 # wall and CPU time and the median wall time, with the load average: on a shared machine wall

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Timed optimize run for the target: >= 2000 candidates x 3 scenarios x 2 s in < 60 s
+# Timed optimize run against its target: >= 2000 candidates x 3 scenarios x 2 s in < 60 s
 # on 2 cores (tests/bench/tune_2000.json). Prints the run's summary line: candidates, wall time,
 # candidates per second. Expects a Release build in build/ (scripts/test.sh makes one).
 # It measures throughput: under the check's default gain- and delay-margin floors its

@@ -3,7 +3,7 @@
 #   scripts/golden.sh check  HYDTUNE_BINARY   exit 1 on any difference (CTest: golden_outputs)
 #   scripts/golden.sh update HYDTUNE_BINARY   rewrite tests/golden/outputs.sha256
 # Outputs: every experiment's metrics.json and run CSVs (experiments/ and experiments/examples/),
-# the identify example's identified.json and the six tuned controller files (the two rig
+# the identify example's identified.json and the five tuned controller files (the two rig
 # tunes' regeneration takes about 1 min and 30 s, the four-way tune's 35 s). The committed files
 # (identified.json, experiments/tuned/*.json) are compared with what the commands give now; the
 # simulation outputs, which are not committed, with the SHA-256 manifest tests/golden/outputs.sha256.
@@ -62,5 +62,5 @@ same "$src/experiments/tuned/tune_identified_ideal.controller.json" tune_identif
 same "$src/experiments/tuned/tune_backstepping.controller.json" tune_backstepping.controller.json
 same "$src/experiments/tuned/tune_identified.controller.json" tune_identified.controller.json
 same "$src/experiments/tuned/tune_four_way.controller.json" tune_four_way.controller.json
-[ $status -eq 0 ] && echo "golden: $(wc -l < outputs.sha256) simulation outputs, identified.json and 6 tuned controllers byte-identical"
+[ $status -eq 0 ] && echo "golden: $(wc -l < outputs.sha256) simulation outputs, identified.json and 5 tuned controllers byte-identical"
 exit $status

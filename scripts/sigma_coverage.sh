@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Coverage of identify's reported sigma (issue 13, item 4): over N noise seeds, how often the
+# Coverage of identify's reported sigma : over N noise seeds, how often the
 # true value lies within 2 sigma, the mean z and the largest |z|, per parameter, with a right
 # model. The plants, the guess and the experiments are those of
 # tests/cases/identify_sigma_coverage.json (the CTest case checks 20 seeds); the logs come from

@@ -1,4 +1,4 @@
-# The floors as targets (README "Architecture"); each links only what is below it.
+# The floors as targets (docs/architecture.md); each links only what is below it.
 #   hydtune_core    signals, sensors, controllers, observers: models + Eigen, no solvers, no files
 #   hydtune_sim     integrators (SUNDIALS), closed-loop simulation, replay, metrics
 #   hydtune_io      file formats a rig program needs: JSON with units, plant and controller
@@ -50,7 +50,7 @@ list(REMOVE_ITEM HYDTUNE_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.
      ${CLI}/optimize_main.cpp ${CLI}/app.cpp ${CLI}/interrupt.cpp)
 add_executable(hydtune ${HYDTUNE_CLI_SOURCES})
 target_link_libraries(hydtune PRIVATE hydtune_io_sim hydtune_cli_common)
-# A quick start for hydtune and hydtune-optimize (README "Speed"): static SUNDIALS (above) and
+# A quick start for hydtune and hydtune-optimize (docs/benchmarks.md): static SUNDIALS (above) and
 # C++ runtime, a fixed load address (no PIE: its few thousand relocations cost 0.6 ms of every
 # start) and only the shared libraries a program calls (--as-needed: hydtune-optimize then loads
 # NLopt, libm and libc; hydtune, below, none). Not under the sanitizers, whose runtimes expect the

@@ -87,7 +87,7 @@ struct ParameterRange {
 // The bound's value [SI] on `nominal`.
 double RangeValue(const ParameterRange& r, const RangeBound& b, const PlantParams<double>& nominal);
 
-// The ranges check uses without a tune file (issue 11's rig conditions): valve natural frequency
+// The ranges check uses without a tune file (the rig conditions): valve natural frequency
 // -20..+20 %, mass 0..+10 %, bulk modulus -20..0 %, Coulomb friction 0..60 N, valve delay
 // 0..0.5 ms.
 std::vector<ParameterRange> DefaultRanges();

@@ -23,7 +23,7 @@ namespace hydtune::tune {
 // Scenario limits of the default check (no tune file).
 inline constexpr double kCheckMaxSaturation = 0.05;      // fraction of the metrics window
 inline constexpr double kCheckMaxRmsError = 5e-3;        // [m], the tune default
-inline constexpr double kCheckMaxResidualMotion = 20e-6;  // [m], holding still (issue 11)
+inline constexpr double kCheckMaxResidualMotion = 20e-6;  // [m], holding still (rig conditions)
 
 // The check's setup without a tune file, on `plant` at `sample_rate`: a 6 Hz 10 mm sine about
 // mid-stroke for 2 s ("sine_6hz"), and holding still for 1 s at each DefaultRestPoints point

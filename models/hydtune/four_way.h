@@ -1,4 +1,4 @@
-// The four-way configuration (issue 15): a matched, symmetric four-way (4/3) valve driving both
+// The four-way configuration: a matched, symmetric four-way (4/3) valve driving both
 // chambers of a differential (a < A) or double-rod (a = A) cylinder. A positive spool opens
 // P -> A and B -> T. The same PlantParams as the three-way plant (configuration kFourWay); the
 // valve edges, the signed root R, the cavitation floor, friction, end stops and the spool

@@ -77,7 +77,7 @@ struct PlantParams {
   T leakage_internal{0.0};        // c_i   [m^3 / (s Pa)] [4], laminar, across the piston A -> B
   T mass{30.0};                   // m     [kg]
   T gravity{9.81};                // g     [m/s^2], enters eq. (6) as +g (x along gravity)
-  // Regularisation, documented in README "Plant model":
+  // Regularisation, documented in docs/model.md:
   T laminar_pressure{1e4};        // p_lam [Pa]: sgn(dp) sqrt|dp| -> dp (dp^2 + p_lam^2)^(-1/4)
   T cavitation_pressure{-1e5};    // p_cav [Pa] gauge: effective beta falls to 0 below p_cav
   T cavitation_width{5e4};        // [Pa]: beta_eff = beta (1 + tanh((p_c - p_cav) / width)) / 2

@@ -26,7 +26,7 @@ struct PlantParams;
 // Which rig a plant file describes ("configuration" in the file; plant.h has the equations):
 //   kThreeWay  the paper's: a three-way valve on the cap side, the rod side held at supply.
 //   kFourWay   a four-way (4/3) valve driving both chambers of a differential or double-rod
-//              cylinder (issue 15).
+//              cylinder.
 enum class Configuration : unsigned char { kThreeWay = 1, kFourWay = 2 };
 
 // What the physics needs of a value on its own. Relations between fields are FieldInfo::below

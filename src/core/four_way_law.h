@@ -1,4 +1,4 @@
-// Backstepping for the four-way plant (models/hydtune/four_way.h, issue 15), designed on the load
+// Backstepping for the four-way plant (models/hydtune/four_way.h), designed on the load
 // force F = A p_a - a p_b [N] in place of eq. (6)'s p_c. The stages are the three-way law's
 // (backstepping_law.h), with its Dual machinery, smoothed edges and Newton inverse reused:
 //

@@ -2,7 +2,7 @@
 // blocks of at least kLargeBlockBytes are carved from mappings of whole 2 MiB pages advised as
 // transparent huge pages (LargeRegions below), so they fault in once instead of once per
 // 4 KiB page. On this project's VMs a page fault costs about 13 us: an 800 KB trace took 2.6 ms
-// to touch, 0.07 ms as one huge page (README "Speed"). Smaller blocks go to operator new. Where
+// to touch, 0.07 ms as one huge page (docs/benchmarks.md). Smaller blocks go to operator new. Where
 // the kernel has no huge pages (THP "never") the advice is ignored and the pages fault in as
 // before.
 #pragma once
@@ -98,10 +98,10 @@ class LargeBlockCache {
 // a header that counts the blocks in it. A thread carves its blocks one after another from its
 // current one-page region while they fit, so that a run's trace and CSV buffer (0.9 MB and
 // 256 KiB for the 10 s benchmark) share one huge page instead of having the kernel clear two:
-// on this project's VMs clearing fresh memory is what varies most in a run's time (README
-// "Speed"). A block that does not fit gets a region of its own. Every block of a region lies in
-// its first huge page, so a block's region is its address rounded down to 2 MiB. Blocks may be
-// freed on any thread; the region goes when its count reaches zero.
+// on this project's VMs clearing fresh memory is what varies most in a run's time
+// (docs/benchmarks.md). A block that does not fit gets a region of its own. Every block of a
+// region lies in its first huge page, so a block's region is its address rounded down to 2 MiB.
+// Blocks may be freed on any thread; the region goes when its count reaches zero.
 struct alignas(64) LargeRegionHeader {
   std::atomic<long> refs;  // the blocks carved from it, plus one while it is a thread's current
   std::size_t size;        // [bytes] of the mapping

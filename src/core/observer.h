@@ -69,7 +69,8 @@ struct ObserverConfig {
   // The observer's own friction smoothing velocity [m/s] (tanh width of the model's Coulomb and
   // Stribeck terms); 0 keeps the model's friction.smoothing_velocity. A 1 mm/s width turns an
   // identified 40 N Coulomb term into 40 kN s/m of damping at rest, and a plant with less
-  // friction than the model then destabilises the observer-based loop (README, worked example 2).
+  // friction than the model then destabilises the observer-based loop (docs/getting-started.md,
+  // worked example 2).
   double friction_smoothing = 0.0;
   // Guards on the estimate (the model's domain needs V = V0 + A (x - L) > 0).
   double min_extension = 1e-3;  // [m]: x is kept >= L + min_extension

@@ -16,7 +16,7 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
   BacksteppingConfig& c = out.backstepping;
   const bool four_way = plant.configuration == Configuration::kFourWay;
   if (four_way && type == "adaptive_backstepping")
-    r.Fail("type", "\"adaptive_backstepping\" is not implemented for four_way (issue 15): use "
+    r.Fail("type", "\"adaptive_backstepping\" is not implemented for four_way: use "
                    "\"backstepping\" (the law on the load force A p_a - a p_b), \"pd\" or "
                    "\"open_loop\" on a four_way plant");
   c.model = plant;

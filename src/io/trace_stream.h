@@ -1,7 +1,7 @@
 // A run's CSV files written while the run goes on: SimulateRun hands each block of rows to a
 // second thread, which formats and writes it through CsvFileWriter and, once the run has
 // returned, puts the files in place. On two cores the text and the file system's work then cost
-// almost no wall time (they were a third of a 10 s `simulate`; README "Speed"). The bytes are
+// almost no wall time (they were a third of a 10 s `simulate`; docs/benchmarks.md). The bytes are
 // TraceCsv's and MeasuredCsv's (io/experiment.h). With one core, Commit writes everything after
 // the run.
 #pragma once

@@ -1,8 +1,8 @@
-// Backstepping issue's scenario: analytic-derivative backstepping, 6 Hz sine, 1 kHz, 10 s.
+// The backstepping benchmark's scenario: analytic-derivative backstepping, 6 Hz sine, 1 kHz, 10 s.
 // The paper judged the exact derivatives "not suitable for real-time implementation"; this
 // measures one control step (nested forward-mode AD, three levels deep) and the closed loop.
 // BM_ObserverControlStep: the output-feedback step (observer Update, law, Predict) on the
-// measurements of a closed-loop run; BM_FourWay*: the same three on issue 15's four-way example
+// measurements of a closed-loop run; BM_FourWay*: the same three on the four-way example
 // plant (models/four_way_example.json) with the force law (core/four_way_law.h) and its default
 // gains, the observer the two-pressure one (FourWayObserver), a 2 Hz 20 mm sine; the counting operator new (this binary only) turns a step
 // that allocates into an error instead of a timing. Median: --benchmark_repetitions=10.

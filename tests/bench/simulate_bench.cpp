@@ -1,4 +1,4 @@
-// The named scenario of the core issue: the paper's plant under PD at 1 kHz, 6 Hz 10 mm sine,
+// The core benchmark scenario: the paper's plant under PD at 1 kHz, 6 Hz 10 mm sine,
 // 10 s. Reports the real-time factor of each integrator and the fast path's deviation from CVODE,
 // then the same run as `hydtune simulate` does it in-process (read, simulate, write) and the
 // CSV writing alone.
@@ -108,10 +108,10 @@ BENCHMARK_CAPTURE(BM_PdSine10s, rk4_10, std::string("rk"), 10)->Unit(benchmark::
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_4, std::string("rk"), 4)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PdSine10s, rk4_2, std::string("rk"), 2)->Unit(benchmark::kMillisecond);
 
-// Issue 15's four-way example plant under PD (kp 0.25, experiments/examples/four_way_pd.json)
+// The four-way example plant under PD (kp 0.25, experiments/examples/four_way_pd.json)
 // at 1 kHz, a 2 Hz 20 mm sine, 10 s: the six-state plant's real-time factor per integrator and
-// its max |x - x_ref| against a tight CVODE run (rtol 1e-10), as the paper plant's above. Issue
-// 15's fast path: the fewest RK4 substeps that keep that deviation <= 1e-6 m.
+// its max |x - x_ref| against a tight CVODE run (rtol 1e-10), as the paper plant's above. The
+// fast path: the fewest RK4 substeps that keep that deviation <= 1e-6 m.
 const PlantParams<double>& FourWayExample() {
   static const PlantParams<double> p =
       LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;

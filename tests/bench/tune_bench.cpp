@@ -2,7 +2,7 @@
 // 1 kHz (RK4/4), backstepping with exact derivatives. The candidate must pass the check, or
 // nothing is simulated: the paper's gains with k3 = 100, used until 17 Dec 2026, no longer do
 // (spectral radius 1.10 along the 6 Hz sine). items_per_second = candidate evaluations per second.
-// Issue target: >= 2000 candidates x 3 scenarios x 2 s in < 60 s on 2 cores (>= 33 evals/s).
+// Target: >= 2000 candidates x 3 scenarios x 2 s in < 60 s on 2 cores (>= 33 evals/s).
 #include <benchmark/benchmark.h>
 
 #include <string>

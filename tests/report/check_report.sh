@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The HTML reports (issue 14), one command each on small inputs:
+# The HTML reports, one command each on small inputs:
 #   check_report.sh static  KIND HYDTUNE SOURCE   the file, its tables, inline SVG; no script, no
 #                                                 outside resource; with --no-plots still tables
 #                                                 and a note per missing plot; --no-report: none

@@ -275,7 +275,7 @@ TEST(BacksteppingSmooth, LawIsContinuousWhereX4dCrossesTheEdgesSweepingTheRefere
   CheckContinuity("x1d'''", at, -6e4, 2e4, 9e3);
 }
 
-// The size of the old law's jump, as the issue measured it: u across a 2 mPa step of p_c at
+// The size of the old law's jump, as measured on it: u across a 2 mPa step of p_c at
 // x4d = +-d, before and after smoothing.
 TEST(BacksteppingSmooth, SmoothingRemovesTheCommandJumpAtTheEdges) {
   const auto p = Paper();

@@ -23,7 +23,7 @@ using testing::FailureOf;
 
 PlantConfig Example() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json"); }
 
-TEST(FourWay, ExampleFileReadsTheIssueValues) {
+TEST(FourWay, ExampleFileReadsTheDatasheetValues) {
   const PlantConfig c = Example();
   const PlantParams<double>& p = c.params;
   EXPECT_EQ(p.configuration, Configuration::kFourWay);

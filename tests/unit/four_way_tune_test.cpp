@@ -1,4 +1,4 @@
-// Issue 15: optimize, check, analyze and the deploy runtime on a four-way plant. The sampled-data
+// Four-way: optimize, check, analyze and the deploy runtime on a four-way plant. The sampled-data
 // check on FourWayState agrees with what simulate shows of PD on models/four_way_example.json
 // (kp 0.25 holds everywhere, kp 0.8 is unstable; experiments/examples/four_way_pd.json), a law
 // is linearised on what a four-way rig measures (p_a, p_b; p_c NaN), tune's plant variations take

@@ -1,4 +1,4 @@
-// identify on a four-way plant (issue 15): beta, c, friction and, freed, the internal leakage c_i
+// identify on a four-way plant: beta, c, friction and, freed, the internal leakage c_i
 // from a log with the chamber pressures pa and pb, by the three-way plant's method.
 #include <gtest/gtest.h>
 

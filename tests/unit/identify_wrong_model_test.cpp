@@ -1,4 +1,4 @@
-// Identification when the model is wrong (issue 13), on logs from a generator written here,
+// Identification when the model is wrong, on logs from a generator written here,
 // independently of models/hydtune/plant.h, with effects the model does not have: a bulk modulus
 // that falls at low pressure, beta(p) = beta0 (1 - 0.5 exp(-p / 1 MPa)), and Stribeck friction.
 // The guess is wrong in the mass (+10 % in the rig) and the valve (the rig's is 10 % slower).
@@ -180,7 +180,7 @@ TEST_F(WrongModelTest, DefaultFreeSetIsNotConsistentAndNamesTheWrongParameters) 
   }
 }
 
-// --free auto frees what is wrong and then meets the accuracy the issue asks for. The truth for
+// --free auto frees what is wrong and then meets the accuracy asked of it. The truth for
 // beta is the log's time average of beta(p_c), the best constant for these data.
 TEST_F(WrongModelTest, FreeAutoRecoversTheParameters) {
   const Identification id = IdentifyAuto(Guess(), {*log_}, std::nullopt, IdentifyOptions{});

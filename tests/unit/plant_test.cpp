@@ -44,7 +44,7 @@ TEST(Plant, Eq3FlowIsZeroAtNullSpool) {
   for (double frac : {0.1, 0.3, 0.5, 0.53, 0.7, 0.9}) {
     const double pc = frac * ps;
     const double a = std::sqrt(pc), b = std::sqrt(ps - pc);
-    const double xv0 = d * (a - b) / (a + b);  // the closed form of the issue
+    const double xv0 = d * (a - b) / (a + b);  // the closed form of the null spool
     const double scale = p.flow_coefficient * d * std::sqrt(ps);
     EXPECT_NEAR(Flow(p, pc, xv0, ps) / scale, 0.0, 1e-6) << frac;
     EXPECT_NEAR(NullSpool(p, pc, ps), xv0, 1e-6 * d) << frac;

@@ -1,4 +1,4 @@
-// Plausible inputs (issue 13 item 6): every plant field has a plausible range (plant_fields.h);
+// Plausible inputs: every plant field has a plausible range (plant_fields.h);
 // a user's value outside it is refused with the range and the unit that was likely meant, and a
 // log whose units do not fit the plant is refused with the likely unit and --columns. Plant
 // variations (corners, draws) are held to the physical bounds alone.

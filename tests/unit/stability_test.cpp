@@ -265,7 +265,7 @@ TEST(Stability, ParameterCornerEquilibrium) {
   EXPECT_TRUE(r.pass);
 }
 
-// PD at 1 kHz holding still: a slow pure-P PD passes and settles; README's grid optimum (tuned
+// PD at 1 kHz holding still: a slow pure-P PD passes and settles; fig. 2's grid optimum (tuned
 // on the sine only) and a gain past the stability limit fail, and the simulation agrees.
 TEST(Stability, PdPastItsLimitIsInfeasible) {
   const auto p = Paper();
@@ -327,7 +327,8 @@ TEST(Stability, PdMarginsAtTheValveCommand) {
   EXPECT_GT(rb.violation(), 0.0);
 }
 
-// Moving: 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail (README).
+// Moving: 6 Hz tracks at 1 kHz, 2 Hz saturates; alpha-beta derivatives at 1 kHz fail
+// (docs/reproducing-the-paper.md).
 TEST(Stability, AlongASineReference) {
   const auto p = Paper();
   auto c = PaperBackstepping(p);
