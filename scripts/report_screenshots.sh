@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The screenshots of the four report kinds in docs/ (docs/report_<kind>.png), as the README shows
-# them: each report made as the CTest report tests make it, rendered by headless Chromium.
+# The screenshots of the four report kinds in docs/ (docs/report_<kind>.png), as
+# docs/file-formats.md shows them: each report made as the CTest report tests make it, rendered by
+# headless Chromium.
 #   scripts/report_screenshots.sh HYDTUNE_BINARY
 set -euo pipefail
 bin=$(realpath "${1:?usage: report_screenshots.sh HYDTUNE_BINARY}")
