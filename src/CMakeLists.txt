@@ -1,16 +1,19 @@
 # The floors as targets (README "Architecture"); each links only what is below it.
-#   hydtune_core    signals, sensors, controllers, observers: models + Eigen, no solvers, no files
+#   hydtune_core    signals, sensors, controllers, observers, the plant's physical domain
+#                   (CheckPlant) and its variations, and the plain types the tuner's results
+#                   travel in: models + Eigen, no solvers, no files
 #   hydtune_sim     integrators (SUNDIALS), closed-loop simulation, replay, metrics
 #   hydtune_io      file formats a rig program needs: JSON with units, plant and controller
 #                   files, CSV logs, hashes; no solvers
-#   hydtune_io_sim  file formats over the simulator: experiment files and their outputs, plots
+#   hydtune_io_sim  file formats over the simulator: experiment and tune files (a tune's
+#                   scenarios are experiment runs) and their outputs, plots
 set(CORE ${CMAKE_CURRENT_SOURCE_DIR}/core)
 set(IO ${CMAKE_CURRENT_SOURCE_DIR}/io)
 set(HYDTUNE_SIM_SOURCES ${CORE}/integrators.cpp ${CORE}/simulate.cpp ${CORE}/replay.cpp
                         ${CORE}/metrics.cpp)
 set(HYDTUNE_IO_SIM_SOURCES ${IO}/experiment.cpp ${IO}/replay_file.cpp ${IO}/plot.cpp
                            ${IO}/metrics_json.cpp ${IO}/claims.cpp ${IO}/report.cpp
-                           ${IO}/simulate_report.cpp ${IO}/trace_stream.cpp)
+                           ${IO}/simulate_report.cpp ${IO}/trace_stream.cpp ${IO}/tune_file.cpp)
 file(GLOB HYDTUNE_CORE_SOURCES CONFIGURE_DEPENDS ${CORE}/*.cpp)
 list(REMOVE_ITEM HYDTUNE_CORE_SOURCES ${HYDTUNE_SIM_SOURCES})
 file(GLOB HYDTUNE_IO_SOURCES CONFIGURE_DEPENDS ${IO}/*.cpp)

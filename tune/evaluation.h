@@ -9,8 +9,8 @@
 #include "core/controller.h"
 #include "core/controller_config.h"
 #include "core/metrics.h"
+#include "io/tune_file.h"
 #include "tune/stability.h"
-#include "tune/tune_config.h"
 
 namespace hydtune::tune {
 

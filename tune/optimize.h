@@ -1,7 +1,7 @@
 // `hydtune optimize`: NLopt tunes a controller's free gains (log space) and the PD baseline with
 // the same cost, under the sampled-data stability check and the scenarios' simulation checks as
 // one nonlinear inequality constraint. Library code never prints: progress goes to a callback.
-//   tune/tune_config.h   the tune file as a typed config (LoadTune)
+//   io/tune_file.h       the tune file as a typed config (LoadTune)
 //   tune/evaluation.h    one candidate: stability points, scenario simulations, cost
 //   tune/search.cpp      the NLopt stages and the grid (RunTune)
 //   tune/controller_file_writer.cpp   CONTROLLER.json (ControllerFileJson)
@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "core/plant_variation.h"
 #include "io/json_reader.h"
+#include "io/tune_file.h"
 #include "tune/evaluation.h"
-#include "tune/plant_variation.h"
 #include "tune/stability.h"
-#include "tune/tune_config.h"
 
 namespace hydtune::tune {
 

@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "core/controller.h"
+#include "core/plant_variation.h"
 #include "io/plant_config.h"
+#include "io/tune_file.h"
 #include "tune/evaluation.h"
-#include "tune/plant_variation.h"
 #include "tune/stability.h"
-#include "tune/tune_config.h"
 
 namespace hydtune::tune {
 

@@ -47,7 +47,6 @@ struct PlantModel<FourWayState<double>> : FourWayPlant {
 };
 
 constexpr double kCommandScale = 1e-6;  // [m] spool command, and the delay line's entries
-constexpr double kFailViolation = 10.0;
 
 // The valve's pure delay tau = (whole + frac) T as a line of past (saturated) commands,
 // oldest first: over sample k the valve sees u_{k-whole-1} for frac T, then u_{k-whole}
@@ -289,14 +288,6 @@ void Judge(PointReport& r, const StabilityOptions& o, bool damping_checked, doub
 
 }  // namespace
 
-double PointReport::violation() const {
-  if (!error.empty()) return kFailViolation;
-  double v = -radius_margin;
-  if (criterion != Criterion::kMargins) v = std::max(v, -damping_margin);
-  if (criterion != Criterion::kDamping) v = std::max({v, -gain_margin_margin, -delay_margin_margin});
-  if (!std::isfinite(v)) return kFailViolation;
-  return std::clamp(v, -1.0, kFailViolation);
-}
 
 ModeSummary SummarizeModes(const std::vector<double>& jacobian, int n, double dt) {
   Eigen::MatrixXd J(n, n);
@@ -319,14 +310,6 @@ ModeSummary SummarizeModes(const std::vector<double>& jacobian, int n, double dt
   return m;
 }
 
-const char* CriterionName(Criterion c) {
-  switch (c) {
-    case Criterion::kDamping: return "damping";
-    case Criterion::kMargins: return "margins";
-    case Criterion::kBoth: return "both";
-  }
-  return "?";
-}
 
 LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<double>& B,
                                const std::vector<double>& K, int n, double dt) {

@@ -20,9 +20,9 @@
 #include "hydtune/plant_fields.h"
 #include "io/controller_reader.h"
 #include "io/experiment.h"
+#include "io/tune_file.h"
 #include "tune/check_file.h"
 #include "tune/robustness.h"
-#include "tune/tune_config.h"
 
 namespace hydtune::cli {
 namespace {

@@ -9,7 +9,7 @@
 
 #include "core/controller_config.h"
 #include "io/plant_config.h"
-#include "tune/tune_config.h"
+#include "io/tune_file.h"
 
 namespace hydtune::cli {
 

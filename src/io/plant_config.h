@@ -7,18 +7,12 @@
 #include <string_view>
 #include <vector>
 
-#include "io/json_reader.h"
+#include "core/identified_covariance.h"
+#include "core/plant_check.h"
 #include "hydtune/plant.h"
+#include "io/json_reader.h"
 
 namespace hydtune {
-
-// The covariance of identified parameters, from an "identification" block as `hydtune identify`
-// writes it: parameters.<name>.std and correlation {parameters: [names], matrix: [[...]]}.
-struct IdentifiedCovariance {
-  std::vector<std::string> names;   // dotted plant-file keys, in the order of the matrix
-  std::vector<double> std_dev;      // sigma of each, >= 0 [the field's SI unit]
-  std::vector<double> correlation;  // row-major names.size() x names.size()
-};
 
 struct PlantConfig {
   std::string name;
@@ -47,25 +41,9 @@ PlantConfig LoadPlantFile(const std::string& path);
 // absolute; `source` is the resolved path) or an inline plant object (`source` "").
 PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
                                const std::string& file, const std::string& key);
-// "three_way" or "four_way", as a plant file's "configuration" names it.
-const char* ConfigurationName(Configuration c);
-// Why field f, of the other configuration, is no key of a `plant` plant, and what this one calls
-// it: 'is no key of a "four_way" plant ("configuration"); did you mean ...'.
-std::string OtherConfigurationKey(const FieldInfo& f, Configuration plant);
 // Plain SI numbers, every key, "schema" first.
 Json PlantToJson(const PlantConfig& plant);
 
-// A plant outside the physical domain: the first field (in field-list order) that breaks its own
-// bound, else the first that breaks a relation to another field (annulus_area below
-// piston_area, ...), else the plant as a whole (key "") when it cannot hold its load.
-struct PlantIssue {
-  std::string key;      // dotted plant-file key, "" for the whole plant
-  std::string message;  // what was expected, and the value found
-};
-std::optional<PlantIssue> CheckPlant(const PlantParams<double>& p);
-// "file: key 'path.key': message", as InputError messages read.
-std::string PlantIssueText(const PlantIssue& issue, const std::string& file,
-                           const std::string& path);
 // CheckPlant as an InputError (file, key, expected range).
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path);
 

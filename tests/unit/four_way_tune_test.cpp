@@ -16,14 +16,14 @@
 
 #include "core/controller.h"
 #include "core/errors.h"
+#include "core/plant_variation.h"
 #include "core/signals.h"
 #include "core/simulate.h"
 #include "deploy/runtime.h"
 #include "hydtune/four_way.h"
 #include "io/json_reader.h"
 #include "io/plant_config.h"
-#include "tune/plant_variation.h"
-#include "tune/plant_variation_reader.h"
+#include "io/plant_variation_reader.h"
 #include "tune/stability.h"
 
 namespace hydtune {

@@ -21,13 +21,13 @@
 #include <Eigen/Dense>
 
 #include "core/errors.h"
+#include "core/plant_variation.h"
 #include "hydtune/dual.h"
 #include "hydtune/plant.h"
 #include "identify/parameters.h"
 #include "io/json_reader.h"
 #include "io/plant_config.h"
-#include "tune/plant_variation.h"
-#include "tune/plant_variation_reader.h"
+#include "io/plant_variation_reader.h"
 
 namespace hydtune {
 namespace {

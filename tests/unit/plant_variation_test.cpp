@@ -5,8 +5,9 @@
 // outside the physical domain is redrawn (not clamped), longer lists extend shorter ones, and
 // the identification block is checked key by key.
 #include "test_util.h"
-#include "tune/plant_variation.h"
-#include "tune/plant_variation_reader.h"
+#include "core/plant_variation.h"
+#include "io/plant_config.h"
+#include "io/plant_variation_reader.h"
 
 #include <gtest/gtest.h>
 

@@ -12,11 +12,11 @@
 #include <string>
 
 #include "core/errors.h"
+#include "core/plant_variation.h"
 #include "hydtune/plant_fields.h"
 #include "io/json_reader.h"
 #include "io/log.h"
 #include "io/plant_config.h"
-#include "tune/plant_variation.h"
 
 namespace hydtune {
 namespace {

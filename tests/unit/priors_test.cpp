@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "core/errors.h"
+#include "core/plant_variation.h"
 #include "io/plant_config.h"
-#include "tune/plant_variation.h"
 
 namespace hydtune {
 namespace {

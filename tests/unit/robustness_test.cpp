@@ -4,8 +4,8 @@
 // the count), the spread's order statistics, and a Monte Carlo run that is the same for any
 // thread count.
 #include "test_util.h"
-#include "tune/plant_variation.h"
-#include "tune/plant_variation_reader.h"
+#include "core/plant_variation.h"
+#include "io/plant_variation_reader.h"
 #include "tune/robustness.h"
 
 #include <gtest/gtest.h>

@@ -1,13 +1,13 @@
-// A tune file's plant variations -> the typed ones of plant_variation.h. Names are the dotted
-// plant-file keys of the variable fields ("friction.viscous", "valve.natural_frequency"); any
-// other name is an InputError with the nearest variable one suggested.
+// A tune file's plant variations -> the typed ones of core/plant_variation.h. Names are the
+// dotted plant-file keys of the variable fields ("friction.viscous", "valve.natural_frequency");
+// any other name is an InputError with the nearest variable one suggested.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "core/plant_variation.h"
 #include "io/json_reader.h"
-#include "tune/plant_variation.h"
 
 namespace hydtune::tune {
 

@@ -1,4 +1,4 @@
-#include "tune/plant_variation.h"
+#include "core/plant_variation.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig: one reader per block, in the order the
 // blocks are checked (plant, controller specs, defaults and scenarios, cost, parameter samples,
 // stability, Monte Carlo ranges, algorithm, Pareto sweep).
-#include "tune/tune_config.h"
+#include "io/tune_file.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,10 +10,10 @@
 #include <optional>
 
 #include "core/errors.h"
+#include "core/plant_variation.h"
 #include "io/controller_reader.h"
 #include "io/experiment.h"
-#include "tune/plant_variation.h"
-#include "tune/plant_variation_reader.h"
+#include "io/plant_variation_reader.h"
 
 namespace hydtune::tune {
 

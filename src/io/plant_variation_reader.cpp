@@ -1,4 +1,4 @@
-#include "tune/plant_variation_reader.h"
+#include "io/plant_variation_reader.h"
 
 #include <algorithm>
 #include <cerrno>

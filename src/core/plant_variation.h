@@ -1,7 +1,7 @@
 // Plants around a nominal one: multiplicative variations of its variable fields (a tune file's
 // plant_scale and stability corners), and draws from the identification covariance (stability
-// corners and on_samples scenarios). Typed: the tune file's JSON is read in
-// plant_variation_reader.h.
+// corners and on_samples scenarios). Typed and JSON-free: the tune file's JSON is read in
+// io/plant_variation_reader.h.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,9 @@
 #include <utility>
 #include <vector>
 
-#include "io/plant_config.h"
+#include "core/identified_covariance.h"
+#include "core/plant_check.h"
+#include "hydtune/plant.h"
 
 namespace hydtune::tune {
 
@@ -87,7 +89,7 @@ struct ParameterRange {
 // The bound's value [SI] on `nominal`.
 double RangeValue(const ParameterRange& r, const RangeBound& b, const PlantParams<double>& nominal);
 
-// The ranges check uses without a tune file (issue 11's rig conditions): valve natural frequency
+// The ranges check uses without a tune file (a rig's usual spread): valve natural frequency
 // -20..+20 %, mass 0..+10 %, bulk modulus -20..0 %, Coulomb friction 0..60 N, valve delay
 // 0..0.5 ms.
 std::vector<ParameterRange> DefaultRanges();

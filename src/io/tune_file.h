@@ -1,6 +1,8 @@
 // TUNE.json ("schema": "hydtune.tune/1") as a typed config: what to tune (controller specs with
 // their free gains), on what (scenarios, stability points and corners), at what cost, by which
-// search. Read once by LoadTune; inside the tuner, gains travel as typed ControllerConfigs.
+// search. Read once by LoadTune, here at the edge; the tuner (tune/) takes the typed config and
+// never sees the file's JSON. Inside the tuner, gains travel as typed ControllerConfigs. The
+// types keep the tune's namespace: they are the tuner's vocabulary, wherever the file is read.
 #pragma once
 
 #include <cstdint>
@@ -11,10 +13,11 @@
 
 #include "core/controller_config.h"
 #include "core/metrics.h"
+#include "core/plant_variation.h"
 #include "core/simulate.h"
+#include "core/stability_types.h"
+#include "io/json_reader.h"
 #include "io/plant_config.h"
-#include "tune/plant_variation.h"
-#include "tune/stability.h"
 
 namespace hydtune::tune {
 

@@ -1,0 +1,53 @@
+// The stability check's typed vocabulary: its options (a tune file's "stability" block) and its
+// verdict on one operating point. Plain values, below io, so that the tune file's reader and the
+// check and controller files' writers (src/io) and the check itself (tune/stability.h) share
+// them.
+#pragma once
+
+#include <cmath>
+#include <string>
+
+namespace hydtune::tune {
+
+enum class Criterion { kDamping, kMargins, kBoth };
+const char* CriterionName(Criterion c);
+
+struct StabilityOptions {
+  double min_decay_rate = 5.0;  // [1/s]: spectral radius <= exp(-min_decay_rate T)
+  Criterion criterion = Criterion::kMargins;
+  double min_damping = 0.1;       // zeta floor on every discrete mode
+  double min_gain_margin = 2.0;   // factor (6 dB), either direction
+  double min_delay_margin = 0.0;  // [s]; 0 = one sample period
+  int substeps = 4;               // RK4 steps per sample in the map (the scenarios' RK4/4)
+  double fd_step = 1e-4;          // central-difference step, relative to each state's scale
+  int frozen_points = 12;         // along a reference: frozen Jacobians over the second half
+  // Compute the loop margins for the report even when the criterion does not judge them.
+  bool report_loop = false;
+};
+
+struct PointReport {
+  std::string name;
+  double spectral_radius = 0.0;  // per sample (monodromy: its N-th root)
+  double decay_rate = 0.0;       // -ln(radius) / T [1/s] (negative: growing)
+  int delay_states = 0;          // valve delay-line states in the map
+  double min_damping = 1.0;      // over the modes (frozen points only)
+  double radius_margin = 0.0;    // exp(-min_decay_rate T) - radius: >= 0 passes
+  double damping_margin = 0.0;   // min_damping - floor: >= 0 passes
+  // Loop at the valve command (worst over the point's linearisations), when the criterion
+  // asks for it. No crossing: infinite (written as null); an unstable loop: NaN (null).
+  bool has_loop = false;
+  double gain_margin = INFINITY;  // factor: exp(min |ln |L|| over phase crossings)
+  double phase_margin_deg = INFINITY;
+  double delay_margin_s = INFINITY;           // extra loop delay that reaches -1 [s]
+  double crossover_rad_s = 0.0;               // gain crossover of the worst delay margin
+  double modulus_margin = 1.0;                // min |1 + L| (inverse peak sensitivity)
+  double gain_margin_margin = 0.0;            // relative: gm / floor - 1, >= 0 passes
+  double delay_margin_margin = 0.0;           // relative: dm / floor - 1, >= 0 passes
+  Criterion criterion = Criterion::kDamping;  // which margins decide `pass`
+  bool pass = false;
+  std::string error;  // a failed linearisation (non-finite, no equilibrium, ...)
+  // Constraint value for the optimizer: <= 0 passes; finite and clamped to [-1, 10].
+  double violation() const;
+};
+
+}  // namespace hydtune::tune
