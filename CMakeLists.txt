@@ -43,7 +43,7 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # The math functions need not set errno (nothing reads it after them): sqrt becomes one
 # instruction without a branch to the library for a negative argument. Same results, bit for
-# bit; the Monte Carlo check benchmark ran 6-7 % faster (README "hydtune check").
+# bit; the Monte Carlo check benchmark ran 6-7 % faster (docs/benchmarks.md).
 add_compile_options(-fno-math-errno)
 
 # models -> core -> (identify, tune) -> hydtune

@@ -84,7 +84,7 @@ endif()
 # The demo on the rig defaults (sensor noise, an unmodelled 0.5 ms valve delay): the PD
 # baseline settles; the idealised gains on an observer settle only with exact sensors and no
 # delay (deploy_demo_ideal), and do not on the rig defaults (deploy_demo_rig_backstepping,
-# README: Worked example 2); the rig-tuned gains do (deploy_demo_rig_tuned).
+# docs/getting-started.md); the rig-tuned gains do (deploy_demo_rig_tuned).
 add_test(NAME deploy_demo COMMAND hydtune_deploy_demo
          ${CMAKE_SOURCE_DIR}/tests/data/deploy_observer.controller.json
          ${CMAKE_SOURCE_DIR}/experiments/examples/identify/true_plant.json --rate-limit 0.5
