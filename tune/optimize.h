@@ -5,7 +5,7 @@
 //   tune/evaluation.h    one candidate: stability points, scenario simulations, cost
 //   tune/search.cpp      the NLopt stages and the grid (RunTune)
 //   tune/controller_file_writer.cpp   CONTROLLER.json (ControllerFileJson)
-//   tune/pareto.cpp      the Pareto sweep's rows and CSV (ParetoRows, ParetoCsv)
+//   tune/pareto.cpp      the Pareto sweep's rows (ParetoRows; their CSV: io/tune_csv.h)
 #pragma once
 
 #include <atomic>
@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/plant_variation.h"
+#include "core/tune_results.h"
 #include "io/json_reader.h"
 #include "io/tune_file.h"
 #include "tune/evaluation.h"
@@ -39,12 +40,6 @@ struct TuneOptions {
 struct StageResult {
   std::string algorithm, result;
   long evaluations = 0;
-};
-
-// The best feasible cost as the search went: one entry each time it fell.
-struct ConvergencePoint {
-  long evaluation = 0;  // the search's evaluations so far (0: a Pareto incumbent carried over)
-  double cost = 0.0;    // the new best feasible cost
 };
 
 struct TunedController {
@@ -93,29 +88,12 @@ void ShareAcrossFloors(TuneResult& r);
 // Evaluations of the whole run (every floor of a sweep, and the PD baseline).
 long TotalEvaluations(const TuneResult& r);
 
-// A sweep point in numbers: the floor, whether it has feasible gains, their cost, and the
-// smallest delay and gain margins over the stability points of its best gains (feasible) or
-// least-violating gains (NaN: not computed or an unstable point; inf: no crossing).
-struct ParetoRow {
-  double min_delay_margin = 0.0;  // [s]
-  bool feasible = false;
-  double cost = 0.0;              // NaN if not feasible
-  double delay_margin_s = 0.0, gain_margin = 0.0;
-  long evaluations = 0;
-  std::vector<double> gains;      // in the order of the spec's free gains
-};
+// The sweep's rows (core/tune_results.h), ascending floor; written by io/tune_csv.h.
 std::vector<ParetoRow> ParetoRows(const TuneResult& r);
-// `<out stem>_pareto.csv`: a header with units
-// (min_delay_margin_s,feasible,cost,delay_margin_s,gain_margin,evaluations), one row per floor in
-// ascending order; feasible is 1 or 0; a missing number (no feasible cost, no margin) is empty.
-std::string ParetoCsv(const TuneResult& r);
-// `<out stem>_convergence.csv` (search,evaluation,best_feasible_cost): for each search in the
-// order it ran (the main controller, or each floor of a sweep from the strictest, labelled as
-// in the progress line: "backstepping", "backstepping DM 0.8 ms"; then the PD baseline) a row
-// each time its best feasible cost fell, and a closing row at its last evaluation (its own best
-// then; empty if it found none). evaluation counts that search's evaluations from 1 (0: the
-// incumbent a sweep's floor starts from).
-std::string ConvergenceCsv(const TuneResult& r);
+// Each search's convergence in the order it ran (the main controller, or each floor of a sweep
+// from the strictest, labelled as in the progress line: "backstepping", "backstepping DM 0.8
+// ms"; then the PD baseline), for `<out stem>_convergence.csv` (io/tune_csv.h).
+std::vector<ConvergenceSeries> ConvergenceSearches(const TuneResult& r);
 // A controller block's "margin" report: pass, criterion and floors, worst violation, and
 // "points" (name, spectral_radius, decay_rate_per_s, stable, min_damping, radius_margin,
 // damping_margin, the loop margins when reported (null: none or unstable), pass, error).

@@ -1,9 +1,8 @@
 // The Pareto sweep in numbers: one row per delay-margin floor (ParetoRows), written as
-// `<out stem>_pareto.csv` (ParetoCsv); the sweep itself is RunTune's (tune/search.cpp), its
-// block in CONTROLLER.json the controller file writer's.
+// `<out stem>_pareto.csv` by io/tune_csv.h; the sweep itself is RunTune's (tune/search.cpp),
+// its block in CONTROLLER.json the controller file writer's.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <optional>
 #include <string>
@@ -26,15 +25,6 @@ double Smallest(const std::vector<PointReport>& pts, double PointReport::*field)
     any = true;
   }
   return any ? m : kNaN;
-}
-
-// A number for the CSV: %.12g, inf as "inf", NaN (missing) as an empty field.
-std::string Field(double v) {
-  if (std::isnan(v)) return "";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.12g", v);
-  return buf;
 }
 
 }  // namespace
@@ -83,15 +73,6 @@ std::vector<ParetoRow> ParetoRows(const TuneResult& r) {
     rows.push_back(std::move(row));
   }
   return rows;
-}
-
-std::string ParetoCsv(const TuneResult& r) {
-  std::string out = "min_delay_margin_s,feasible,cost,delay_margin_s,gain_margin,evaluations\n";
-  for (const ParetoRow& row : ParetoRows(r))
-    out += Field(row.min_delay_margin) + "," + (row.feasible ? "1" : "0") + "," + Field(row.cost) +
-           "," + Field(row.delay_margin_s) + "," + Field(row.gain_margin) + "," +
-           std::to_string(row.evaluations) + "\n";
-  return out;
 }
 
 long TotalEvaluations(const TuneResult& r) {

@@ -60,15 +60,7 @@ PointReport CheckEquilibrium(const PlantParams<double>& plant, const Controller&
 //   the loop broken at the law's command u [m]: w+ = loop_a w + loop_b u, u = loop_k w
 //   (ComputeLoopMargins' negative-feedback L = -loop_k (zI - loop_a)^-1 loop_b).
 // With for_analysis false it is CheckEquilibrium (matrices left empty).
-struct RestLinearization {
-  PointReport report;  // as CheckEquilibrium judges it, with the loop margins
-  int n = 0;           // state size; 0 when report.error is set
-  double dt = 0.0;     // [s]
-  std::vector<double> z, scale;         // the fixed point [SI] and the state scales
-  std::vector<double> a;                // n x n, row-major
-  std::vector<double> b;                // n x kSignalOrder, row-major
-  std::vector<double> loop_a, loop_b, loop_k;  // n x n, n, n
-};
+// (RestLinearization: core/stability_types.h.)
 RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Controller& controller,
                                   double extension, double sample_rate, const StabilityOptions& o,
                                   const std::string& name, bool for_analysis);

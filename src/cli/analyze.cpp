@@ -11,8 +11,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,7 @@
 #include "cli/controller_inputs.h"
 #include "cli/reports.h"
 #include "core/errors.h"
+#include "io/analysis_file.h"
 #include "io/experiment.h"
 #include "io/json_reader.h"
 #include "io/plot.h"
@@ -50,123 +53,139 @@ std::vector<PlotLine> Lines(const std::vector<tune::AnalysisPoint>& pts, bool ph
   return out;
 }
 
+using WarnFn = std::function<void(const std::string&, const std::optional<std::string>&)>;
+
+// Bode of the loop at the valve command.
+void PlotLoopBode(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
+                  const std::string& nyq, const std::string& hz, const std::string& what,
+                  const WarnFn& warn) {
+  PlotPanel mag{hz,
+                "|L| [dB]",
+                true,
+                Lines(pts, false, &tune::AnalysisPoint::loop),
+                {nyq, "set yrange [*<-6:6<*]",
+                 "set arrow from graph 0, first 0 to graph 1, first 0 nohead dt 2"}};
+  PlotPanel ph{hz, "phase of L [deg]", true, Lines(pts, true, &tune::AnalysisPoint::loop), {nyq}};
+  const std::string svg = dir + "/loop_bode.svg";
+  warn(svg, PlotPanels(svg, what + ": loop at the valve command", {mag, ph}));
+}
+
+// Closed loop x / x^d, with the -3 dB line and each point's bandwidth.
+void PlotClosedLoop(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
+                    const std::string& nyq, const std::string& hz, const std::string& what,
+                    const WarnFn& warn) {
+  PlotPanel mag{hz,
+                "|x / x_ref| [dB]",
+                true,
+                Lines(pts, false, &tune::AnalysisPoint::closed_loop),
+                {nyq, "set yrange [*<-6:*]",
+                 "set arrow from graph 0, first -3 to graph 1, first -3 nohead dt 2"}};
+  for (const auto& p : pts)
+    if (p.error().empty() && std::isfinite(p.bandwidth_hz))
+      mag.extra.push_back("set arrow from " + std::to_string(p.bandwidth_hz) + ", graph 0 to " +
+                          std::to_string(p.bandwidth_hz) + ", graph 1 nohead dt 3 lc rgb 'gray'");
+  PlotPanel ph{hz,
+               "phase [deg] (negative: lag)",
+               true,
+               Lines(pts, true, &tune::AnalysisPoint::closed_loop),
+               {nyq}};
+  const std::string svg = dir + "/closed_loop.svg";
+  warn(svg, PlotPanels(svg, what + ": closed loop x / x_ref (dotted: -3 dB bandwidth)", {mag, ph}));
+}
+
+// Margins against extension, one line per plant.
+void PlotMargins(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
+                 double sample_rate, const std::string& what, const WarnFn& warn) {
+  std::vector<std::string> plants;
+  for (const auto& p : pts)
+    if (std::find(plants.begin(), plants.end(), p.plant) == plants.end()) plants.push_back(p.plant);
+  PlotPanel gm{"extension x - L [m]", "gain margin [dB]", false, {}, {}},
+      pm{"extension x - L [m]", "phase margin [deg]", false, {}, {}},
+      dm{"extension x - L [m]", "delay margin [ms]", false, {}, {}};
+  for (const std::string& name : plants) {
+    PlotLine g{name, {}, {}, "linespoints"}, ph = g, d = g;
+    for (const auto& p : pts) {
+      if (p.plant != name || !p.error().empty()) continue;
+      const auto& r = p.lin.report;
+      if (!(r.spectral_radius < 1.0)) continue;  // no margins
+      g.x.push_back(p.extension_m);
+      g.y.push_back(20.0 * std::log10(r.gain_margin));
+      ph.x.push_back(p.extension_m);
+      ph.y.push_back(r.phase_margin_deg);
+      d.x.push_back(p.extension_m);
+      d.y.push_back(1e3 * r.delay_margin_s);
+    }
+    gm.lines.push_back(g);
+    pm.lines.push_back(ph);
+    dm.lines.push_back(d);
+  }
+  // Threshold lines must lie inside the range: gnuplot does not clip arrows.
+  dm.extra.push_back("set yrange [0:" + std::to_string(1.5e3 / sample_rate) + "<*]");
+  gm.extra.push_back("set yrange [0:9<*]");
+  dm.extra.push_back("set arrow from graph 0, first " + std::to_string(1e3 / sample_rate) +
+                     " to graph 1, first " + std::to_string(1e3 / sample_rate) +
+                     " nohead dt 2 lc rgb 'red'");
+  gm.extra.push_back(
+      "set arrow from graph 0, first 6.02 to graph 1, first 6.02 nohead dt 2 lc rgb 'red'");
+  const std::string svg = dir + "/margins.svg";
+  warn(svg, PlotPanels(svg,
+                       what + ": margins at rest (unstable points omitted; red: GM 2, one "
+                              "sample)",
+                       {gm, pm, dm}));
+}
+
+// Poles in the z-plane with the unit circle.
+void PlotPoles(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
+               const std::string& what, const WarnFn& warn) {
+  PlotPanel z{"Re z",
+              "Im z",
+              false,
+              {},
+              {"set size ratio -1",
+               "set object 1 circle at 0,0 size 1 fs empty border lc rgb 'black' dt 2 front"}};
+  // Ranges that hold the unit circle and every pole (autoscaled to the poles alone, the
+  // circle was cut away and the plane squashed to a strip).
+  double x0 = -1.1, x1 = 1.1, y1 = 1.1;
+  for (const auto& p : pts) {
+    if (!p.error().empty()) continue;
+    PlotLine l{p.lin.report.name, {}, {}, "points"};
+    for (const auto& q : p.poles) {
+      l.x.push_back(q.real());
+      l.y.push_back(q.imag());
+      if (std::isfinite(q.real()) && std::isfinite(q.imag())) {
+        x0 = std::min(x0, q.real() - 0.1);
+        x1 = std::max(x1, q.real() + 0.1);
+        y1 = std::max(y1, std::fabs(q.imag()) + 0.1);
+      }
+    }
+    z.lines.push_back(l);
+  }
+  z.extra.push_back("set xrange [" + std::to_string(x0) + ":" + std::to_string(x1) + "]");
+  z.extra.push_back("set yrange [" + std::to_string(-y1) + ":" + std::to_string(y1) + "]");
+  const std::string svg = dir + "/poles.svg";
+  warn(svg, PlotPanels(svg, what + ": closed-loop poles (dashed: unit circle)", {z}, 800, 800));
+}
+
 // The four plots, each with whether it was drawn (for the report).
 std::vector<ReportPlot> Plot(const std::string& dir, const std::vector<tune::AnalysisPoint>& pts,
                              double sample_rate, const std::string& what) {
   std::vector<ReportPlot> drawn;
-  auto warn = [&](const std::string& svg, const std::optional<std::string>& w) {
+  const WarnFn warn = [&](const std::string& svg, const std::optional<std::string>& w) {
     if (w) std::fprintf(stderr, "hydtune: %s\n", w->c_str());
     drawn.push_back(MakeReportPlot(svg, true, w));
   };
   const std::string nyq = "set xrange [0.1:" + std::to_string(0.5 * sample_rate) + "]";
   const std::string hz = "frequency [Hz] (rad/s = 2 pi Hz)";
-  // Bode of the loop at the valve command.
-  {
-    PlotPanel mag{hz, "|L| [dB]", true, Lines(pts, false, &tune::AnalysisPoint::loop),
-                  {nyq, "set yrange [*<-6:6<*]", "set arrow from graph 0, first 0 to graph 1, first 0 nohead dt 2"}};
-    PlotPanel ph{hz, "phase of L [deg]", true, Lines(pts, true, &tune::AnalysisPoint::loop),
-                 {nyq}};
-    const std::string svg = dir + "/loop_bode.svg";
-    warn(svg, PlotPanels(svg, what + ": loop at the valve command", {mag, ph}));
-  }
-  // Closed loop x / x^d, with the -3 dB line and each point's bandwidth.
-  {
-    PlotPanel mag{hz, "|x / x_ref| [dB]", true,
-                  Lines(pts, false, &tune::AnalysisPoint::closed_loop),
-                  {nyq, "set yrange [*<-6:*]",
-                   "set arrow from graph 0, first -3 to graph 1, first -3 nohead dt 2"}};
-    for (const auto& p : pts)
-      if (p.error().empty() && std::isfinite(p.bandwidth_hz))
-        mag.extra.push_back("set arrow from " + std::to_string(p.bandwidth_hz) +
-                            ", graph 0 to " + std::to_string(p.bandwidth_hz) +
-                            ", graph 1 nohead dt 3 lc rgb 'gray'");
-    PlotPanel ph{hz, "phase [deg] (negative: lag)", true,
-                 Lines(pts, true, &tune::AnalysisPoint::closed_loop), {nyq}};
-    const std::string svg = dir + "/closed_loop.svg";
-    warn(svg, PlotPanels(svg, what + ": closed loop x / x_ref (dotted: -3 dB bandwidth)",
-                         {mag, ph}));
-  }
-  // Margins against extension, one line per plant.
-  {
-    std::vector<std::string> plants;
-    for (const auto& p : pts)
-      if (std::find(plants.begin(), plants.end(), p.plant) == plants.end()) plants.push_back(p.plant);
-    PlotPanel gm{"extension x - L [m]", "gain margin [dB]", false, {}, {}},
-        pm{"extension x - L [m]", "phase margin [deg]", false, {}, {}},
-        dm{"extension x - L [m]", "delay margin [ms]", false, {}, {}};
-    for (const std::string& name : plants) {
-      PlotLine g{name, {}, {}, "linespoints"}, ph = g, d = g;
-      for (const auto& p : pts) {
-        if (p.plant != name || !p.error().empty()) continue;
-        const auto& r = p.lin.report;
-        if (!(r.spectral_radius < 1.0)) continue;  // no margins
-        g.x.push_back(p.extension_m);
-        g.y.push_back(20.0 * std::log10(r.gain_margin));
-        ph.x.push_back(p.extension_m);
-        ph.y.push_back(r.phase_margin_deg);
-        d.x.push_back(p.extension_m);
-        d.y.push_back(1e3 * r.delay_margin_s);
-      }
-      gm.lines.push_back(g);
-      pm.lines.push_back(ph);
-      dm.lines.push_back(d);
-    }
-    // Threshold lines must lie inside the range: gnuplot does not clip arrows.
-    dm.extra.push_back("set yrange [0:" + std::to_string(1.5e3 / sample_rate) + "<*]");
-    gm.extra.push_back("set yrange [0:9<*]");
-    dm.extra.push_back("set arrow from graph 0, first " + std::to_string(1e3 / sample_rate) +
-                       " to graph 1, first " + std::to_string(1e3 / sample_rate) +
-                       " nohead dt 2 lc rgb 'red'");
-    gm.extra.push_back("set arrow from graph 0, first 6.02 to graph 1, first 6.02 nohead dt 2 lc rgb 'red'");
-    const std::string svg = dir + "/margins.svg";
-    warn(svg, PlotPanels(svg,
-                         what + ": margins at rest (unstable points omitted; red: GM 2, one "
-                                "sample)",
-                         {gm, pm, dm}));
-  }
-  // Poles in the z-plane with the unit circle.
-  {
-    PlotPanel z{"Re z", "Im z", false, {}, {"set size ratio -1",
-                "set object 1 circle at 0,0 size 1 fs empty border lc rgb 'black' dt 2 front"}};
-    // Ranges that hold the unit circle and every pole (autoscaled to the poles alone, the
-    // circle was cut away and the plane squashed to a strip).
-    double x0 = -1.1, x1 = 1.1, y1 = 1.1;
-    for (const auto& p : pts) {
-      if (!p.error().empty()) continue;
-      PlotLine l{p.lin.report.name, {}, {}, "points"};
-      for (const auto& q : p.poles) {
-        l.x.push_back(q.real());
-        l.y.push_back(q.imag());
-        if (std::isfinite(q.real()) && std::isfinite(q.imag())) {
-          x0 = std::min(x0, q.real() - 0.1);
-          x1 = std::max(x1, q.real() + 0.1);
-          y1 = std::max(y1, std::fabs(q.imag()) + 0.1);
-        }
-      }
-      z.lines.push_back(l);
-    }
-    z.extra.push_back("set xrange [" + std::to_string(x0) + ":" + std::to_string(x1) + "]");
-    z.extra.push_back("set yrange [" + std::to_string(-y1) + ":" + std::to_string(y1) + "]");
-    const std::string svg = dir + "/poles.svg";
-    warn(svg, PlotPanels(svg, what + ": closed-loop poles (dashed: unit circle)", {z}, 800,
-                         800));
-  }
+  PlotLoopBode(dir, pts, nyq, hz, what, warn);
+  PlotClosedLoop(dir, pts, nyq, hz, what, warn);
+  PlotMargins(dir, pts, sample_rate, what, warn);
+  PlotPoles(dir, pts, what, warn);
   return drawn;
 }
 
-int Run(const AnalyzeArgs& args) {
-  AnalyzeArgs a = args;
-  // --corners without --tune: the controller file's own corners, from the tune it records.
-  if (a.corners && a.tune.empty()) {
-    a.tune = ProvenanceTune(a.controller);
-    std::printf("corners from %s (the controller file's provenance.tune)\n", a.tune.c_str());
-  }
-  const ControllerInputs in =
-      ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
-  std::vector<std::string> inputs = {a.controller};
-  if (!a.tune.empty()) inputs.push_back(a.tune);
-  if (!a.plant.empty()) inputs.push_back(a.plant);
-  if (!a.out.empty()) RefuseOverwrite({a.out + "/analysis.json", a.out + "/report.html"}, inputs);
+// The rest points: --extensions, else the tune's, else the default ones; each inside the
+// stroke less its cushions.
+std::vector<double> RestPoints(const AnalyzeArgs& a, const ControllerInputs& in) {
   const PlantParams<double>& nominal = in.plant.params;
   std::vector<double> ext = a.extensions;
   if (ext.empty()) ext = in.tune ? in.tune->extensions : tune::DefaultRestPoints(nominal);
@@ -175,11 +194,18 @@ int Run(const AnalyzeArgs& args) {
     if (!(e >= lo && e <= hi))
       throw InputError("--extensions: " + std::to_string(e) + " m is outside the stroke less "
                        "its cushions (" + std::to_string(lo) + " .. " + std::to_string(hi) + " m)");
+  return ext;
+}
+
+// Every point: each plant (nominal, or with --corners the tune's corners) at each rest point,
+// under the block's stability options with the loop margins reported.
+std::vector<tune::AnalysisPoint> AnalyzePoints(const AnalyzeArgs& a, const ControllerInputs& in,
+                                               const std::vector<double>& ext) {
   tune::StabilityOptions o =
       in.tune ? (a.use == "controller" ? in.tune->controller.stability : in.tune->pd.stability)
               : tune::StabilityOptions{};
   o.report_loop = true;
-  std::vector<std::pair<std::string, PlantParams<double>>> plants = {{"nominal", nominal}};
+  std::vector<std::pair<std::string, PlantParams<double>>> plants = {{"nominal", in.plant.params}};
   if (a.corners) plants = in.tune->corners;
   for (double f : a.frequencies)
     if (!(f > 0.0 && f <= 0.5 * in.sample_rate))
@@ -191,9 +217,10 @@ int Run(const AnalyzeArgs& args) {
   for (const auto& [name, p] : plants)
     for (double e : ext)
       pts.push_back(tune::AnalyzeAtRest(p, *law, e, in.sample_rate, o, name, hz));
+  return pts;
+}
 
-  const std::string what = a.controller + " (" + a.use + ", " + in.controller.type + ")";
-  std::printf("%s at %g Hz on %s\n", what.c_str(), in.sample_rate, in.plant.name.c_str());
+void PrintTable(const std::vector<tune::AnalysisPoint>& pts) {
   // Frequencies in Hz with rad/s beside them.
   auto hz_rad = [](double hz) {
     return std::isfinite(hz) ? Num(hz, "%.4g") + " (" + Num(2.0 * std::numbers::pi * hz, "%.4g") + ")"
@@ -216,30 +243,56 @@ int Run(const AnalyzeArgs& args) {
                 stable ? Num(-20.0 * std::log10(r.modulus_margin), "%.2f").c_str() : "-",
                 hz_rad(p.bandwidth_hz).c_str());
   }
-  if (!a.out.empty()) {
-    EnsureDirectory(a.out);
-    WriteFileAtomic(a.out + "/analysis.json",
-                    DumpJson(tune::AnalysisJson(a.use, in.sample_rate, pts)));
-    for (const auto& p : pts)
-      if (p.error().empty())
-        WriteFileAtomic(a.out + "/" + tune::PointLabel(p) + ".mat.json",
-                        DumpJson(tune::StateSpaceJson(p)));
-    std::vector<ReportPlot> plots;
-    if (!a.no_plots) {
-      plots = Plot(a.out, pts, in.sample_rate, what);
-    } else {
-      for (const char* f : {"loop_bode", "closed_loop", "margins", "poles"})
-        plots.push_back(MakeReportPlot(a.out + "/" + f + ".svg", false, std::nullopt));
-    }
-    std::printf("written: %s/analysis.json, %zu state-space files%s%s\n", a.out.c_str(),
-                pts.size(), a.no_plots ? "" : ", loop_bode.svg, closed_loop.svg, margins.svg, "
-                                              "poles.svg",
-                a.no_report ? "" : ", report.html");
-    if (!a.no_report) {
-      WriteAnalyzeReport(a.out, what + " at " + Num(in.sample_rate, "%g") + " Hz on " +
-                                    in.plant.name, plots, inputs);
-    }
+}
+
+// DIR/analysis.json, the state-space exports, the plots and the report.
+void WriteOutputs(const AnalyzeArgs& a, const ControllerInputs& in,
+                  const std::vector<tune::AnalysisPoint>& pts, const std::string& what,
+                  const std::vector<std::string>& inputs) {
+  EnsureDirectory(a.out);
+  WriteFileAtomic(a.out + "/analysis.json",
+                  DumpJson(tune::AnalysisJson(a.use, in.sample_rate, pts)));
+  for (const auto& p : pts)
+    if (p.error().empty())
+      WriteFileAtomic(a.out + "/" + tune::PointLabel(p) + ".mat.json",
+                      DumpJson(tune::StateSpaceJson(p)));
+  std::vector<ReportPlot> plots;
+  if (!a.no_plots) {
+    plots = Plot(a.out, pts, in.sample_rate, what);
+  } else {
+    for (const char* f : {"loop_bode", "closed_loop", "margins", "poles"})
+      plots.push_back(MakeReportPlot(a.out + "/" + f + ".svg", false, std::nullopt));
   }
+  std::printf("written: %s/analysis.json, %zu state-space files%s%s\n", a.out.c_str(), pts.size(),
+              a.no_plots ? ""
+                         : ", loop_bode.svg, closed_loop.svg, margins.svg, "
+                           "poles.svg",
+              a.no_report ? "" : ", report.html");
+  if (!a.no_report) {
+    WriteAnalyzeReport(a.out, what + " at " + Num(in.sample_rate, "%g") + " Hz on " + in.plant.name,
+                       plots, inputs);
+  }
+}
+
+int Run(const AnalyzeArgs& args) {
+  AnalyzeArgs a = args;
+  // --corners without --tune: the controller file's own corners, from the tune it records.
+  if (a.corners && a.tune.empty()) {
+    a.tune = ProvenanceTune(a.controller);
+    std::printf("corners from %s (the controller file's provenance.tune)\n", a.tune.c_str());
+  }
+  const ControllerInputs in =
+      ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
+  std::vector<std::string> inputs = {a.controller};
+  if (!a.tune.empty()) inputs.push_back(a.tune);
+  if (!a.plant.empty()) inputs.push_back(a.plant);
+  if (!a.out.empty()) RefuseOverwrite({a.out + "/analysis.json", a.out + "/report.html"}, inputs);
+  const std::vector<double> ext = RestPoints(a, in);
+  const std::vector<tune::AnalysisPoint> pts = AnalyzePoints(a, in, ext);
+  const std::string what = a.controller + " (" + a.use + ", " + in.controller.type + ")";
+  std::printf("%s at %g Hz on %s\n", what.c_str(), in.sample_rate, in.plant.name.c_str());
+  PrintTable(pts);
+  if (!a.out.empty()) WriteOutputs(a, in, pts, what, inputs);
   return 0;
 }
 

@@ -6,11 +6,12 @@
 #include <unistd.h>
 
 #include <atomic>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,12 +22,11 @@
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "io/plot.h"
+#include "io/tune_csv.h"
 #include "tune/optimize.h"
 
 namespace hydtune::cli {
 namespace {
-
-
 
 struct OptimizeArgs {
   std::string tune, out, plant;
@@ -110,37 +110,134 @@ std::string OutStem(const std::string& out) {
   return out;
 }
 
+// The files a run writes, from --out's stem.
+struct OutputPaths {
+  std::string controller, pareto_csv, pareto_svg, conv_csv, conv_svg, report;
+};
+
+OutputPaths Outputs(const std::string& out) {
+  const std::string stem = OutStem(out);
+  return {out,
+          stem + "_pareto.csv",
+          stem + "_pareto.svg",
+          stem + "_convergence.csv",
+          stem + "_convergence.svg",
+          stem + "_report.html"};
+}
+
+// The progress line on stderr: throttled to a line per second on a terminal (rewritten in
+// place), every 10 s in a log.
+std::function<void(const tune::Progress&)> ProgressPrinter(bool tty) {
+  auto last = std::make_shared<double>(-1.0);
+  return [tty, last](const tune::Progress& p) {
+    if (p.elapsed_s - *last < (tty ? 0.5 : 10.0) && p.evaluations < p.budget) return;
+    *last = p.elapsed_s;
+    char best[32] = "-";
+    if (p.best_feasible_cost) std::snprintf(best, sizeof best, "%.5g", *p.best_feasible_cost);
+    std::fprintf(stderr,
+                 "%s%-28s eval %5ld/%ld  best feasible %-10s infeasible %5ld  "
+                 "elapsed %6.1f s  eta %6.1f s%s",
+                 tty ? "\r" : "", p.stage.c_str(), p.evaluations, p.budget, best, p.infeasible,
+                 p.elapsed_s, p.eta_s, tty ? "" : "\n");
+    std::fflush(stderr);
+  };
+}
+
+// What a run wrote, in order, and its plots for the report.
+struct Written {
+  std::vector<std::string> files;
+  ReportPlot pareto, convergence;
+};
+
+// A plot's outcome: a warning on stderr, or the SVG among the written files.
+ReportPlot Plotted(const OptimizeArgs& a, const std::string& svg,
+                   const std::optional<std::string>& warn, Written& w) {
+  if (warn)
+    std::fprintf(stderr, "hydtune: optimize: %s\n", warn->c_str());
+  else if (!a.no_plots)
+    w.files.push_back(svg);
+  return MakeReportPlot(svg, !a.no_plots, warn);
+}
+
+// `<stem>_pareto.csv` and its plot (floors with no feasible gains marked).
+void WriteSweep(const OptimizeArgs& a, const OutputPaths& out, const tune::TuneConfig& c,
+                const tune::TuneResult& r, Written& w) {
+  WriteFileAtomic(out.pareto_csv, tune::ParetoCsv(tune::ParetoRows(r)));
+  w.files.push_back(out.pareto_csv);
+  std::vector<double> infeasible;
+  for (const auto& p : r.pareto)
+    if (!p.tuned.best) infeasible.push_back(p.min_delay_margin);
+  std::optional<std::string> warn;
+  if (!a.no_plots)
+    warn = PlotPareto(out.pareto_csv, out.pareto_svg,
+                      c.name + ": " + c.controller.base.type +
+                          ", best feasible cost against the delay-margin floor",
+                      c.pareto->floors, infeasible);
+  w.pareto = Plotted(a, out.pareto_svg, warn, w);
+}
+
+// `<stem>_convergence.csv` and its plot, drawn from the CSV read back (as the report reads
+// every number).
+void WriteConvergence(const OptimizeArgs& a, const OutputPaths& out, const tune::TuneConfig& c,
+                      const tune::TuneResult& r, Written& w) {
+  WriteFileAtomic(out.conv_csv, tune::ConvergenceCsv(tune::ConvergenceSearches(r)));
+  w.files.push_back(out.conv_csv);
+  std::optional<std::string> warn;
+  if (!a.no_plots)
+    warn = PlotConvergence(out.conv_csv, out.conv_svg,
+                           c.name + ": best feasible cost against evaluation");
+  w.convergence = Plotted(a, out.conv_svg, warn, w);
+}
+
+// The controller file, the CSVs, their plots and the report; what was written.
+Written WriteOutputs(const OptimizeArgs& a, const OutputPaths& out, const tune::TuneConfig& c,
+                     const tune::TuneResult& r, const Json& j) {
+  EnsureDirectory(DirName(a.out));
+  WriteFileAtomic(a.out, DumpJson(j));
+  Written w;
+  w.files = {a.out};
+  if (c.pareto) WriteSweep(a, out, c, r, w);
+  WriteConvergence(a, out, c, r, w);
+  if (!a.no_report) {
+    WriteOptimizeReport(out.report, a.out, out.conv_csv, w.convergence,
+                        c.pareto ? out.pareto_csv : "", w.pareto, {a.tune, c.plant_file});
+    w.files.push_back(out.report);
+  }
+  return w;
+}
+
+// The closing lines: candidates and their rate, and the files written.
+void PrintTotals(const tune::TuneConfig& c, const tune::TuneResult& r, double wall, int threads,
+                 const std::vector<std::string>& written, bool interrupted) {
+  const long n = tune::TotalEvaluations(r);
+  long infeasible = r.pd.infeasible;
+  if (c.pareto)
+    for (const auto& p : r.pareto) infeasible += p.tuned.infeasible;
+  else
+    infeasible += r.controller.infeasible;
+  std::printf(
+      "\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
+      "%d threads\n",
+      n, infeasible, wall, wall > 0.0 ? n / wall : 0.0, threads);
+  std::string names;
+  for (const auto& w : written) names += (names.empty() ? "" : ", ") + w;
+  std::printf("written: %s%s\n", names.c_str(),
+              interrupted ? " (incomplete: interrupted by SIGINT)" : "");
+}
+
 int Run(const OptimizeArgs& a) {
   const tune::TuneConfig c = tune::LoadTune(a.tune, a.plant);
-  const std::string pareto_csv = OutStem(a.out) + "_pareto.csv";
-  const std::string pareto_svg = OutStem(a.out) + "_pareto.svg";
-  const std::string conv_csv = OutStem(a.out) + "_convergence.csv";
-  const std::string conv_svg = OutStem(a.out) + "_convergence.svg";
-  const std::string report = OutStem(a.out) + "_report.html";
-  std::vector<std::string> outs = {a.out, conv_csv, conv_svg, report};
+  const OutputPaths out = Outputs(a.out);
+  std::vector<std::string> outs = {out.controller, out.conv_csv, out.conv_svg, out.report};
   if (c.pareto) {
-    outs.push_back(pareto_csv);
-    outs.push_back(pareto_svg);
+    outs.push_back(out.pareto_csv);
+    outs.push_back(out.pareto_svg);
   }
   RefuseOverwrite(outs, {a.tune, c.plant_file});
   tune::TuneOptions o;
   o.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   const bool tty = isatty(fileno(stderr));
-  double last = -1.0;
-  if (!a.quiet) {
-    o.progress = [&](const tune::Progress& p) {
-      // Throttled: a line per second on a terminal (rewritten in place), every 10 s in a log.
-      if (p.elapsed_s - last < (tty ? 0.5 : 10.0) && p.evaluations < p.budget) return;
-      last = p.elapsed_s;
-      char best[32] = "-";
-      if (p.best_feasible_cost) std::snprintf(best, sizeof best, "%.5g", *p.best_feasible_cost);
-      std::fprintf(stderr, "%s%-28s eval %5ld/%ld  best feasible %-10s infeasible %5ld  "
-                   "elapsed %6.1f s  eta %6.1f s%s", tty ? "\r" : "", p.stage.c_str(),
-                   p.evaluations, p.budget, best, p.infeasible, p.elapsed_s, p.eta_s,
-                   tty ? "" : "\n");
-      std::fflush(stderr);
-    };
-  }
+  if (!a.quiet) o.progress = ProgressPrinter(tty);
   // SIGINT stops the search at the next evaluation; the best feasible gains so far are written
   // with "complete": false and the exit status is 130. A second SIGINT kills (SA_RESETHAND).
   o.interrupt = InstallSigintFlag();
@@ -151,57 +248,11 @@ int Run(const OptimizeArgs& a) {
   if (!a.quiet && tty) std::fprintf(stderr, "\n");
   const bool interrupted = SigintReceived();
   const Json j = tune::ControllerFileJson(c, r);
-  EnsureDirectory(DirName(a.out));
-  WriteFileAtomic(a.out, DumpJson(j));
-  std::vector<std::string> written = {a.out};
-  auto plotted = [&](const std::string& svg, const std::optional<std::string>& warn) {
-    if (warn) std::fprintf(stderr, "hydtune: optimize: %s\n", warn->c_str());
-    else if (!a.no_plots) written.push_back(svg);
-    return MakeReportPlot(svg, !a.no_plots, warn);
-  };
-  ReportPlot pareto_plot;
-  if (c.pareto) {
-    WriteFileAtomic(pareto_csv, tune::ParetoCsv(r));
-    written.push_back(pareto_csv);
-    std::vector<double> infeasible;
-    for (const auto& p : r.pareto)
-      if (!p.tuned.best) infeasible.push_back(p.min_delay_margin);
-    std::optional<std::string> warn;
-    if (!a.no_plots)
-      warn = PlotPareto(pareto_csv, pareto_svg,
-                        c.name + ": " + c.controller.base.type +
-                            ", best feasible cost against the delay-margin floor",
-                        c.pareto->floors, infeasible);
-    pareto_plot = plotted(pareto_svg, warn);
-  }
-  // The convergence, drawn from its CSV read back (as the report reads every number).
-  WriteFileAtomic(conv_csv, tune::ConvergenceCsv(r));
-  written.push_back(conv_csv);
-  std::optional<std::string> conv_warn;
-  if (!a.no_plots)
-    conv_warn = PlotConvergence(conv_csv, conv_svg,
-                                c.name + ": best feasible cost against evaluation");
-  const ReportPlot conv_plot = plotted(conv_svg, conv_warn);
-  if (!a.no_report) {
-    WriteOptimizeReport(report, a.out, conv_csv, conv_plot, c.pareto ? pareto_csv : "",
-                        pareto_plot, {a.tune, c.plant_file});
-    written.push_back(report);
-  }
+  const Written w = WriteOutputs(a, out, c, r, j);
   PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j);
   PrintBlock("pd baseline", j["pd_baseline"]);
   if (c.pareto) PrintPareto(r, c.controller.base.type);
-  const long n = tune::TotalEvaluations(r);
-  long infeasible = r.pd.infeasible;
-  if (c.pareto)
-    for (const auto& p : r.pareto) infeasible += p.tuned.infeasible;
-  else
-    infeasible += r.controller.infeasible;
-  std::printf("\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
-              "%d threads\n", n, infeasible, wall, wall > 0.0 ? n / wall : 0.0, o.threads);
-  std::string names;
-  for (const auto& w : written) names += (names.empty() ? "" : ", ") + w;
-  std::printf("written: %s%s\n", names.c_str(),
-              interrupted ? " (incomplete: interrupted by SIGINT)" : "");
+  PrintTotals(c, r, wall, o.threads, w.files, interrupted);
   if (!r.controller.best) {
     // The file keeps the PD baseline and the least-violating gains ("feasible": false, which
     // the deploy runtime refuses); the search itself failed, or was interrupted before it

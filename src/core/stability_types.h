@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 namespace hydtune::tune {
 
@@ -48,6 +49,18 @@ struct PointReport {
   std::string error;  // a failed linearisation (non-finite, no equilibrium, ...)
   // Constraint value for the optimizer: <= 0 passes; finite and clamped to [-1, 10].
   double violation() const;
+};
+
+// LinearizeAtRest's result (tune/stability.h): the rest point's report, and for `hydtune
+// analyze` the fixed point with its linearisations in scaled coordinates.
+struct RestLinearization {
+  PointReport report;            // as CheckEquilibrium judges it, with the loop margins
+  int n = 0;                     // state size; 0 when report.error is set
+  double dt = 0.0;               // [s]
+  std::vector<double> z, scale;  // the fixed point [SI] and the state scales
+  std::vector<double> a;         // n x n, row-major
+  std::vector<double> b;         // n x kSignalOrder, row-major
+  std::vector<double> loop_a, loop_b, loop_k;  // n x n, n, n
 };
 
 }  // namespace hydtune::tune

@@ -1,9 +1,11 @@
-// <out stem>_convergence.csv (tune::ConvergenceCsv): each search's best feasible cost as it fell,
-// in the order the searches ran, with a closing row at each search's last evaluation.
+// <out stem>_convergence.csv (ConvergenceCsv of ConvergenceSearches): each search's best
+// feasible cost as it fell, in the order the searches ran, with a closing row at each search's
+// last evaluation.
 #include <gtest/gtest.h>
 
 #include <string>
 
+#include "io/tune_csv.h"
 #include "tune/optimize.h"
 
 namespace hydtune::tune {
@@ -22,7 +24,7 @@ TEST(Convergence, OneRowPerImprovementAndAClosingRow) {
   TuneResult r;
   r.controller = Search("backstepping", 10, {{1, 0.5}, {4, 0.25}});
   r.pd = Search("pd", 6, {{2, 3.0}, {6, 2.0}});  // improved at its last evaluation: no extra row
-  EXPECT_EQ(ConvergenceCsv(r),
+  EXPECT_EQ(ConvergenceCsv(ConvergenceSearches(r)),
             "search,evaluation,best_feasible_cost\n"
             "backstepping,1,0.5\nbackstepping,4,0.25\nbackstepping,10,0.25\n"
             "pd,2,3\npd,6,2\n");
@@ -36,7 +38,7 @@ TEST(Convergence, SweepFloorsStrictestFirstWithTheirIncumbentsAndNoneFeasible) {
   r.pareto[1].min_delay_margin = 0.002;
   r.pareto[1].tuned = Search("backstepping", 5, {});  // nothing feasible: an empty cost
   r.pd = Search("pd", 4, {{1, 7.0}});
-  EXPECT_EQ(ConvergenceCsv(r),
+  EXPECT_EQ(ConvergenceCsv(ConvergenceSearches(r)),
             "search,evaluation,best_feasible_cost\n"
             "backstepping DM 2 ms,5,\n"
             "backstepping DM 0.5 ms,0,0.2\nbackstepping DM 0.5 ms,3,0.1\n"

@@ -10,6 +10,7 @@
 
 #include "core/errors.h"
 #include "io/json_reader.h"
+#include "io/tune_csv.h"
 #include "test_util.h"
 #include "tune/optimize.h"
 
@@ -155,7 +156,7 @@ TEST(Pareto, SweepKeepsItsIncumbentAndIsDeterministic) {
   EXPECT_EQ(j["controller"]["k3"].get<double>(), rows[a.chosen].gains[0]);
   EXPECT_EQ(j["pareto"]["points"].size(), 3u);
   EXPECT_TRUE(j["pareto"]["points"][2]["cost"].is_null());
-  const std::string csv = ParetoCsv(a);
+  const std::string csv = ParetoCsv(ParetoRows(a));
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "min_delay_margin_s,feasible,cost,delay_margin_s,gain_margin,evaluations");
 
@@ -163,7 +164,7 @@ TEST(Pareto, SweepKeepsItsIncumbentAndIsDeterministic) {
   o.progress = nullptr;
   const TuneResult b = RunTune(c, o);
   EXPECT_EQ(DumpJson(ControllerFileJson(c, b)), DumpJson(j));
-  EXPECT_EQ(ParetoCsv(b), csv);
+  EXPECT_EQ(ParetoCsv(ParetoRows(b)), csv);
 
   // "choose" takes its point, feasible or not.
   c.pareto->choose = 2;
@@ -189,7 +190,7 @@ TEST(Pareto, InterruptedSweepStillReportsEveryFloor) {
   const Json j = ControllerFileJson(c, r);
   EXPECT_FALSE(j["complete"].get<bool>());
   EXPECT_EQ(j["pareto"]["points"].size(), 2u);
-  EXPECT_FALSE(ParetoCsv(r).empty());
+  EXPECT_FALSE(ParetoCsv(ParetoRows(r)).empty());
 }
 
 }  // namespace
