@@ -310,47 +310,94 @@ ModeSummary SummarizeModes(const std::vector<double>& jacobian, int n, double dt
   return m;
 }
 
+namespace {
 
-LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<double>& B,
-                               const std::vector<double>& K, int n, double dt) {
+// L(e^{j theta}) = -K (zI - A)^-1 B of ComputeLoopMargins. Modal form: L(z) = -sum_i r_i /
+// (z - lambda_i), O(n) per frequency. A defective or badly conditioned basis falls back to an LU
+// solve at each frequency.
+class DiscreteLoop {
+ public:
   using C = std::complex<double>;
-  Eigen::MatrixXd Am(n, n);
-  Eigen::VectorXd Bm(n), Km(n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) Am(i, j) = A[i * n + j];
-    Bm[i] = B[i];
-    Km[i] = K[i];
-  }
-  // Modal form: L(z) = -sum_i r_i / (z - lambda_i), O(n) per frequency. A defective or badly
-  // conditioned basis falls back to an LU solve at each frequency.
-  Eigen::EigenSolver<Eigen::MatrixXd> es(Am, true);
-  Eigen::VectorXcd lam, res;
-  bool modal = false;
-  if (es.info() == Eigen::Success) {
+
+  DiscreteLoop(const std::vector<double>& A, const std::vector<double>& B,
+               const std::vector<double>& K, int n)
+      : n_(n), Am_(n, n), Bm_(n), Km_(n) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) Am_(i, j) = A[i * n + j];
+      Bm_[i] = B[i];
+      Km_[i] = K[i];
+    }
+    Eigen::EigenSolver<Eigen::MatrixXd> es(Am_, true);
+    if (es.info() != Eigen::Success) return;
     const Eigen::MatrixXcd V = es.eigenvectors();
     Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
     const Eigen::MatrixXcd Vi = lu.inverse();
     const double cond = V.cwiseAbs().colwise().sum().maxCoeff() *
                         Vi.cwiseAbs().colwise().sum().maxCoeff();
     if (std::isfinite(cond) && cond < 1e8) {
-      lam = es.eigenvalues();
-      const Eigen::VectorXcd kv = (Km.transpose().cast<C>() * V).transpose();
-      const Eigen::VectorXcd vb = Vi * Bm.cast<C>();
-      res = kv.cwiseProduct(vb);
-      modal = true;
+      lam_ = es.eigenvalues();
+      const Eigen::VectorXcd kv = (Km_.transpose().cast<C>() * V).transpose();
+      const Eigen::VectorXcd vb = Vi * Bm_.cast<C>();
+      res_ = kv.cwiseProduct(vb);
+      modal_ = true;
     }
   }
-  auto loop = [&](double theta) {
+
+  C operator()(double theta) const {
     const C z = std::polar(1.0, theta);
-    if (modal) {
+    if (modal_) {
       C g = 0.0;
-      for (int i = 0; i < n; ++i) g += res[i] / (z - lam[i]);
+      for (int i = 0; i < n_; ++i) g += res_[i] / (z - lam_[i]);
       return -g;
     }
-    Eigen::MatrixXcd M = -Am.cast<C>();
+    Eigen::MatrixXcd M = -Am_.cast<C>();
     M.diagonal().array() += z;
-    return C(-(Km.transpose().cast<C>() * M.partialPivLu().solve(Bm.cast<C>()))(0));
-  };
+    return C(-(Km_.transpose().cast<C>() * M.partialPivLu().solve(Bm_.cast<C>()))(0));
+  }
+
+ private:
+  int n_;
+  Eigen::MatrixXd Am_;
+  Eigen::VectorXd Bm_, Km_;
+  Eigen::VectorXcd lam_, res_;
+  bool modal_ = false;
+};
+
+// Between two sweep points (theta0, l0) and (theta, l): a phase crossing (L real negative: the
+// gain change that puts L on -1, either way) into ln_gm, and a gain crossing |L| = 1 (phase
+// margin and the delay that rotates L onto -1) into m. At theta = pi (`last`) L is real (a real
+// system), so the Nyquist point is a crossing too.
+void Crossings(double th0, std::complex<double> l0, double th, std::complex<double> l, bool last,
+               double dt, double& ln_gm, LoopMargins& m) {
+  using C = std::complex<double>;
+  if (last) {
+    if (l.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-l.real())));
+  } else if ((l0.imag() <= 0.0) != (l.imag() <= 0.0)) {
+    const double s = l0.imag() / (l0.imag() - l.imag());
+    const C lx = l0 + s * (l - l0);
+    if (lx.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-lx.real())));
+  }
+  const double a0 = std::log(std::abs(l0)), a1 = std::log(std::abs(l));
+  if ((a0 <= 0.0) != (a1 <= 0.0) && std::isfinite(a0) && std::isfinite(a1)) {
+    const double s = a0 / (a0 - a1);
+    const double thc = th0 + s * (th - th0);
+    const double phi = std::arg(l0 + s * (l - l0));  // (-pi, pi]
+    const double w = thc / dt;
+    m.phase_margin_deg = std::min(m.phase_margin_deg, 180.0 + phi * 180.0 / std::numbers::pi);
+    const double tau = (phi + std::numbers::pi) / w;
+    if (tau < m.delay_margin_s) {
+      m.delay_margin_s = tau;
+      m.crossover_rad_s = w;
+    }
+  }
+}
+
+}  // namespace
+
+LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<double>& B,
+                               const std::vector<double>& K, int n, double dt) {
+  using C = std::complex<double>;
+  const DiscreteLoop loop(A, B, K, n);
   constexpr int kPoints = 800;  // log-spaced over 1e-4 pi .. pi: 1.2 % per step
   LoopMargins m;
   double th0 = 0.0;
@@ -361,31 +408,7 @@ LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<d
     const C l = loop(th);
     if (!std::isfinite(l.real()) || !std::isfinite(l.imag())) continue;
     m.modulus_margin = std::min(m.modulus_margin, std::abs(1.0 + l));
-    if (i > 0) {
-      // Phase crossing (L real negative): the gain change that puts L on -1, either way.
-      // At theta = pi L is real (a real system), so the Nyquist point is a crossing too.
-      if (i == kPoints - 1) {
-        if (l.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-l.real())));
-      } else if ((l0.imag() <= 0.0) != (l.imag() <= 0.0)) {
-        const double s = l0.imag() / (l0.imag() - l.imag());
-        const C lx = l0 + s * (l - l0);
-        if (lx.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-lx.real())));
-      }
-      // Gain crossing |L| = 1: phase margin and the delay that rotates L onto -1.
-      const double a0 = std::log(std::abs(l0)), a1 = std::log(std::abs(l));
-      if ((a0 <= 0.0) != (a1 <= 0.0) && std::isfinite(a0) && std::isfinite(a1)) {
-        const double s = a0 / (a0 - a1);
-        const double thc = th0 + s * (th - th0);
-        const double phi = std::arg(l0 + s * (l - l0));  // (-pi, pi]
-        const double w = thc / dt;
-        m.phase_margin_deg = std::min(m.phase_margin_deg, 180.0 + phi * 180.0 / std::numbers::pi);
-        const double tau = (phi + std::numbers::pi) / w;
-        if (tau < m.delay_margin_s) {
-          m.delay_margin_s = tau;
-          m.crossover_rad_s = w;
-        }
-      }
-    }
+    if (i > 0) Crossings(th0, l0, th, l, i == kPoints - 1, dt, ln_gm, m);
     th0 = th;
     l0 = l;
   }
@@ -394,6 +417,104 @@ LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<d
 }
 
 namespace {
+
+// The map's starting state at rest at xr: the plant at rest, the delay line full of the held
+// command and the controller's internal state, after its filters have settled on the
+// equilibrium's measurement (200 samples).
+template <class Y>
+std::vector<double> RestStart(const PlantParams<double>& plant, const SampledMap<Y>& f,
+                              Controller& c, const SignalSample& ref, double xr, double dt) {
+  const Y y0 = PlantModel<Y>::Rest(plant, xr, plant.supply_pressure);
+  const Measurement m0 = MeasureFor(c, y0, plant.supply_pressure);
+  double u0 = 0.0;
+  for (int i = 0; i < 200; ++i) u0 = c.Step(0.0, m0, ref, dt);
+  if (!std::isfinite(u0)) u0 = y0[PlantModel<Y>::kSpool];
+  return Concat(y0, std::vector<double>(f.delay_states(), SaturateCommand(plant, u0)),
+                c.InternalState());
+}
+
+// Newton's method on z = F(z) from `z` (in scaled coordinates); `scale` and `J` are the last
+// Jacobian's. False if it did not converge (or a step went non-finite).
+template <class Y>
+bool NewtonToRest(const SampledMap<Y>& f, const Controller& c, const SignalSample& ref,
+                  const StabilityOptions& o, std::vector<double>& z, std::vector<double>& scale,
+                  std::vector<double>& J) {
+  const std::size_t n = z.size();
+  for (int it = 0; it < 15; ++it) {
+    if (!f.Jacobian(c, z, 0.0, ref, o.fd_step, scale, J)) return false;
+    const auto fz = f.Apply(c, z, 0.0, ref);
+    Eigen::VectorXd res(n);
+    for (std::size_t i = 0; i < n; ++i) res[i] = (fz[i] - z[i]) / scale[i];
+    if (!res.allFinite()) return false;
+    Eigen::MatrixXd A(n, n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = 0; j < n; ++j) A(i, j) = J[i * n + j] - (i == j ? 1.0 : 0.0);
+    // Rounding in z is amplified by |J|: a strongly unstable map has a higher residual floor.
+    if (res.cwiseAbs().maxCoeff() < 1e-9 * (1.0 + A.cwiseAbs().maxCoeff())) return true;
+    const Eigen::VectorXd d = A.fullPivLu().solve(-res);
+    if (!d.allFinite()) return false;
+    for (std::size_t i = 0; i < n; ++i) z[i] += d[i] * scale[i];
+    if (d.cwiseAbs().maxCoeff() < 1e-9) return true;  // stagnated at the rounding floor
+  }
+  return false;
+}
+
+// The reference's input matrix at the fixed point: w+ = J w + sum_k B_k r^(k), by central
+// differences in each derivative of the reference (steps of a 1 um sine at 100 rad/s);
+// n x kSignalOrder, row-major.
+template <class Y>
+std::vector<double> ReferenceInputs(const SampledMap<Y>& f, const Controller& c,
+                                    const std::vector<double>& z, const SignalSample& ref,
+                                    const std::vector<double>& scale) {
+  const std::size_t n = z.size();
+  constexpr std::size_t kr = kSignalOrder;
+  std::vector<double> b(n * kr, 0.0);
+  for (std::size_t k = 0; k < kr; ++k) {
+    const double h = 1e-6 * std::pow(100.0, static_cast<double>(k));
+    SignalSample rp = ref, rm = ref;
+    rp[k] += h;
+    rm[k] -= h;
+    const auto fp = f.Apply(c, z, 0.0, rp), fm = f.Apply(c, z, 0.0, rm);
+    for (std::size_t i = 0; i < n; ++i) b[i * kr + k] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
+  }
+  return b;
+}
+
+// At the converged fixed point z (Jacobian J): the modes, the loop margins when asked for, and
+// for the analysis the matrices of the linearisation.
+template <class Y>
+void LinearizeAtFixedPoint(const SampledMap<Y>& f, const Controller& c, const SignalSample& ref,
+                           const StabilityOptions& o, bool for_analysis,
+                           const std::vector<double>& z, std::vector<double>& scale,
+                           const std::vector<double>& J, RestLinearization& out) {
+  PointReport& r = out.report;
+  const std::size_t n = z.size();
+  const ModeSummary s = SummarizeModes(J, static_cast<int>(n), out.dt);
+  r.spectral_radius = s.radius;
+  r.min_damping = s.min_damping;
+  if (UsesMargins(o) || o.report_loop || for_analysis) {
+    std::vector<double> Aw, Bw, Kw;
+    if (f.Loop(c, z, 0.0, ref, o.fd_step, scale, Aw, Bw, Kw)) {
+      AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, static_cast<int>(n), out.dt));
+      if (for_analysis) {
+        out.loop_a = std::move(Aw);
+        out.loop_b = std::move(Bw);
+        out.loop_k = std::move(Kw);
+      }
+    } else if (UsesMargins(o) || for_analysis) {
+      r.error = "non-finite loop linearisation at the valve command";
+    }
+  }
+  if (for_analysis && r.error.empty()) {
+    out.n = static_cast<int>(n);
+    out.z = z;
+    out.scale = scale;
+    out.a = J;
+    out.b = ReferenceInputs(f, c, z, ref, scale);
+    for (double v : out.b)
+      if (!std::isfinite(v)) r.error = "non-finite linearisation in the reference";
+  }
+}
 
 template <class Y>
 RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Controller& controller,
@@ -409,41 +530,14 @@ RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Cont
   const double xr = plant.retracted_length + extension;
   SignalSample ref{};
   ref[0] = xr;
-  const Y y0 = PlantModel<Y>::Rest(plant, xr, plant.supply_pressure);
   // Frozen adaptation and observer gain; the filters settle on the equilibrium's measurement
   // before Newton starts.
   auto c = controller.Clone();
   c->FreezeForLinearization(true);
   c->Reset();
-  const Measurement m0 = MeasureFor(*c, y0, plant.supply_pressure);
-  double u0 = 0.0;
-  for (int i = 0; i < 200; ++i) u0 = c->Step(0.0, m0, ref, dt);
-  if (!std::isfinite(u0)) u0 = y0[PlantModel<Y>::kSpool];
-  std::vector<double> z =
-      Concat(y0, std::vector<double>(f.delay_states(), SaturateCommand(plant, u0)),
-             c->InternalState());
-  const std::size_t n = z.size();
+  std::vector<double> z = RestStart(plant, f, *c, ref, xr, dt);
   std::vector<double> scale, J;
-  bool converged = false;
-  for (int it = 0; it < 15 && !converged; ++it) {
-    if (!f.Jacobian(*c, z, 0.0, ref, o.fd_step, scale, J)) break;
-    const auto fz = f.Apply(*c, z, 0.0, ref);
-    Eigen::VectorXd res(n);
-    for (std::size_t i = 0; i < n; ++i) res[i] = (fz[i] - z[i]) / scale[i];
-    if (!res.allFinite()) break;
-    Eigen::MatrixXd A(n, n);
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = 0; j < n; ++j) A(i, j) = J[i * n + j] - (i == j ? 1.0 : 0.0);
-    // Rounding in z is amplified by |J|: a strongly unstable map has a higher residual floor.
-    if (res.cwiseAbs().maxCoeff() < 1e-9 * (1.0 + A.cwiseAbs().maxCoeff())) {
-      converged = true;
-      break;
-    }
-    const Eigen::VectorXd d = A.fullPivLu().solve(-res);
-    if (!d.allFinite()) break;
-    for (std::size_t i = 0; i < n; ++i) z[i] += d[i] * scale[i];
-    if (d.cwiseAbs().maxCoeff() < 1e-9) converged = true;  // stagnated at the rounding floor
-  }
+  const bool converged = NewtonToRest(f, *c, ref, o, z, scale, J);
   Y ye;
   std::copy(z.begin(), z.begin() + ye.size(), ye.begin());
   if (!converged) {
@@ -452,47 +546,100 @@ RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Cont
     r.error = std::string("equilibrium outside the model's domain: ") +
               DomainStatusName(PlantModel<Y>::Domain(plant, ye));
   } else {
-    const ModeSummary s = SummarizeModes(J, static_cast<int>(n), dt);
-    r.spectral_radius = s.radius;
-    r.min_damping = s.min_damping;
-    if (UsesMargins(o) || o.report_loop || for_analysis) {
-      std::vector<double> Aw, Bw, Kw;
-      if (f.Loop(*c, z, 0.0, ref, o.fd_step, scale, Aw, Bw, Kw)) {
-        AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, static_cast<int>(n), dt));
-        if (for_analysis) {
-          out.loop_a = std::move(Aw);
-          out.loop_b = std::move(Bw);
-          out.loop_k = std::move(Kw);
-        }
-      } else if (UsesMargins(o) || for_analysis) {
-        r.error = "non-finite loop linearisation at the valve command";
-      }
-    }
-    if (for_analysis && r.error.empty()) {
-      // The reference enters through its value and derivatives: w+ = J w + sum_k B_k r^(k).
-      out.n = static_cast<int>(n);
-      out.z = z;
-      out.scale = scale;
-      out.a = J;
-      constexpr std::size_t kr = kSignalOrder;
-      out.b.assign(n * kr, 0.0);
-      for (std::size_t k = 0; k < kr; ++k) {
-        // Steps of a 1 um sine at 100 rad/s in each derivative.
-        const double h = 1e-6 * std::pow(100.0, static_cast<double>(k));
-        SignalSample rp = ref, rm = ref;
-        rp[k] += h;
-        rm[k] -= h;
-        const auto fp = f.Apply(*c, z, 0.0, rp), fm = f.Apply(*c, z, 0.0, rm);
-        for (std::size_t i = 0; i < n; ++i)
-          out.b[i * kr + k] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
-      }
-      for (double v : out.b)
-        if (!std::isfinite(v)) r.error = "non-finite linearisation in the reference";
-    }
+    LinearizeAtFixedPoint(f, *c, ref, o, for_analysis, z, scale, J, out);
   }
   Judge(r, o, true, dt);
   if (!r.error.empty()) out.n = 0;
   return out;
+}
+
+// The monodromy window's first sample: the last whole number of reference periods (<= 10) that
+// spans a whole number of samples, inside the second half of the N-sample run; -1 for none (not
+// a single sine, or no such window).
+long MonodromyStart(const Signal& reference, double sample_rate, long N) {
+  long mono_start = -1;
+  if (auto hz = reference.SineFrequency(); hz && *hz > 0.0) {
+    const double per = sample_rate / *hz;
+    for (int m = 1; m <= 10; ++m) {
+      const double len = m * per;
+      if (std::abs(len - std::round(len)) < 1e-6 * len) {
+        const long start = N - std::lround(len);
+        if (start >= N / 2) mono_start = start;
+        break;
+      }
+    }
+  }
+  return mono_start;
+}
+
+// The samples of the frozen Jacobians: `count` spread over the second half of the run.
+std::vector<long> FrozenSamples(long N, int count) {
+  std::vector<long> frozen;
+  for (int i = 0; i < count; ++i)
+    frozen.push_back(N / 2 + (N - 1 - N / 2) * i / std::max(1, count - 1));
+  frozen.erase(std::unique(frozen.begin(), frozen.end()), frozen.end());
+  return frozen;
+}
+
+// What CheckAlongReferenceIn gathers along the run: the worst frozen modes and the monodromy
+// matrix's product so far.
+struct AlongState {
+  double worst_radius = 0.0, worst_damping = 1.0;
+  Eigen::MatrixXd monodromy;
+  std::vector<double> scale, J;
+};
+
+// At sample time t, on a frozen clone of the running controller: a frozen point's modes and
+// loop margins, and the monodromy product's next factor. False (with r.error) on a non-finite
+// linearisation.
+template <class Y>
+bool LinearizeAlong(const SampledMap<Y>& f, const Controller& running, const Y& y,
+                    const std::vector<double>& line, double t, const SignalSample& ref,
+                    const StabilityOptions& o, bool is_frozen, bool in_mono, double dt,
+                    AlongState& st, PointReport& r) {
+  auto frozen_c = running.Clone();
+  frozen_c->FreezeForLinearization(true);
+  const std::vector<double> z = Concat(y, line, frozen_c->InternalState());
+  const int n = static_cast<int>(z.size());
+  if (!f.Jacobian(*frozen_c, z, t, ref, o.fd_step, st.scale, st.J)) {
+    r.error = "non-finite Jacobian at t = " + std::to_string(t) + " s";
+    return false;
+  }
+  if (is_frozen) {
+    const ModeSummary s = SummarizeModes(st.J, n, dt);
+    st.worst_radius = std::max(st.worst_radius, s.radius);
+    st.worst_damping = std::min(st.worst_damping, s.min_damping);
+    if (UsesMargins(o) || o.report_loop) {
+      std::vector<double> Aw, Bw, Kw;
+      if (f.Loop(*frozen_c, z, t, ref, o.fd_step, st.scale, Aw, Bw, Kw)) {
+        AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
+      } else if (UsesMargins(o)) {
+        r.error = "non-finite loop linearisation at t = " + std::to_string(t) + " s";
+        return false;
+      }
+    }
+  }
+  if (in_mono) {
+    Eigen::MatrixXd Jk(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) Jk(i, j) = st.J[i * n + j];
+    st.monodromy = st.monodromy.size() == 0 ? Jk : Eigen::MatrixXd(Jk * st.monodromy);
+  }
+  return true;
+}
+
+// The radius per sample: the worst frozen one, or the monodromy matrix's over `len` samples
+// (its N-th root) if larger.
+void MonodromyRadius(const AlongState& st, long len, PointReport& r) {
+  const Eigen::MatrixXd& M = st.monodromy;
+  Eigen::EigenSolver<Eigen::MatrixXd> es(M, false);
+  double rho = 0.0;
+  if (es.info() == Eigen::Success && M.allFinite()) {
+    for (int i = 0; i < M.rows(); ++i) rho = std::max(rho, std::abs(es.eigenvalues()[i]));
+    r.spectral_radius = std::max(st.worst_radius, std::pow(rho, 1.0 / static_cast<double>(len)));
+  } else {
+    r.error = "monodromy eigenvalues failed";
+  }
 }
 
 template <class Y>
@@ -506,25 +653,8 @@ PointReport CheckAlongReferenceIn(const PlantParams<double>& plant, const Contro
   const long N = std::lround(duration * sample_rate);
   const SampledMap<Y> f(plant, dt, o.substeps);
   r.delay_states = f.delay_states();
-  // Monodromy window: the last whole number of reference periods (<= 10) that spans a whole
-  // number of samples, inside the second half of the run.
-  long mono_start = -1;
-  if (auto hz = reference.SineFrequency(); hz && *hz > 0.0) {
-    const double per = sample_rate / *hz;
-    for (int m = 1; m <= 10; ++m) {
-      const double len = m * per;
-      if (std::abs(len - std::round(len)) < 1e-6 * len) {
-        const long start = N - std::lround(len);
-        if (start >= N / 2) mono_start = start;
-        break;
-      }
-    }
-  }
-  std::vector<long> frozen;
-  for (int i = 0; i < o.frozen_points; ++i)
-    frozen.push_back(N / 2 + (N - 1 - N / 2) * i / std::max(1, o.frozen_points - 1));
-  frozen.erase(std::unique(frozen.begin(), frozen.end()), frozen.end());
-
+  const long mono_start = MonodromyStart(reference, sample_rate, N);
+  const std::vector<long> frozen = FrozenSamples(N, o.frozen_points);
   // The run adapts and propagates its covariance as on a rig; each linearisation freezes a
   // clone where it stands.
   auto c = controller.Clone();
@@ -532,9 +662,7 @@ PointReport CheckAlongReferenceIn(const PlantParams<double>& plant, const Contro
   Y y = initial;
   std::vector<double> line(f.delay_states(), 0.0);  // SimulateRun commands 0 until the first
   const double ps = plant.supply_pressure;
-  std::vector<double> scale, J;
-  Eigen::MatrixXd M;
-  double worst_radius = 0.0, worst_damping = 1.0;
+  AlongState st;
   std::size_t next_frozen = 0;
   for (long k = 0; k < N; ++k) {
     const double t = k * dt;
@@ -547,36 +675,9 @@ PointReport CheckAlongReferenceIn(const PlantParams<double>& plant, const Contro
     const bool is_frozen = next_frozen < frozen.size() && frozen[next_frozen] == k;
     const bool in_mono = mono_start >= 0 && k >= mono_start;
     // The internal state is only meaningful once the filters have seen a sample.
-    if ((is_frozen || in_mono) && k > 0) {
-      auto frozen_c = c->Clone();
-      frozen_c->FreezeForLinearization(true);
-      const std::vector<double> z = Concat(y, line, frozen_c->InternalState());
-      const int n = static_cast<int>(z.size());
-      if (!f.Jacobian(*frozen_c, z, t, ref, o.fd_step, scale, J)) {
-        r.error = "non-finite Jacobian at t = " + std::to_string(t) + " s";
-        break;
-      }
-      if (is_frozen) {
-        const ModeSummary s = SummarizeModes(J, n, dt);
-        worst_radius = std::max(worst_radius, s.radius);
-        worst_damping = std::min(worst_damping, s.min_damping);
-        if (UsesMargins(o) || o.report_loop) {
-          std::vector<double> Aw, Bw, Kw;
-          if (f.Loop(*frozen_c, z, t, ref, o.fd_step, scale, Aw, Bw, Kw)) {
-            AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
-          } else if (UsesMargins(o)) {
-            r.error = "non-finite loop linearisation at t = " + std::to_string(t) + " s";
-            break;
-          }
-        }
-      }
-      if (in_mono) {
-        Eigen::MatrixXd Jk(n, n);
-        for (int i = 0; i < n; ++i)
-          for (int j = 0; j < n; ++j) Jk(i, j) = J[i * n + j];
-        M = M.size() == 0 ? Jk : Eigen::MatrixXd(Jk * M);
-      }
-    }
+    if ((is_frozen || in_mono) && k > 0 &&
+        !LinearizeAlong(f, *c, y, line, t, ref, o, is_frozen, in_mono, dt, st, r))
+      break;
     if (is_frozen) ++next_frozen;
     const double u_raw = c->Step(t, MeasureFor(*c, y, ps), ref, dt);
     if (!std::isfinite(u_raw)) {
@@ -587,19 +688,9 @@ PointReport CheckAlongReferenceIn(const PlantParams<double>& plant, const Contro
     y = f.PlantStep(y, line.data(), t, u);
     f.Shift(line.data(), u);
   }
-  r.spectral_radius = worst_radius;
-  r.min_damping = worst_damping;
-  if (r.error.empty() && M.size() > 0) {
-    const long len = N - mono_start;
-    Eigen::EigenSolver<Eigen::MatrixXd> es(M, false);
-    double rho = 0.0;
-    if (es.info() == Eigen::Success && M.allFinite()) {
-      for (int i = 0; i < M.rows(); ++i) rho = std::max(rho, std::abs(es.eigenvalues()[i]));
-      r.spectral_radius = std::max(worst_radius, std::pow(rho, 1.0 / static_cast<double>(len)));
-    } else {
-      r.error = "monodromy eigenvalues failed";
-    }
-  }
+  r.spectral_radius = st.worst_radius;
+  r.min_damping = st.worst_damping;
+  if (r.error.empty() && st.monodromy.size() > 0) MonodromyRadius(st, N - mono_start, r);
   Judge(r, o, true, dt);
   return r;
 }
