@@ -164,6 +164,49 @@ void PrintSamples(const tune::CheckRun& run) {
   std::printf("\n");
 }
 
+// The Monte Carlo run over the drawn plants, with its progress on stderr (throttled: a line per
+// second on a terminal, rewritten in place, every 10 s in a log) unless --quiet; its wall time
+// in *seconds.
+tune::MonteCarloRun RunSamples(const CheckArgs& a, const ControllerInputs& in,
+                               const tune::TuneConfig& config, const Controller& law,
+                               const tune::StabilityOptions& stability, int threads,
+                               double* seconds) {
+  tune::MonteCarloRun mc = DrawPlants(a, in);
+  const bool tty = isatty(fileno(stderr));
+  double last = -1.0;
+  const auto t1 = std::chrono::steady_clock::now();
+  auto progress = [&](std::size_t done, std::size_t total) {
+    if (a.quiet) return;
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    if (el - last < (tty ? 0.5 : 10.0) && done < total) return;
+    last = el;
+    std::fprintf(stderr, "%splants %zu/%zu  elapsed %6.1f s%s", tty ? "\r" : "", done, total, el,
+                 tty ? "" : "\n");
+    std::fflush(stderr);
+  };
+  mc.result = tune::MonteCarlo(config, law, stability, mc.plants, mc.seed, threads, progress);
+  *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  if (!a.quiet && tty) std::fprintf(stderr, "\n");
+  mc.summary = tune::SummarizeMonteCarlo(mc.result);
+  return mc;
+}
+
+// The verdict lines: why the nominal check or the drawn plants fail, PASS, the file written.
+void PrintVerdict(const CheckArgs& a, const tune::CheckRun& run) {
+  if (!run.nominal.pass) std::printf("FAIL: %s\n", run.nominal.why.c_str());
+  if (run.samples && run.samples->summary.pass_fraction < 1.0) {
+    const tune::MonteCarloRun& mc = *run.samples;
+    const tune::Evaluation& w = mc.result.samples[mc.result.worst];
+    std::size_t failing = 0;
+    for (const tune::Evaluation& e : mc.result.samples) failing += !e.feasible;
+    std::printf("FAIL: %zu of %zu drawn plants fail; worst plant #%zu: %s\n", failing,
+                mc.plants.size(), mc.result.worst,
+                tune::DescribeViolation(w, run.stability, run.config->sample_rate).c_str());
+  }
+  if (run.pass()) std::printf("PASS\n");
+  if (!a.out.empty()) std::printf("written: %s\n", a.out.c_str());
+}
+
 int Run(const CheckArgs& a) {
   const ControllerInputs in = ReadControllerInputs(a.controller, a.use, a.tune, a.plant, a.as_deployed);
   std::vector<std::string> inputs = {a.controller};
@@ -192,27 +235,7 @@ int Run(const CheckArgs& a) {
   const double t_nominal =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   double t_mc = 0.0;
-  if (a.samples > 0) {
-    tune::MonteCarloRun mc = DrawPlants(a, in);
-    const bool tty = isatty(fileno(stderr));
-    double last = -1.0;
-    const auto t1 = std::chrono::steady_clock::now();
-    auto progress = [&](std::size_t done, std::size_t total) {
-      if (a.quiet) return;
-      const double el =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-      if (el - last < (tty ? 0.5 : 10.0) && done < total) return;
-      last = el;
-      std::fprintf(stderr, "%splants %zu/%zu  elapsed %6.1f s%s", tty ? "\r" : "", done, total, el,
-                   tty ? "" : "\n");
-      std::fflush(stderr);
-    };
-    mc.result = tune::MonteCarlo(config, *law, run.stability, mc.plants, mc.seed, threads, progress);
-    t_mc = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    if (!a.quiet && tty) std::fprintf(stderr, "\n");
-    mc.summary = tune::SummarizeMonteCarlo(mc.result);
-    run.samples = std::move(mc);
-  }
+  if (a.samples > 0) run.samples = RunSamples(a, in, config, *law, run.stability, threads, &t_mc);
   if (!a.out.empty()) {
     EnsureDirectory(DirName(a.out));
     WriteFileAtomic(a.out, DumpJson(tune::CheckFileJson(run)));
@@ -226,18 +249,7 @@ int Run(const CheckArgs& a) {
                   threads);
     std::printf("\n");
   }
-  if (!run.nominal.pass) std::printf("FAIL: %s\n", run.nominal.why.c_str());
-  if (run.samples && run.samples->summary.pass_fraction < 1.0) {
-    const tune::MonteCarloRun& mc = *run.samples;
-    const tune::Evaluation& w = mc.result.samples[mc.result.worst];
-    std::size_t failing = 0;
-    for (const tune::Evaluation& e : mc.result.samples) failing += !e.feasible;
-    std::printf("FAIL: %zu of %zu drawn plants fail; worst plant #%zu: %s\n", failing,
-                mc.plants.size(), mc.result.worst,
-                tune::DescribeViolation(w, run.stability, config.sample_rate).c_str());
-  }
-  if (run.pass()) std::printf("PASS\n");
-  if (!a.out.empty()) std::printf("written: %s\n", a.out.c_str());
+  PrintVerdict(a, run);
   return 0;
 }
 
