@@ -85,21 +85,16 @@ void Validate(const std::vector<LogData>& logs, const std::optional<LogData>& va
 // A figure in a sentence: 3 significant digits (io's message formatter).
 std::string Figure(double v) { return ShortNumber(3, v); }
 
-// The diagnostics of one identification (diagnostics.h).
-void Diagnose(const ConsistencyLimits& lim, Identification* id) {
+// The channels' noise ratios and whiteness, and the validation's figures against its noise
+// floor (diagnostics.h).
+void DiagnoseChannels(const OutputErrorResult& vf, bool has_valve, Identification* id) {
   Diagnostics& d = id->diagnostics;
-  d = Diagnostics{};
   const OutputErrorResult& f = id->fit;
-  const OutputErrorResult& vf = id->valve_fitted ? id->valve_fit : id->valve_check;
-  const bool has_valve = id->valve_fitted || vf.segments > 0;
-  d.residual_variance = f.residual_variance;
-  d.autocorrelation_factor = f.correlation_factor;
   auto channel = [&](const std::string& name, const ChannelStats& st) {
     const double n = st.noise_estimate;
     d.noise.push_back({name, st.rms, n, n > 0.0 ? st.rms / n : 0.0});
     d.whiteness.push_back(LjungBox(name, st.acf, st.samples));
   };
-  d.four_way = id->plant.configuration == Configuration::kFourWay;
   channel("x", f.x);
   if (d.four_way) {
     channel("pa", f.pa);
@@ -121,10 +116,12 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
   d.validation_pc_noise_floor = id->validation.pc_noise_floor_percent;
   d.validation_pa_noise_floor = id->validation.pa_noise_floor_percent;
   d.validation_pb_noise_floor = id->validation.pb_noise_floor_percent;
+}
 
-  // Score tests: one-sided for a parameter at 0 that may not go below it.
-  d.scores = f.scores;
-  if (has_valve) d.scores.insert(d.scores.end(), vf.scores.begin(), vf.scores.end());
+// The score tests (d.scores, both fits'), their p-values (one-sided for a parameter at 0 that may
+// not go below it) and significance, largest statistic first, and the significant ones' keys.
+void DiagnoseScores(const ConsistencyLimits& lim, Diagnostics* diagnostics) {
+  Diagnostics& d = *diagnostics;
   for (ScoreTest& s : d.scores) {
     s.p_value = std::erfc(std::abs(s.z) / std::sqrt(2.0));
     const auto info = FindParam(s.key);
@@ -137,8 +134,12 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
                    [](const ScoreTest& a, const ScoreTest& b) { return a.statistic > b.statistic; });
   for (const ScoreTest& s : d.scores)
     if (s.significant) d.suggested_free.push_back(s.key);
+}
 
-  // Consistency, each failure in a sentence.
+// Each failed consistency check in a sentence, and `consistent`.
+void ConsistencyWarnings(const ConsistencyLimits& lim, bool validation_ok,
+                         Diagnostics* diagnostics) {
+  Diagnostics& d = *diagnostics;
   std::vector<std::string>& w = d.warnings;
   for (const NoiseRatio& n : d.noise) {
     if (n.ratio > lim.max_noise_ratio)
@@ -158,7 +159,7 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
                 " times the " + Figure(d.validation_noise_floor) +
                 " % a perfect model would get from the noise alone: the model does not predict "
                 "data it was not fitted to.");
-  if (!id->validation.ok)
+  if (!validation_ok)
     w.push_back("The validation replay failed, so the model could not be checked on data it "
                 "was not fitted to.");
   for (const WhitenessTest& t : d.whiteness) {
@@ -180,6 +181,22 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
     w.insert(w.begin(), "The model is not consistent with the data: the reported sigma covers "
                         "the measurement noise only, not the model error, and the estimates "
                         "may be biased by more than it says.");
+}
+
+// The diagnostics of one identification (diagnostics.h).
+void Diagnose(const ConsistencyLimits& lim, Identification* id) {
+  Diagnostics& d = id->diagnostics;
+  d = Diagnostics{};
+  const OutputErrorResult& vf = id->valve_fitted ? id->valve_fit : id->valve_check;
+  const bool has_valve = id->valve_fitted || vf.segments > 0;
+  d.residual_variance = id->fit.residual_variance;
+  d.autocorrelation_factor = id->fit.correlation_factor;
+  d.four_way = id->plant.configuration == Configuration::kFourWay;
+  DiagnoseChannels(vf, has_valve, id);
+  d.scores = id->fit.scores;
+  if (has_valve) d.scores.insert(d.scores.end(), vf.scores.begin(), vf.scores.end());
+  DiagnoseScores(lim, &d);
+  ConsistencyWarnings(lim, id->validation.ok, &d);
 }
 
 }  // namespace
@@ -274,109 +291,128 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
   return id;
 }
 
+namespace {
+
+// What every refit of --free auto fits.
+struct AutoData {
+  const PlantParams<double>& guess;
+  const std::vector<LogData>& logs;
+  const std::optional<LogData>& validation;
+};
+
+// The refit with candidate `s` freed, from `prev`'s solution with the candidate moved by its
+// score test's step (kept inside its bound), so that the refit starts near the optimum it
+// points to. Nothing, with `why`, when the data cannot pin it: its correlation with another
+// free parameter, or its sigma.
+std::optional<Identification> RefitWith(const AutoData& data, const ScoreTest& s,
+                                        const Identification& prev, const IdentifyOptions& o,
+                                        std::string* why) {
+  IdentifyOptions next = o;
+  const ParamInfo info = *FindParam(s.key);
+  next.free.push_back(info.id);
+  PlantParams<double> start = prev.plant;
+  const double v = ParamRef(start, info.id) + s.step;
+  ParamRef(start, info.id) =
+      std::max(v, info.strictly_positive ? 0.5 * ParamRef(start, info.id) : 0.0);
+  next.start = start;
+  Identification trial = Identify(data.guess, data.logs, data.validation, next);
+  const std::size_t k = trial.free_keys.size() - 1;
+  double worst = 0.0;
+  std::string with;
+  for (std::size_t j = 0; j < k; ++j) {
+    const double c = std::abs(trial.correlation(k, j));
+    if (std::isfinite(c) && c > worst) {
+      worst = c;
+      with = trial.free_keys[j];
+    }
+  }
+  const double value = ParamRef(trial.plant, info.id);
+  const double sigma = std::sqrt(trial.covariance(k, k));
+  if (worst > 0.99)
+    *why = s.key + ": correlated " + Figure(worst) + " with " + with +
+           ", so the data cannot tell them apart";
+  else if (!(sigma <= std::abs(value)))
+    *why = s.key + ": its sigma (" + Figure(sigma) + ") exceeds its value (" + Figure(value) + ")";
+  if (!why->empty()) return std::nullopt;
+  return trial;
+}
+
+// One step of --free auto: the largest significant scores not refused before are refitted (up
+// to o.auto_trials of them, the score being a one-step linearisation) and the one that leaves
+// the least misfit in noise units, sum over channels of (residual RMS / noise)^2, is returned.
+// The fits' own costs are not comparable: each is weighted by its own residual RMS. `step`
+// gets added, z, tried and rejected; a rejected candidate joins `refused`.
+std::optional<Identification> AutoTrials(const AutoData& data, const Identification& prev,
+                                         const IdentifyOptions& o,
+                                         std::vector<std::string>* refused, AutoStep* step) {
+  std::optional<Identification> best;
+  double best_misfit = std::numeric_limits<double>::infinity();
+  int tried = 0;
+  for (const ScoreTest& s : prev.diagnostics.scores) {
+    if (tried >= o.auto_trials) break;
+    if (!s.significant || std::find(refused->begin(), refused->end(), s.key) != refused->end())
+      continue;
+    ++tried;
+    std::string why;
+    std::optional<Identification> trial = RefitWith(data, s, prev, o, &why);
+    if (!trial) {
+      step->rejected.push_back(why);
+      refused->push_back(s.key);
+      continue;
+    }
+    double misfit = 0.0;
+    for (const NoiseRatio& n : trial->diagnostics.noise) misfit += n.ratio * n.ratio;
+    step->tried.push_back(s.key + ": misfit " + Figure(misfit));
+    if (misfit < best_misfit) {
+      best_misfit = misfit;
+      step->added = s.key;
+      step->z = s.z;
+      best = std::move(trial);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
 Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<LogData>& logs,
-                                const std::optional<LogData>& validation,
-                                const IdentifyOptions& options) {
+                            const std::optional<LogData>& validation,
+                            const IdentifyOptions& options) {
   IdentifyOptions o = options;
   o.free_auto = false;
   if (o.free.empty()) o.free = ParseFreeParams({}, guess.configuration);
-  struct {
-    Identification result;
-    std::vector<AutoStep> steps;
-    std::string stop_reason;
-  } a;
-  a.result = Identify(guess, logs, validation, o);
-  a.steps.push_back({a.result.free_keys, "", 0.0, a.result.fit.final_cost,
-                     a.result.diagnostics.consistent, {}, {}});
+  const AutoData data{guess, logs, validation};
+  Identification result = Identify(guess, logs, validation, o);
+  std::vector<AutoStep> steps = {
+      {result.free_keys, "", 0.0, result.fit.final_cost, result.diagnostics.consistent, {}, {}}};
   std::vector<std::string> refused;  // candidates the data cannot pin, never retried
-  for (int added = 0;;) {
-    if (a.result.diagnostics.consistent) {
-      a.stop_reason = "the fit is consistent with the noise";
+  std::string stop;
+  for (int added = 0;; ++added) {
+    if (result.diagnostics.consistent) {
+      stop = "the fit is consistent with the noise";
       break;
     }
     if (added >= o.max_auto_steps) {
-      a.stop_reason = "the limit of " + std::to_string(o.max_auto_steps) + " added parameters";
+      stop = "the limit of " + std::to_string(o.max_auto_steps) + " added parameters";
       break;
     }
-    // The largest significant scores are refitted (up to options.auto_trials of them, the
-    // score being a one-step linearisation) and the one that leaves the least misfit in noise
-    // units, sum over channels of (residual RMS / noise)^2, is kept. The fits' own costs are
-    // not comparable: each is weighted by its own residual RMS.
     AutoStep step;
-    std::optional<Identification> best;
-    double best_misfit = std::numeric_limits<double>::infinity();
-    int tried = 0;
-    for (const ScoreTest& s : a.result.diagnostics.scores) {
-      if (tried >= o.auto_trials) break;
-      if (!s.significant ||
-          std::find(refused.begin(), refused.end(), s.key) != refused.end())
-        continue;
-      ++tried;
-      IdentifyOptions next = o;
-      const ParamId pid = FindParam(s.key)->id;
-      next.free.push_back(pid);
-      // From the step before's solution, the candidate moved by its score test's step (kept
-      // inside its bound), so that the refit starts near the optimum it points to.
-      PlantParams<double> start = a.result.plant;
-      const double v = ParamRef(start, pid) + s.step;
-      ParamRef(start, pid) = std::max(v, FindParam(s.key)->strictly_positive
-                                             ? 0.5 * ParamRef(start, pid) : 0.0);
-      next.start = start;
-      Identification trial = Identify(guess, logs, validation, next);
-      // Can the data pin it? Its correlation with another free parameter, and its sigma.
-      const std::size_t k = trial.free_keys.size() - 1;
-      double worst = 0.0;
-      std::string with;
-      for (std::size_t j = 0; j < k; ++j) {
-        const double c = std::abs(trial.correlation(k, j));
-        if (std::isfinite(c) && c > worst) {
-          worst = c;
-          with = trial.free_keys[j];
-        }
-      }
-      const double value = ParamRef(trial.plant, FindParam(s.key)->id);
-      const double sigma = std::sqrt(trial.covariance(k, k));
-      std::string why;
-      if (worst > 0.99)
-        why = s.key + ": correlated " + Figure(worst) + " with " + with +
-              ", so the data cannot tell them apart";
-      else if (!(sigma <= std::abs(value)))
-        why = s.key + ": its sigma (" + Figure(sigma) + ") exceeds its value (" +
-              Figure(value) + ")";
-      if (!why.empty()) {
-        step.rejected.push_back(why);
-        refused.push_back(s.key);
-        continue;
-      }
-      double misfit = 0.0;
-      for (const NoiseRatio& n : trial.diagnostics.noise) misfit += n.ratio * n.ratio;
-      step.tried.push_back(s.key + ": misfit " + Figure(misfit));
-      if (misfit < best_misfit) {
-        best_misfit = misfit;
-        step.added = s.key;
-        step.z = s.z;
-        best = std::move(trial);
-      }
-    }
-    const bool kept = best.has_value();
-    if (kept) {
-      o.free.push_back(FindParam(step.added)->id);
-      a.result = std::move(*best);
-    }
-    if (!kept) {
-      a.stop_reason = "no significant fixed parameter is left that the data can pin";
-      if (!step.rejected.empty()) a.steps.back().rejected = step.rejected;
+    std::optional<Identification> best = AutoTrials(data, result, o, &refused, &step);
+    if (!best) {
+      stop = "no significant fixed parameter is left that the data can pin";
+      if (!step.rejected.empty()) steps.back().rejected = step.rejected;
       break;
     }
-    ++added;
-    step.free = a.result.free_keys;
-    step.final_cost = a.result.fit.final_cost;
-    step.consistent = a.result.diagnostics.consistent;
-    a.steps.push_back(step);
+    o.free.push_back(FindParam(step.added)->id);
+    result = std::move(*best);
+    step.free = result.free_keys;
+    step.final_cost = result.fit.final_cost;
+    step.consistent = result.diagnostics.consistent;
+    steps.push_back(step);
   }
-  a.result.auto_steps = std::move(a.steps);
-  a.result.auto_stop = a.stop_reason;
-  return std::move(a.result);
+  result.auto_steps = std::move(steps);
+  result.auto_stop = stop;
+  return result;
 }
 
 }  // namespace hydtune

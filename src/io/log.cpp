@@ -358,115 +358,138 @@ std::string ColumnsPointer(const std::vector<const Binding*>& bindings, const st
          (several ? "them" : "it") + ", here MAP.json = " + MapExample(bindings, unit);
 }
 
+// The log's bindings by signal key, and its failures: InputError naming the log and column.
+struct LogColumns {
+  const std::string& path;
+  const std::vector<Binding>& bindings;
+  const Binding* Find(const char* key) const {
+    for (const Binding& b : bindings)
+      if (std::string_view(b.signal->key) == key) return &b;
+    return nullptr;
+  }
+  [[noreturn]] void Fail(const Binding& b, const std::string& message) const {
+    throw InputError(path + ": " + b.label + ": " + message);
+  }
+};
+
+// Time: 10 Hz to 100 kHz covers every servo log; a time in ms (or us) is 1e3 (1e6) too slow.
+void CheckSampleInterval(const LogColumns& c, const LogData& log) {
+  std::vector<double> dt;
+  for (std::size_t k = 1; k < log.t.size(); ++k) dt.push_back(log.t[k] - log.t[k - 1]);
+  const double dt_median = Median(dt);
+  if (const Binding* b = c.Find("t"); !(dt_median >= 1e-5 && dt_median <= 0.1)) {
+    const std::string unit = LikelyUnit(*b, dt_median, 1e-5, 0.1, 1e-3);
+    c.Fail(*b, "the median sample interval is " + ShortNumber(4, dt_median) +
+                   " s, outside 1e-5 to 0.1 s (10 Hz to 100 kHz) for a servo log" +
+                   ColumnsPointer({b}, unit));
+  }
+}
+
+// A pressure a log of this plant holds: p_c, or a four-way plant's p_a and p_b.
+struct LoggedPressure {
+  const Binding* b;
+  double median, max;
+  const char* symbol;
+};
+
+// A control (chamber) pressure is a fraction of the supply; it is implausible above 3 p_s or
+// when it never reaches 1 % of p_s.
+bool PlausiblePressure(const LoggedPressure& q, double scale, double ps_ref) {
+  return q.median * scale <= 3.0 * ps_ref && q.max * scale >= 0.01 * ps_ref;
+}
+
+// Supply pressure: within a factor 2 of the plant's nominal one. The failure's column map also
+// rescales the pressures that the supply's likely unit makes plausible. Returns the logged
+// supply's median, the reference of the pressures' check.
+double CheckSupplyPressure(const LogColumns& c, const LogData& log,
+                           const std::vector<LoggedPressure>& pressures, double ps_plant) {
+  const Binding* ps = c.Find("ps");
+  const double ps_median = Median(log.ps);
+  if (!(ps_median >= 0.5 * ps_plant && ps_median <= 2.0 * ps_plant)) {
+    const std::string unit = LikelyUnit(*ps, ps_median, 0.5 * ps_plant, 2.0 * ps_plant, ps_plant);
+    std::vector<const Binding*> mapped = {ps};
+    for (auto q = pressures.rbegin(); q != pressures.rend(); ++q) {
+      if (!unit.empty() && !PlausiblePressure(*q, 1.0, ps_plant)) {
+        const double scale = UnitFactor(unit, Dimension::kPressure) / q->b->factor;
+        if (PlausiblePressure(*q, scale, ps_plant)) mapped.insert(mapped.begin(), q->b);
+      }
+    }
+    c.Fail(*ps, "median " + ShortNumber(4, ps_median) +
+                    " Pa is far from the plant's supply_pressure " + ShortNumber(4, ps_plant) +
+                    " Pa (expected within a factor 2)" + ColumnsPointer(mapped, unit));
+  }
+  return ps_median;
+}
+
+// The supply pressure, then the control (or chamber) pressures against it.
+void CheckPressures(const LogColumns& c, const LogData& log, const PlantParams<double>& plant) {
+  const bool four_way = plant.configuration == Configuration::kFourWay;
+  std::vector<LoggedPressure> pressures;
+  if (four_way) {
+    pressures.push_back({c.Find("pa"), Median(log.pa), MaxAbs(log.pa), "p_a"});
+    pressures.push_back({c.Find("pb"), Median(log.pb), MaxAbs(log.pb), "p_b"});
+  } else {
+    pressures.push_back({c.Find("pc"), Median(log.pc), MaxAbs(log.pc), "p_c"});
+  }
+  const double ps_ref = log.ps.empty()
+                            ? plant.supply_pressure
+                            : CheckSupplyPressure(c, log, pressures, plant.supply_pressure);
+  for (const LoggedPressure& q : pressures) {
+    if (PlausiblePressure(q, 1.0, ps_ref)) continue;
+    const std::string unit = LikelyUnit(*q.b, q.median, 0.01 * ps_ref, 1.5 * ps_ref, 0.5 * ps_ref);
+    c.Fail(*q.b, "median " + ShortNumber(4, q.median) + " Pa, largest |" + q.symbol + "| " +
+                     ShortNumber(4, q.max) + " Pa: a " + (four_way ? "chamber" : "control") +
+                     " pressure between 1 % and 3 x the supply pressure " + ShortNumber(4, ps_ref) +
+                     " Pa was expected" + ColumnsPointer({q.b}, unit));
+  }
+}
+
+// Position: x includes L; the extension must fit the stroke (3 x, for logs past a stop).
+void CheckPosition(const LogColumns& c, const LogData& log, const PlantParams<double>& plant) {
+  const Binding* x = c.Find("x");
+  const double x_median = Median(log.x);
+  const double L = plant.retracted_length, stroke = plant.stroke;
+  if (x_median - L <= 3.0 * stroke) return;
+  // The extension x - L in the likely unit lies in (0, stroke].
+  std::string unit;
+  double best = INFINITY;
+  for (const std::string& u : UnitSymbols(Dimension::kLength)) {
+    const double f = UnitFactor(u, Dimension::kLength);
+    const double ext = x_median / x->factor * f - L;
+    if (f == x->factor || !(ext > 0.0 && ext <= stroke)) continue;
+    const double d = std::fabs(std::log(ext / (0.5 * stroke)));
+    if (d < best) best = d, unit = u;
+  }
+  c.Fail(*x, "median " + ShortNumber(4, x_median) + " m puts the piston " +
+                 ShortNumber(4, x_median - L) + " m past the retracted length L = " +
+                 ShortNumber(4, L) + " m, beyond the stroke " + ShortNumber(4, stroke) + " m" +
+                 ColumnsPointer({x}, unit));
+}
+
 // A log a user would not mean for this plant: a sample interval no servo log has, a supply
 // pressure far from the plant's, pressures, positions or spool strokes a unit away from the
 // plant's. The values are SI as read (after the column map); InputError naming the log, the
 // column, the likely unit and --columns.
 void CheckLogUnits(const std::string& path, const LogData& log,
                    const std::vector<Binding>& bindings, const PlantParams<double>& plant) {
-  const auto find = [&](const char* key) -> const Binding* {
-    for (const Binding& b : bindings)
-      if (std::string_view(b.signal->key) == key) return &b;
-    return nullptr;
-  };
-  const auto fail = [&](const Binding& b, const std::string& message) {
-    throw InputError(path + ": " + b.label + ": " + message);
-  };
-
-  // Time: 10 Hz to 100 kHz covers every servo log; a time in ms (or us) is 1e3 (1e6) too slow.
-  std::vector<double> dt;
-  for (std::size_t k = 1; k < log.t.size(); ++k) dt.push_back(log.t[k] - log.t[k - 1]);
-  const double dt_median = Median(dt);
-  if (const Binding* b = find("t"); !(dt_median >= 1e-5 && dt_median <= 0.1)) {
-    const std::string unit = LikelyUnit(*b, dt_median, 1e-5, 0.1, 1e-3);
-    fail(*b, "the median sample interval is " + ShortNumber(4, dt_median) +
-                 " s, outside 1e-5 to 0.1 s (10 Hz to 100 kHz) for a servo log" +
-                 ColumnsPointer({b}, unit));
-  }
-
-  // Supply pressure: within a factor 2 of the plant's nominal one.
-  const double ps_plant = plant.supply_pressure;
-  const Binding* ps = log.ps.empty() ? nullptr : find("ps");
-  // The pressures a log of this plant holds: p_c, or a four-way plant's p_a and p_b.
-  const bool four_way = plant.configuration == Configuration::kFourWay;
-  struct Pressure {
-    const Binding* b;
-    double median, max;
-    const char* symbol;
-  };
-  std::vector<Pressure> pressures;
-  if (four_way) {
-    pressures.push_back({find("pa"), Median(log.pa), MaxAbs(log.pa), "p_a"});
-    pressures.push_back({find("pb"), Median(log.pb), MaxAbs(log.pb), "p_b"});
-  } else {
-    pressures.push_back({find("pc"), Median(log.pc), MaxAbs(log.pc), "p_c"});
-  }
-  // A control (chamber) pressure is a fraction of the supply; it is implausible above 3 p_s or
-  // when it never reaches 1 % of p_s.
-  const auto plausible = [&](const Pressure& q, double scale, double ps_ref) {
-    return q.median * scale <= 3.0 * ps_ref && q.max * scale >= 0.01 * ps_ref;
-  };
-  double ps_ref = ps_plant;
-  if (ps != nullptr) {
-    const double ps_median = Median(log.ps);
-    if (!(ps_median >= 0.5 * ps_plant && ps_median <= 2.0 * ps_plant)) {
-      const std::string unit = LikelyUnit(*ps, ps_median, 0.5 * ps_plant, 2.0 * ps_plant, ps_plant);
-      std::vector<const Binding*> mapped = {ps};
-      for (auto q = pressures.rbegin(); q != pressures.rend(); ++q) {
-        if (!unit.empty() && !plausible(*q, 1.0, ps_plant)) {
-          const double scale = UnitFactor(unit, Dimension::kPressure) / q->b->factor;
-          if (plausible(*q, scale, ps_plant)) mapped.insert(mapped.begin(), q->b);
-        }
-      }
-      fail(*ps, "median " + ShortNumber(4, ps_median) + " Pa is far from the plant's supply_pressure " +
-                    ShortNumber(4, ps_plant) + " Pa (expected within a factor 2)" +
-                    ColumnsPointer(mapped, unit));
-    }
-    ps_ref = ps_median;
-  }
-  for (const Pressure& q : pressures) {
-    if (plausible(q, 1.0, ps_ref)) continue;
-    const std::string unit = LikelyUnit(*q.b, q.median, 0.01 * ps_ref, 1.5 * ps_ref, 0.5 * ps_ref);
-    fail(*q.b, "median " + ShortNumber(4, q.median) + " Pa, largest |" + q.symbol + "| " +
-                   ShortNumber(4, q.max) + " Pa: a " + (four_way ? "chamber" : "control") +
-                   " pressure between 1 % and 3 x the supply pressure " + ShortNumber(4, ps_ref) +
-                   " Pa was expected" + ColumnsPointer({q.b}, unit));
-  }
-
-  // Position: x includes L; the extension must fit the stroke (3 x, for logs past a stop).
-  const Binding* x = find("x");
-  const double x_median = Median(log.x);
-  const double L = plant.retracted_length, stroke = plant.stroke;
-  if (!(x_median - L <= 3.0 * stroke)) {
-    // The extension x - L in the likely unit lies in (0, stroke].
-    std::string unit;
-    double best = INFINITY;
-    for (const std::string& u : UnitSymbols(Dimension::kLength)) {
-      const double f = UnitFactor(u, Dimension::kLength);
-      const double ext = x_median / x->factor * f - L;
-      if (f == x->factor || !(ext > 0.0 && ext <= stroke)) continue;
-      const double d = std::fabs(std::log(ext / (0.5 * stroke)));
-      if (d < best) best = d, unit = u;
-    }
-    fail(*x, "median " + ShortNumber(4, x_median) + " m puts the piston " + ShortNumber(4, x_median - L) +
-                 " m past the retracted length L = " + ShortNumber(4, L) + " m, beyond the stroke " +
-                 ShortNumber(4, stroke) + " m" + ColumnsPointer({x}, unit));
-  }
-
+  const LogColumns c{path, bindings};
+  CheckSampleInterval(c, log);
+  CheckPressures(c, log, plant);
+  CheckPosition(c, log, plant);
   // Spool: |x_v| stays within the spool limit (3 x for sensor offsets and noise).
-  const Binding* xv = find("xv");
+  const Binding* xv = c.Find("xv");
   const double xv_max = MaxAbs(log.xv), limit = plant.valve.spool_limit;
   if (!(xv_max <= 3.0 * limit)) {
     const std::string unit = LikelyUnit(*xv, xv_max, 1e-3 * limit, 1.5 * limit, 0.5 * limit);
-    fail(*xv, "largest |x_v| " + ShortNumber(4, xv_max) + " m is beyond the plant's valve.spool_limit " +
-                  ShortNumber(4, limit) + " m" + ColumnsPointer({xv}, unit));
+    c.Fail(*xv, "largest |x_v| " + ShortNumber(4, xv_max) +
+                    " m is beyond the plant's valve.spool_limit " + ShortNumber(4, limit) + " m" +
+                    ColumnsPointer({xv}, unit));
   }
 }
 
-}  // namespace
-
-LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantParams<double>* plant,
-                const LogLimits& limits) {
+// The column map's signals: known, and of this plant's configuration (a four-way plant's log
+// has pa and pb in place of pc).
+void CheckColumnMap(const std::string& path, const ColumnMap& columns, bool four_way) {
   const std::vector<std::string> keys = SignalKeys();
   for (const auto& [key, spec] : columns) {
     if (FindSignal(key) == nullptr) {
@@ -475,9 +498,6 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
                        (near.empty() ? "" : " (did you mean '" + near + "'?)"));
     }
   }
-
-  // A four-way plant's log has pa and pb in place of pc; without a plant, a three-way log.
-  const bool four_way = plant != nullptr && plant->configuration == Configuration::kFourWay;
   for (const auto& [key, spec] : columns) {
     if (four_way && key == "pc")
       throw InputError(path + ": column map: signal 'pc' is no signal of a four_way plant (did "
@@ -486,9 +506,12 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
       throw InputError(path + ": column map: signal '" + key + "' is a four_way plant's (did you "
                        "mean 'pc', the control pressure?)");
   }
-  CsvReader csv(path, limits);
-  LogData log;
-  log.path = path;
+}
+
+// Each signal of the configuration to its column of `csv` and scaling, into `log`'s member.
+// InputError for a missing required (or mapped) column or a bad unit.
+std::vector<Binding> BindColumns(const std::string& path, const ColumnMap& columns, bool four_way,
+                                 const CsvReader& csv, LogData* log) {
   std::vector<Binding> bindings;
   for (const auto& s : kSignals) {
     const std::string_view key = s.key;
@@ -518,28 +541,47 @@ LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantPa
     const std::string label =
         "column '" + name + "'" + (name == s.key ? "" : " (" + std::string(s.key) + ")");
     bindings.push_back({*col, label, factor, spec ? spec->gain : 1.0, spec ? spec->offset : 0.0,
-                        &(log.*s.member), &s, name});
+                        &(log->*s.member), &s, name});
   }
+  return bindings;
+}
 
+// The current row into the bindings' columns: finite after scaling, time strictly increasing,
+// and (with a plant) x > L. InputError naming the line.
+void ReadRow(CsvReader& csv, const std::vector<Binding>& bindings, const PlantParams<double>* plant,
+             const LogData& log) {
+  for (const Binding& b : bindings) {
+    const double value = b.factor * (csv.Number(b.index, b.label) * b.gain + b.offset);
+    if (!std::isfinite(value))
+      csv.Fail(b.label + ": '" + std::string(csv.Field(b.index)) + "' is not finite after scaling");
+    b.out->push_back(value);
+  }
+  const std::vector<double>& t = log.t;
+  if (t.size() >= 2 && !(t.back() > t[t.size() - 2])) {
+    csv.Fail("time " + Num(t.back()) + " is not after the previous row's " + Num(t[t.size() - 2]) +
+             " (time must be strictly increasing)");
+  }
+  if (plant != nullptr && !(log.x.back() > plant->retracted_length)) {
+    csv.Fail("x = " + Num(log.x.back()) + " m is at or below the retracted length L = " +
+             Num(plant->retracted_length) + " m: outside the model's domain (x > L)");
+  }
+}
+
+}  // namespace
+
+LogData ReadLog(const std::string& path, const ColumnMap& columns, const PlantParams<double>* plant,
+                const LogLimits& limits) {
+  // Without a plant, a three-way log.
+  const bool four_way = plant != nullptr && plant->configuration == Configuration::kFourWay;
+  CheckColumnMap(path, columns, four_way);
+  CsvReader csv(path, limits);
+  LogData log;
+  log.path = path;
+  const std::vector<Binding> bindings = BindColumns(path, columns, four_way, csv, &log);
   while (csv.NextRow()) {
     const std::size_t kept = log.t.size();  // every bound column holds `kept` rows
     try {
-      for (const Binding& b : bindings) {
-        const double value = b.factor * (csv.Number(b.index, b.label) * b.gain + b.offset);
-        if (!std::isfinite(value))
-          csv.Fail(b.label + ": '" + std::string(csv.Field(b.index)) +
-                   "' is not finite after scaling");
-        b.out->push_back(value);
-      }
-      const std::vector<double>& t = log.t;
-      if (t.size() >= 2 && !(t.back() > t[t.size() - 2])) {
-        csv.Fail("time " + Num(t.back()) + " is not after the previous row's " +
-                 Num(t[t.size() - 2]) + " (time must be strictly increasing)");
-      }
-      if (plant != nullptr && !(log.x.back() > plant->retracted_length)) {
-        csv.Fail("x = " + Num(log.x.back()) + " m is at or below the retracted length L = " +
-                 Num(plant->retracted_length) + " m: outside the model's domain (x > L)");
-      }
+      ReadRow(csv, bindings, plant, log);
     } catch (const InputError& e) {
       if (!limits.skip_bad_rows) throw;
       for (const Binding& b : bindings) b.out->resize(kept);
