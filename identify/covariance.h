@@ -8,19 +8,12 @@
 
 #include <Eigen/Dense>
 
+#include "core/identification_record.h"  // ParamEstimate
 #include "hydtune/plant.h"
 #include "identify/output_error.h"
 #include "identify/parameters.h"
 
 namespace hydtune {
-
-struct ParamEstimate {
-  std::string key;
-  bool free = false;
-  double guess = 0.0, equation_error = 0.0, value = 0.0;  // [SI]
-  double std = 0.0;        // cluster-robust (sandwich), see output_error.h; 0 if not free
-  double std_white = 0.0;  // ceres::Covariance x residual variance (white residuals)
-};
 
 struct CombinedCovariance {
   Eigen::MatrixXd covariance, covariance_white;  // of `free`, in its order [SI]

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/identification_record.h"  // LogFitInfo
 #include "core/log_data.h"
 #include "hydtune/plant.h"
 
@@ -36,15 +37,6 @@ inline FitRecord MakeRecord(const LogData& log, const PlantParams<double>& plant
   }
   return r;
 }
-
-// What the fit made of one log.
-struct LogFitInfo {
-  std::string path;
-  std::size_t rows = 0;          // rows read
-  std::size_t rows_fitted = 0;   // in the records (not held out, not in a short piece)
-  std::size_t pieces = 0;        // records: the log split where bad rows were dropped
-  std::size_t skipped_rows = 0;  // bad rows dropped while reading (LogLimits::skip_bad_rows)
-};
 
 struct RecordCut {
   std::vector<FitRecord> records;

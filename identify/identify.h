@@ -5,8 +5,9 @@
 //   3. output-error multiple-shooting refinement with Ceres (output_error.h), and the valve's
 //      own fit from the u -> x_v channel when valve parameters are free (valve_fit.h);
 //   4. sigma and correlation (covariance.h), and the validation replay (holdout_replay.h).
-// Typed in and out: the logs come read (io/log.h), and identification_writer.h writes the
-// result as a plant file. The library never prints: progress goes through options.progress.
+// Typed in and out: the logs come read (io/log.h), and Record gives the result as the plain
+// record io writes as a plant file (io/identified_plant.h). The library never prints: progress goes
+// through options.progress.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +17,7 @@
 
 #include <Eigen/Dense>
 
+#include "core/identification_record.h"  // AutoStep, IdentificationRecord
 #include "core/log_data.h"
 #include "hydtune/plant.h"
 #include "identify/covariance.h"
@@ -45,20 +47,6 @@ struct IdentifyOptions {
   EquationErrorOptions equation_error;
   OutputErrorOptions output_error;  // its progress callback is set from `progress`
   ProgressFn progress;
-};
-
-// One step of --free auto.
-struct AutoStep {
-  std::vector<std::string> free;  // the free set fitted at this step
-  std::string added;              // the parameter this step added ("" for the first)
-  double z = 0.0;                 // its score test's z when it was added
-  double final_cost = 0.0;
-  bool consistent = false;
-  // Candidates refused at this step, each "key: why" (the data cannot pin it).
-  std::vector<std::string> rejected;
-  // Candidates refitted at this step, each "key: misfit M" (sum over the channels of
-  // (residual RMS / noise)^2; the smallest was added).
-  std::vector<std::string> tried;
 };
 
 struct Identification {
@@ -92,6 +80,12 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
 Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<LogData>& logs,
                             const std::optional<LogData>& validation,
                             const IdentifyOptions& options);
+
+// `id` as the record of the identified plant file (core/identification_record.h): `options`
+// are those it ran with, `columns_file` the column map the logs were read through ("" =
+// canonical SI columns).
+IdentificationRecord Record(const Identification& id, const IdentifyOptions& options,
+                            const std::string& columns_file);
 
 // --free's plant keys, in order; empty = DefaultFreeParams(). InputError naming an unknown key
 // (with the nearest name), one given twice, or one of the other configuration's plant (a

@@ -18,6 +18,7 @@
 
 #include <Eigen/Dense>
 
+#include "core/identification_record.h"  // ChannelStats
 #include "hydtune/plant.h"
 #include "identify/diagnostics.h"
 #include "identify/fit_record.h"
@@ -48,16 +49,6 @@ struct OutputErrorOptions {
   // Set asynchronously (SIGINT): the solver aborts at its next iteration and the fit throws
   // Interrupted, so no result is written.
   const std::atomic<bool>* interrupt = nullptr;
-};
-
-struct ChannelStats {
-  double noise_sigma = 0.0;  // the channel's weight at the solution (pass 1's residual RMS) [SI]
-  double noise_estimate = 0.0;  // the measurement noise from the data (DifferenceNoise) [SI]
-  double rms = 0.0;          // output-error residual RMS at the solution [SI]
-  double rho1 = 0.0;         // lag-1 autocorrelation of the residuals
-  double acf_sum = 0.0;      // sum of positive-run autocorrelations (Geyer), lags >= 1
-  std::vector<double> acf;   // the residual autocorrelation at lags 0..50 (acf[0] = 1)
-  std::size_t samples = 0;
 };
 
 // One fitted sample at the solution: where it is and, per channel, the measured value and the

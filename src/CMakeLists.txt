@@ -13,7 +13,8 @@ set(HYDTUNE_SIM_SOURCES ${CORE}/integrators.cpp ${CORE}/simulate.cpp ${CORE}/rep
                         ${CORE}/metrics.cpp)
 set(HYDTUNE_IO_SIM_SOURCES ${IO}/experiment.cpp ${IO}/replay_file.cpp ${IO}/plot.cpp
                            ${IO}/metrics_json.cpp ${IO}/claims.cpp ${IO}/report.cpp
-                           ${IO}/simulate_report.cpp ${IO}/trace_stream.cpp ${IO}/tune_file.cpp)
+                           ${IO}/simulate_report.cpp ${IO}/trace_stream.cpp ${IO}/tune_file.cpp
+                           ${IO}/identified_plant.cpp)
 file(GLOB HYDTUNE_CORE_SOURCES CONFIGURE_DEPENDS ${CORE}/*.cpp)
 list(REMOVE_ITEM HYDTUNE_CORE_SOURCES ${HYDTUNE_SIM_SOURCES})
 file(GLOB HYDTUNE_IO_SOURCES CONFIGURE_DEPENDS ${IO}/*.cpp)

@@ -22,8 +22,8 @@
 #include "io/log.h"
 #include "io/plant_config.h"
 #include "io/replay_file.h"
-#include "identify/identification_writer.h"
 #include "identify/identify.h"
+#include "io/identified_plant.h"
 
 namespace hydtune::cli {
 namespace {
@@ -186,24 +186,24 @@ Json Priors(const IdentifyArgs& a, const PlantConfig& guess, const IdentifyOptio
   return out;
 }
 
-int Run(const IdentifyArgs& a) {
-  // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
-  const std::atomic<bool>* sigint = InstallSigintFlag();
-  const PlantConfig guess = LoadPlantFile(a.model);
-  for (const auto& n : guess.notes) std::printf("%s: %s\n", a.model.c_str(), n.c_str());
-  std::vector<std::string> inputs = a.logs;
-  inputs.push_back(a.model);
-  if (!a.columns.empty()) inputs.push_back(a.columns);
-  if (!a.validate.empty()) inputs.push_back(a.validate);
-  const std::string stem = StripJson(a.out);
-  const std::string val_csv = stem + "_validation.csv", val_svg = stem + "_validation.svg";
-  const std::string fit_csv = stem + "_fit.csv", fit_svg = stem + "_fit.svg";
-  const std::string acf_csv = stem + "_residual_acf.csv", res_svg = stem + "_residuals.svg";
-  const std::string report = stem + "_report.html";
-  RefuseOverwrite({a.out, val_csv, val_svg, fit_csv, fit_svg, acf_csv, res_svg, report}, inputs);
+// The files identify writes beside --out (stem: --out without ".json").
+struct OutputFiles {
+  std::string val_csv, val_svg, fit_csv, fit_svg, acf_csv, res_svg, report;
+  explicit OutputFiles(const std::string& stem)
+      : val_csv(stem + "_validation.csv"),
+        val_svg(stem + "_validation.svg"),
+        fit_csv(stem + "_fit.csv"),
+        fit_svg(stem + "_fit.svg"),
+        acf_csv(stem + "_residual_acf.csv"),
+        res_svg(stem + "_residuals.svg"),
+        report(stem + "_report.html") {}
+};
 
+// The options from the flags: --free (or auto, alone), the seed, the shooting settings, the
+// progress line on stderr and SIGINT.
+IdentifyOptions Options(const IdentifyArgs& a, const PlantConfig& guess, bool free_auto,
+                        const std::atomic<bool>* sigint) {
   IdentifyOptions o;
-  const bool free_auto = a.free.size() == 1 && a.free[0] == "auto";
   if (!free_auto && std::find(a.free.begin(), a.free.end(), "auto") != a.free.end())
     throw InputError("--free auto stands alone: it starts from the default free set (" +
                      [] {
@@ -214,7 +214,6 @@ int Run(const IdentifyArgs& a) {
   o.free = ParseFreeParams(free_auto ? std::vector<std::string>{} : a.free,
                            guess.params.configuration, a.model);
   o.seed = a.seed;
-  Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once
   o.output_error.segment_s = a.segment_s;
   o.output_error.substeps = a.substeps;
   o.progress = [](const FitProgress& p) {
@@ -222,6 +221,65 @@ int Run(const IdentifyArgs& a) {
                  p.iteration, p.cost);
   };
   o.output_error.interrupt = sigint;
+  return o;
+}
+
+// The validation replay's CSV and plot, the fit's and its residuals' CSVs and plots, and the
+// report, beside the identified plant file.
+void WriteReportFiles(const IdentifyArgs& a, const OutputFiles& f, const Identification& r,
+                      const IdentificationRecord& record, const std::vector<std::string>& inputs) {
+  auto plotted = [&](const std::string& svg, const std::optional<std::string>& w) {
+    if (w)
+      std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
+    else if (!a.no_plots)
+      std::printf("written: %s\n", svg.c_str());
+    return MakeReportPlot(svg, !a.no_plots, w);
+  };
+  ReportPlot val_plot{f.val_svg, false, "the validation replay failed: " + r.validation.error};
+  if (r.validation.ok) {
+    WriteTraceCsv(f.val_csv, r.validation.replay.trace);
+    std::printf("written: %s\n", f.val_csv.c_str());
+    std::optional<std::string> w;
+    if (!a.no_plots)
+      w = PlotReplay(r.validation.replay.trace, r.plant, f.val_csv, f.val_svg,
+                     "validation: " + r.validation.source);
+    val_plot = plotted(f.val_svg, w);
+  }
+  // The fit at its solution and its residuals' autocorrelation, then their plots and the
+  // report, each from the files just written.
+  WriteFileAtomic(f.fit_csv, FitCsv(r));
+  WriteFileAtomic(f.acf_csv, ResidualAcfCsv(r));
+  std::printf("written: %s\nwritten: %s\n", f.fit_csv.c_str(), f.acf_csv.c_str());
+  std::optional<std::string> fw, rw;
+  if (!a.no_plots) {
+    fw = PlotFit(f.fit_csv, f.fit_svg, r.plant.retracted_length,
+                 "fit: measured and simulated over the fitted rows");
+    rw = PlotResiduals(f.fit_csv, f.acf_csv, f.res_svg, "fit residuals and their autocorrelation");
+  }
+  const ReportPlot fit_plot = plotted(f.fit_svg, fw), res_plot = plotted(f.res_svg, rw);
+  if (!a.no_report) {
+    WriteIdentifyReport(f.report, a.out, record, f.fit_csv, f.acf_csv, f.val_csv,
+                        {fit_plot, res_plot, val_plot}, inputs);
+    std::printf("written: %s\n", f.report.c_str());
+  }
+}
+
+int Run(const IdentifyArgs& a) {
+  // SIGINT stops the fit at the solver's next iteration; nothing is written (exit 130).
+  const std::atomic<bool>* sigint = InstallSigintFlag();
+  const PlantConfig guess = LoadPlantFile(a.model);
+  for (const auto& n : guess.notes) std::printf("%s: %s\n", a.model.c_str(), n.c_str());
+  std::vector<std::string> inputs = a.logs;
+  inputs.push_back(a.model);
+  if (!a.columns.empty()) inputs.push_back(a.columns);
+  if (!a.validate.empty()) inputs.push_back(a.validate);
+  const OutputFiles f(StripJson(a.out));
+  RefuseOverwrite(
+      {a.out, f.val_csv, f.val_svg, f.fit_csv, f.fit_svg, f.acf_csv, f.res_svg, f.report}, inputs);
+
+  const bool free_auto = a.free.size() == 1 && a.free[0] == "auto";
+  const IdentifyOptions o = Options(a, guess, free_auto, sigint);
+  Json priors = Priors(a, guess, o);  // before the fit: a bad --prior is refused at once
   std::vector<LogData> logs;
   std::optional<LogData> validation;
   ReadLogs(a, guess, &logs, &validation);
@@ -243,41 +301,11 @@ int Run(const IdentifyArgs& a) {
                      ": the logs do not fit this plant as read; check the logs' units "
                      "(--columns MAP.json) and the guess " + a.model + "; nothing written");
   }
+  const IdentificationRecord record = Record(r, o, a.columns);
   EnsureDirectory(DirName(a.out));
-  WriteIdentifiedPlant(a.out, guess, r, o, a.columns, priors);
+  WriteIdentifiedPlant(a.out, guess, record, priors);
   std::printf("written: %s\n", a.out.c_str());
-  auto plotted = [&](const std::string& svg, const std::optional<std::string>& w) {
-    if (w) std::fprintf(stderr, "hydtune: warning: %s\n", w->c_str());
-    else if (!a.no_plots) std::printf("written: %s\n", svg.c_str());
-    return MakeReportPlot(svg, !a.no_plots, w);
-  };
-  ReportPlot val_plot{val_svg, false, "the validation replay failed: " + r.validation.error};
-  if (r.validation.ok) {
-    WriteTraceCsv(val_csv, r.validation.replay.trace);
-    std::printf("written: %s\n", val_csv.c_str());
-    std::optional<std::string> w;
-    if (!a.no_plots)
-      w = PlotReplay(r.validation.replay.trace, r.plant, val_csv, val_svg,
-                     "validation: " + r.validation.source);
-    val_plot = plotted(val_svg, w);
-  }
-  // The fit at its solution and its residuals' autocorrelation, then their plots and the
-  // report, each from the files just written.
-  WriteFileAtomic(fit_csv, FitCsv(r));
-  WriteFileAtomic(acf_csv, ResidualAcfCsv(r));
-  std::printf("written: %s\nwritten: %s\n", fit_csv.c_str(), acf_csv.c_str());
-  std::optional<std::string> fw, rw;
-  if (!a.no_plots) {
-    const double L = LoadJsonFile(a.out).at("retracted_length").get<double>();
-    fw = PlotFit(fit_csv, fit_svg, L, "fit: measured and simulated over the fitted rows");
-    rw = PlotResiduals(fit_csv, acf_csv, res_svg, "fit residuals and their autocorrelation");
-  }
-  const ReportPlot fit_plot = plotted(fit_svg, fw), res_plot = plotted(res_svg, rw);
-  if (!a.no_report) {
-    WriteIdentifyReport(report, a.out, fit_csv, acf_csv, val_csv, {fit_plot, res_plot, val_plot},
-                        inputs);
-    std::printf("written: %s\n", report.c_str());
-  }
+  WriteReportFiles(a, f, r, record, inputs);
   return 0;
 }
 

@@ -1,6 +1,6 @@
 // identify's report files: `<stem>_fit.csv` (the fit at its solution, sample by sample),
 // `<stem>_residual_acf.csv`, their plots, and `<stem>_report.html`, built from the identified
-// plant file and those files read back.
+// plant file and those files read back, and its diagnostics from the typed record.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -318,159 +318,139 @@ std::string Generic(const Json& v) {
   return Value(v, "%.6g");
 }
 
-// identification.diagnostics and free_auto: the verdict, the checks against their limits, the
-// score tests and --free auto's steps.
-void DiagnosticsSection(const Json& id, report::Page* page) {
-  const Json d = id.value("diagnostics", Json::object());
-  if (d.empty()) return;
-  const bool ok = d.value("consistent", false);
-  page->Heading("Is the model right?");
-  if (ok)
-    page->Paragraph("<b style=\"color:#176f2c\">Consistent with the noise</b>"
-                    ": the residuals and the validation are what the measurement noise explains, "
-                    "and no fixed parameter tests significant.");
-  else
-    page->Note("<b>Not consistent with the noise.</b> The reported sigma covers the measurement "
-               "noise only, not the model error; the estimates may be biased by more than it "
-               "says.");
-  const Json lim = d.value("limits", Json::object());
+// A figure for a table: Num, or "-" where it is not finite (as the file writes it, null).
+std::string Finite(double v, const char* fmt = "%.4g") {
+  return std::isfinite(v) ? report::Num(v, fmt) : "-";
+}
+
+std::string Verdict(bool pass) {
+  return pass ? report::Styled("ok", "pass") : report::Styled("bad", "fail");
+}
+
+// The checks of `consistent` against their limits: each channel's residual RMS against its
+// noise, the autocorrelation factor, the validation against its noise floor and the
+// whiteness tests (only x_v's decides).
+report::Table ChecksTable(const Diagnostics& d, const ConsistencyLimits& lim) {
   report::Table t;
   t.caption = "Checks (identification.diagnostics)";
   t.header = {"check", "value", "limit", "verdict"};
-  auto verdict = [](bool pass) {
-    return pass ? report::Styled("ok", "pass") : report::Styled("bad", "fail");
-  };
-  const double max_ratio = lim.value("max_noise_ratio", NAN);
-  const Json noise = d.value("noise", Json::object()), white = d.value("whiteness", Json::object());
-  for (const auto& [ch, n] : noise.items()) {
-    const double r = n.value("ratio", Json()).is_number() ? n["ratio"].get<double>() : NAN;
-    t.rows.push_back({std::string("residual RMS / noise, ") + Code(ch),
-                      Value(n.value("ratio", Json())) + " (" + Value(n.value("residual_rms", Json())) +
-                          " / " + Value(n.value("noise_sigma", Json())) + ")",
-                      "&le; " +report::Num(max_ratio), verdict(r <= max_ratio)});
-  }
-  const double acf = d.value("autocorrelation_factor", NAN);
-  const double max_acf = lim.value("max_autocorrelation_factor", NAN);
-  t.rows.push_back({"autocorrelation factor (N / N_eff)",report::Num(acf), "&le; " +report::Num(max_acf),
-                    verdict(acf <= max_acf)});
-  const Json vn = d.value("validation_nrmse", Json()), vf = d.value("validation_noise_floor", Json());
-  if (vn.is_number() && vf.is_number()) {
-    const double mv = lim.value("max_validation_ratio", NAN);
+  for (const NoiseRatio& n : d.noise)
+    t.rows.push_back(
+        {std::string("residual RMS / noise, ") + Code(n.channel),
+         Finite(n.ratio) + " (" + Finite(n.residual_rms) + " / " + Finite(n.noise_sigma) + ")",
+         "&le; " + report::Num(lim.max_noise_ratio), Verdict(n.ratio <= lim.max_noise_ratio)});
+  t.rows.push_back({"autocorrelation factor (N / N_eff)", report::Num(d.autocorrelation_factor),
+                    "&le; " + report::Num(lim.max_autocorrelation_factor),
+                    Verdict(d.autocorrelation_factor <= lim.max_autocorrelation_factor)});
+  if (std::isfinite(d.validation_nrmse) && std::isfinite(d.validation_noise_floor)) {
+    const double mv = lim.max_validation_ratio;
     t.rows.push_back({"validation x NRMSE [%] / noise floor [%]",
-                      Value(vn) + " / " + Value(vf),
-                      "&le; " +report::Num(mv) + " &times; floor",
-                      verdict(vn.get<double>() <= mv * vf.get<double>())});
+                      Finite(d.validation_nrmse) + " / " + Finite(d.validation_noise_floor),
+                      "&le; " + report::Num(mv) + " &times; floor",
+                      Verdict(d.validation_nrmse <= mv * d.validation_noise_floor)});
   }
-  for (const auto& [ch, w] : white.items()) {
-    const bool decides = ch == "xv";
-    const double p = w.value("p_value", Json()).is_number() ? w["p_value"].get<double>() : NAN;
-    t.rows.push_back({std::string("Ljung-Box whiteness, ") + Code(ch) + ", Q(" +
-                          Value(w.value("lags", Json())) + ")",
-                      Value(w.value("statistic", Json())) + ", p = " + Value(w.value("p_value", Json())),
-                      decides ? "p &ge; " +report::Num(lim.value("whiteness_level_xv", NAN))
-                              : "reported only",
-                      decides ? verdict(p >= lim.value("whiteness_level_xv", NAN))
+  for (const WhitenessTest& w : d.whiteness) {
+    const bool decides = w.channel == "xv";
+    t.rows.push_back({std::string("Ljung-Box whiteness, ") + Code(w.channel) + ", Q(" +
+                          std::to_string(w.lags) + ")",
+                      Finite(w.statistic) + ", p = " + Finite(w.p_value),
+                      decides ? "p &ge; " + report::Num(lim.whiteness_level) : "reported only",
+                      decides ? Verdict(w.p_value >= lim.whiteness_level)
                               : "(the measured x_v and p_s drive the model, which colours a "
                                 "right model's residuals)"});
   }
-  page->Add(t);
+  return t;
+}
 
+report::Table ScoreTable(const std::vector<ScoreTest>& scores) {
   report::Table st;
   st.caption = "Score tests of the fixed parameters: what one Gauss-Newton step of freeing each "
                "would do, against its own sigma";
   st.header = {"parameter", "channel", "value", "step", "step sigma", "z", "p", "cost drop",
                "significant"};
-  const Json scores = d.value("score_tests", Json::array());
-  for (const auto& s : scores)
-    st.rows.push_back({Code(s.value("parameter", "")), Escape(s.value("channel", "")),
-                       Value(s.value("value", Json())), Value(s.value("step", Json())),
-                       Value(s.value("step_std", Json())), Value(s.value("z", Json()), "%.2f"),
-                       Value(s.value("p_value", Json()), "%.3g"),
-                       Value(s.value("cost_drop", Json())),
-                       s.value("significant", false) ? report::Styled("bad", "yes") : "no"});
-  if (!st.rows.empty()) page->Add(st);
-  std::string suggested;
-  const Json suggested_free = d.value("suggested_free", Json::array());
-  for (const auto& k : suggested_free)
-    suggested += (suggested.empty() ? "" : ", ") + Code(k.get<std::string>());
-  page->Paragraph("Suggested free parameters: " + (suggested.empty() ? "none" : suggested) + ".");
+  for (const ScoreTest& s : scores)
+    st.rows.push_back({Code(s.key), Escape(s.channel), Finite(s.value), Finite(s.step),
+                       Finite(s.step_sigma), Finite(s.z, "%.2f"), Finite(s.p_value, "%.3g"),
+                       Finite(s.cost_drop), s.significant ? report::Styled("bad", "yes") : "no"});
+  return st;
+}
 
-  const Json fa = id.value("free_auto", Json::object());
-  if (!fa.empty()) {
-    report::Table at;
-    at.caption = "--free auto: " + Escape(fa.value("stop", ""));
-    at.header = {"step", "added", "z", "free set", "consistent", "refitted", "refused"};
-    int i = 0;
-    auto list = [](const Json& a) {
-      std::string s;
-      for (const auto& x : a) s += (s.empty() ? "" : "<br>") + Escape(x.get<std::string>());
-      return s;
-    };
-    const Json steps = fa.value("steps", Json::array());
-    for (const auto& stp : steps)
-      at.rows.push_back({std::to_string(i++), Code(stp.value("added", "")),
-                         Value(stp.value("z", Json()), "%.2f"), list(stp.value("free", Json::array())),
-                         stp.value("consistent", false) ? "yes" : "no",
-                         list(stp.value("tried", Json::array())),
-                         list(stp.value("rejected", Json::array()))});
-    page->Add(at);
-  }
+report::Table AutoTable(const std::vector<AutoStep>& steps, const std::string& stop) {
+  report::Table at;
+  at.caption = "--free auto: " + Escape(stop);
+  at.header = {"step", "added", "z", "free set", "consistent", "refitted", "refused"};
+  auto list = [](const std::vector<std::string>& a) {
+    std::string s;
+    for (const std::string& x : a) s += (s.empty() ? "" : "<br>") + Escape(x);
+    return s;
+  };
+  int i = 0;
+  for (const AutoStep& s : steps)
+    at.rows.push_back({std::to_string(i++), Code(s.added),
+                       s.added.empty() ? "-" : Finite(s.z, "%.2f"), list(s.free),
+                       s.consistent ? "yes" : "no", list(s.tried), list(s.rejected)});
+  return at;
+}
+
+// The diagnostics and --free auto's steps, from the identification's record: the verdict, the
+// checks against their limits, the score tests and the steps.
+void DiagnosticsSection(const IdentificationRecord& id, report::Page* page) {
+  const Diagnostics& d = id.diagnostics;
+  page->Heading("Is the model right?");
+  if (d.consistent)
+    page->Paragraph(
+        "<b style=\"color:#176f2c\">Consistent with the noise</b>"
+        ": the residuals and the validation are what the measurement noise explains, "
+        "and no fixed parameter tests significant.");
+  else
+    page->Note(
+        "<b>Not consistent with the noise.</b> The reported sigma covers the measurement "
+        "noise only, not the model error; the estimates may be biased by more than it "
+        "says.");
+  page->Add(ChecksTable(d, id.limits));
+  if (!d.scores.empty()) page->Add(ScoreTable(d.scores));
+  std::string suggested;
+  for (const std::string& k : d.suggested_free)
+    suggested += (suggested.empty() ? "" : ", ") + Code(k);
+  page->Paragraph("Suggested free parameters: " + (suggested.empty() ? "none" : suggested) + ".");
+  if (!id.auto_steps.empty()) page->Add(AutoTable(id.auto_steps, id.auto_stop));
 }
 
 }  // namespace
 
-void WriteIdentifyReport(const std::string& path, const std::string& identified,
-                         const std::string& fit_csv, const std::string& acf_csv,
-                         const std::string& validation_csv, const std::vector<ReportPlot>& plots,
-                         const std::vector<std::string>& inputs) {
-  const Json plant = LoadJsonFile(identified, 256u << 20);
-  const Json& id = plant.value("identification", Json::object());
-  report::Page page("hydtune identify: " + plant.value("name", std::string()));
-  std::string logs;
-  for (const auto& l : id.value("logs", Json::array()))
-    logs += (logs.empty() ? "" : ", ") + Code(l.value("path", ""));
-  page.Paragraph("The plant " + Code(report::BaseName(identified)) + " fitted to " + logs +
-                 ". Every number is read back from that file and the CSVs beside it.");
-  if (!id.value("converged", true))
-    page.Note("The output-error fit did not converge (see the notes below).");
+namespace {
 
-  DiagnosticsSection(id, &page);
-  page.Heading("Parameters");
-  page.Add(ParameterTable(id));
-  page.Add(FitTable(id));
-
+// The free parameters' correlation as a heat map (identification.correlation).
+void CorrelationSection(const Json& id, report::Page* page) {
   const Json& corr = id.value("correlation", Json::object());
-  if (corr.contains("parameters") && corr["parameters"].size() > 1) {
-    page.Heading("Correlation of the estimates");
-    std::vector<std::string> labels;
-    for (const auto& p : corr["parameters"]) labels.push_back(p.get<std::string>());
-    std::vector<std::vector<double>> m;
-    for (const auto& r : corr.value("matrix", Json::array())) {
-      m.emplace_back();
-      for (const auto& v : r) m.back().push_back(v.is_number() ? v.get<double>() : NAN);
-    }
-    page.AddHtml("<figure><figcaption>Correlation of the free parameters' estimates "
-                 "(identification.correlation)</figcaption>\n" + report::HeatMap(labels, m) +
-                 "</figure>\n");
+  if (!corr.contains("parameters") || corr["parameters"].size() <= 1) return;
+  page->Heading("Correlation of the estimates");
+  std::vector<std::string> labels;
+  for (const auto& p : corr["parameters"]) labels.push_back(p.get<std::string>());
+  std::vector<std::vector<double>> m;
+  for (const auto& r : corr.value("matrix", Json::array())) {
+    m.emplace_back();
+    for (const auto& v : r) m.back().push_back(v.is_number() ? v.get<double>() : NAN);
   }
+  page->AddHtml(
+      "<figure><figcaption>Correlation of the free parameters' estimates "
+      "(identification.correlation)</figcaption>\n" +
+      report::HeatMap(labels, m) + "</figure>\n");
+}
 
-  static const char* kCaptions[] = {
-      "The fit: measured x against the model's over the fitted rows, then x and p_c over a "
-      "0.4 s window; the model is simulated from each shooting segment's state, so it restarts "
-      "at every segment. Drawn from ",
-      "Residuals (simulated &minus; measured) over the fitted rows, and their autocorrelation "
-      "(the statistics above come from these), drawn from ",
-      "Validation: measured against simulated, open loop through the identified plant on data "
-      "the fit did not see, drawn from "};
-  const std::string data[] = {Code(report::BaseName(fit_csv)),
-                              Code(report::BaseName(fit_csv)) + " and " +
-                                  Code(report::BaseName(acf_csv)),
-                              ""};
-  page.Heading("Fit");
-  for (std::size_t i = 0; i < 2 && i < plots.size(); ++i)
-    page.Plot(plots[i].svg, plots[i].written, kCaptions[i] + data[i], plots[i].missing_reason);
+const char* const kPlotCaptions[] = {
+    "The fit: measured x against the model's over the fitted rows, then x and p_c over a "
+    "0.4 s window; the model is simulated from each shooting segment's state, so it restarts "
+    "at every segment. Drawn from ",
+    "Residuals (simulated &minus; measured) over the fitted rows, and their autocorrelation "
+    "(the statistics above come from these), drawn from ",
+    "Validation: measured against simulated, open loop through the identified plant on data "
+    "the fit did not see, drawn from "};
 
-  page.Heading("Validation");
+// The validation replay's figures (identification.validation) and its plot.
+void ValidationSection(const Json& id, const std::string& validation_csv,
+                       const std::vector<ReportPlot>& plots, report::Page* page) {
+  page->Heading("Validation");
   const Json& v = id.value("validation", Json::object());
   report::Table vt;
   const auto vp = PressureChannels(v.contains("pa_nrmse_percent") ||
@@ -490,37 +470,44 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
   for (const PressureChannel& p : vp)
     vrow.push_back(Value(v.value(std::string(p.name) + "_rms_Pa", Json())));
   vt.rows.push_back(vrow);
-  page.Add(vt);
+  page->Add(vt);
   if (plots.size() > 2) {
-    const ReportPlot& vp = plots[2];
-    page.Plot(vp.svg, vp.written, kCaptions[2] + Code(report::BaseName(validation_csv)),
-              vp.missing_reason);
+    const ReportPlot& vplot = plots[2];
+    page->Plot(vplot.svg, vplot.written, kPlotCaptions[2] + Code(report::BaseName(validation_csv)),
+               vplot.missing_reason);
   }
+}
 
-  page.Heading("Diagnostics and warnings");
+// The notes, the warnings and whatever else the identification records beyond the fit's own
+// figures (the valve fit, priors, ...), as it is written.
+void NotesSection(const Json& id, report::Page* page) {
+  page->Heading("Diagnostics and warnings");
   const Json& notes = id.value("notes", Json::array());
-  if (notes.empty()) page.Paragraph("Notes: none.");
-  else page.AddHtml("<div class=\"note\"><b>Notes</b>" + Generic(notes) + "</div>\n");
-  // Whatever else the identification records beyond the fit's own figures (diagnostics,
-  // warnings, the valve fit, priors, ...), as it is written.
+  if (notes.empty())
+    page->Paragraph("Notes: none.");
+  else
+    page->AddHtml("<div class=\"note\"><b>Notes</b>" + Generic(notes) + "</div>\n");
   static const std::set<std::string> kShown = {
       "converged", "correlation", "correlation_factor", "final_cost", "hydtune_version",
       "initial_cost", "iterations", "logs", "method", "notes", "parameters",
       "residual_autocorrelation", "residual_rms", "residual_variance", "sigma_clusters",
       "sigma_method", "validation"};
-  for (const char* first : {"warnings"})
-    if (id.contains(first)) {
-      page.Heading(first, 3);
-      page.AddHtml(id[first].is_array() && !id[first].empty()
-                       ? "<div class=\"note\">" + Generic(id[first]) + "</div>\n"
-                       : Generic(id[first]) + "\n");
-    }
+  if (id.contains("warnings")) {
+    const Json& w = id["warnings"];
+    page->Heading("warnings", 3);
+    page->AddHtml(w.is_array() && !w.empty() ? "<div class=\"note\">" + Generic(w) + "</div>\n"
+                                             : Generic(w) + "\n");
+  }
   for (const auto& [k, x] : id.items()) {
     if (kShown.count(k) || k == "warnings" || k == "diagnostics" || k == "free_auto") continue;
-    page.Heading(k, 3);
-    page.AddHtml(Generic(x) + "\n");
+    page->Heading(k, 3);
+    page->AddHtml(Generic(x) + "\n");
   }
-  page.Heading("Logs", 3);
+}
+
+// The logs with their hashes, and the method.
+void LogsAndMethodSection(const Json& id, report::Page* page) {
+  page->Heading("Logs", 3);
   report::Table lt;
   lt.header = {"log", "path", "rows", "rows fitted", "pieces", "skipped rows", "SHA-256"};
   int n = 0;
@@ -529,13 +516,49 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
                        Value(l.value("rows", Json())), Value(l.value("rows_fitted", Json())),
                        Value(l.value("pieces", Json())), Value(l.value("skipped_rows", Json())),
                        "<code>" + Escape(l.value("sha256", "")) + "</code>"});
-  page.Add(lt);
-  page.Heading("Method", 3);
-  page.AddHtml(Generic(id.value("method", Json::object())));
-  page.Paragraph("<small>" + Escape(id.value("sigma_method", "")) + "</small>");
+  page->Add(lt);
+  page->Heading("Method", 3);
+  page->AddHtml(Generic(id.value("method", Json::object())));
+  page->Paragraph("<small>" + Escape(id.value("sigma_method", "")) + "</small>");
+}
+
+}  // namespace
+
+void WriteIdentifyReport(const std::string& path, const std::string& identified,
+                         const IdentificationRecord& record, const std::string& fit_csv,
+                         const std::string& acf_csv, const std::string& validation_csv,
+                         const std::vector<ReportPlot>& plots,
+                         const std::vector<std::string>& inputs) {
+  const Json plant = LoadJsonFile(identified, 256u << 20);
+  const Json& id = plant.value("identification", Json::object());
+  report::Page page("hydtune identify: " + plant.value("name", std::string()));
+  std::string logs;
+  for (const auto& l : id.value("logs", Json::array()))
+    logs += (logs.empty() ? "" : ", ") + Code(l.value("path", ""));
+  page.Paragraph("The plant " + Code(report::BaseName(identified)) + " fitted to " + logs +
+                 ". Every number is read back from that file and the CSVs beside it; the "
+                 "diagnostics come from the identification that wrote it.");
+  if (!id.value("converged", true))
+    page.Note("The output-error fit did not converge (see the notes below).");
+
+  DiagnosticsSection(record, &page);
+  page.Heading("Parameters");
+  page.Add(ParameterTable(id));
+  page.Add(FitTable(id));
+  CorrelationSection(id, &page);
+
+  const std::string data[] = {
+      Code(report::BaseName(fit_csv)),
+      Code(report::BaseName(fit_csv)) + " and " + Code(report::BaseName(acf_csv))};
+  page.Heading("Fit");
+  for (std::size_t i = 0; i < 2 && i < plots.size(); ++i)
+    page.Plot(plots[i].svg, plots[i].written, kPlotCaptions[i] + data[i], plots[i].missing_reason);
+  ValidationSection(id, validation_csv, plots, &page);
+  NotesSection(id, &page);
+  LogsAndMethodSection(id, &page);
 
   std::vector<std::string> sources = {identified, fit_csv, acf_csv};
-  if (v.value("ok", false)) sources.push_back(validation_csv);
+  if (id.value("validation", Json::object()).value("ok", false)) sources.push_back(validation_csv);
   for (const auto& p : plots)
     if (p.written) sources.push_back(p.svg);
   page.Sources(sources);

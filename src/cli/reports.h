@@ -8,6 +8,7 @@
 
 namespace hydtune {
 struct Identification;
+struct IdentificationRecord;
 }
 
 namespace hydtune::cli {
@@ -54,10 +55,12 @@ std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string
                                    double retracted_length, const std::string& title);
 std::optional<std::string> PlotResiduals(const std::string& fit_csv, const std::string& acf_csv,
                                          const std::string& svg, const std::string& title);
-// `plots`: the fit, the residuals and the validation.
+// `plots`: the fit, the residuals and the validation; `record`, what `identified` was written
+// from, gives the diagnostics section.
 void WriteIdentifyReport(const std::string& path, const std::string& identified,
-                         const std::string& fit_csv, const std::string& acf_csv,
-                         const std::string& validation_csv, const std::vector<ReportPlot>& plots,
+                         const IdentificationRecord& record, const std::string& fit_csv,
+                         const std::string& acf_csv, const std::string& validation_csv,
+                         const std::vector<ReportPlot>& plots,
                          const std::vector<std::string>& inputs);
 
 // analyze: DIR/report.html from DIR/analysis.json and the four plots. `what` names the

@@ -13,7 +13,7 @@
 
 #include "hydtune/four_way.h"
 #include "hydtune/rk.h"
-#include "identify/identification_writer.h"
+#include "io/identified_plant.h"
 #include "identify/identify.h"
 #include "io/plant_config.h"
 #include "test_util.h"
@@ -151,7 +151,7 @@ TEST(IdentifyFourWay, RecoversBetaFlowCoefficientAndFriction) {
     EXPECT_NE(s.key, "leakage");
     EXPECT_EQ(s.channel, s.key.rfind("valve.", 0) == 0 ? "xv" : "x, pa, pb");
   }
-  const Json j = IdentificationJson(id, o, "");
+  const Json j = IdentificationJson(Record(id, o, ""));
   EXPECT_TRUE(j["residual_rms"].contains("pa_Pa"));
   EXPECT_TRUE(j["residual_rms"].contains("pb_Pa"));
   EXPECT_FALSE(j["residual_rms"].contains("pc_Pa"));

@@ -12,7 +12,7 @@
 #include "hydtune/plant.h"
 #include "hydtune/rk.h"
 #include "identify/equation_error.h"
-#include "identify/identification_writer.h"
+#include "io/identified_plant.h"
 #include "identify/identify.h"
 #include "identify/output_error.h"
 #include "core/errors.h"
@@ -276,7 +276,7 @@ TEST(IdentifyTest, SkipBadRowsSplitsTheLog) {
   const Identification r =
       Identify(guess.params, {ReadLog(dir + "/bad.csv", {}, &guess.params, skip)}, std::nullopt, o);
   // As identified.json records it.
-  const Json log = IdentificationJson(r, o, "")["logs"][0];
+  const Json log = IdentificationJson(Record(r, o, ""))["logs"][0];
   EXPECT_EQ(log["skipped_rows"], 3);
   EXPECT_EQ(log["rows"], rec.rows() - 3);
   EXPECT_EQ(log["pieces"], 4);  // all three bad rows lie in the fitted first 75 %

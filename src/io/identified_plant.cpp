@@ -1,4 +1,4 @@
-#include "identify/identification_writer.h"
+#include "io/identified_plant.h"
 
 #include <cmath>
 
@@ -10,7 +10,7 @@ namespace {
 // A number, or null where it is not finite (JSON has no NaN).
 Json FiniteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
-Json ParametersJson(const Identification& id) {
+Json ParametersJson(const IdentificationRecord& id) {
   Json params = Json::object();
   for (const ParamEstimate& pe : id.params) {
     Json p = {{"value", pe.value}, {"free", pe.free}, {"guess", pe.guess}};
@@ -26,7 +26,7 @@ Json ParametersJson(const Identification& id) {
   return params;
 }
 
-Json CorrelationJson(const Identification& id) {
+Json CorrelationJson(const IdentificationRecord& id) {
   Json matrix = Json::array();
   for (Eigen::Index i = 0; i < id.correlation.rows(); ++i) {
     Json row = Json::array();
@@ -39,7 +39,7 @@ Json CorrelationJson(const Identification& id) {
 
 // The piston fit's costs, residual statistics (x and p_c, or x, p_a and p_b) and sigma
 // method, into `j`.
-void FitJson(const OutputErrorResult& fit, bool four_way, Json* j) {
+void FitJson(const FitFigures& fit, const std::string& sigma_method, bool four_way, Json* j) {
   Json& id = *j;
   id["final_cost"] = fit.final_cost;
   id["initial_cost"] = fit.initial_cost;
@@ -55,52 +55,40 @@ void FitJson(const OutputErrorResult& fit, bool four_way, Json* j) {
     id["residual_rms"] = {{"x_m", fit.x.rms}, {"pc_Pa", fit.pc.rms}};
     id["residual_autocorrelation"] = {{"x", acf(fit.x)}, {"pc", acf(fit.pc)}};
   }
-  id["sigma_method"] =
-      "std: cluster-robust (sandwich) covariance H^-1 (sum_c g_c g_c^T) H^-1 x C/(C-1), and "
-      "sigma x t_{C-1,0.975}/z_{0.975} (few clusters), over "
-      "clusters of consecutive shooting segments (cluster_s), H = J^T J including the shooting "
-      "states: it accounts for any autocorrelation of the 1 kHz residuals within a cluster. "
-      "std_white_residuals: ceres::Covariance (SPARSE_QR) x residual variance "
-      "sum(r^2)/(N - n_params), which assumes white residuals. correlation_factor: "
-      "1 + 2 sum rho_k over the initial positive run of the residual autocorrelation (Geyer, "
-      "lags 1..50, worst channel), the effective-sample-size inflation, for reference";
+  id["sigma_method"] = sigma_method;
   id["sigma_clusters"] = fit.clusters;
   id["residual_variance"] = fit.residual_variance;
   id["correlation_factor"] = fit.correlation_factor;
 }
 
-Json MethodJson(const OutputErrorResult& fit, bool four_way, const IdentifyOptions& options) {
-  const OutputErrorOptions& oe = options.output_error;
-  return {
-      {"equation_error", {{"savitzky_golay_window_s", options.equation_error.window_s},
-                          {"savitzky_golay_order", options.equation_error.order}}},
-      {"output_error",
-       {{"segment_s", oe.segment_s},
-        {"integrator", "RK4 on ceres::Jet, " + std::to_string(oe.substeps) +
-                           " step(s) per sample, x_v and p_s cubic (4-point Lagrange) "
-                           "between samples"},
-        {"shooting_states", four_way ? "x, v, pa, pb per segment" : "x, v, pc per segment"},
-        {"loss", "Huber per sample (square-root transform inside the residual), scale in "
-                 "noise sigmas of the channel"},
-        {"huber_scale", oe.huber_scale},
-        {"segments", fit.segments},
-        {"cluster_s", oe.cluster_s},
-        {"residuals", fit.residuals}}}};
+Json MethodJson(const FitFigures& fit, const IdentificationMethod& m) {
+  return {{"equation_error",
+           {{"savitzky_golay_window_s", m.savitzky_golay_window_s},
+            {"savitzky_golay_order", m.savitzky_golay_order}}},
+          {"output_error",
+           {{"segment_s", m.segment_s},
+            {"integrator", m.integrator},
+            {"shooting_states", m.shooting_states},
+            {"loss", m.loss},
+            {"huber_scale", m.huber_scale},
+            {"segments", fit.segments},
+            {"cluster_s", m.cluster_s},
+            {"residuals", fit.residuals}}}};
 }
 
-Json ValidationJson(const Validation& v, bool four_way) {
+Json ValidationJson(const ValidationFigures& v, bool four_way) {
   Json val = {{"source", v.source}, {"ok", v.ok}};
   if (v.ok) {
-    val["x_nrmse_percent"] = v.replay.fit.x_nrmse_percent;
-    val["x_rms_m"] = v.replay.fit.x_rms_m;
+    val["x_nrmse_percent"] = v.fit.x_nrmse_percent;
+    val["x_rms_m"] = v.fit.x_rms_m;
     if (four_way) {
-      val["pa_nrmse_percent"] = v.replay.fit.pa_nrmse_percent;
-      val["pb_nrmse_percent"] = v.replay.fit.pb_nrmse_percent;
-      val["pa_rms_Pa"] = v.replay.fit.pa_rms_Pa;
-      val["pb_rms_Pa"] = v.replay.fit.pb_rms_Pa;
+      val["pa_nrmse_percent"] = v.fit.pa_nrmse_percent;
+      val["pb_nrmse_percent"] = v.fit.pb_nrmse_percent;
+      val["pa_rms_Pa"] = v.fit.pa_rms_Pa;
+      val["pb_rms_Pa"] = v.fit.pb_rms_Pa;
     } else {
-      val["pc_nrmse_percent"] = v.replay.fit.pc_nrmse_percent;
-      val["pc_rms_Pa"] = v.replay.fit.pc_rms_Pa;
+      val["pc_nrmse_percent"] = v.fit.pc_nrmse_percent;
+      val["pc_rms_Pa"] = v.fit.pc_rms_Pa;
     }
   } else {
     val["error"] = v.error;
@@ -108,7 +96,7 @@ Json ValidationJson(const Validation& v, bool four_way) {
   return val;
 }
 
-Json ValveFitJson(const OutputErrorResult& v) {
+Json ValveFitJson(const FitFigures& v) {
   return {{"channel", "u -> xv, eq. (4), command held over each sample"},
           {"final_cost", v.final_cost},
           {"iterations", v.iterations},
@@ -120,11 +108,16 @@ Json ValveFitJson(const OutputErrorResult& v) {
 }
 
 Json ScoreJson(const ScoreTest& s) {
-  return {{"parameter", s.key},       {"channel", s.channel},
-          {"value", s.value},         {"step", FiniteOrNull(s.step)},
-          {"step_std", FiniteOrNull(s.step_sigma)}, {"z", FiniteOrNull(s.z)},
-          {"statistic", FiniteOrNull(s.statistic)}, {"p_value", FiniteOrNull(s.p_value)},
-          {"cost_drop", FiniteOrNull(s.cost_drop)}, {"clusters", s.clusters},
+  return {{"parameter", s.key},
+          {"channel", s.channel},
+          {"value", s.value},
+          {"step", FiniteOrNull(s.step)},
+          {"step_std", FiniteOrNull(s.step_sigma)},
+          {"z", FiniteOrNull(s.z)},
+          {"statistic", FiniteOrNull(s.statistic)},
+          {"p_value", FiniteOrNull(s.p_value)},
+          {"cost_drop", FiniteOrNull(s.cost_drop)},
+          {"clusters", s.clusters},
           {"significant", s.significant}};
 }
 
@@ -135,31 +128,33 @@ Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
                         {"noise_sigma", n.noise_sigma},
                         {"ratio", FiniteOrNull(n.ratio)}};
   for (const WhitenessTest& w : d.whiteness)
-    white[w.channel] = {{"test", "Ljung-Box"},  {"lags", w.lags},
+    white[w.channel] = {{"test", "Ljung-Box"},
+                        {"lags", w.lags},
                         {"statistic", FiniteOrNull(w.statistic)},
-                        {"p_value", FiniteOrNull(w.p_value)}, {"samples", w.samples}};
+                        {"p_value", FiniteOrNull(w.p_value)},
+                        {"samples", w.samples}};
   Json scores = Json::array();
   for (const ScoreTest& s : d.scores) scores.push_back(ScoreJson(s));
   Json suggested = Json::array();
   for (const ScoreTest& s : d.scores)
     if (s.significant) suggested.push_back(s.key);
   Json out = {{"consistent", d.consistent},
-          {"residual_variance", d.residual_variance},
-          {"autocorrelation_factor", d.autocorrelation_factor},
-          {"noise", noise},
-          {"whiteness", white},
-          {"validation_nrmse", FiniteOrNull(d.validation_nrmse)},
-          {"validation_noise_floor", FiniteOrNull(d.validation_noise_floor)},
-          {"validation_pc_nrmse", FiniteOrNull(d.validation_pc_nrmse)},
-          {"validation_pc_noise_floor", FiniteOrNull(d.validation_pc_noise_floor)},
-          {"suggested_free", suggested},
-          {"score_tests", scores},
-          {"limits",
-           {{"max_noise_ratio", lim.max_noise_ratio},
-            {"max_autocorrelation_factor", lim.max_autocorrelation_factor},
-            {"max_validation_ratio", lim.max_validation_ratio},
-            {"score_level", lim.score_level},
-            {"whiteness_level_xv", lim.whiteness_level}}}};
+              {"residual_variance", d.residual_variance},
+              {"autocorrelation_factor", d.autocorrelation_factor},
+              {"noise", noise},
+              {"whiteness", white},
+              {"validation_nrmse", FiniteOrNull(d.validation_nrmse)},
+              {"validation_noise_floor", FiniteOrNull(d.validation_noise_floor)},
+              {"validation_pc_nrmse", FiniteOrNull(d.validation_pc_nrmse)},
+              {"validation_pc_noise_floor", FiniteOrNull(d.validation_pc_noise_floor)},
+              {"suggested_free", suggested},
+              {"score_tests", scores},
+              {"limits",
+               {{"max_noise_ratio", lim.max_noise_ratio},
+                {"max_autocorrelation_factor", lim.max_autocorrelation_factor},
+                {"max_validation_ratio", lim.max_validation_ratio},
+                {"score_level", lim.score_level},
+                {"whiteness_level_xv", lim.whiteness_level}}}};
   if (d.four_way) {  // the chambers in place of pc (a three-way file is written as before)
     out.erase("validation_pc_nrmse");
     out.erase("validation_pc_noise_floor");
@@ -171,11 +166,14 @@ Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
   return out;
 }
 
-Json AutoJson(const Identification& id) {
+Json AutoJson(const IdentificationRecord& id) {
   Json steps = Json::array();
   for (const AutoStep& s : id.auto_steps) {
-    Json j = {{"free", s.free}, {"final_cost", s.final_cost}, {"consistent", s.consistent},
-              {"rejected", s.rejected}, {"tried", s.tried}};
+    Json j = {{"free", s.free},
+              {"final_cost", s.final_cost},
+              {"consistent", s.consistent},
+              {"rejected", s.rejected},
+              {"tried", s.tried}};
     if (!s.added.empty()) {
       j["added"] = s.added;
       j["z"] = s.z;
@@ -202,44 +200,40 @@ Json FileJson(const std::string& path) { return {{"path", path}, {"sha256", Sha2
 
 }  // namespace
 
-Json IdentificationJson(const Identification& id, const IdentifyOptions& options,
-                        const std::string& columns_file) {
+Json IdentificationJson(const IdentificationRecord& id) {
   Json j;
   j["hydtune_version"] = HYDTUNE_VERSION;
   j["parameters"] = ParametersJson(id);
   j["correlation"] = CorrelationJson(id);
   const bool four_way = id.plant.configuration == Configuration::kFourWay;
-  FitJson(id.fit, four_way, &j);
-  j["method"] = MethodJson(id.fit, four_way, options);
+  FitJson(id.fit, id.method.sigma_method, four_way, &j);
+  j["method"] = MethodJson(id.fit, id.method);
   j["validation"] = ValidationJson(id.validation, four_way);
   if (id.valve_fitted) j["valve_fit"] = ValveFitJson(id.valve_fit);
   j["logs"] = LogsJson(id.logs);
   if (!id.validation.log_path.empty()) j["validation_log"] = FileJson(id.validation.log_path);
-  if (!columns_file.empty()) j["columns"] = FileJson(columns_file);
+  if (!id.columns_file.empty()) j["columns"] = FileJson(id.columns_file);
   j["notes"] = id.notes;
-  j["diagnostics"] = DiagnosticsJson(id.diagnostics, options.limits);
+  j["diagnostics"] = DiagnosticsJson(id.diagnostics, id.limits);
   j["warnings"] = id.diagnostics.warnings;
   if (!id.auto_steps.empty()) j["free_auto"] = AutoJson(id);
   return j;
 }
 
-PlantConfig IdentifiedPlant(const PlantConfig& guess, const Identification& id,
-                            const IdentifyOptions& options, const std::string& columns_file,
+PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord& record,
                             const Json& priors) {
   PlantConfig out = guess;
-  out.params = id.plant;
+  out.params = record.plant;
   // The raw block and its typed covariance, together.
-  Json block = IdentificationJson(id, options, columns_file);
+  Json block = IdentificationJson(record);
   if (priors.is_object() && !priors.empty()) block["priors"] = priors;
   SetIdentification(std::move(block), &out);
   return out;
 }
 
 void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
-                          const Identification& id, const IdentifyOptions& options,
-                          const std::string& columns_file, const Json& priors) {
-  WriteFileAtomic(path, DumpJson(PlantToJson(IdentifiedPlant(guess, id, options, columns_file,
-                                                             priors))));
+                          const IdentificationRecord& record, const Json& priors) {
+  WriteFileAtomic(path, DumpJson(PlantToJson(IdentifiedPlant(guess, record, priors))));
 }
 
 }  // namespace hydtune

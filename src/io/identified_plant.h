@@ -1,0 +1,29 @@
+// The identified plant file (hydtune.plant/1): the guess's plant file with the fitted values,
+// plus its "identification" block, the record of the fit: every estimate with its sigmas, the
+// correlation, costs and residual statistics, the method's settings, the validation figures,
+// each input log with its SHA-256, and the notes. Written from the typed record identify
+// returns (core/identification_record.h), so io needs nothing of identify.
+#pragma once
+
+#include <string>
+
+#include "core/identification_record.h"
+#include "io/json_reader.h"
+#include "io/plant_config.h"
+
+namespace hydtune {
+
+// The "identification" block. Reads the logs (and the column map) again for their SHA-256.
+Json IdentificationJson(const IdentificationRecord& record);
+
+// The guess with record.plant's values and the identification block. `priors` ({"mass": "5 %"},
+// empty: none) becomes identification.priors: the uncertainty of parameters that were not
+// fitted (PlantConfig::priors).
+PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord& record,
+                            const Json& priors = Json::object());
+
+// Writes IdentifiedPlant atomically to `path`.
+void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
+                          const IdentificationRecord& record, const Json& priors = Json::object());
+
+}  // namespace hydtune
