@@ -1,6 +1,6 @@
 // hydtune identify --model GUESS.json --log A.csv [--log B.csv ...] [--columns MAP.json]
 //                  [--free a,b,...] [--validate C.csv] [--skip-bad-rows] --out IDENTIFIED.json
-//                  [--no-plots] [--no-report]
+//                  [--no-plots] [--no-report] [--name NAME]
 // Writes IDENTIFIED.json, <stem>_validation.csv/.svg, <stem>_fit.csv, <stem>_residual_acf.csv,
 // <stem>_fit.svg, <stem>_residuals.svg and <stem>_report.html (stem: --out without ".json").
 #include <algorithm>
@@ -29,7 +29,7 @@ namespace hydtune::cli {
 namespace {
 
 struct IdentifyArgs {
-  std::string model, columns, validate, out;
+  std::string model, columns, validate, out, name;
   std::vector<std::string> logs, free, priors;  // priors: "mass=5%"
   double segment_s = 0.1;
   int substeps = 2;
@@ -303,7 +303,8 @@ int Run(const IdentifyArgs& a) {
   }
   const IdentificationRecord record = Record(r, o, a.columns);
   EnsureDirectory(DirName(a.out));
-  WriteIdentifiedPlant(a.out, guess, record, priors);
+  WriteIdentifiedPlant(a.out, guess, record,
+                       a.name.empty() ? IdentifiedName(guess.name) : a.name, priors);
   std::printf("written: %s\n", a.out.c_str());
   WriteReportFiles(a, f, r, record, inputs);
   return 0;
@@ -339,6 +340,8 @@ Action AddIdentify(CLI::App& app) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   s->add_option("--out", args->out, "identified plant file (JSON)")->required();
+  s->add_option("--name", args->name,
+                "the identified plant's name (default: the guess's name and \"_identified\")");
   s->add_flag("--no-plots", args->no_plots, "do not render the fit, residual and validation SVGs");
   s->add_flag("--no-report", args->no_report,
               "do not write <stem>_report.html (one self-contained HTML page of the parameters, "

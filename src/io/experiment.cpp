@@ -215,7 +215,7 @@ ExperimentConfig ExperimentFromJson(const Json& j, const std::string& file) {
   e.description = r.String("description", "");
   const std::string base = DirName(file);
   const Json& pj = r.Raw("plant");
-  e.plant = PlantFromReference(pj, base, file, "plant");
+  e.plant = PlantFromReference(pj, base, file, "plant", PlantAuthor::kUser);
   PendingSettings root;
   ReadSettings(r, base, root);
   if (const Json* c = r.OptionalRaw("claims")) e.claims = ClaimsFromJson(*c, file);

@@ -220,9 +220,17 @@ Json IdentificationJson(const IdentificationRecord& id) {
   return j;
 }
 
+std::string IdentifiedName(const std::string& guess) {
+  const std::string suffix = "_identified";
+  const bool already = guess.size() >= suffix.size() &&
+                       guess.compare(guess.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return already ? guess : guess + suffix;
+}
+
 PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord& record,
-                            const Json& priors) {
+                            const std::string& name, const Json& priors) {
   PlantConfig out = guess;
+  out.name = name;
   out.params = record.plant;
   // The raw block and its typed covariance, together.
   Json block = IdentificationJson(record);
@@ -232,8 +240,9 @@ PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord
 }
 
 void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
-                          const IdentificationRecord& record, const Json& priors) {
-  WriteFileAtomic(path, DumpJson(PlantToJson(IdentifiedPlant(guess, record, priors))));
+                          const IdentificationRecord& record, const std::string& name,
+                          const Json& priors) {
+  WriteFileAtomic(path, DumpJson(PlantFileJson(IdentifiedPlant(guess, record, name, priors))));
 }
 
 }  // namespace hydtune

@@ -16,14 +16,19 @@ namespace hydtune {
 // The "identification" block. Reads the logs (and the column map) again for their SHA-256.
 Json IdentificationJson(const IdentificationRecord& record);
 
-// The guess with record.plant's values and the identification block. `priors` ({"mass": "5 %"},
-// empty: none) becomes identification.priors: the uncertainty of parameters that were not
-// fitted (PlantConfig::priors).
-PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord& record,
-                            const Json& priors = Json::object());
+// The name of the plant identified from `guess`: "<guess's name>_identified" (the guess's name
+// if it ends so already: a plant identified again).
+std::string IdentifiedName(const std::string& guess);
 
-// Writes IdentifiedPlant atomically to `path`.
+// The guess with record.plant's values, the identification block and its own `name`.
+// `priors` ({"mass": "5 %"}, empty: none) becomes identification.priors: the uncertainty of
+// parameters that were not fitted (PlantConfig::priors).
+PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord& record,
+                            const std::string& name, const Json& priors = Json::object());
+
+// Writes IdentifiedPlant atomically to `path`, as a plant file (PlantFileJson).
 void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
-                          const IdentificationRecord& record, const Json& priors = Json::object());
+                          const IdentificationRecord& record, const std::string& name,
+                          const Json& priors = Json::object());
 
 }  // namespace hydtune

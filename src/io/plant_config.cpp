@@ -77,9 +77,20 @@ double FlowCoefficientFromDatasheet(const Datasheet& s, double underlap, Configu
 }
 
 // One field's key, with the bound of the field list checked as it is read (the message quotes
-// the value as written, "-700 MPa").
-double ReadScalar(ObjectReader& r, const FieldInfo& f, double default_value) {
+// the value as written, "-700 MPa"). A user's plain number for an angular frequency is refused
+// (PlantAuthor).
+double ReadScalar(ObjectReader& r, const FieldInfo& f, double default_value, PlantAuthor author) {
   const std::string key(f.leaf());
+  if (author == PlantAuthor::kUser && f.dimension == Dimension::kFrequency) {
+    const Json* raw = r.OptionalRaw(key);
+    if (raw != nullptr && raw->is_number()) {
+      const std::string n = raw->dump();
+      r.Fail(key, "a plain number (" + n +
+                      ") is ambiguous for a frequency: a datasheet quotes "
+                      "Hz, the model works in rad/s; write the unit, \"" +
+                      n + " Hz\" or \"" + n + " rad/s\"");
+    }
+  }
   switch (f.bound) {
     case Bound::kPositive:
       return f.required ? r.Positive(key, f.dimension)
@@ -235,7 +246,13 @@ void ReadPriors(const ObjectReader& r, PlantConfig* plant) {
 
 }  // namespace
 
-PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path) {
+namespace {
+std::optional<PlantIssue> ImplausibleRelation(const PlantParams<double>& p, const std::string& key,
+                                              const Json* raw);
+}  // namespace
+
+PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path,
+                          PlantAuthor author) {
   const PlantParams<double> def;
   PlantConfig out;
   ObjectReader r(j, file, path);
@@ -268,7 +285,7 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
       if (fc && fc->is_object()) {
         datasheet = ReadDatasheet(*o);
       } else {
-        value = ReadScalar(*o, f, default_value);
+        value = ReadScalar(*o, f, default_value, author);
       }
     }
   });
@@ -293,8 +310,13 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   // mean, before the plant as a whole: `supply_pressure: 210` (Pa) is a unit slip before it
   // is a load the supply cannot hold.
   const std::optional<PlantIssue> physical = CheckPlant(out.params);
-  if (physical && !physical->key.empty())
+  if (physical && !physical->key.empty()) {
+    // A relation broken by the other field's slip names that one: `supply_pressure: 180` (Pa)
+    // below a 2 bar tank is the supply's unit, not the tank's value.
+    if (const auto other = ImplausibleRelation(out.params, physical->key, &j))
+      throw InputError(PlantIssueText(*other, file, path));
     throw InputError(PlantIssueText(*physical, file, path));
+  }
   if (const auto issue = CheckPlausible(out.params, &j))
     throw InputError(PlantIssueText(*issue, file, path));
   if (physical) throw InputError(PlantIssueText(*physical, file, path));
@@ -407,6 +429,22 @@ std::optional<PlantIssue> Implausible(const FieldInfo& f, double v, double lo, d
   return PlantIssue{std::string(f.name), message};
 }
 
+// The field that `key`'s relation (below or above) compares it with, when that field is
+// implausible on its own.
+std::optional<PlantIssue> ImplausibleRelation(const PlantParams<double>& p, const std::string& key,
+                                              const Json* raw) {
+  const std::optional<FieldInfo> f = FindField(key);
+  if (!f) return std::nullopt;
+  for (const std::string_view other : {f->below, f->above}) {
+    const std::optional<FieldInfo> g = other.empty() ? std::nullopt : FindField(other);
+    if (!g || !g->plausible) continue;
+    if (auto issue =
+            Implausible(*g, *ScalarField(p, other), g->plausible->lo, g->plausible->hi, "", raw))
+      return issue;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<PlausibleSpan> PlausibleSpanOf(const PlantParams<double>& p, std::string_view name) {
@@ -474,6 +512,21 @@ Json PlantToJson(const PlantConfig& plant) {
   return j;
 }
 
+Json PlantFileJson(const PlantConfig& plant) {
+  Json j = PlantToJson(plant);
+  VisitFields(plant.params, [&](const FieldInfo& f, const auto& v) {
+    if constexpr (!IsFlag<decltype(v)>) {
+      if (f.dimension != Dimension::kFrequency || !f.AppliesTo(plant.params.configuration)) return;
+      char buf[32];  // the shortest text that reads back to the same double
+      const auto end = std::to_chars(buf, buf + sizeof buf, static_cast<double>(v)).ptr;
+      const std::string leaf(f.leaf());
+      (f.group().empty() ? j : j[std::string(f.group())])[leaf] =
+          std::string(buf, end) + " " + std::string(f.unit);
+    }
+  });
+  return j;
+}
+
 void SetIdentification(Json identification, PlantConfig* plant) {
   plant->covariance = ReadCovariance(identification, &plant->no_covariance_reason);
   plant->identification = std::move(identification);
@@ -527,20 +580,20 @@ const IdentifiedCovariance& RequireCovariance(const PlantConfig& plant, const st
 }
 
 PlantConfig LoadPlantFile(const std::string& path) {
-  PlantConfig plant = PlantFromJson(LoadJsonFile(path), path, "");
+  PlantConfig plant = PlantFromJson(LoadJsonFile(path), path, "", PlantAuthor::kUser);
   plant.source = path;
   return plant;
 }
 
-PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
-                               const std::string& file, const std::string& key) {
+PlantConfig PlantFromReference(const Json& j, const std::string& base_dir, const std::string& file,
+                               const std::string& key, PlantAuthor author) {
   if (j.is_string()) {
     std::string f = j.get<std::string>();
     if (f.empty()) throw InputError(file + ": key '" + key + "': empty plant file path");
     if (f[0] != '/') f = base_dir + "/" + f;
     return LoadPlantFile(f);
   }
-  if (j.is_object()) return PlantFromJson(j, file, key);
+  if (j.is_object()) return PlantFromJson(j, file, key, author);
   throw InputError(file + ": key '" + key + "': expected a plant file path or an inline plant object, got " +
                    j.type_name());
 }

@@ -33,16 +33,29 @@ struct PlantConfig {
   std::vector<std::string> notes;  // conversions made while reading (e.g. a valve datasheet)
 };
 
+// Who wrote a plant's JSON. A plant file, or an inline plant a user writes into an experiment,
+// must give an angular frequency its unit: `valve.natural_frequency: 110` may be a datasheet's
+// Hz or rad/s, so a plain number there is refused. A block hydtune wrote itself (a controller
+// file's model) holds plain SI numbers by its schema, and a plant file hydtune writes
+// (PlantFileJson) gives the unit.
+enum class PlantAuthor { kHydtune, kUser };
+
 // Parses a plant object (the whole file, or an inline "plant" object of an experiment at `path`).
 // Validates right after parsing; every error is an InputError naming file and key.
-PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path);
+PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path,
+                          PlantAuthor author = PlantAuthor::kHydtune);
+// A plant file (PlantAuthor::kUser).
 PlantConfig LoadPlantFile(const std::string& path);
 // A config's plant reference `j` at `key` of `file`: a path (relative to base_dir unless
-// absolute; `source` is the resolved path) or an inline plant object (`source` "").
-PlantConfig PlantFromReference(const Json& j, const std::string& base_dir,
-                               const std::string& file, const std::string& key);
+// absolute; `source` is the resolved path; read as a plant file) or an inline plant object
+// (`source` "") written by `author`.
+PlantConfig PlantFromReference(const Json& j, const std::string& base_dir, const std::string& file,
+                               const std::string& key, PlantAuthor author = PlantAuthor::kHydtune);
 // Plain SI numbers, every key, "schema" first.
 Json PlantToJson(const PlantConfig& plant);
+// PlantToJson as a plant file: each angular frequency with its unit ("255 rad/s", the same
+// double), so that LoadPlantFile reads it back (PlantAuthor::kUser).
+Json PlantFileJson(const PlantConfig& plant);
 
 // CheckPlant as an InputError (file, key, expected range).
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path);

@@ -30,6 +30,7 @@ constexpr UnitEntry kUnits[] = {
     {Dimension::kPressure, "Pa", 1.0, 1.0},
     {Dimension::kPressure, "kPa", 1e3, 1.0},
     {Dimension::kPressure, "MPa", 1e6, 1.0},
+    {Dimension::kPressure, "GPa", 1e9, 1.0},  // a bulk modulus is quoted in GPa
     {Dimension::kPressure, "bar", 1e5, 1.0},
     {Dimension::kPressure, "psi", 6894.757293168, 1.0},
     {Dimension::kLength, "m", 1.0, 1.0},
@@ -101,7 +102,7 @@ std::string WithArticle(const std::string& noun) {
   return (vowel ? "an " : "a ") + noun;
 }
 
-// "a pressure (Pa, kPa, MPa, bar, psi)"
+// "a pressure (Pa, kPa, MPa, GPa, bar, psi)"
 std::string Expected(Dimension dim) {
   std::string out = WithArticle(DimensionName(dim));
   if (dim == Dimension::kDimensionless) return out + " (no unit)";

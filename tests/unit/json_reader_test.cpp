@@ -166,7 +166,7 @@ TEST(ObjectReaderTest, ErrorsNameFileKeyAndExpectation) {
             "experiments/x.json: key 'valve.spool_limit': expected a positive length, got -3 mm");
   EXPECT_EQ(FailureOf([&] { r.Number("p", Dimension::kPressure); }),
             "experiments/x.json: key 'valve.p': unit 'mm' is a length, expected a pressure "
-            "(Pa, kPa, MPa, bar, psi)");
+            "(Pa, kPa, MPa, GPa, bar, psi)");
   EXPECT_EQ(FailureOf([&] { r.Number("n", Dimension::kMass); }),
             "experiments/x.json: key 'valve.n': 'NaN' is not a finite number");
   EXPECT_TRUE(Contains(FailureOf([&] { r.Number("b", Dimension::kMass); }),

@@ -382,7 +382,7 @@ TEST(Optimize, ParameterSamplesNeedACovariance) {
 // Samples become stability corners and, for scenarios marked on_samples, scenario plants.
 TEST(Optimize, ParameterSamplesEnterTheTune) {
   const std::string dir = ::testing::TempDir();
-  WriteFileAtomic(dir + "/identified_plant.json", DumpJson(PlantToJson(IdentifiedPlant(-0.6))));
+  WriteFileAtomic(dir + "/identified_plant.json", DumpJson(PlantFileJson(IdentifiedPlant(-0.6))));
   const std::string path = dir + "/optimize_test_samples.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "t", "plant": "identified_plant.json",

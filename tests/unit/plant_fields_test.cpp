@@ -170,7 +170,7 @@ TEST(PlantFields, ReadingThenWritingAPlantFileIsIdentity) {
   // A file hydtune wrote reads back and writes out to the same bytes.
   const std::string identified = kSource + "/experiments/examples/identify/identified.json";
   const std::string text = DumpJson(LoadJsonFile(identified));
-  EXPECT_EQ(DumpJson(PlantToJson(LoadPlantFile(identified))), text);
+  EXPECT_EQ(DumpJson(PlantFileJson(LoadPlantFile(identified))), text);
   // Files written by hand (units, defaults left out) reach a fixed point after one write.
   for (const std::string f : {"/models/paper_rig.json", "/experiments/examples/identify/guess.json",
                               "/experiments/examples/identify/true_plant.json"}) {

@@ -102,7 +102,7 @@ TEST(UnitsTest, SpacingAndSignsAreFlexible) {
 
 TEST(UnitsTest, WrongDimensionSaysWhatWasExpected) {
   EXPECT_EQ(ErrorOf("3 mm", Dimension::kPressure),
-            "unit 'mm' is a length, expected a pressure (Pa, kPa, MPa, bar, psi)");
+            "unit 'mm' is a length, expected a pressure (Pa, kPa, MPa, GPa, bar, psi)");
   EXPECT_EQ(ErrorOf("3 Pa", Dimension::kArea),
             "unit 'Pa' is a pressure, expected an area (m^2, cm^2, mm^2)");
   EXPECT_EQ(ErrorOf("0.6 kg", Dimension::kDimensionless),
@@ -111,7 +111,7 @@ TEST(UnitsTest, WrongDimensionSaysWhatWasExpected) {
 
 TEST(UnitsTest, UnknownUnit) {
   EXPECT_EQ(ErrorOf("3 furlong", Dimension::kPressure),
-            "unknown unit 'furlong'; expected a pressure (Pa, kPa, MPa, bar, psi)");
+            "unknown unit 'furlong'; expected a pressure (Pa, kPa, MPa, GPa, bar, psi)");
   EXPECT_NE(ErrorOf("3 kpa", Dimension::kPressure).find("did you mean 'kPa'?"), std::string::npos);
 }
 
