@@ -118,6 +118,19 @@ std::string ResidualAcfCsv(const Identification& r) {
   return out;
 }
 
+namespace {
+
+// A 0.4 s window [w0, w1] in the middle of the first log, where the traces can be told apart.
+std::pair<double, double> ZoomWindow(
+    const report::Csv& c, const std::vector<std::pair<int, std::vector<std::size_t>>>& logs) {
+  if (logs.empty() || logs[0].second.empty()) return {0.0, 0.0};
+  const int t = c.Column("t");
+  const double a = c.rows[logs[0].second.front()][t], b = c.rows[logs[0].second.back()][t];
+  return {std::max(a, 0.5 * (a + b) - 0.2), std::min(b, 0.5 * (a + b) + 0.2)};
+}
+
+}  // namespace
+
 std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string& svg,
                                    double retracted_length, const std::string& title) {
   const report::Csv c = report::ReadCsv(fit_csv);
@@ -129,13 +142,7 @@ std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string
     ps.push_back(c.Column(std::string(p.name) + "_simulated"));
   }
   const auto logs = ByLog(c);
-  // A 0.4 s window in the middle of the first log, where the traces can be told apart.
-  double w0 = 0, w1 = 0;
-  if (!logs.empty() && !logs[0].second.empty()) {
-    const double a = c.rows[logs[0].second.front()][t], b = c.rows[logs[0].second.back()][t];
-    w0 = std::max(a, 0.5 * (a + b) - 0.2);
-    w1 = std::min(b, 0.5 * (a + b) + 0.2);
-  }
+  const auto [w0, w1] = ZoomWindow(c, logs);
   const std::string win = report::Num(w0, "%.3f") + " - " + report::Num(w1, "%.3f") + " s";
   PlotPanel x{"t [s]", "extension x - L [mm]", false, {}, {"set key top right"}};
   PlotPanel xz{"t [s] (" + win + (logs.size() > 1 ? " of log 1" : "") + ")",
@@ -176,10 +183,9 @@ std::optional<std::string> PlotFit(const std::string& fit_csv, const std::string
       for (std::size_t j = 0; j < pressures.size(); ++j) pz[j].lines = {dz[j], ez[j]};
     }
   }
-  x.extra.push_back("set arrow from " + report::Num(w0, "%.6g") + ", graph 0 to " +
-                    report::Num(w0, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
-  x.extra.push_back("set arrow from " + report::Num(w1, "%.6g") + ", graph 0 to " +
-                    report::Num(w1, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
+  for (const double w : {w0, w1})
+    x.extra.push_back("set arrow from " + report::Num(w, "%.6g") + ", graph 0 to " +
+                      report::Num(w, "%.6g") + ", graph 1 nohead dt 2 lc rgb 'gray'");
   std::vector<PlotPanel> panels = {x, xz};
   panels.insert(panels.end(), pz.begin(), pz.end());
   return PlotPanels(svg, title + " (dashed: the window below)", panels, 1000, 0);
