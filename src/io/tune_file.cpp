@@ -14,6 +14,7 @@
 #include "io/controller_reader.h"
 #include "io/experiment.h"
 #include "io/plant_variation_reader.h"
+#include "io/units.h"
 
 namespace hydtune::tune {
 
@@ -33,7 +34,8 @@ StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::stri
 }
 
 // The "free" object of spec `r`: {"k3": [min, max], ...} over the gains of `type`. A fixed
-// value of a free gain in the spec is its start; else the geometric mean of the bounds.
+// value of a free gain in the spec is its start (SI, or a quantity with its unit: "kd": "2 ms");
+// else the geometric mean of the bounds.
 // The gains a spec can free: its type's, and those its options add (GainNames(config)): the
 // PD's "velocity_filter" with "velocity": "filter", an observer's "observer.*_process".
 std::vector<std::string> FreeableGains(const Json& spec, const std::string& type) {
@@ -54,6 +56,13 @@ const Json* SpecValue(const Json& spec, const std::string& key) {
   return &spec[head][tail];
 }
 
+// A free gain's start inside its bounds; the message gives both in SI.
+void CheckStart(const ObjectReader& r, const FreeGain& g) {
+  if (!(g.initial >= g.lo && g.initial <= g.hi))
+    r.Fail(g.key, "start value " + ShortNumber(6, g.initial) + " outside its free bounds [" +
+                      ShortNumber(6, g.lo) + ", " + ShortNumber(6, g.hi) + "] (SI)");
+}
+
 std::vector<FreeGain> ReadFreeGains(ObjectReader& r, const std::string& type) {
   std::vector<FreeGain> free;
   const std::vector<std::string> keys = FreeableGains(r.json(), type);
@@ -72,10 +81,18 @@ std::vector<FreeGain> ReadFreeGains(ObjectReader& r, const std::string& type) {
         f->Fail(key, "expected 1e-15 <= min < max <= 1e15");
       g.initial = std::sqrt(g.lo * g.hi);
       if (const Json* start = SpecValue(r.json(), key)) {
-        if (!start->is_number()) r.Fail(key, "a free gain's start must be a plain number");
-        g.initial = start->get<double>();
-        if (!(g.initial >= g.lo && g.initial <= g.hi))
-          r.Fail(key, "start value outside its free bounds");
+        // A quantity ("2 ms") is read by the controller reader in the gain's own dimension;
+        // its start is taken from the config it reads (ControllerSpecFromJson).
+        if (start->is_number()) {
+          g.initial = start->get<double>();
+          CheckStart(r, g);
+        } else if (start->is_string()) {
+          g.initial = std::nan("");
+        } else {
+          r.Fail(key, std::string("a free gain's start must be a number or a quantity with its "
+                                  "unit (\"2 ms\"), got ") +
+                          start->type_name());
+        }
       }
       free.push_back(g);
       f->Has(key);
@@ -109,12 +126,18 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
   controller.erase("stability");
   controller["type"] = type;
   for (const FreeGain& g : s.free) {
+    if (std::isnan(g.initial)) continue;  // a start with its unit, read as written
     const auto dot = g.key.find('.');
     if (dot == std::string::npos) controller[g.key] = g.initial;
     else controller[g.key.substr(0, dot)][g.key.substr(dot + 1)] = g.initial;
   }
   s.base = ControllerConfigFromJson(ObjectReader(controller, r.file(), r.path()), plant.params,
                                     base_dir);
+  for (FreeGain& g : s.free) {
+    if (!std::isnan(g.initial)) continue;
+    g.initial = GainValue(s.base, g.key);
+    CheckStart(r, g);
+  }
   if (type != "pd") {
     // Read again for its name and identification record (the controller file's inline copy).
     s.model = controller.contains("model") ? PlantFromReference(controller["model"], base_dir,
@@ -127,7 +150,7 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
 void ReadPlant(ObjectReader& r, const std::string& plant_file, TuneConfig& c) {
   Json pj = r.Raw("plant");
   if (!plant_file.empty()) pj = AbsolutePath(plant_file, "plant file");
-  c.plant = PlantFromReference(pj, DirName(c.file), c.file, "plant");
+  c.plant = PlantFromReference(pj, DirName(c.file), c.file, "plant", PlantAuthor::kUser);
   c.plant_file = c.plant.source;
 }
 
