@@ -249,6 +249,24 @@ void ReadPriors(const ObjectReader& r, PlantConfig* plant) {
 namespace {
 std::optional<PlantIssue> ImplausibleRelation(const PlantParams<double>& p, const std::string& key,
                                               const Json* raw);
+
+// A plant as read from `j`: a field outside its own physical bound or a relation first; then
+// what a user would not mean, before the plant as a whole: `supply_pressure: 210` (Pa) is a
+// unit slip before it is a load the supply cannot hold.
+void ValidateRead(const PlantParams<double>& p, const Json& j, const std::string& file,
+                  const std::string& path) {
+  const std::optional<PlantIssue> physical = CheckPlant(p);
+  if (physical && !physical->key.empty()) {
+    // A relation broken by the other field's slip names that one: `supply_pressure: 180` (Pa)
+    // below a 2 bar tank is the supply's unit, not the tank's value.
+    if (const auto other = ImplausibleRelation(p, physical->key, &j))
+      throw InputError(PlantIssueText(*other, file, path));
+    throw InputError(PlantIssueText(*physical, file, path));
+  }
+  if (const auto issue = CheckPlausible(p, &j))
+    throw InputError(PlantIssueText(*issue, file, path));
+  if (physical) throw InputError(PlantIssueText(*physical, file, path));
+}
 }  // namespace
 
 PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::string& path,
@@ -306,20 +324,7 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
   r.Finish();
   ReadPriors(r, &out);
 
-  // A field outside its own physical bound or a relation first; then what a user would not
-  // mean, before the plant as a whole: `supply_pressure: 210` (Pa) is a unit slip before it
-  // is a load the supply cannot hold.
-  const std::optional<PlantIssue> physical = CheckPlant(out.params);
-  if (physical && !physical->key.empty()) {
-    // A relation broken by the other field's slip names that one: `supply_pressure: 180` (Pa)
-    // below a 2 bar tank is the supply's unit, not the tank's value.
-    if (const auto other = ImplausibleRelation(out.params, physical->key, &j))
-      throw InputError(PlantIssueText(*other, file, path));
-    throw InputError(PlantIssueText(*physical, file, path));
-  }
-  if (const auto issue = CheckPlausible(out.params, &j))
-    throw InputError(PlantIssueText(*issue, file, path));
-  if (physical) throw InputError(PlantIssueText(*physical, file, path));
+  ValidateRead(out.params, j, file, path);
   return out;
 }
 
