@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(hydtune VERSION 0.1.0 LANGUAGES CXX)
+project(hydtune VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -14,6 +14,7 @@ option(HYDTUNE_CCACHE "Compile through ccache when it is installed" ON)
 find_program(HYDTUNE_CCACHE_PROGRAM ccache)
 if(HYDTUNE_CCACHE AND HYDTUNE_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${HYDTUNE_CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${HYDTUNE_CCACHE_PROGRAM})
 endif()
 
 option(HYDTUNE_BUILD_TESTS "Build tests and benchmarks" ON)
@@ -56,4 +57,6 @@ add_subdirectory(src/deploy)
 if(HYDTUNE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # The deploy runtime's C ABI, install and packages (tests/deploy/CMakeLists.txt).
+  add_subdirectory(tests/deploy)
 endif()

@@ -7,3 +7,44 @@ target_link_libraries(hydtune_deploy PUBLIC hydtune_io)
 # plant's fixed-step RK4, so the demo links no solver either.
 add_executable(hydtune_deploy_demo demo_main.cpp)
 target_link_libraries(hydtune_deploy_demo PRIVATE hydtune_deploy CLI11::CLI11)
+
+# The runtime behind the C ABI (hydtune_runtime.h): libhydtune_runtime.so and .a, from position-
+# independent copies of the runtime, the controllers (hydtune_core) and the controller-file
+# reader (hydtune_io), compiled with C++ symbols hidden; the shared library exports hydtune_*
+# only (hydtune_runtime.map). No SUNDIALS, Ceres or NLopt: hydtune_core and hydtune_io link none.
+get_target_property(HYDTUNE_RUNTIME_CORE_SOURCES hydtune_core SOURCES)
+get_target_property(HYDTUNE_RUNTIME_IO_SOURCES hydtune_io SOURCES)
+add_library(hydtune_runtime_objects OBJECT runtime.cpp c_api.cpp ${HYDTUNE_RUNTIME_CORE_SOURCES}
+                                           ${HYDTUNE_RUNTIME_IO_SOURCES})
+set_target_properties(hydtune_runtime_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_definitions(hydtune_runtime_objects PRIVATE HYDTUNE_RUNTIME_BUILD
+                           HYDTUNE_VERSION="${PROJECT_VERSION}")
+target_include_directories(hydtune_runtime_objects PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(hydtune_runtime_objects PRIVATE hydtune_models Eigen3::Eigen
+                      nlohmann_json::nlohmann_json)
+set(HYDTUNE_RUNTIME_PUBLIC_HEADER ${CMAKE_CURRENT_SOURCE_DIR}/hydtune_runtime.h)
+# The header as installed (<hydtune/hydtune_runtime.h>), for targets in this tree too.
+set(HYDTUNE_RUNTIME_INCLUDE ${CMAKE_CURRENT_BINARY_DIR}/include)
+file(MAKE_DIRECTORY ${HYDTUNE_RUNTIME_INCLUDE}/hydtune)
+configure_file(hydtune_runtime.h ${HYDTUNE_RUNTIME_INCLUDE}/hydtune/hydtune_runtime.h COPYONLY)
+
+add_library(hydtune_runtime_shared SHARED $<TARGET_OBJECTS:hydtune_runtime_objects>)
+set_target_properties(hydtune_runtime_shared PROPERTIES OUTPUT_NAME hydtune_runtime
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+                      LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hydtune_runtime.map)
+target_link_options(hydtune_runtime_shared PRIVATE
+                    -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/hydtune_runtime.map
+                    -Wl,--no-undefined -Wl,--as-needed)
+target_include_directories(hydtune_runtime_shared PUBLIC
+                           $<BUILD_INTERFACE:${HYDTUNE_RUNTIME_INCLUDE}>
+                           $<INSTALL_INTERFACE:include>)
+add_library(hydtune_runtime_static STATIC $<TARGET_OBJECTS:hydtune_runtime_objects>)
+set_target_properties(hydtune_runtime_static PROPERTIES OUTPUT_NAME hydtune_runtime)
+target_include_directories(hydtune_runtime_static PUBLIC
+                           $<BUILD_INTERFACE:${HYDTUNE_RUNTIME_INCLUDE}>
+                           $<INSTALL_INTERFACE:include>)
+# A C program linking the archive needs the C++ library and libm.
+target_link_libraries(hydtune_runtime_static INTERFACE stdc++ m)
+add_library(hydtune::runtime ALIAS hydtune_runtime_shared)
+add_library(hydtune::runtime_static ALIAS hydtune_runtime_static)
