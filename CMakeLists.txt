@@ -53,6 +53,8 @@ add_subdirectory(src)
 add_subdirectory(identify)
 add_subdirectory(tune)
 add_subdirectory(src/deploy)
+# install rules, the CMake and pkg-config packages, CPack (cmake/hydtune_install.cmake)
+include(cmake/hydtune_install.cmake)
 
 if(HYDTUNE_BUILD_TESTS)
   enable_testing()

@@ -26,3 +26,13 @@ add_test(NAME deploy_runtime_symbols
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_runtime_symbols.sh
                  $<TARGET_FILE_DIR:hydtune_runtime_shared>)
 set_tests_properties(deploy_runtime_symbols PROPERTIES LABELS quick)
+
+# The installed prefix: pkg-config and find_package(hydtune) builds against it, no solver.
+add_test(NAME deploy_install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${CTL})
+set_tests_properties(deploy_install PROPERTIES LABELS quick)
+# CPack's .deb holds the same files.
+add_test(NAME deploy_deb
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deb_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(deploy_deb PROPERTIES LABELS quick)
