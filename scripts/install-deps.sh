@@ -4,7 +4,8 @@
 set -euo pipefail
 PKGS=(cmake g++ make libeigen3-dev libnlopt-cxx-dev libnlopt-dev libceres-dev libsundials-dev
       libcli11-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev gnuplot-nox
-      clang libclang-rt-14-dev chromium ccache)
+      clang libclang-rt-14-dev chromium ccache
+      pkg-config pybind11-dev python3-dev python3-numpy python3-matplotlib)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

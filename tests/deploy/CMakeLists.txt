@@ -35,4 +35,33 @@ set_tests_properties(deploy_install PROPERTIES LABELS quick)
 # CPack's .deb holds the same files.
 add_test(NAME deploy_deb
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deb_test.sh ${PROJECT_BINARY_DIR})
-set_tests_properties(deploy_deb PROPERTIES LABELS quick)
+set_tests_properties(deploy_deb PROPERTIES LABELS slow)
+
+# The C++ runtime's closed loops, recorded for the Python package and ctypes to replay.
+add_executable(hydtune_deploy_record record_run.cpp)
+target_link_libraries(hydtune_deploy_record PRIVATE hydtune_deploy)
+target_compile_definitions(hydtune_deploy_record PRIVATE
+                           HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The Python package (python/CMakeLists.txt) with Debian's /usr/bin/python3.
+if(TARGET hydtune_python)
+  add_test(NAME deploy_python
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python_test.py
+                   $<TARGET_FILE:hydtune_deploy_record> $<TARGET_FILE:hydtune> ${CTL}
+                   ${PROJECT_SOURCE_DIR}/experiments/fig2_sine_6hz_rig.json
+                   $<TARGET_FILE:hydtune_runtime_shared>)
+  set_tests_properties(deploy_python PROPERTIES LABELS quick
+                       ENVIRONMENT "PYTHONPATH=${HYDTUNE_PYTHON_BUILD_DIR}")
+endif()
+
+# The real-time loop example (examples/rt_loop.c): 10 s at the controller's 1 kHz on the
+# simulated rig. The watchdog trips at 50 misses in a row here (a machine shared with builds
+# misses single deadlines; a hung loop misses them all).
+add_test(NAME deploy_rt_loop COMMAND hydtune_rt_loop ${CTL} --seconds 10 --max-misses 50)
+set_tests_properties(deploy_rt_loop PROPERTIES LABELS slow)
+if(TARGET hydtune_python)
+  add_test(NAME deploy_bode_example
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/bode.py ${CTL}
+                   --hydtune $<TARGET_FILE:hydtune> --out ${CMAKE_CURRENT_BINARY_DIR}/bode.png)
+  set_tests_properties(deploy_bode_example PROPERTIES LABELS quick)
+endif()
+
