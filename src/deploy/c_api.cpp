@@ -130,6 +130,10 @@ double hydtune_runtime_safe_command(const hydtune_runtime* runtime) {
   return runtime ? runtime->rt.safe_command() : kNaN;
 }
 
+double hydtune_runtime_null_command(const hydtune_runtime* runtime) {
+  return runtime ? runtime->rt.null_command() : kNaN;
+}
+
 int hydtune_runtime_configuration(const hydtune_runtime* runtime) {
   if (!runtime) return 0;
   return runtime->rt.configuration() == hydtune::Configuration::kFourWay ? 4 : 3;

@@ -100,8 +100,12 @@ HYDTUNE_API hydtune_command hydtune_runtime_step_setpoint(hydtune_runtime* runti
                                                           double setpoint);
 
 HYDTUNE_API double hydtune_runtime_sample_period(const hydtune_runtime* runtime); /* [s] */
-/* The command on a fault [m] (the spool null that holds the load at rest under the model). */
+/* The command on a fault [m]: the controller file's "safe_state" (the spool null by default). */
 HYDTUNE_API double hydtune_runtime_safe_command(const hydtune_runtime* runtime);
+/* The spool null [m]: the open-loop position that holds the load at rest under the model's
+ * static pressure (on a rig it drifts). The safe command is this unless the controller file's
+ * "safe_state" is {"mode": "spool", "spool": ...}, a fail-safe spool command. */
+HYDTUNE_API double hydtune_runtime_null_command(const hydtune_runtime* runtime);
 /* 3: a three-way rig (needs pc), 4: a four-way rig (needs pa and pb); 0 for NULL. */
 HYDTUNE_API int hydtune_runtime_configuration(const hydtune_runtime* runtime);
 /* The reference the latest step_setpoint passed to the law: x^d [m] and derivatives 1..5. */

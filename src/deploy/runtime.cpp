@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include <Eigen/Dense>
@@ -14,6 +15,7 @@
 #include "hydtune/four_way.h"
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
+#include "io/units.h"
 
 namespace hydtune::deploy {
 
@@ -109,6 +111,7 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   r.null_ = model.configuration == Configuration::kFourWay
                 ? FourWayNullSpool(model, FourWayStaticPressures(model, ps)[0], ps)
                 : NullSpool(model, StaticPressure(model, ps), ps);
+  r.safe_u_ = ReadSafeState(root, model, r.null_, &r.safe_null_);
   if (!(options.min_supply_fraction >= 0.0 && options.min_supply_fraction < 1.0))
     throw InputError("RuntimeOptions.min_supply_fraction: expected 0 <= fraction < 1, got " +
                      std::to_string(options.min_supply_fraction));
@@ -205,7 +208,7 @@ Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref
   Command c;
   c.faults = Check(m, ref);
   if (!c.faults) c.faults |= SensorFaults(m);
-  double u = null_;
+  double u = safe_u_;
   bool stepped = false, replaced = false;
   if (!c.faults) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -217,7 +220,7 @@ Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref
     stepped = true;
     if (!std::isfinite(u)) {
       c.faults |= kFaultBadCommand;
-      u = null_;
+      u = safe_u_;
       replaced = true;
     }
   }
@@ -256,6 +259,28 @@ Command Runtime::StepSetpoint(double t, const RigMeasurement& m, double setpoint
     for (int j = 0; j <= i; ++j) next[i] += phi_[i * (kMaxOrder + 1) + j] * s_[j];
   s_ = next;
   return c;
+}
+
+double Runtime::ReadSafeState(ObjectReader& root, const PlantParams<double>& model,
+                              double null, bool* is_null) {
+  *is_null = true;
+  std::optional<ObjectReader> s = root.OptionalObject("safe_state");
+  if (!s) return null;
+  const std::string mode = s->Choice("mode", {"null", "spool"}, "null");
+  double u = null;
+  if (mode == "spool") {
+    u = s->Number("spool", Dimension::kLength);
+    const double limit = model.valve.spool_limit;
+    if (!(std::fabs(u) <= limit))
+      throw InputError(root.file() + ": key '" + s->KeyPath("spool") + "': " + ShortNumber(4, u) +
+                       " m is outside the spool limit +-" + ShortNumber(4, limit) + " m");
+    *is_null = false;
+  } else if (s->Has("spool")) {
+    throw InputError(root.file() + ": key '" + s->KeyPath("spool") +
+                     "': a fail-safe spool command needs \"mode\": \"spool\"");
+  }
+  s->Finish();
+  return u;
 }
 
 }  // namespace hydtune::deploy

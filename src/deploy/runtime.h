@@ -11,6 +11,10 @@
 #include "core/controller.h"
 #include "core/signals.h"
 
+namespace hydtune {
+class ObjectReader;
+}
+
 namespace hydtune::deploy {
 
 enum Fault : unsigned {
@@ -104,7 +108,9 @@ class Runtime {
   // The reference the latest StepSetpoint passed to Step: x^d [m] and derivatives [m/s^k].
   const SignalSample& last_reference() const { return ref_; }
   double sample_period() const { return dt_; }  // [s]
-  double safe_command() const { return null_; }  // [m]
+  // The command on a fault [m]: the file's "safe_state" (safe_state_command), by default the
+  // spool null.
+  double safe_command() const { return safe_u_; }
   // The rig's configuration: kThreeWay needs RigMeasurement::pc, kFourWay pa and pb.
   Configuration configuration() const { return model_.configuration; }
 
@@ -135,6 +141,22 @@ class Runtime {
   std::array<double, (kMaxOrder + 1) * (kMaxOrder + 1)> phi_{};    // exp(A dt), row-major
   std::array<std::array<double, kMaxOrder>, kSignalOrder> out_{};  // y^(k) = out_[k] . d
   SignalSample ref_{};
+
+ public:
+  // The spool null [m]: the open-loop spool position that holds the load at rest under the
+  // model's static pressure. On a rig it drifts (leakage, friction, the model's error).
+  double null_command() const { return null_; }
+  // The controller file's "safe_state": {"mode": "null"} (the default: hold at the spool null,
+  // which drifts) or {"mode": "spool", "spool": <length>} (a fail-safe spool command, e.g. a
+  // retract, within the spool limit). true: the null.
+  bool safe_state_is_null() const { return safe_null_; }
+
+ private:
+  // The fault command from `root`'s "safe_state" (InputError naming file and key).
+  static double ReadSafeState(ObjectReader& root, const PlantParams<double>& model, double null,
+                              bool* is_null);
+  double safe_u_ = 0.0;  // the command on a fault [m]
+  bool safe_null_ = true;
 };
 
 }  // namespace hydtune::deploy

@@ -65,3 +65,11 @@ if(TARGET hydtune_python)
   set_tests_properties(deploy_bode_example PROPERTIES LABELS quick)
 endif()
 
+# The safe state (the file's "safe_state"): each fault bit injected, both choices.
+add_executable(hydtune_safe_state_test safe_state_test.cpp)
+target_link_libraries(hydtune_safe_state_test PRIVATE hydtune_io hydtune::runtime
+                      GTest::gtest_main)
+target_compile_definitions(hydtune_safe_state_test PRIVATE
+                           HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME deploy_safe_state COMMAND hydtune_safe_state_test)
+set_tests_properties(deploy_safe_state PROPERTIES LABELS quick)
