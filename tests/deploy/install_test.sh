@@ -6,6 +6,7 @@
 #     pkg-config files are there, and P/bin/hydtune runs hydtune-optimize from P/bin;
 #   - a C program built with `pkg-config --cflags --libs hydtune-runtime` runs;
 #   - a CMake project with find_package(hydtune) builds (shared and static) and runs;
+#   - the Python package imports from P/lib/python3/dist-packages (when it was built);
 #   - ldd of P/lib/libhydtune_runtime.so shows no solver (check_runtime_symbols.sh).
 set -euo pipefail
 build=$1 src=$2 ctl=$3
@@ -37,6 +38,16 @@ cmake --build "$tmp/rig" > "$tmp/rig_build.log" || { cat "$tmp/rig_build.log"; e
 "$tmp/rig/rig_c" "$ctl"
 "$tmp/rig/rig_static" "$ctl"
 ldd "$tmp/rig/rig_static" | grep -q hydtune && { echo "FAIL: rig_static loads the .so"; exit 1; }
+py=$P/lib/python3/dist-packages
+if [ -d "$py/hydtune" ]; then
+  echo "== the Python package from P"
+  PYTHONPATH=$py /usr/bin/python3 -c "
+import hydtune, sys
+rt = hydtune.Runtime(sys.argv[1])
+print('hydtune', hydtune.__version__, 'from', hydtune.__file__, 'T =', rt.sample_period)
+assert hydtune.__file__.startswith(sys.argv[2])" "$ctl" "$py"
+fi
+[ -x "$P/bin/hydtune_rt_loop" ] || { echo "FAIL: bin/hydtune_rt_loop not installed"; exit 1; }
 echo "== no solver"
 bash "$here/check_runtime_symbols.sh" "$P/lib"
 echo "install_test: ok"
