@@ -44,6 +44,18 @@ set_target_properties(hydtune_runtime_static PROPERTIES OUTPUT_NAME hydtune_runt
 target_include_directories(hydtune_runtime_static PUBLIC
                            $<BUILD_INTERFACE:${HYDTUNE_RUNTIME_INCLUDE}>
                            $<INSTALL_INTERFACE:include>)
+# The archive as one relocatable object whose hidden symbols are made local (ld -r, then
+# objcopy --localize-hidden): a program linking it, with a copy of hydtune's C++ libraries of
+# its own or not, sees the hydtune_* functions only (and a few template statics the toolchain
+# keeps unique, which cannot clash).
+add_custom_command(TARGET hydtune_runtime_static POST_BUILD
+  COMMAND ${CMAKE_LINKER} -r --whole-archive $<TARGET_FILE:hydtune_runtime_static>
+          -o hydtune_runtime_all.o
+  COMMAND ${CMAKE_OBJCOPY} --localize-hidden hydtune_runtime_all.o
+  COMMAND ${CMAKE_COMMAND} -E rm -f $<TARGET_FILE:hydtune_runtime_static>
+  COMMAND ${CMAKE_AR} rcs $<TARGET_FILE:hydtune_runtime_static> hydtune_runtime_all.o
+  COMMAND ${CMAKE_COMMAND} -E rm -f hydtune_runtime_all.o
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} VERBATIM)
 # A C program linking the archive needs the C++ library and libm.
 target_link_libraries(hydtune_runtime_static INTERFACE stdc++ m)
 add_library(hydtune::runtime ALIAS hydtune_runtime_shared)

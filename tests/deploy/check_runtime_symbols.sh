@@ -26,6 +26,11 @@ done
 if nm -u "$a" 2>/dev/null | grep -Ei 'CVode|ARKStep|N_V|SUN[A-Z]|ceres|nlopt'; then
   echo "FAIL: $a references a solver symbol (above)"; fail=1
 fi
+# The archive: hydtune's C++ functions are local (a few unique template statics remain).
+cxx=$(nm -g --defined-only "$a" | awk '$2 ~ /[TDBR]/ {print $3}' | grep -v '^hydtune_' || true)
+if [ -n "$cxx" ]; then
+  echo "FAIL: $a defines global symbols outside the C ABI:"; echo "$cxx" | head -20; fail=1
+fi
 echo "exported: $(echo "$exported" | wc -l) symbols, all hydtune_*; ldd:"
 ldd "$so" | sed 's/^/  /'
 exit $fail
