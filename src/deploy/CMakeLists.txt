@@ -35,7 +35,12 @@ set_target_properties(hydtune_runtime_shared PROPERTIES OUTPUT_NAME hydtune_runt
                       LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hydtune_runtime.map)
 target_link_options(hydtune_runtime_shared PRIVATE
                     -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/hydtune_runtime.map
-                    -Wl,--no-undefined -Wl,--as-needed)
+                    -Wl,--as-needed)
+# Every symbol resolved at link time; not under the sanitizers, whose runtime (clang's) the
+# executable brings.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_link_options(hydtune_runtime_shared PRIVATE -Wl,--no-undefined)
+endif()
 target_include_directories(hydtune_runtime_shared PUBLIC
                            $<BUILD_INTERFACE:${HYDTUNE_RUNTIME_INCLUDE}>
                            $<INSTALL_INTERFACE:include>)

@@ -1,5 +1,7 @@
 # The deploy runtime's C ABI, shared library and installed prefix (docs/deploy-c-python.md).
-# Each test has one tier label (tests/tiers.cmake).
+# Each test has one tier label (tests/tiers.cmake). Under the sanitizers (no_sanitizer): not the
+# tests that build a plain C program against the instrumented library, or load it into a plain
+# python3.
 set(CTL ${PROJECT_SOURCE_DIR}/tests/data/deploy_observer.controller.json)
 
 # The C ABI against the C++ runtime, bit for bit (GoogleTest, linking both: the shared library
@@ -31,11 +33,11 @@ set_tests_properties(deploy_runtime_symbols PROPERTIES LABELS quick)
 add_test(NAME deploy_install
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${CTL})
-set_tests_properties(deploy_install PROPERTIES LABELS quick)
+set_tests_properties(deploy_install PROPERTIES LABELS "quick;no_sanitizer")
 # CPack's .deb holds the same files.
 add_test(NAME deploy_deb
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deb_test.sh ${PROJECT_BINARY_DIR})
-set_tests_properties(deploy_deb PROPERTIES LABELS slow)
+set_tests_properties(deploy_deb PROPERTIES LABELS "slow;no_sanitizer")
 
 # The C++ runtime's closed loops, recorded for the Python package and ctypes to replay.
 add_executable(hydtune_deploy_record record_run.cpp)
@@ -49,7 +51,7 @@ if(TARGET hydtune_python)
                    $<TARGET_FILE:hydtune_deploy_record> $<TARGET_FILE:hydtune> ${CTL}
                    ${PROJECT_SOURCE_DIR}/experiments/fig2_sine_6hz_rig.json
                    $<TARGET_FILE:hydtune_runtime_shared>)
-  set_tests_properties(deploy_python PROPERTIES LABELS quick
+  set_tests_properties(deploy_python PROPERTIES LABELS "quick;no_sanitizer"
                        ENVIRONMENT "PYTHONPATH=${HYDTUNE_PYTHON_BUILD_DIR}")
 endif()
 
