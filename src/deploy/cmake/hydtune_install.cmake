@@ -3,7 +3,7 @@
 #   and hydtune_deploy_demo;
 #   P/include/hydtune/hydtune_runtime.h; P/lib/libhydtune_runtime.so and .a;
 #   P/lib/cmake/hydtune/hydtuneConfig.cmake (+ version) with hydtune::runtime(_static);
-#   P/lib/pkgconfig/hydtune-runtime.pc; the Python package (python/CMakeLists.txt).
+#   P/lib/pkgconfig/hydtune-runtime.pc; the Python package (src/python/CMakeLists.txt).
 # CPack (`cpack --config build/CPackConfig.cmake -G DEB`) makes a .deb of the same.
 # cpack installs without building `all` first (the unit tests): the installed targets are
 # built by the default build anyway.

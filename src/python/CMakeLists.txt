@@ -22,7 +22,7 @@ target_link_libraries(hydtune_python PRIVATE hydtune_models Eigen3::Eigen
                       nlohmann_json::nlohmann_json SUNDIALS::cvode SUNDIALS::arkode
                       SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
                       Threads::Threads)
-# The package as it installs, in the build tree too (PYTHONPATH=build/python).
+# The package as it installs, in the build tree too (PYTHONPATH=build/src/python).
 configure_file(hydtune/__init__.py ${CMAKE_CURRENT_BINARY_DIR}/hydtune/__init__.py COPYONLY)
 set(HYDTUNE_PYTHON_DIR lib/python3/dist-packages CACHE STRING
     "Where cmake --install puts the Python package, under the prefix")
