@@ -35,9 +35,10 @@ T FlowA(const PlantParams<P>& p, const T& pa, const T& xv, const T& ps) {
 
 // (F2): flow into chamber B [m^3/s]. Its edges are A's with the spool mirrored, so (F1) holds
 // for B with x_v -> -x_v; hence q_b(x_v, p) = -q_a(x_v, p_s + p_t - p) for the odd root R.
+// A null offset x_0 moves the spool itself, so B's edges see -(x_v + x_0).
 template <class T, class P>
 T FlowB(const PlantParams<P>& p, const T& pb, const T& xv, const T& ps) {
-  return Flow(p, pb, T(-xv), ps);
+  return MeteringFlow(p, pb, T(-(xv + p.valve.null_offset)), ps);
 }
 
 // (F3) [m^3].

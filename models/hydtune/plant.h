@@ -41,6 +41,10 @@ struct ValveParams {
   T damping{0.6};              // z_e [-]
   T spool_limit{5e-3};         // |u| limit [m]; the one place the command saturation lives
   T delay{0.0};                // pure command delay (computation + transport) [s]
+  // Null offset x_0 [m]: the metering edges see x_v + x_0 (Flow), so with x_0 != 0 the spool
+  // passes no net flow away from x_v = 0 (a worn or mis-set valve null). A spool-position sensor
+  // reads x_v itself. Written to a plant file only when nonzero (FieldInfo::WrittenIfNonzero).
+  T null_offset{0.0};
 };
 
 // End stops. The control-side chamber keeps `cushion` of length at full retraction, so the
@@ -134,15 +138,22 @@ T EdgeFlow(const P& c, const T& z, const T& dp, const P& p_lam) {
 }
 
 // Load flow into the control chamber, eq. (3) in all three regions [m^3/s]:
-//   q_l = c max(x_v + d, 0) R(p_s - p_c) - c max(d - x_v, 0) R(p_c - p_t),  R = SignedRoot.
+//   q_l = c max(x + d, 0) R(p_s - p_c) - c max(d - x, 0) R(p_c - p_t),  R = SignedRoot,
+// at the metering position x = x_v + x_0 (x_0: the valve's null offset, 0 unless set).
 // For 0 <= p_c <= p_s and p_t = 0 this is exactly eq. (3); outside that range the signed root
-// lets p_c rise above p_s when a motion is braked (back-flow into supply).
+// lets p_c rise above p_s when a motion is braked (back-flow into supply). With x_0 = 0 the
+// sum x_v + x_0 is x_v exactly (bit for bit once d is added), so plants without one are
+// unchanged.
 template <class T, class P>
-T Flow(const PlantParams<P>& p, const T& pc, const T& xv, const T& ps) {
+T MeteringFlow(const PlantParams<P>& p, const T& pc, const T& x, const T& ps) {
   const P& c = p.flow_coefficient;
   const P& d = p.underlap;
-  return EdgeFlow(c, T(xv + d), T(ps - pc), p.laminar_pressure) -
-         EdgeFlow(c, T(d - xv), T(pc - p.tank_pressure), p.laminar_pressure);
+  return EdgeFlow(c, T(x + d), T(ps - pc), p.laminar_pressure) -
+         EdgeFlow(c, T(d - x), T(pc - p.tank_pressure), p.laminar_pressure);
+}
+template <class T, class P>
+T Flow(const PlantParams<P>& p, const T& pc, const T& xv, const T& ps) {
+  return MeteringFlow(p, pc, T(xv + p.valve.null_offset), ps);
 }
 
 // Inverse of eq. (3) in x_v for a required flow q [m^3/s] at given pressures. Eq. (3) is
@@ -154,9 +165,10 @@ T SpoolForFlow(const PlantParams<P>& p, const T& pc, const T& ps, const T& q) {
   const P& d = p.underlap;
   const T rs = SignedRoot(T(ps - pc), p.laminar_pressure);
   const T rc = SignedRoot(T(pc - p.tank_pressure), p.laminar_pressure);
-  if (q >= T(2.0) * c * d * rs) return q / (c * rs) - d;   // x_v > d
-  if (q <= T(-2.0) * c * d * rc) return q / (c * rc) + d;  // x_v < -d
-  return (q / c - d * (rs - rc)) / (rs + rc);              // underlap
+  const P& x0 = p.valve.null_offset;
+  if (q >= T(2.0) * c * d * rs) return q / (c * rs) - d - x0;   // x_v + x_0 > d
+  if (q <= T(-2.0) * c * d * rc) return q / (c * rc) + d - x0;  // x_v + x_0 < -d
+  return (q / c - d * (rs - rc)) / (rs + rc) - x0;              // underlap
 }
 
 // Control-side volume, eq. (2) with a dead volume: V = V0 + A (x - L) [m^3].

@@ -58,6 +58,9 @@ struct FieldInfo {
   Bound bound{Bound::kFinite};
   bool required{false};             // false: a missing key means PlantParams' default
   bool variable{false};             // an uncertain physical parameter: tune may scale it
+  // A plant file gets the key only when the value is nonzero (a field added after files were
+  // written: a plant without it keeps its bytes).
+  bool written_if_nonzero{false};
   std::string_view below;           // if set: must be < the value of the field of this name
   std::string_view above;           // if set: must be > the value of the field of this name
   // Configuration bits (Configuration values) the field belongs to. A field of the other
@@ -97,6 +100,11 @@ struct FieldInfo {
   static constexpr FieldInfo Flag(std::string_view name) {
     FieldInfo f;
     f.name = name;
+    return f;
+  }
+  constexpr FieldInfo WrittenIfNonzero() const {
+    FieldInfo f = *this;
+    f.written_if_nonzero = true;
     return f;
   }
   constexpr FieldInfo Variable() const {
@@ -258,6 +266,11 @@ constexpr void Visit(Visitor& v, P&... p) {
         .Variable()
         .Plausible(0.0, 0.2, 1e-3, "valve delay"),  // a loop with more delay is no servo
     p.valve.delay...);
+  // A worn or mis-set null: a few % of the spool stroke at most.
+  v(F::Defaulted("valve.null_offset", kLength, "m", kFinite)
+        .WrittenIfNonzero()
+        .Plausible(-1e-3, 1e-3, 1e-5, "valve null offset"),
+    p.valve.null_offset...);
   v(F::Required("friction.viscous", kViscousFriction, "N s/m", kNonNegative)
         .Variable()
         .Plausible(0.0, 1e8, 1e3, "viscous friction"),  // seals .. presses of 100 t

@@ -10,12 +10,14 @@
 
 #include "core/backstepping.h"
 #include "core/controller.h"
+#include "core/pd_ff.h"
 #include "core/signals.h"
 
 namespace hydtune {
 
 struct ControllerConfig {
-  std::string type = "pd";  // "open_loop" | "pd" | "backstepping" | "adaptive_backstepping"
+  // "open_loop" | "pd" | "pd_ff" | "backstepping" | "adaptive_backstepping"
+  std::string type = "pd";
   PdGains pd;                                // "pd"
   std::shared_ptr<const Signal> command;     // "open_loop": u(t) [m]
   BacksteppingConfig backstepping;           // both backstepping types (gains, law's model)
@@ -23,14 +25,17 @@ struct ControllerConfig {
   // Samples between the measurements a command is computed from and its application: 0 or 1
   // (every type; CommandHold in controller.h).
   int computation_delay = 0;
+  PdFfConfig pd_ff;  // "pd_ff" (gains, the law's model); last, so positional initialisers hold
 };
 
 std::unique_ptr<Controller> MakeController(const ControllerConfig& c);
 
 // The gains every controller of a type has, by their file name ("kp", "kd"; "k1".."k5",
-// "gamma3".."gamma5"; "gamma_theta1", "gamma_theta2"), in that order.
+// "gamma3".."gamma5"; "gamma_theta1", "gamma_theta2"), in that order: the field list's
+// (core/controller_fields.h) for `type` with its options off.
 std::vector<std::string> GainNames(const std::string& type);
-// The gains of c as configured: GainNames(c.type), then the option-dependent ones:
+// The gains of c as configured, in the field list's order: GainNames(c.type), then the
+// option-dependent ones:
 //   pd with "velocity": "filter": "velocity_filter" [s];
 //   backstepping types with an observer: its process intensities "observer.x_process",
 //   "observer.v_process", "observer.pc_process", "observer.xv_process",
@@ -39,8 +44,8 @@ std::vector<std::string> GainNames(const ControllerConfig& c);
 // A pointer into c for one of GainNames(c), or nullptr for a name c does not have (including
 // an option-dependent gain whose option is off).
 double* GainByName(ControllerConfig& c, std::string_view name);
-inline double GainValue(const ControllerConfig& c, std::string_view name) {
-  return *GainByName(const_cast<ControllerConfig&>(c), name);
-}
+const double* GainByName(const ControllerConfig& c, std::string_view name);
+// The value of one of GainNames(c); InternalError for a name c does not have (a caller's bug).
+double GainValue(const ControllerConfig& c, std::string_view name);
 
 }  // namespace hydtune

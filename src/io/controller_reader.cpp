@@ -1,5 +1,6 @@
 #include "io/controller_reader.h"
 
+#include "core/controller_fields.h"
 #include "core/errors.h"
 #include "core/four_way_law.h"
 #include "io/plant_config.h"
@@ -8,7 +9,23 @@
 namespace hydtune {
 namespace {
 
-void ReadObserver(ObjectReader& r, BacksteppingConfig& c);
+void ReadObserver(ObjectReader& r, ControllerConfig& out);
+PlantParams<double> ReadLawModel(ObjectReader& r, const PlantParams<double>& plant,
+                                 const std::string& base_dir);
+
+// One gain of the field list from `r` (its leaf key), the field's current value as default.
+void ReadGain(ObjectReader& r, const GainInfo& info, double& field) {
+  const std::string key(info.leaf());
+  field = info.bound == GainBound::kPositive ? r.Positive(key, info.dimension, field)
+                                             : r.NonNegative(key, info.dimension, field);
+}
+
+// The gains of out's field list in `group` ("" for the top level), from `r`.
+void ReadGains(ObjectReader& r, ControllerConfig& out, std::string_view group) {
+  VisitGains(out, [&](const GainInfo& info, double& field) {
+    if (info.group() == group) ReadGain(r, info, field);
+  });
+}
 
 // The gains and options of a "backstepping" or "adaptive_backstepping" object (type read).
 void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParams<double>& plant,
@@ -19,26 +36,9 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
     r.Fail("type", "\"adaptive_backstepping\" is not implemented for four_way: use "
                    "\"backstepping\" (the law on the load force A p_a - a p_b), \"pd\" or "
                    "\"open_loop\" on a four_way plant");
-  c.model = plant;
-  if (const Json* mj = r.OptionalRaw("model")) {
-    c.model = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
-    // The three-way law is on eq. (6)'s p_c, the four-way one on (F6)'s force: a model of the
-    // other configuration would be read as the wrong plant.
-    if (c.model.configuration != plant.configuration)
-      r.Fail("model", std::string("expected a \"") + (four_way ? "four_way" : "three_way") +
-                          "\" model (\"configuration\"), as the experiment's plant; got a \"" +
-                          (four_way ? "three_way" : "four_way") + "\" one");
-  }
+  c.model = ReadLawModel(r, plant, base_dir);
   if (four_way) out.backstepping.gains = FourWayDefaultGains();
-  auto& g = c.gains;
-  g.k1 = r.Positive("k1", Dimension::kDimensionless, g.k1);
-  g.k2 = r.Positive("k2", Dimension::kDimensionless, g.k2);
-  g.k3 = r.Positive("k3", Dimension::kDimensionless, g.k3);
-  g.k4 = r.Positive("k4", Dimension::kDimensionless, g.k4);
-  g.k5 = r.Positive("k5", Dimension::kDimensionless, g.k5);
-  g.gamma3 = r.Positive("gamma3", Dimension::kDimensionless, g.gamma3);
-  g.gamma4 = r.Positive("gamma4", Dimension::kDimensionless, g.gamma4);
-  g.gamma5 = r.Positive("gamma5", Dimension::kDimensionless, g.gamma5);
+  ReadGains(r, out, "");
   c.derivatives = r.Choice("derivatives", {"analytic", "numerical"}, "analytic") == "analytic"
                       ? DerivativeMode::kAnalytic
                       : DerivativeMode::kNumerical;
@@ -54,11 +54,9 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
     ReadAlphaBeta(*f, c.alpha, c.beta);
     f->Finish();
   }
-  ReadObserver(r, c);
+  ReadObserver(r, out);
   if (type == "backstepping") return;
   AdaptiveConfig& a = out.adaptive;
-  a.gamma_theta1 = r.Positive("gamma_theta1", Dimension::kDimensionless, a.gamma_theta1);
-  a.gamma_theta2 = r.Positive("gamma_theta2", Dimension::kDimensionless, a.gamma_theta2);
   a.adapt_theta1 = r.Bool("adapt_theta1", true);
   a.adapt_theta2 = r.Bool("adapt_theta2", true);
   a.theta1_initial = r.Positive("theta1_initial", Dimension::kPressure, c.model.bulk_modulus);
@@ -78,21 +76,15 @@ void ReadBackstepping(ObjectReader& r, const std::string& type, const PlantParam
 // on a four-way plant the pc_* keys serve each chamber),
 // "disturbance_compensation" (only with an observer) and "friction_smoothing" [m/s] of a
 // backstepping object.
-void ReadObserver(ObjectReader& r, BacksteppingConfig& c) {
+void ReadObserver(ObjectReader& r, ControllerConfig& out) {
+  BacksteppingConfig& c = out.backstepping;
   if (auto o = r.OptionalObject("observer")) {
-    ObserverConfig oc;
+    c.observer = ObserverConfig{};
+    ObserverConfig& oc = *c.observer;
     oc.x_noise = o->Positive("x_noise", Dimension::kLength, oc.x_noise);
     oc.pc_noise = o->Positive("pc_noise", Dimension::kPressure, oc.pc_noise);
     oc.xv_noise = o->Positive("xv_noise", Dimension::kLength, oc.xv_noise);
-    // Square roots of spectral densities [unit/sqrt(s)]: plain SI numbers.
-    oc.x_process = o->NonNegative("x_process", Dimension::kDimensionless, oc.x_process);
-    oc.v_process = o->NonNegative("v_process", Dimension::kDimensionless, oc.v_process);
-    oc.pc_process = o->NonNegative("pc_process", Dimension::kDimensionless, oc.pc_process);
-    oc.xv_process = o->NonNegative("xv_process", Dimension::kDimensionless, oc.xv_process);
-    oc.xv_dot_process =
-        o->NonNegative("xv_dot_process", Dimension::kDimensionless, oc.xv_dot_process);
-    oc.disturbance_process =
-        o->NonNegative("disturbance_process", Dimension::kDimensionless, oc.disturbance_process);
+    ReadGains(*o, out, "observer");  // process intensities (the field list)
     oc.x_initial = o->Positive("x_initial", Dimension::kLength, oc.x_initial);
     oc.v_initial = o->Positive("v_initial", Dimension::kVelocity, oc.v_initial);
     oc.pc_initial = o->Positive("pc_initial", Dimension::kPressure, oc.pc_initial);
@@ -109,7 +101,6 @@ void ReadObserver(ObjectReader& r, BacksteppingConfig& c) {
     const std::string bad = ValidateObserverConfig(oc);
     if (!bad.empty()) r.Fail("observer", bad);
     o->Finish();
-    c.observer = oc;
   }
   if (r.Has("disturbance_compensation")) {
     if (!c.observer)
@@ -120,16 +111,45 @@ void ReadObserver(ObjectReader& r, BacksteppingConfig& c) {
     c.friction_smoothing = r.Positive("friction_smoothing", Dimension::kVelocity);
 }
 
-// "velocity": "measured" | "filter" and "velocity_filter" [s] (only with "filter") of a pd.
+// "velocity": "measured" | "filter" of a pd; its "velocity_filter" [s] (the field list's,
+// only with "filter") is refused without it.
 void ReadPdVelocity(ObjectReader& r, PdGains& g) {
   g.velocity = r.Choice("velocity", {"measured", "filter"}, "measured") == "filter"
                    ? PdVelocity::kFilter
                    : PdVelocity::kMeasured;
-  if (r.Has("velocity_filter")) {
-    if (g.velocity != PdVelocity::kFilter)
-      r.Fail("velocity_filter", "needs \"velocity\": \"filter\"");
-    g.velocity_filter = r.Positive("velocity_filter", Dimension::kTime);
-  }
+  if (g.velocity != PdVelocity::kFilter && r.json().contains("velocity_filter"))
+    r.Fail("velocity_filter", "needs \"velocity\": \"filter\"");
+}
+
+// The law's model of a model-based type: `plant`, or "model" (a path relative to base_dir, or an
+// inline plant) of the same configuration.
+PlantParams<double> ReadLawModel(ObjectReader& r, const PlantParams<double>& plant,
+                                 const std::string& base_dir) {
+  const Json* mj = r.OptionalRaw("model");
+  if (!mj) return plant;
+  PlantParams<double> m = PlantFromReference(*mj, base_dir, r.file(), r.KeyPath("model")).params;
+  // The three-way law is on eq. (6)'s p_c, the four-way one on (F6)'s force: a model of the
+  // other configuration would be read as the wrong plant.
+  const bool four_way = plant.configuration == Configuration::kFourWay;
+  if (m.configuration != plant.configuration)
+    r.Fail("model", std::string("expected a \"") + (four_way ? "four_way" : "three_way") +
+                        "\" model (\"configuration\"), as the experiment's plant; got a \"" +
+                        (four_way ? "three_way" : "four_way") + "\" one");
+  return m;
+}
+
+// A "pd_ff" object (core/pd_ff.h): its field list's gains, "pressure_feedback" (which adds
+// "kf"), "guard" and the law's "model".
+void ReadPdFf(ObjectReader& r, const PlantParams<double>& plant, const std::string& base_dir,
+              ControllerConfig& out) {
+  PdFfConfig& c = out.pd_ff;
+  c.model = ReadLawModel(r, plant, base_dir);
+  c.gains.pressure_feedback = r.Bool("pressure_feedback", false);
+  if (!c.gains.pressure_feedback && r.json().contains("kf"))
+    r.Fail("kf", "needs \"pressure_feedback\": true");
+  ReadGains(r, out, "");
+  c.guard = r.Number("guard", Dimension::kDimensionless, c.guard);
+  if (!(c.guard > 0.0 && c.guard < 0.5)) r.Fail("guard", "expected 0 < guard < 0.5");
 }
 
 // "computation_delay": 0 | 1 samples, any controller type.
@@ -172,19 +192,21 @@ SensorsConfig SensorsFromJson(ObjectReader r) {
 
 ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<double>& plant,
                                           const std::string& base_dir) {
-  // {"file": "CONTROLLER.json", "use": "controller" | "pd_baseline"}: a tuned controller file
+  // {"file": "CONTROLLER.json", "use": "controller" | "baseline" | "pd_baseline"}: a tuned
+  // controller file
   // (hydtune.controller/1) in place of inline gains; its block carries the law's own model.
   if (r.Has("file")) {
     std::string f = r.String("file");
     if (!f.empty() && f[0] != '/') f = base_dir + "/" + f;
-    const std::string use = r.Choice("use", {"controller", "pd_baseline"}, "controller");
+    const std::string use =
+        r.Choice("use", {"controller", "baseline", "pd_baseline"}, "controller");
     r.Finish();
     const Json j = LoadJsonFile(f);
     if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
       throw InputError(f + ": key 'schema': expected \"hydtune.controller/1\"");
     ObjectReader root(j, f, "");
-    ObjectReader block = use == "controller" ? root.Object("controller")
-                                             : root.Object("pd_baseline").Object("controller");
+    ObjectReader block =
+        use == "controller" ? root.Object("controller") : root.Object(use).Object("controller");
     if (block.json().contains("file"))  // no chains: a self-reference would recurse forever
       block.Fail("file", "a controller file's block must hold gains, not another file");
     const auto slash = f.find_last_of('/');
@@ -192,15 +214,17 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
                                     slash == std::string::npos ? "." : f.substr(0, slash));
   }
   if (!r.Has("type"))
-    r.Fail("type", "missing: expected one of open_loop, pd, backstepping, adaptive_backstepping");
+    r.Fail("type",
+           "missing: expected one of open_loop, pd, pd_ff, backstepping, adaptive_backstepping");
   const std::string type =
-      r.Choice("type", {"open_loop", "pd", "backstepping", "adaptive_backstepping"}, "pd");
+      r.Choice("type", {"open_loop", "pd", "pd_ff", "backstepping", "adaptive_backstepping"}, "pd");
   ControllerConfig c;
   c.type = type;
   if (type == "pd") {
-    c.pd.kp = r.NonNegative("kp", Dimension::kDimensionless, c.pd.kp);
-    c.pd.kd = r.NonNegative("kd", Dimension::kTime, c.pd.kd);
     ReadPdVelocity(r, c.pd);
+    ReadGains(r, c, "");
+  } else if (type == "pd_ff") {
+    ReadPdFf(r, plant, base_dir, c);
   } else if (type == "open_loop") {
     c.command = SignalFromJson(r.Object("command"), Dimension::kLength, base_dir);
   } else {
@@ -211,33 +235,65 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
   return c;
 }
 
+namespace {
 
-// The observer block, every field (so the file states the tuning it ran with).
+// The observer block's settings that are not gains (the field list writes those).
 Json ObserverToJson(const ObserverConfig& o) {
-  Json j = {{"x_noise", o.x_noise}, {"pc_noise", o.pc_noise}, {"xv_noise", o.xv_noise},
-          {"x_process", o.x_process}, {"v_process", o.v_process}, {"pc_process", o.pc_process},
-          {"xv_process", o.xv_process}, {"xv_dot_process", o.xv_dot_process},
-          {"disturbance_process", o.disturbance_process}, {"x_initial", o.x_initial},
-          {"v_initial", o.v_initial}, {"pc_initial", o.pc_initial},
-          {"xv_initial", o.xv_initial}, {"xv_dot_initial", o.xv_dot_initial},
-          {"disturbance_initial", o.disturbance_initial}, {"substeps", o.substeps},
-          {"min_extension", o.min_extension}, {"pc_min", o.pc_min}, {"pc_max", o.pc_max}};
+  Json j = {{"x_noise", o.x_noise},
+            {"pc_noise", o.pc_noise},
+            {"xv_noise", o.xv_noise},
+            {"x_initial", o.x_initial},
+            {"v_initial", o.v_initial},
+            {"pc_initial", o.pc_initial},
+            {"xv_initial", o.xv_initial},
+            {"xv_dot_initial", o.xv_dot_initial},
+            {"disturbance_initial", o.disturbance_initial},
+            {"substeps", o.substeps},
+            {"min_extension", o.min_extension},
+            {"pc_min", o.pc_min},
+            {"pc_max", o.pc_max}};
   // Only where set, so files without it keep their bytes.
   if (o.friction_smoothing > 0.0) j["friction_smoothing"] = o.friction_smoothing;
   return j;
 }
 
+// Every gain of c's field list into j (a dotted key into its group's object).
+void WriteGains(const ControllerConfig& c, Json& j) {
+  VisitGains(c, [&](const GainInfo& info, const double& v) {
+    if (info.group().empty())
+      j[std::string(info.key)] = v;
+    else
+      j[std::string(info.group())][std::string(info.leaf())] = v;
+  });
+}
+
+// The law's model inline: `model` as read (its name and identification record) with the law's
+// parameters, which must be its own.
+Json LawModelJson(const PlantParams<double>& params, const PlantConfig& model) {
+  PlantConfig law_model = model;
+  law_model.params = params;
+  Json model_json = PlantToJson(law_model);
+  HYDTUNE_CHECK(model_json == PlantToJson(model), "the model given is not the law's model");
+  return model_json;
+}
+
+}  // namespace
+
 Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model) {
   Json j;
   j["type"] = c.type;
-  for (const std::string& name : GainNames(c.type)) j[name] = GainValue(c, name);
   // Output-feedback options only where set, so files without them keep their bytes.
   if (c.computation_delay != 0) j["computation_delay"] = c.computation_delay;
   if (c.type == "pd") {
-    if (c.pd.velocity == PdVelocity::kFilter) {
-      j["velocity"] = "filter";
-      j["velocity_filter"] = c.pd.velocity_filter;
-    }
+    if (c.pd.velocity == PdVelocity::kFilter) j["velocity"] = "filter";
+    WriteGains(c, j);
+    return j;
+  }
+  if (c.type == "pd_ff") {
+    WriteGains(c, j);
+    j["pressure_feedback"] = c.pd_ff.gains.pressure_feedback;
+    j["guard"] = c.pd_ff.guard;
+    j["model"] = LawModelJson(c.pd_ff.model, model);
     return j;
   }
   HYDTUNE_CHECK(c.type == "backstepping" || c.type == "adaptive_backstepping",
@@ -247,12 +303,9 @@ Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model)
     j["observer"] = ObserverToJson(*b.observer);
     j["disturbance_compensation"] = b.disturbance_compensation;
   }
+  WriteGains(c, j);
   if (b.friction_smoothing > 0.0) j["friction_smoothing"] = b.friction_smoothing;
-  PlantConfig law_model = model;
-  law_model.params = b.model;
-  const Json model_json = PlantToJson(law_model);
-  HYDTUNE_CHECK(model_json == PlantToJson(model), "the model given is not the law's model");
-  j["model"] = model_json;
+  j["model"] = LawModelJson(b.model, model);
   j["derivatives"] = b.derivatives == DerivativeMode::kAnalytic ? "analytic" : "numerical";
   j["flow"] = b.flow == FlowVariant::kExact ? "exact" : "paper";
   j["guard"] = b.guard;

@@ -12,7 +12,7 @@
 namespace hydtune {
 
 // A "controller" object: {"type": ..., gains...}, or {"file": CONTROLLER.json, "use":
-// "controller" | "pd_baseline"} for a tuned controller file. The law's model defaults to
+// "controller" | "baseline" | "pd_baseline"} for a tuned controller file. The law's model defaults to
 // `plant`; "model" (a path relative to base_dir, or an inline plant) overrides it.
 ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<double>& plant,
                                           const std::string& base_dir);

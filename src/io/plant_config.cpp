@@ -467,6 +467,8 @@ Json PlantToJson(const PlantConfig& plant) {
     j["configuration"] = ConfigurationName(plant.params.configuration);
   VisitFields(plant.params, [&](const FieldInfo& f, const auto& v) {
     if (!f.AppliesTo(plant.params.configuration)) return;
+    if constexpr (!IsFlag<decltype(v)>)
+      if (f.written_if_nonzero && v == 0.0) return;
     const std::string leaf(f.leaf());
     (f.group().empty() ? j : j[std::string(f.group())])[leaf] = v;
   });
