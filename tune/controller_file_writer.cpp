@@ -182,39 +182,65 @@ Json ParetoJson(const TuneResult& r) {
 }  // namespace
 
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r) {
-  if (r.controller.best) return "";
+  return FailedSearchDiagnosis(c, r.controller);
+}
+
+std::string FailedSearchDiagnosis(const TuneConfig& c, const TunedController& t) {
+  if (t.best) return "";
   // What limits the least-violating candidate, and its gains.
-  const Evaluation& lv = r.controller.least_violating;
+  const Evaluation& lv = t.least_violating;
   const Evaluation e = lv.scenarios.empty() && !lv.gains.empty()
-                           ? EvaluateCandidate(c, r.controller.spec, lv.gains, 1, true)
+                           ? EvaluateCandidate(c, t.spec, lv.gains, 1, true)
                            : lv;
   std::string gains;
-  for (std::size_t i = 0; i < r.controller.spec.free.size() && i < e.gains.size(); ++i) {
+  for (std::size_t i = 0; i < t.spec.free.size() && i < e.gains.size(); ++i) {
     char buf[96];
     std::snprintf(buf, sizeof buf, "%s%s %.4g", gains.empty() ? "" : ", ",
-                  r.controller.spec.free[i].key.c_str(), e.gains[i]);
+                  t.spec.free[i].key.c_str(), e.gains[i]);
     gains += buf;
   }
-  const std::string why = DescribeViolation(e, r.controller.spec.stability, c.sample_rate);
-  return "no feasible " + c.controller.base.type + " gains in " +
-         std::to_string(r.controller.evaluations) + " evaluations (least violation " +
-         std::to_string(lv.violation) + ", at " + gains + "). Most violated: " +
+  const std::string why = DescribeViolation(e, t.spec.stability, c.sample_rate);
+  return "no feasible " + t.spec.base.type + " gains in " + std::to_string(t.evaluations) +
+         " evaluations (least violation " + std::to_string(lv.violation) + ", at " + gains +
+         "). Most violated: " +
          (why.empty() ? "nothing (interrupted before a feasible point)" : why) +
          ". A margin or decay-rate floor that no gain meets points at the sample rate or the "
          "requirement; a scenario limit may need more budget or wider bounds";
 }
 
+namespace {
+
+// A failed tune's diagnosis names what limits each of the other controllers too, so that a
+// user can tell the requirement (every controller at its floor) from the main law.
+std::string LimitsOfTheOthers(const TuneConfig& c, const TuneResult& r) {
+  std::string out;
+  auto add = [&](const char* name, const TunedController& t) {
+    const Evaluation& e = t.best ? *t.best : t.least_violating;
+    if (e.stability.empty()) return;
+    out += std::string(out.empty() ? ". Limiting requirement of the " : "; of the ") + name +
+           (t.best ? "" : " (no feasible gains either)") + ": " +
+           LimitingMargin(e.stability, t.spec.stability, c.sample_rate);
+  };
+  if (r.baseline) add("baseline", *r.baseline);
+  add("pd_baseline", r.pd);
+  return out;
+}
+
+}  // namespace
+
 Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   Json j;
   j["schema"] = "hydtune.controller/1";
   j["name"] = c.name;
-  // The tuned controller's block at the top level, the baseline's under "pd_baseline".
+  // The tuned controller's block at the top level, the bare PD's under "pd_baseline" and the
+  // industrial baseline's (if tuned) under "baseline".
   const Json main = Block(c, r.controller);
   for (const char* k : {"controller", "feasible", "cost", "margin", "optimizer"}) j[k] = main[k];
   // A failed search keeps its least-violating gains (for diagnosis; the runtime refuses them)
   // and the PD baseline, which is not lost.
-  if (!r.controller.best) j["diagnosis"] = FailedSearchDiagnosis(c, r);
-  const bool interrupted = r.controller.interrupted || r.pd.interrupted;
+  if (!r.controller.best) j["diagnosis"] = FailedSearchDiagnosis(c, r) + LimitsOfTheOthers(c, r);
+  const bool interrupted =
+      r.controller.interrupted || r.pd.interrupted || (r.baseline && r.baseline->interrupted);
   j["complete"] = !interrupted;
   if (interrupted)
     j["incomplete_reason"] = "interrupted (SIGINT) after " + std::to_string(TotalEvaluations(r)) +
@@ -227,6 +253,11 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   // were (the runtime's default).
   if (c.plant.params.configuration == Configuration::kFourWay) j["plant"] = PlantToJson(c.plant);
   j["pd_baseline"] = Block(c, r.pd);
+  if (r.baseline) {
+    // The industrial baseline (pd_ff), tuned as the main controller is.
+    j["baseline"] = Block(c, *r.baseline);
+    if (!r.baseline->best) j["baseline"]["diagnosis"] = FailedSearchDiagnosis(c, *r.baseline);
+  }
   if (!r.pareto.empty()) j["pareto"] = ParetoJson(r);
   j["provenance"] = Provenance(c);
   return j;

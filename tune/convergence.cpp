@@ -37,6 +37,7 @@ std::string ConvergenceCsv(const TuneResult& r) {
            r.pareto[k].tuned, &out);
   }
   Rows(r.pd.spec.base.type, r.pd, &out);
+  if (r.baseline) Rows("baseline " + r.baseline->spec.base.type, *r.baseline, &out);
   return out;
 }
 

@@ -141,6 +141,69 @@ Evaluation EvaluateController(const TuneConfig& c, const Controller& proto,
   return e;
 }
 
+namespace {
+
+// The requirement of a stable point nearest its floor (or furthest past it): 0 decay rate,
+// 1 damping, 2 gain margin, 3 delay margin, among those the point's criterion judges.
+int ActiveTerm(const PointReport& p) {
+  const double terms[] = {-p.radius_margin,
+                          p.criterion != Criterion::kMargins ? -p.damping_margin : -INFINITY,
+                          p.criterion != Criterion::kDamping ? -p.gain_margin_margin : -INFINITY,
+                          p.criterion != Criterion::kDamping ? -p.delay_margin_margin : -INFINITY};
+  return static_cast<int>(std::max_element(std::begin(terms), std::end(terms)) - terms);
+}
+
+// A point's active requirement in words, "<what> <value> <relation> the floor <floor>".
+std::string TermText(const PointReport& p, const StabilityOptions& o, double sample_rate,
+                     const char* relation) {
+  char buf[256];
+  const double floor_dm = o.min_delay_margin > 0.0 ? o.min_delay_margin : 1.0 / sample_rate;
+  switch (ActiveTerm(p)) {
+    case 0:
+      std::snprintf(buf, sizeof buf, "decay rate %.3g 1/s %s the floor %.3g 1/s", p.decay_rate,
+                    relation, o.min_decay_rate);
+      break;
+    case 1:
+      std::snprintf(buf, sizeof buf, "damping %.3g %s the floor %.3g", p.min_damping, relation,
+                    o.min_damping);
+      break;
+    case 2:
+      std::snprintf(buf, sizeof buf, "gain margin %.3g %s the floor %.3g", p.gain_margin, relation,
+                    o.min_gain_margin);
+      break;
+    default:
+      std::snprintf(buf, sizeof buf,
+                    "delay margin %.3g ms %s the floor %.3g ms (crossover %.0f "
+                    "rad/s)",
+                    1e3 * p.delay_margin_s, relation, 1e3 * floor_dm, p.crossover_rad_s);
+  }
+  return buf;
+}
+
+// An unstable or failed point in words; "" for a stable one.
+std::string FailureText(const PointReport& p) {
+  if (!p.error.empty()) return p.error;
+  if (p.spectral_radius < 1.0) return "";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "unstable (spectral radius %.4f, growing at %.3g 1/s)",
+                p.spectral_radius, -p.decay_rate);
+  return buf;
+}
+
+}  // namespace
+
+std::string LimitingMargin(const std::vector<PointReport>& pts, const StabilityOptions& o,
+                           double sample_rate) {
+  const PointReport* worst = nullptr;
+  for (const auto& p : pts)
+    if (!worst || p.violation() > worst->violation()) worst = &p;
+  if (!worst) return "no stability points";
+  const std::string failed = FailureText(*worst);
+  if (!failed.empty()) return "'" + worst->name + "': " + failed;
+  return TermText(*worst, o, sample_rate, worst->violation() > 0.0 ? "below" : "above") + " at '" +
+         worst->name + "'";
+}
+
 std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, double sample_rate) {
   std::string out;
   char buf[512];
@@ -148,38 +211,9 @@ std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, do
   for (const auto& p : e.stability)
     if (p.violation() > 0.0 && (!worst || p.violation() > worst->violation())) worst = &p;
   if (worst) {
-    const PointReport& p = *worst;
-    std::string what;
-    if (!p.error.empty()) {
-      what = p.error;
-    } else if (!(p.spectral_radius < 1.0)) {
-      std::snprintf(buf, sizeof buf, "unstable (spectral radius %.4f, growing at %.3g 1/s)",
-                    p.spectral_radius, -p.decay_rate);
-      what = buf;
-    } else {
-      // The active term: the one with the largest violation.
-      const double terms[] = {-p.radius_margin,
-                              p.criterion != Criterion::kMargins ? -p.damping_margin : -INFINITY,
-                              p.criterion != Criterion::kDamping ? -p.gain_margin_margin : -INFINITY,
-                              p.criterion != Criterion::kDamping ? -p.delay_margin_margin : -INFINITY};
-      const int k = static_cast<int>(std::max_element(std::begin(terms), std::end(terms)) - terms);
-      const double floor_dm = o.min_delay_margin > 0.0 ? o.min_delay_margin : 1.0 / sample_rate;
-      if (k == 0)
-        std::snprintf(buf, sizeof buf, "decay rate %.3g 1/s below the floor %.3g 1/s",
-                      p.decay_rate, o.min_decay_rate);
-      else if (k == 1)
-        std::snprintf(buf, sizeof buf, "damping %.3g below the floor %.3g", p.min_damping,
-                      o.min_damping);
-      else if (k == 2)
-        std::snprintf(buf, sizeof buf, "gain margin %.3g below the floor %.3g", p.gain_margin,
-                      o.min_gain_margin);
-      else
-        std::snprintf(buf, sizeof buf,
-                      "delay margin %.3g ms below the floor %.3g ms (crossover %.0f rad/s)",
-                      1e3 * p.delay_margin_s, 1e3 * floor_dm, p.crossover_rad_s);
-      what = buf;
-    }
-    out += "stability point '" + p.name + "': " + what;
+    const std::string failed = FailureText(*worst);
+    out += "stability point '" + worst->name +
+           "': " + (failed.empty() ? TermText(*worst, o, sample_rate, "below") : failed);
   }
   const ScenarioResult* ws = nullptr;
   for (const auto& s : e.scenarios)

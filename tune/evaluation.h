@@ -43,6 +43,12 @@ double CombinedViolation(const Evaluation& e);
 // of radius, damping, gain margin or delay margin) and its most violated scenario limit, with
 // the figures; "" if nothing is violated. For a failed search's report.
 std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, double sample_rate);
+// The stability requirement that limits a controller: at the point nearest failing (the
+// largest violation, passing or not) the term nearest its floor, with its value, the floor and
+// the point, e.g. "gain margin 2.31 above the floor 2 at 'along sine_6hz'" (an unstable or
+// failed point: what failed).
+std::string LimitingMargin(const std::vector<PointReport>& pts, const StabilityOptions& o,
+                           double sample_rate);
 
 // One scenario simulated with a clone of `proto` on the scenario's plant: its cost (c.cost's
 // weights), metrics and violation of the scenario's limits. A NumericalError (including a

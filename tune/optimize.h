@@ -69,12 +69,14 @@ struct ParetoPoint {
 struct TuneResult {
   // With "pareto": the chosen point's search (a copy of pareto[chosen].tuned).
   TunedController controller, pd;
+  std::optional<TunedController> baseline;  // the tune's "baseline" (pd_ff), if it has one
   std::vector<ParetoPoint> pareto;  // ascending floor; empty without "pareto"
   std::size_t chosen = 0;           // index into pareto
   std::string chosen_by;            // why that point, in words
 };
 
-// Without "pareto": the main controller, then the PD baseline, each by the tune's stages
+// Without "pareto": the main controller, then the PD baseline, then the "baseline" (pd_ff)
+// if the tune has one, each by the tune's stages
 // (global, then local from the best point so far). With "pareto": the main controller once per
 // floor, from the strictest to the loosest, each floor with the tune's full stage budget
 // (global + local), starting from the previous floor's best feasible gains and keeping them
@@ -111,7 +113,8 @@ std::vector<ParetoRow> ParetoRows(const TuneResult& r);
 std::string ParetoCsv(const TuneResult& r);
 // `<out stem>_convergence.csv` (search,evaluation,best_feasible_cost): for each search in the
 // order it ran (the main controller, or each floor of a sweep from the strictest, labelled as
-// in the progress line: "backstepping", "backstepping DM 0.8 ms"; then the PD baseline) a row
+// in the progress line: "backstepping", "backstepping DM 0.8 ms"; then the PD baseline, then
+// the "baseline pd_ff" if tuned) a row
 // each time its best feasible cost fell, and a closing row at its last evaluation (its own best
 // then; empty if it found none). evaluation counts that search's evaluations from 1 (0: the
 // incumbent a sweep's floor starts from).
@@ -127,9 +130,12 @@ Json ScenarioJson(const ScenarioResult& s);
 // What limits a search that found no feasible gains for the main controller (its least-
 // violating gains and most violated point or scenario, in words); "" if it found some.
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r);
+// The same for one tuned controller (the main one, or a baseline).
+std::string FailedSearchDiagnosis(const TuneConfig& c, const TunedController& t);
 // CONTROLLER.json ("schema": "hydtune.controller/1"). If the main controller found no feasible
 // gains, its block holds the least-violating ones with "feasible": false and "diagnosis", and
-// the PD baseline is kept.
+// the PD baseline is kept. A tune with a "baseline" gets a "baseline" block beside
+// "pd_baseline", of the same form (with its own "diagnosis" when it found no feasible gains).
 // "complete" is false (with "incomplete_reason") when the run was interrupted.
 // With "pareto": a "pareto" block (every point: floor, feasibility, cost, margins, gains,
 // evaluations; "chosen" and "chosen_by"), and the controller block is the chosen point's, its

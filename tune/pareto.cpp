@@ -95,7 +95,7 @@ std::string ParetoCsv(const TuneResult& r) {
 }
 
 long TotalEvaluations(const TuneResult& r) {
-  long n = r.pd.evaluations;
+  long n = r.pd.evaluations + (r.baseline ? r.baseline->evaluations : 0);
   if (r.pareto.empty()) return n + r.controller.evaluations;
   for (const ParetoPoint& p : r.pareto) n += p.tuned.evaluations;
   return n;

@@ -330,7 +330,7 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
   if (c.pareto) {
     // Strictest floor first: each floor's best feasible gains are feasible at the next one.
     const std::vector<double>& floors = c.pareto->floors;
-    const long budget = static_cast<long>(floors.size() + 1) * per;
+    const long budget = static_cast<long>(floors.size() + 1 + (c.baseline ? 1 : 0)) * per;
     r.pareto.resize(floors.size());
     const TunedController* warm = nullptr;
     for (std::size_t k = floors.size(); k-- > 0;) {
@@ -345,15 +345,21 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
     ChoosePoint(c, r);
     r.controller = r.pareto[r.chosen].tuned;
     r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
+    if (c.baseline) r.baseline = Tune(c, *c.baseline, o, start, budget, done, "baseline pd_ff");
   } else {
-    r.controller = Tune(c, c.controller, o, start, 2 * per, done, c.controller.base.type);
-    r.pd = Tune(c, c.pd, o, start, 2 * per, done, c.pd.base.type);
+    const long budget = (c.baseline ? 3 : 2) * per;
+    r.controller = Tune(c, c.controller, o, start, budget, done, c.controller.base.type);
+    r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
+    if (c.baseline) r.baseline = Tune(c, *c.baseline, o, start, budget, done, "baseline pd_ff");
   }
-  if (r.pd.evaluations == 0) {
-    // Interrupted before the baseline was tuned: report it at its starting gains.
-    r.pd.spec = c.pd;
-    r.pd.least_violating = EvaluateCandidate(c, c.pd, StartGains(c.pd), o.threads, true);
-  }
+  // Interrupted before a baseline was tuned: report it at its starting gains.
+  auto at_start = [&](TunedController& t, const ControllerSpec& spec) {
+    if (t.evaluations != 0) return;
+    t.spec = spec;
+    t.least_violating = EvaluateCandidate(c, spec, StartGains(spec), o.threads, true);
+  };
+  at_start(r.pd, c.pd);
+  if (r.baseline) at_start(*r.baseline, *c.baseline);
   return r;
 }
 

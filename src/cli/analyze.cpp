@@ -1,4 +1,4 @@
-// hydtune analyze CONTROLLER.json [--use controller|pd_baseline] [--plant P] [--tune T]
+// hydtune analyze CONTROLLER.json [--use controller|baseline|pd_baseline] [--plant P] [--tune T]
 //                  [--extensions 0.05,0.15,0.25] [--corners] [--as-deployed] [--out DIR]
 //                  [--no-plots] [--no-report]
 // Linearises the one-sample closed loop the stability check uses (plant, valve delay line,
@@ -175,9 +175,7 @@ int Run(const AnalyzeArgs& args) {
     if (!(e >= lo && e <= hi))
       throw InputError("--extensions: " + std::to_string(e) + " m is outside the stroke less "
                        "its cushions (" + std::to_string(lo) + " .. " + std::to_string(hi) + " m)");
-  tune::StabilityOptions o =
-      in.tune ? (a.use == "controller" ? in.tune->controller.stability : in.tune->pd.stability)
-              : tune::StabilityOptions{};
+  tune::StabilityOptions o = in.tune ? BlockStability(*in.tune, a.use) : tune::StabilityOptions{};
   o.report_loop = true;
   std::vector<std::pair<std::string, PlantParams<double>>> plants = {{"nominal", nominal}};
   if (a.corners) plants = in.tune->corners;

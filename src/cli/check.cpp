@@ -1,5 +1,5 @@
-// hydtune check CONTROLLER.json [--use controller|pd_baseline] [--tune TUNE.json] [--plant P]
-//                [--samples N] [--seed S] [--threads T] [--out CHECK.json] [--quiet]
+// hydtune check CONTROLLER.json [--use controller|baseline|pd_baseline] [--tune TUNE.json]
+//                [--plant P] [--samples N] [--seed S] [--threads T] [--out CHECK.json] [--quiet]
 // The file's gains with no search: the stability check and the scenarios, and with --samples a
 // Monte Carlo run over drawn plants. Exit 0 whether or not it passes ("pass" in CHECK.json and a
 // "FAIL: ..." line say which); 2 for bad input, 3 for a numerical failure outside a scenario.
@@ -105,6 +105,9 @@ void PrintNominal(const tune::CheckRun& run, const ControllerConfig& k) {
                 stable ? Num(1e3 * p.delay_margin_s, "%.3g").c_str() : "-",
                 p.pass ? "yes" : "NO");
   }
+  if (!e.stability.empty())
+    std::printf("  limited by: %s\n",
+                tune::LimitingMargin(e.stability, o, run.config->sample_rate).c_str());
 }
 
 void PrintSamples(const tune::CheckRun& run) {
@@ -183,9 +186,7 @@ int Run(const CheckArgs& a) {
   run.controller_type = in.controller.type;
   run.setup = in.tune ? a.tune : "defaults";
   run.config = &config;
-  run.stability = in.tune ? (a.use == "controller" ? in.tune->controller.stability
-                                                   : in.tune->pd.stability)
-                          : config.stability;
+  run.stability = in.tune ? BlockStability(*in.tune, a.use) : config.stability;
   const auto law = MakeController(in.controller);
   const auto t0 = std::chrono::steady_clock::now();
   run.nominal = tune::CheckController(config, *law, run.stability, threads);

@@ -23,7 +23,7 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
   if (!(in.sample_rate >= 10.0 && in.sample_rate <= 1e6))
     root.Fail("sample_rate", "expected a controller rate from 10 Hz to 1 MHz");
   const ObjectReader main_block = root.Object("controller");
-  if (use == "pd_baseline") root.Object("pd_baseline").Object("controller");
+  if (use != "controller") root.Object(use).Object("controller");  // a missing block: exit 2
   if (!tune_file.empty()) {
     in.tune = tune::LoadTune(tune_file, plant_file);
     in.plant = in.tune->plant;
@@ -86,6 +86,12 @@ std::string ProvenanceTune(const std::string& controller_file) {
                    sha.substr(0, 12) + "... (tried " + list + "); pass --tune TUNE.json");
 }
 
+const tune::StabilityOptions& BlockStability(const tune::TuneConfig& t, const std::string& use) {
+  if (use == "pd_baseline") return t.pd.stability;
+  if (use == "baseline" && t.baseline) return t.baseline->stability;
+  return t.controller.stability;
+}
+
 std::string Num(double v, const char* fmt) {
   if (std::isnan(v)) return "-";
   if (std::isinf(v)) return "inf";
@@ -98,8 +104,10 @@ void AddControllerFileOptions(CLI::App* s, std::string* controller, std::string*
                               std::string* plant, std::string* tune, bool* as_deployed,
                               const std::string& tune_help, const std::string& verb) {
   s->add_option("controller", *controller, "controller file (hydtune.controller/1)")->required();
-  s->add_option("--use", *use, "which block: controller (default) or pd_baseline")
-      ->check(CLI::IsMember({"controller", "pd_baseline"}));
+  s->add_option("--use", *use,
+                "which block: controller (default), baseline (the industrial pd_ff) or "
+                "pd_baseline (the paper's bare PD)")
+      ->check(CLI::IsMember({"controller", "baseline", "pd_baseline"}));
   s->add_option("--tune", *tune, "tune file: " + tune_help);
   s->add_option("--plant", *plant,
                 "plant file to " + verb + " on (default: the tune's, else the law's inline model)");

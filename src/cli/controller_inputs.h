@@ -34,6 +34,10 @@ ControllerInputs ReadControllerInputs(const std::string& controller_file, const 
 // InputError, naming the key, when the file records none or no such file matches.
 std::string ProvenanceTune(const std::string& controller_file);
 
+// The tune's stability options for the block `use` ("controller", "baseline", "pd_baseline"):
+// that spec's; a tune without a "baseline" block gives its main controller's for "baseline".
+const tune::StabilityOptions& BlockStability(const tune::TuneConfig& t, const std::string& use);
+
 // A margin or figure for check's and analyze's tables: printf `fmt`, "-" for NaN (none: an
 // unstable loop, no crossing), "inf" for infinity.
 std::string Num(double v, const char* fmt);

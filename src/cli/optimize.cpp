@@ -18,6 +18,7 @@
 #include "cli/commands.h"
 #include "cli/interrupt.h"
 #include "cli/reports.h"
+#include "core/controller_fields.h"
 #include "core/errors.h"
 #include "io/experiment.h"
 #include "io/plot.h"
@@ -34,16 +35,31 @@ struct OptimizeArgs {
   bool quiet = false, no_plots = false, no_report = false;
 };
 
-void PrintBlock(const char* title, const Json& b) {
+// The gains a block was written with, typed: its best feasible gains, else the least violating,
+// else the start (as the controller file's writer picks them).
+ControllerConfig BlockConfig(const tune::TunedController& t) {
+  const tune::Evaluation& e = t.best ? *t.best : t.least_violating;
+  return tune::CandidateConfig(t.spec, e.gains.empty() ? tune::StartGains(t.spec) : e.gains);
+}
+
+// The block's limiting stability requirement (its best, else least-violating, gains).
+std::string Limit(const tune::TuneConfig& c, const tune::TunedController& t) {
+  const tune::Evaluation& e = t.best ? *t.best : t.least_violating;
+  if (e.stability.empty()) return "";
+  return tune::LimitingMargin(e.stability, t.spec.stability, c.sample_rate);
+}
+
+void PrintBlock(const char* title, const Json& b, const ControllerConfig& k,
+                const std::string& limit) {
   std::printf("\n%s: %s\n", title, b["controller"]["type"].get<std::string>().c_str());
   std::printf("  feasible %s, cost %.6g, evaluations %ld (%ld infeasible)%s\n",
               b["feasible"].get<bool>() ? "yes" : "NO", b["cost"]["total"].get<double>(),
               b["optimizer"]["evaluations"].get<long>(), b["optimizer"]["infeasible"].get<long>(),
               b["optimizer"]["stopped_by_maxtime"].get<bool>() ? ", STOPPED BY maxtime" : "");
-  for (const char* k : {"k1", "k2", "k3", "k4", "k5", "gamma3", "gamma4", "gamma5",
-                        "gamma_theta1", "gamma_theta2", "kp", "kd"})
-    if (b["controller"].contains(k) && b["controller"][k].is_number())
-      std::printf("  %-13s %.6g\n", k, b["controller"][k].get<double>());
+  VisitGains(k, [](const GainInfo& info, const double& v) {
+    std::printf("  %-28.*s %.6g %.*s\n", static_cast<int>(info.key.size()), info.key.data(), v,
+                static_cast<int>(info.unit.size()), info.unit.data());
+  });
   std::printf("  %-26s %10s %12s %8s %12s\n", "scenario", "cost", "rms err [m]", "sat [%]",
               "residual [m]");
   for (const auto& s : b["cost"]["scenarios"])
@@ -74,6 +90,7 @@ void PrintBlock(const char* title, const Json& b) {
                 stable ? num(p, "delay_margin_s", "%.3g", dm, sizeof dm) : "-",
                 p["pass"].get<bool>() ? "yes" : "NO");
   }
+  if (!limit.empty()) std::printf("  limited by: %s\n", limit.c_str());
 }
 
 // The Pareto sweep as a table: per floor, feasibility, best cost, the best gains' smallest
@@ -187,11 +204,14 @@ int Run(const OptimizeArgs& a) {
                         pareto_plot, {a.tune, c.plant_file});
     written.push_back(report);
   }
-  PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j);
-  PrintBlock("pd baseline", j["pd_baseline"]);
+  PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j, BlockConfig(r.controller),
+             Limit(c, r.controller));
+  if (r.baseline)
+    PrintBlock("baseline", j["baseline"], BlockConfig(*r.baseline), Limit(c, *r.baseline));
+  PrintBlock("pd baseline", j["pd_baseline"], BlockConfig(r.pd), Limit(c, r.pd));
   if (c.pareto) PrintPareto(r, c.controller.base.type);
   const long n = tune::TotalEvaluations(r);
-  long infeasible = r.pd.infeasible;
+  long infeasible = r.pd.infeasible + (r.baseline ? r.baseline->infeasible : 0);
   if (c.pareto)
     for (const auto& p : r.pareto) infeasible += p.tuned.infeasible;
   else

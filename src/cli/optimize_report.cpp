@@ -54,11 +54,12 @@ namespace {
 
 std::string Code(const std::string& s) { return "<code>" + Escape(s) + "</code>"; }
 
-// The file's two blocks: the tuned controller (the top level) and the PD baseline.
+// The file's blocks: the tuned controller (the top level), the industrial baseline (if tuned)
+// and the PD baseline.
 std::vector<std::pair<std::string, const Json*>> Blocks(const Json& j) {
   std::vector<std::pair<std::string, const Json*>> b = {{"controller", &j}};
-  if (j.contains("pd_baseline") && j["pd_baseline"].is_object())
-    b.emplace_back("pd_baseline", &j["pd_baseline"]);
+  for (const char* k : {"baseline", "pd_baseline"})
+    if (j.contains(k) && j[k].is_object()) b.emplace_back(k, &j[k]);
   return b;
 }
 
@@ -250,6 +251,7 @@ void WriteOptimizeReport(const std::string& path, const std::string& controller_
                  "the spectral radius and the damping, relative for the gain and delay "
                  "margins): the constraints that hold the gains where they are.");
   MarginSection(page, "controller", j);
+  if (j.contains("baseline")) MarginSection(page, "baseline", j["baseline"]);
   if (j.contains("pd_baseline")) MarginSection(page, "pd_baseline", j["pd_baseline"]);
 
   std::vector<std::string> sources = {controller_file, convergence_csv};

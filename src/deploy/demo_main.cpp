@@ -155,7 +155,8 @@ int main(int argc, char** argv) {
   Args a;
   app.add_option("controller", a.controller, "CONTROLLER.json (hydtune.controller/1)")->required();
   app.add_option("plant", a.plant, "the rig: a plant file (hydtune.plant/1)")->required();
-  app.add_option("--use", a.use, "controller | pd_baseline")->check(CLI::IsMember({"controller", "pd_baseline"}));
+  app.add_option("--use", a.use, "controller | baseline | pd_baseline")
+      ->check(CLI::IsMember({"controller", "baseline", "pd_baseline"}));
   app.add_option("--rate-limit", a.rate_limit, "command rate limit [m/s] (0: none)")->check(CLI::NonNegativeNumber);
   app.add_option("--start", a.start, "start at rest at this extension [m]");
   app.add_option("--steps", a.steps, "set-points [m extension], 1.5 s each");

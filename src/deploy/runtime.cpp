@@ -17,14 +17,9 @@
 
 namespace hydtune::deploy {
 
-Runtime Runtime::Load(const std::string& file, const std::string& use,
-                      const RuntimeOptions& options) {
-  const Json j = LoadJsonFile(file);
-  if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
-    throw InputError(file + ": key 'schema': expected \"hydtune.controller/1\"");
-  ObjectReader root(j, file, "");
-  const double w = options.prefilter_bandwidth;
-  const int n = options.prefilter_order;
+void Runtime::CheckOptions(const RuntimeOptions& o) {
+  const double w = o.prefilter_bandwidth;
+  const int n = o.prefilter_order;
   if (!(std::isfinite(w) && w > 0.0))
     throw InputError("RuntimeOptions.prefilter_bandwidth: expected a finite value > 0 rad/s, got " +
                      std::to_string(w));
@@ -33,10 +28,15 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
                      std::to_string(kSmoothStepMinOrder) + ".." +
                      std::to_string(kSmoothStepMaxOrder) + " (a C^5 reference), got " +
                      std::to_string(n));
-  Runtime r;
-  r.o_ = options;
-  const double rate = root.Positive("sample_rate", Dimension::kCyclicFrequency);
-  r.dt_ = 1.0 / rate;
+  if (!(o.min_supply_fraction >= 0.0 && o.min_supply_fraction < 1.0))
+    throw InputError("RuntimeOptions.min_supply_fraction: expected 0 <= fraction < 1, got " +
+                     std::to_string(o.min_supply_fraction));
+  if (o.frozen_samples < 0)
+    throw InputError("RuntimeOptions.frozen_samples: expected >= 0 (0: off), got " +
+                     std::to_string(o.frozen_samples));
+}
+
+void Runtime::BuildPrefilter(double w, int n) {
   // Prefilter in the gap coordinates (runtime.h), the set-point held over the sample, so
   // d_1' = -w d_1, d_i' = w (d_{i-1} - d_i), y' = w d_n; exp(A dt) is its exact ZOH step.
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + 1, n + 1);
@@ -44,83 +44,106 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
     a(i, i) = -w;
     a(i + 1, i) = w;
   }
-  const Eigen::MatrixXd phi = (a * r.dt_).exp();
+  const Eigen::MatrixXd phi = (a * dt_).exp();
   if (!phi.allFinite())
     throw InputError("RuntimeOptions.prefilter_bandwidth: " + std::to_string(w) +
                      " rad/s is too high for the sample period");
-  r.n_ = n;
+  n_ = n;
   for (int i = 0; i <= n; ++i)
-    for (int j = 0; j <= n; ++j) r.phi_[i * (kMaxOrder + 1) + j] = phi(i, j);
+    for (int j = 0; j <= n; ++j) phi_[i * (kMaxOrder + 1) + j] = phi(i, j);
   // y^(k) = w^k (d/dt gaps)^(k-1) d_n = w^k sum_j C(k-1, j) (-1)^j d_{n-k+1+j}: gaps 2..n only
   // (order >= 6), so the derivatives at a sample do not depend on that sample's set-point.
   for (int k = 1; k < kSignalOrder; ++k) {
     double c = std::pow(w, k);
     for (int j = 0; j < k; ++j) {
-      r.out_[k][n - k + j] = c;
+      out_[k][n - k + j] = c;
       c *= -static_cast<double>(k - 1 - j) / (j + 1);
     }
   }
-  // The law's model: the controller block's own "model" (model-based laws), else the default
-  // plant, with the spool limit from "saturation". Each block is parsed once, into a typed config.
-  if (use != "controller" && use != "pd_baseline")
-    throw InputError(file + ": use '" + use + "': expected \"controller\" or \"pd_baseline\"");
-  // A failed search's least-violating gains are there for diagnosis, not for a rig.
-  const ObjectReader block = use == "controller" ? root : root.Object("pd_baseline");
+}
+
+namespace {
+
+// The law's own model, if the type has one (model-based laws carry it inline).
+const PlantParams<double>* LawModel(const ControllerConfig& k) {
+  if (k.type == "backstepping" || k.type == "adaptive_backstepping") return &k.backstepping.model;
+  if (k.type == "pd_ff") return &k.pd_ff.model;
+  return nullptr;
+}
+
+}  // namespace
+
+void Runtime::LoadLaw(const std::string& file, ObjectReader& root, const std::string& use) {
+  if (use != "controller" && use != "baseline" && use != "pd_baseline")
+    throw InputError(file + ": use '" + use +
+                     "': expected \"controller\", \"baseline\" or \"pd_baseline\"");
+  // A failed search's least-violating gains are there for diagnosis, not for a rig. Missing
+  // or non-object blocks are InputErrors naming the key (ObjectReader::Object).
+  ObjectReader block = use == "controller" ? root : root.Object(use);
+  const std::string prefix = use == "controller" ? "" : use + ".";
   if (block.json().contains("feasible") && block.json()["feasible"] == false)
-    throw InputError(file + ": key '" + (use == "controller" ? std::string("feasible")
-                                                              : std::string("pd_baseline.feasible")) +
-                     "': false: the search found no gains that pass its checks (see \"diagnosis\"); "
-                     "refusing to run them on a rig");
+    throw InputError(file + ": key '" + prefix +
+                     "feasible': false: the search found no gains that pass its checks (see "
+                     "\"diagnosis\"); refusing to run them on a rig");
   const auto slash = file.find_last_of('/');
   const std::string dir = slash == std::string::npos || slash == 0 ? "." : file.substr(0, slash);
-  // Missing or non-object blocks are InputErrors naming the key (ObjectReader::Object).
+  // The law's model: the block's own "model" (model-based laws), else the file's tuned plant
+  // (a four_way tune writes it: a law without a model of its own, pd, runs on its
+  // configuration, stroke and pressures), else the default plant; the spool limit from
+  // "saturation". Each block is parsed once, into a typed config.
   PlantParams<double> model;
-  // The tuned plant (a four_way tune writes it): a law without a model of its own (pd) runs on
-  // its configuration, stroke and pressures.
   const bool has_plant = root.json().contains("plant");
   if (has_plant) model = PlantFromReference(root.Raw("plant"), dir, file, "plant").params;
   model.valve.spool_limit = root.Object("saturation").Positive("spool_limit", Dimension::kLength);
-  const ControllerConfig main = ControllerConfigFromJson(root.Object("controller"), model, dir);
-  if (main.type == "backstepping" || main.type == "adaptive_backstepping") {
+  const ControllerConfig k = ControllerConfigFromJson(block.Object("controller"), model, dir);
+  if (const PlantParams<double>* law = LawModel(k)) {
     const double limit = model.valve.spool_limit;
-    if (has_plant && main.backstepping.model.configuration != model.configuration)
-      throw InputError(file + ": key 'controller.model.configuration': \"" +
-                       ConfigurationName(main.backstepping.model.configuration) +
-                       "\", but the file's plant is \"" + ConfigurationName(model.configuration) +
+    if (has_plant && law->configuration != model.configuration)
+      throw InputError(file + ": key '" + prefix + "controller.model.configuration': \"" +
+                       ConfigurationName(law->configuration) + "\", but the file's plant is \"" +
+                       ConfigurationName(model.configuration) +
                        "\": a law runs on the rig it was tuned for");
-    model = main.backstepping.model;
+    model = *law;
     model.valve.spool_limit = limit;
   }
-  r.model_ = model;
-  r.law_ = MakeController(use == "controller" ? main
-                                              : ControllerConfigFromJson(
-                                                    root.Object("pd_baseline").Object("controller"),
-                                                    model, dir));
+  model_ = model;
+  law_ = MakeController(k);
   // A rig measures x, p_c, p_s and x_v only.
-  if (const unsigned reads = r.law_->ReadsChannels()) {
-    const std::string block_path = use == "pd_baseline" ? "pd_baseline.controller" : "controller";
-    const std::string type = r.law_->type();
+  if (const unsigned reads = law_->ReadsChannels()) {
+    const std::string type = law_->type();
     const std::string key = type == "pd" ? "velocity" : "observer";
-    throw InputError(file + ": key '" + block_path + "." + key + "': the " + type + " " +
+    throw InputError(file + ": key '" + prefix + "controller." + key + "': the " + type + " " +
                      (type == "pd" ? "controller" : "law") + " reads " + ChannelNames(reads) +
                      ", which a rig does not measure: " + ChannelRemedy(type));
   }
-  const double ps = model.supply_pressure;
-  r.null_ = model.configuration == Configuration::kFourWay
-                ? FourWayNullSpool(model, FourWayStaticPressures(model, ps)[0], ps)
-                : NullSpool(model, StaticPressure(model, ps), ps);
-  if (!(options.min_supply_fraction >= 0.0 && options.min_supply_fraction < 1.0))
-    throw InputError("RuntimeOptions.min_supply_fraction: expected 0 <= fraction < 1, got " +
-                     std::to_string(options.min_supply_fraction));
-  if (options.frozen_samples < 0)
-    throw InputError("RuntimeOptions.frozen_samples: expected >= 0 (0: off), got " +
-                     std::to_string(options.frozen_samples));
-  const double v_max = model.flow_coefficient * model.valve.spool_limit *
-                       std::sqrt(std::max(model.supply_pressure - model.tank_pressure, 0.0)) /
-                       std::min(model.piston_area, model.annulus_area);
-  r.max_step_ = options.max_position_step < 0.0 ? 1.25 * v_max * r.dt_ : options.max_position_step;
-  r.spool_open_ = options.frozen_spool_open < 0.0 ? 0.02 * model.valve.spool_limit
-                                                  : options.frozen_spool_open;
+}
+
+void Runtime::SetFaultThresholds(const RuntimeOptions& o) {
+  const PlantParams<double>& m = model_;
+  const double ps = m.supply_pressure;
+  null_ = m.configuration == Configuration::kFourWay
+              ? FourWayNullSpool(m, FourWayStaticPressures(m, ps)[0], ps)
+              : NullSpool(m, StaticPressure(m, ps), ps);
+  const double v_max = m.flow_coefficient * m.valve.spool_limit *
+                       std::sqrt(std::max(m.supply_pressure - m.tank_pressure, 0.0)) /
+                       std::min(m.piston_area, m.annulus_area);
+  max_step_ = o.max_position_step < 0.0 ? 1.25 * v_max * dt_ : o.max_position_step;
+  spool_open_ = o.frozen_spool_open < 0.0 ? 0.02 * m.valve.spool_limit : o.frozen_spool_open;
+}
+
+Runtime Runtime::Load(const std::string& file, const std::string& use,
+                      const RuntimeOptions& options) {
+  const Json j = LoadJsonFile(file);
+  if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
+    throw InputError(file + ": key 'schema': expected \"hydtune.controller/1\"");
+  ObjectReader root(j, file, "");
+  CheckOptions(options);
+  Runtime r;
+  r.o_ = options;
+  r.dt_ = 1.0 / root.Positive("sample_rate", Dimension::kCyclicFrequency);
+  r.BuildPrefilter(options.prefilter_bandwidth, options.prefilter_order);
+  r.LoadLaw(file, root, use);
+  r.SetFaultThresholds(options);
   r.Reset();
   return r;
 }

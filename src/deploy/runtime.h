@@ -11,6 +11,10 @@
 #include "core/controller.h"
 #include "core/signals.h"
 
+namespace hydtune {
+class ObjectReader;  // io/json_reader.h
+}  // namespace hydtune
+
 namespace hydtune::deploy {
 
 enum Fault : unsigned {
@@ -76,7 +80,8 @@ class Runtime {
  public:
   // InputError (naming the file and key, or the option) on a bad file or bad options, or a
   // controller that reads v or x_v' (a rig does not measure them: backstepping needs an
-  // "observer", pd "velocity": "filter"). `use`: "controller" | "pd_baseline". The rig's
+  // "observer", pd "velocity": "filter"). `use`: "controller" | "baseline" (the industrial
+  // pd_ff) | "pd_baseline". The rig's
   // configuration (which pressures Step needs) is the file's "plant" (written for a four_way
   // tune), else the law's model, else three-way.
 
@@ -113,6 +118,12 @@ class Runtime {
   // kFaultNonFinite for a NaN/inf value, else kFaultOutOfRange outside the model's domain.
   unsigned Check(const RigMeasurement& m, const SignalSample& ref) const noexcept;
   void RestPrefilter(double x) noexcept;
+  // Load's parts: the options' checks, the prefilter's exact step, the law from the block
+  // `use`, and the sensor-fault thresholds from the law's model.
+  static void CheckOptions(const RuntimeOptions& o);
+  void BuildPrefilter(double w, int n);
+  void LoadLaw(const std::string& file, ObjectReader& root, const std::string& use);
+  void SetFaultThresholds(const RuntimeOptions& o);
 
   // The sensor-fault checks of the latest sample (updates the history they need).
   unsigned SensorFaults(const RigMeasurement& m) noexcept;

@@ -42,6 +42,8 @@ std::vector<std::string> FreeableGains(const Json& spec, const std::string& type
   if (type == "pd" && spec.contains("velocity") && spec["velocity"] == "filter")
     probe.pd.velocity = PdVelocity::kFilter;
   if (type != "pd" && spec.contains("observer")) probe.backstepping.observer = ObserverConfig{};
+  if (type == "pd_ff" && spec.contains("pressure_feedback") && spec["pressure_feedback"] == true)
+    probe.pd_ff.gains.pressure_feedback = true;
   return GainNames(probe);
 }
 
@@ -97,7 +99,7 @@ ControllerSpec ControllerSpecFromJson(ObjectReader r, const std::string& default
   ControllerSpec s;
   s.path = r.path();
   const std::string type =
-      r.Choice("type", {"backstepping", "adaptive_backstepping", "pd"}, default_type);
+      r.Choice("type", {"backstepping", "adaptive_backstepping", "pd_ff", "pd"}, default_type);
   if (auto st = r.OptionalObject("stability")) {
     stability_override = st->json();
     ReadStabilityOptions(*st, StabilityOptions{});
@@ -131,9 +133,10 @@ void ReadPlant(ObjectReader& r, const std::string& plant_file, TuneConfig& c) {
   c.plant_file = c.plant.source;
 }
 
-// "controller" and "pd_baseline" (default: PD with kp in [0.01, 10], kd in [1e-6, 0.1] s).
+// "controller", "pd_baseline" (default: PD with kp in [0.01, 10], kd in [1e-6, 0.1] s) and
+// the optional "baseline" (type pd_ff).
 void ReadControllerSpecs(ObjectReader& r, TuneConfig& c, Json& controller_stability,
-                         Json& pd_stability) {
+                         Json& pd_stability, Json& baseline_stability) {
   const std::string base = DirName(c.file);
   c.controller = ControllerSpecFromJson(r.Object("controller"), "backstepping", c.plant, base,
                                         controller_stability);
@@ -145,6 +148,11 @@ void ReadControllerSpecs(ObjectReader& r, TuneConfig& c, Json& controller_stabil
                                   pd_stability);
   }
   if (c.pd.base.type != "pd") r.Fail("pd_baseline", "the baseline must be of type pd");
+  if (auto o = r.OptionalObject("baseline")) {
+    c.baseline = ControllerSpecFromJson(*o, "pd_ff", c.plant, base, baseline_stability);
+    if (c.baseline->base.type != "pd_ff")
+      r.Fail("baseline", "expected \"type\": \"pd_ff\" (the industrial baseline)");
+  }
 }
 
 // "defaults": run settings shared by the scenarios (returned as a reader over them), and
@@ -396,8 +404,9 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   ReadPlant(r, plant_file, c);
   c.sample_rate = r.Positive("sample_rate", Dimension::kCyclicFrequency, 1000.0);
   c.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 31)));
-  Json controller_stability = Json::object(), pd_stability = Json::object();
-  ReadControllerSpecs(r, c, controller_stability, pd_stability);
+  Json controller_stability = Json::object(), pd_stability = Json::object(),
+       baseline_stability = Json::object();
+  ReadControllerSpecs(r, c, controller_stability, pd_stability, baseline_stability);
   std::vector<bool> on_samples;
   ReadScenarios(r, c, on_samples);
   ReadCost(r, c);
@@ -409,6 +418,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   c.ranges = ReadParameterRanges(c.plant.params, r, "ranges");
   ApplySpecStability(path, controller_stability, c.controller, c.stability);
   ApplySpecStability(path, pd_stability, c.pd, c.stability);
+  if (c.baseline) ApplySpecStability(path, baseline_stability, *c.baseline, c.stability);
   ReadAlgorithm(r, c);
   ReadPareto(r, c);
   for (auto& s : c.scenarios) s.settings.wall_budget_s = c.scenario_wall_budget;

@@ -27,14 +27,14 @@ struct FreeGain {
 };
 
 struct ControllerSpec {
-  // The controller as read ("backstepping", "adaptive_backstepping" or "pd"): fixed options
+  // The controller as read ("backstepping", "adaptive_backstepping", "pd_ff" or "pd"): fixed options
   // and gains, the free gains at their start values.
   ControllerConfig base;
   std::vector<FreeGain> free;
   // The law's model as read (name and identification record, for CONTROLLER.json); its
-  // parameters are base.backstepping.model. The backstepping types only.
+  // parameters are base.backstepping.model (base.pd_ff.model). The model-based types only.
   PlantConfig model;
-  std::string path;            // key path in the tune file ("controller", "pd_baseline")
+  std::string path;  // key path in the tune file ("controller", "baseline", "pd_baseline")
   StabilityOptions stability;  // the tune's "stability" block with the spec's own applied
 };
 
@@ -80,6 +80,9 @@ struct TuneConfig {
   std::string plant_file;  // resolved path; "" if inline
   double sample_rate = 1000.0;  // [Hz]
   ControllerSpec controller, pd;
+  // "baseline": the industrial controller ("pd_ff", core/pd_ff.h) tuned beside the main one
+  // with the same cost, scenarios, rig conditions and checks; absent: none is tuned.
+  std::optional<ControllerSpec> baseline;
   std::vector<Scenario> scenarios;
   CostWeights cost;
   StabilityOptions stability;

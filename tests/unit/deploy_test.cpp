@@ -67,10 +67,14 @@ std::string WriteControllerFile(bool observer = true, bool filter = true, int de
   if (observer) ctl["observer"] = Json::object();
   Json pd = {{"type", "pd"}, {"kp", 0.2}, {"kd", 1e-5}};
   if (filter) pd["velocity"] = "filter";
-  if (delay) ctl["computation_delay"] = pd["computation_delay"] = delay;
+  Json ff = {{"type", "pd_ff"}, {"kp", 20.0}, {"ki", 200.0}, {"ff_acceleration", 4.7e-3},
+             {"ff_jerk", 1.5e-5}, {"pressure_feedback", true}, {"kf", 1e-5},
+             {"model", PlantToJson(plant)}};
+  if (delay) ctl["computation_delay"] = pd["computation_delay"] = ff["computation_delay"] = delay;
   Json j = {{"schema", "hydtune.controller/1"}, {"sample_rate", 1000.0},
             {"saturation", {{"spool_limit", plant.params.valve.spool_limit}}},
             {"controller", ctl},
+            {"baseline", {{"controller", ff}}},
             {"pd_baseline", {{"controller", pd}}}};
   const std::string path = ::testing::TempDir() + "/deploy_test_controller_" +
                            std::to_string(observer) + std::to_string(filter) +
@@ -84,7 +88,7 @@ RigMeasurement Rig(const State<double>& s, double ps) { return {s[kX], s[kPc], p
 TEST(Deploy, ReplaysASimulateRunBitForBitWithoutAllocating) {
   const auto p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
   for (int delay : {0, 1})
-  for (const char* use : {"controller", "pd_baseline"}) {
+  for (const char* use : {"controller", "baseline", "pd_baseline"}) {
     const std::string file = WriteControllerFile(true, true, delay);
     const Json spec = {{"file", file}, {"use", use}};
     auto sim_law = ControllerFromJson(ObjectReader(spec, "test", "controller"), p, ".");
@@ -475,7 +479,8 @@ TEST(Deploy, MissingBlocksAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("'controller'"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(Runtime::Load(WriteControllerFile(), "baseline"), InputError);
+  EXPECT_THROW(Runtime::Load(path, "baseline"), InputError);
+  EXPECT_THROW(Runtime::Load(WriteControllerFile(), "pd_ff"), InputError);  // not a block
 }
 
 }  // namespace
