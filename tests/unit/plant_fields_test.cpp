@@ -122,12 +122,17 @@ TEST(PlantFields, NamesAreTheUniqueKeysOfAWrittenPlantFile) {
     keys.erase("schema");
     keys.erase("name");
     keys.erase("configuration");
+    // A field written only when nonzero (valve.null_offset) is absent at its default 0.
     VisitFieldInfo([&](const FieldInfo& f) {
-      if (f.AppliesTo(plant.params.configuration)) applying.insert(std::string(f.name));
+      if (f.AppliesTo(plant.params.configuration) && !f.written_if_nonzero)
+        applying.insert(std::string(f.name));
     });
     EXPECT_EQ(keys, applying);
     all.insert(keys.begin(), keys.end());
   }
+  VisitFieldInfo([&](const FieldInfo& f) {
+    if (f.written_if_nonzero) all.insert(std::string(f.name));
+  });
   EXPECT_EQ(all, names);
   EXPECT_EQ(FieldIndex("viscous"), -1);
   EXPECT_FALSE(FindField("valve_frequency"));
