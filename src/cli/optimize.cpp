@@ -127,6 +127,30 @@ std::string OutStem(const std::string& out) {
   return out;
 }
 
+// The blocks' tables, the Pareto sweep, the evaluation count and the files written.
+void PrintSummary(const tune::TuneConfig& c, const tune::TuneResult& r, const Json& j,
+                  int threads, double wall, const std::vector<std::string>& written,
+                  bool interrupted) {
+  PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j, BlockConfig(r.controller),
+             Limit(c, r.controller));
+  if (r.baseline)
+    PrintBlock("baseline", j["baseline"], BlockConfig(*r.baseline), Limit(c, *r.baseline));
+  PrintBlock("pd baseline", j["pd_baseline"], BlockConfig(r.pd), Limit(c, r.pd));
+  if (c.pareto) PrintPareto(r, c.controller.base.type);
+  const long n = tune::TotalEvaluations(r);
+  long infeasible = r.pd.infeasible + (r.baseline ? r.baseline->infeasible : 0);
+  if (c.pareto)
+    for (const auto& p : r.pareto) infeasible += p.tuned.infeasible;
+  else
+    infeasible += r.controller.infeasible;
+  std::printf("\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
+              "%d threads\n", n, infeasible, wall, wall > 0.0 ? n / wall : 0.0, threads);
+  std::string names;
+  for (const auto& w : written) names += (names.empty() ? "" : ", ") + w;
+  std::printf("written: %s%s\n", names.c_str(),
+              interrupted ? " (incomplete: interrupted by SIGINT)" : "");
+}
+
 int Run(const OptimizeArgs& a) {
   const tune::TuneConfig c = tune::LoadTune(a.tune, a.plant);
   const std::string pareto_csv = OutStem(a.out) + "_pareto.csv";
@@ -204,24 +228,7 @@ int Run(const OptimizeArgs& a) {
                         pareto_plot, {a.tune, c.plant_file});
     written.push_back(report);
   }
-  PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j, BlockConfig(r.controller),
-             Limit(c, r.controller));
-  if (r.baseline)
-    PrintBlock("baseline", j["baseline"], BlockConfig(*r.baseline), Limit(c, *r.baseline));
-  PrintBlock("pd baseline", j["pd_baseline"], BlockConfig(r.pd), Limit(c, r.pd));
-  if (c.pareto) PrintPareto(r, c.controller.base.type);
-  const long n = tune::TotalEvaluations(r);
-  long infeasible = r.pd.infeasible + (r.baseline ? r.baseline->infeasible : 0);
-  if (c.pareto)
-    for (const auto& p : r.pareto) infeasible += p.tuned.infeasible;
-  else
-    infeasible += r.controller.infeasible;
-  std::printf("\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
-              "%d threads\n", n, infeasible, wall, wall > 0.0 ? n / wall : 0.0, o.threads);
-  std::string names;
-  for (const auto& w : written) names += (names.empty() ? "" : ", ") + w;
-  std::printf("written: %s%s\n", names.c_str(),
-              interrupted ? " (incomplete: interrupted by SIGINT)" : "");
+  PrintSummary(c, r, j, o.threads, wall, written, interrupted);
   if (!r.controller.best) {
     // The file keeps the PD baseline and the least-violating gains ("feasible": false, which
     // the deploy runtime refuses); the search itself failed, or was interrupted before it
