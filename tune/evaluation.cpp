@@ -1,6 +1,7 @@
 #include "tune/evaluation.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -155,10 +156,10 @@ int ActiveTerm(const PointReport& p) {
 
 // A point's active requirement in words, "<what> <value> <relation> the floor <floor>".
 std::string TermText(const PointReport& p, const StabilityOptions& o, double sample_rate,
-                     const char* relation) {
+                     const char* relation, int term) {
   char buf[256];
   const double floor_dm = o.min_delay_margin > 0.0 ? o.min_delay_margin : 1.0 / sample_rate;
-  switch (ActiveTerm(p)) {
+  switch (term) {
     case 0:
       std::snprintf(buf, sizeof buf, "decay rate %.3g 1/s %s the floor %.3g 1/s", p.decay_rate,
                     relation, o.min_decay_rate);
@@ -190,18 +191,37 @@ std::string FailureText(const PointReport& p) {
   return buf;
 }
 
+// The relative margin of each requirement a stable point's criterion judges (value / floor - 1;
+// +inf for one it does not judge or without a floor), as a person reads "how close".
+std::array<double, 4> RelativeMargins(const PointReport& p, const StabilityOptions& o) {
+  constexpr double kNone = INFINITY;
+  const bool damping = p.criterion != Criterion::kMargins,
+             margins = p.criterion != Criterion::kDamping;
+  return {o.min_decay_rate > 0.0 ? p.decay_rate / o.min_decay_rate - 1.0 : kNone,
+          damping && o.min_damping > 0.0 ? p.min_damping / o.min_damping - 1.0 : kNone,
+          margins ? p.gain_margin_margin : kNone, margins ? p.delay_margin_margin : kNone};
+}
+
 }  // namespace
 
 std::string LimitingMargin(const std::vector<PointReport>& pts, const StabilityOptions& o,
                            double sample_rate) {
-  const PointReport* worst = nullptr;
-  for (const auto& p : pts)
-    if (!worst || p.violation() > worst->violation()) worst = &p;
-  if (!worst) return "no stability points";
-  const std::string failed = FailureText(*worst);
-  if (!failed.empty()) return "'" + worst->name + "': " + failed;
-  return TermText(*worst, o, sample_rate, worst->violation() > 0.0 ? "below" : "above") + " at '" +
-         worst->name + "'";
+  if (pts.empty()) return "no stability points";
+  for (const auto& p : pts) {  // a failed or unstable point is what limits
+    const std::string failed = FailureText(p);
+    if (!failed.empty()) return "'" + p.name + "': " + failed;
+  }
+  const PointReport* at = nullptr;
+  int term = 0;
+  double least = INFINITY;
+  for (const auto& p : pts) {
+    const std::array<double, 4> m = RelativeMargins(p, o);
+    for (int k = 0; k < 4; ++k)
+      if (m[k] < least) least = m[k], at = &p, term = k;
+  }
+  if (!at) return "no requirement with a floor";
+  return TermText(*at, o, sample_rate, least < 0.0 ? "below" : "above", term) + " at '" + at->name +
+         "'";
 }
 
 std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, double sample_rate) {
@@ -212,8 +232,9 @@ std::string DescribeViolation(const Evaluation& e, const StabilityOptions& o, do
     if (p.violation() > 0.0 && (!worst || p.violation() > worst->violation())) worst = &p;
   if (worst) {
     const std::string failed = FailureText(*worst);
-    out += "stability point '" + worst->name +
-           "': " + (failed.empty() ? TermText(*worst, o, sample_rate, "below") : failed);
+    out +=
+        "stability point '" + worst->name + "': " +
+        (failed.empty() ? TermText(*worst, o, sample_rate, "below", ActiveTerm(*worst)) : failed);
   }
   const ScenarioResult* ws = nullptr;
   for (const auto& s : e.scenarios)
