@@ -251,13 +251,16 @@ TEST(Experiment, ControllerFileReferencesAreResolvedBesideTheExperiment) {
     EXPECT_EQ(a.data, b.data) << "run " << i;
     EXPECT_NE(a.data, c.data) << "run " << i;
   }
-  // A missing file, and a "use" that is neither block, name the key.
+  // A missing file, a "use" that is no block, and a block the file lacks name the key.
   j["runs"][0]["controller"] = {{"file", "missing.json"}};
   EXPECT_TRUE(Contains(FailureOf([&] { ExperimentFromJson(j, dir + "/exp.json"); }),
                        "missing.json"));
-  j["runs"][0]["controller"] = {{"file", "tuned.controller.json"}, {"use", "baseline"}};
+  j["runs"][0]["controller"] = {{"file", "tuned.controller.json"}, {"use", "pd_ff"}};
   EXPECT_TRUE(Contains(FailureOf([&] { ExperimentFromJson(j, dir + "/exp.json"); }),
                        "runs[0].controller.use"));
+  j["runs"][0]["controller"] = {{"file", "tuned.controller.json"}, {"use", "baseline"}};
+  EXPECT_TRUE(Contains(FailureOf([&] { ExperimentFromJson(j, dir + "/exp.json"); }),
+                       "'baseline'"));
 }
 
 TEST(Experiment, ControllerOptionReplacesEveryFileReference) {
