@@ -25,6 +25,7 @@ std::vector<ConvergenceSeries> ConvergenceSearches(const TuneResult& r) {
           r.pareto[k].tuned));
   }
   out.push_back(Series(r.pd.spec.base.type, r.pd));
+  if (r.baseline) out.push_back(Series("baseline " + r.baseline->spec.base.type, *r.baseline));
   return out;
 }
 

@@ -1,4 +1,4 @@
-// hydtune analyze CONTROLLER.json [--use controller|pd_baseline] [--plant P] [--tune T]
+// hydtune analyze CONTROLLER.json [--use controller|baseline|pd_baseline] [--plant P] [--tune T]
 //                  [--extensions 0.05,0.15,0.25] [--corners] [--as-deployed] [--out DIR]
 //                  [--no-plots] [--no-report]
 // Linearises the one-sample closed loop the stability check uses (plant, valve delay line,
@@ -201,9 +201,7 @@ std::vector<double> RestPoints(const AnalyzeArgs& a, const ControllerInputs& in)
 // under the block's stability options with the loop margins reported.
 std::vector<tune::AnalysisPoint> AnalyzePoints(const AnalyzeArgs& a, const ControllerInputs& in,
                                                const std::vector<double>& ext) {
-  tune::StabilityOptions o =
-      in.tune ? (a.use == "controller" ? in.tune->controller.stability : in.tune->pd.stability)
-              : tune::StabilityOptions{};
+  tune::StabilityOptions o = in.tune ? BlockStability(*in.tune, a.use) : tune::StabilityOptions{};
   o.report_loop = true;
   std::vector<std::pair<std::string, PlantParams<double>>> plants = {{"nominal", in.plant.params}};
   if (a.corners) plants = in.tune->corners;
