@@ -158,4 +158,16 @@ foreach(report_kind simulate identify optimize analyze)
                        LABELS browser)
 endforeach()
 
+# The house rules as tests: no product function over 80 lines (scripts/function_lengths.py), and
+# no tracker numbers (the word issue and a number) in the product, its files or its docs; history is CHANGELOG.md.
+find_program(HYDTUNE_PYTHON3 NAMES python3 REQUIRED)
+add_test(NAME house.function_lengths
+         COMMAND ${HYDTUNE_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py 80
+                 src models identify tune examples
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME house.no_tracker_numbers
+         COMMAND sh -c "! grep -rnIE '[Ii]ssues? [0-9]+|[Ii]ssue #[0-9]+' --exclude-dir='build*' --exclude=CHANGELOG.md src models identify tune experiments examples scripts tests docs README.md CMakeLists.txt"
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(house.function_lengths house.no_tracker_numbers PROPERTIES LABELS quick)
+
 hydtune_check_tiers()

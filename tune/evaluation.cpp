@@ -110,10 +110,13 @@ std::vector<PointReport> StabilityPoints(const TuneConfig& c, const Controller& 
   return pts;
 }
 
+// A NaN violation (a scenario whose metric could not be computed) counts as the worst one:
+// std::max alone would drop it and let the candidate pass.
 double CombinedViolation(const Evaluation& e) {
   double v = -1.0;
-  for (const auto& p : e.stability) v = std::max(v, p.violation());
-  for (const auto& s : e.scenarios) v = std::max(v, s.violation);
+  auto worst = [&v](double x) { v = std::isnan(x) ? kMaxViolation : std::max(v, x); };
+  for (const auto& p : e.stability) worst(p.violation());
+  for (const auto& s : e.scenarios) worst(s.violation);
   return Clamp(v);
 }
 

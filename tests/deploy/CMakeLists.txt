@@ -44,7 +44,7 @@ add_executable(hydtune_deploy_record record_run.cpp)
 target_link_libraries(hydtune_deploy_record PRIVATE hydtune_deploy)
 target_compile_definitions(hydtune_deploy_record PRIVATE
                            HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The Python package (python/CMakeLists.txt) with Debian's /usr/bin/python3.
+# The Python package (src/python/CMakeLists.txt) with Debian's /usr/bin/python3.
 if(TARGET hydtune_python)
   add_test(NAME deploy_python
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python_test.py
@@ -75,3 +75,6 @@ target_compile_definitions(hydtune_safe_state_test PRIVATE
                            HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME deploy_safe_state COMMAND hydtune_safe_state_test)
 set_tests_properties(deploy_safe_state PROPERTIES LABELS quick)
+
+# Every test here has one tier label too (tests/tiers.cmake).
+hydtune_check_tiers()
