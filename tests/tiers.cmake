@@ -1,6 +1,6 @@
 # Test tiers (tests/CMakeLists.txt, docs/testing.md): the labels, the unit suites outside the
 # quick tier, and the functions that register unit suites and JSON cases with their labels.
-set(HYDTUNE_TIERS quick slow statistical regen browser)
+set(HYDTUNE_TIERS quick slow statistical regen browser CACHE INTERNAL "the test tiers")
 
 # Unit suites ("Suite") and single unit tests ("Suite.Test") outside the quick tier, from
 # CTestCostData.txt (Release, this project's 2-core machine): quick means a few seconds at most,
