@@ -23,7 +23,7 @@ for f in hydtune_runtime_load hydtune_runtime_free hydtune_runtime_start hydtune
          hydtune_version; do
   echo "$exported" | grep -qx "$f" || { echo "FAIL: $so does not export $f"; fail=1; }
 done
-if nm -u "$a" 2>/dev/null | grep -Ei 'CVode|ARKStep|N_V|SUN[A-Z]|ceres|nlopt'; then
+if nm -u "$a" 2>/dev/null | grep -E 'CVode|ARKStep|N_V[A-Z]|SUN[A-Z]|ceres|nlopt'; then  # case-sensitive: ASan's __asan_version is no N_V
   echo "FAIL: $a references a solver symbol (above)"; fail=1
 fi
 # The archive: hydtune's C++ functions are local (a few unique template statics remain).
