@@ -57,7 +57,8 @@ T FourWayForce(const PlantParams<P>& p, const T& pa, const T& pb) {
   return pa * p.piston_area - pb * p.annulus_area;
 }
 
-// (F4) and (F5) [Pa/s]. EffectiveBulkModulus is plant.h's floor, applied to each chamber.
+// (F4) and (F5) [Pa/s]. EffectiveBulkModulus is plant.h's floor (and entrained air, eq. (A1)),
+// applied to each chamber.
 template <class T, class P>
 T PressureRateA(const PlantParams<P>& p, const T& x, const T& v, const T& pa, const T& pb,
                 const T& xv, const T& ps) {
@@ -79,6 +80,15 @@ FourWayState<T> FourWayDerivatives(const PlantParams<P>& p, const FourWayState<T
           PressureRateA(p, s[kFwX], s[kFwV], s[kPa], s[kPb], s[kFwXv], ps),
           PressureRateB(p, s[kFwX], s[kFwV], s[kPa], s[kPb], s[kFwXv], ps), s[kFwXvDot],
           SpoolAcceleration(p, s[kFwXv], s[kFwXvDot], u)};
+}
+
+// Flow the supply delivers to a four-way plant, eq. (S1) [m^3/s]: its two P edges, P -> A
+// (open by x_v + x_0 + d) and P -> B (open by d - x_v - x_0).
+template <class T, class P>
+T FourWaySupplyFlow(const PlantParams<P>& p, const FourWayState<T>& s, const T& ps) {
+  const T x = s[kFwXv] + p.valve.null_offset;
+  return EdgeFlow(p.flow_coefficient, T(x + p.underlap), T(ps - s[kPa]), p.laminar_pressure) +
+         EdgeFlow(p.flow_coefficient, T(p.underlap - x), T(ps - s[kPb]), p.laminar_pressure);
 }
 
 // As CheckDomain (plant.h), and also x < L + stroke + V_b0 / a, beyond which the rod-side

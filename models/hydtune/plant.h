@@ -45,6 +45,12 @@ struct ValveParams {
   // passes no net flow away from x_v = 0 (a worn or mis-set valve null). A spool-position sensor
   // reads x_v itself. Written to a plant file only when nonzero (FieldInfo::WrittenIfNonzero).
   T null_offset{0.0};
+  // Command deadband [m of command] on each side of null and total backlash (play) [m] between
+  // the command and the spool's input: ValveDeadband, ValveBacklash. 0: none (the simulator
+  // skips them). Written to a plant file only when nonzero.
+  T deadband_positive{0.0};
+  T deadband_negative{0.0};
+  T backlash{0.0};
 };
 
 // End stops. The control-side chamber keeps `cushion` of length at full retraction, so the
@@ -85,6 +91,10 @@ struct PlantParams {
   T laminar_pressure{1e4};        // p_lam [Pa]: sgn(dp) sqrt|dp| -> dp (dp^2 + p_lam^2)^(-1/4)
   T cavitation_pressure{-1e5};    // p_cav [Pa] gauge: effective beta falls to 0 below p_cav
   T cavitation_width{5e4};        // [Pa]: beta_eff = beta (1 + tanh((p_c - p_cav) / width)) / 2
+  // Rig effects (docs/model.md#rig-effects), each 0 by default (none), written only when nonzero:
+  T air_fraction{0.0};            // eps [-]: free air by volume at atmospheric pressure
+  T supply_droop{0.0};            // R [Pa s/m^3]: the supply's pressure drop per delivered flow
+  T supply_time_constant{0.0};    // tau [s]: how fast the sag follows the flow
   ValveParams<T> valve;
   FrictionParams<T> friction;
   EndStopParams<T> end_stops;
@@ -177,16 +187,38 @@ T ControlVolume(const PlantParams<P>& p, const T& x) {
   return p.dead_volume + p.piston_area * (x - p.retracted_length);
 }
 
+// Atmospheric pressure [Pa]: gauge pressures p are absolute p + kAtmosphericPressure.
+inline constexpr double kAtmosphericPressure = 101325.0;
+// The absolute pressure below which the entrained-air term stops growing (EffectiveBulkModulus):
+// p_abs^2 is replaced by p_abs^2 + kAirPressureFloor^2, a relative change of the air term of
+// (kAirPressureFloor / p_abs)^2 (8e-5 at 1 MPa gauge), so that beta_eff stays finite and smooth
+// through absolute vacuum, where the cavitation floor takes over anyway.
+inline constexpr double kAirPressureFloor = 1e4;
+
+// Entrained air, eq. (A1): 1 / beta_eff = 1 / beta + eps p_atm / p_abs^2 (free air of volume
+// fraction eps at atmospheric pressure, compressed isothermally), as the divisor
+// 1 + eps beta p_atm / (p_abs^2 + p_floor^2) of beta [-]. Exactly 1 for eps = 0.
+template <class T, class P>
+T AirDivisor(const PlantParams<P>& p, const T& pc) {
+  const T pabs = pc + kAtmosphericPressure;
+  return 1.0 + p.air_fraction * p.bulk_modulus * kAtmosphericPressure /
+                   (pabs * pabs + kAirPressureFloor * kAirPressureFloor);
+}
+
 // Effective bulk modulus [Pa]: beta away from cavitation, beta/2 at p_cav, and exponentially
 // small below it, so that a chamber being emptied holds its pressure near the cavitation floor
 // (the fluid outgasses instead of carrying tension). It stays positive, so an inflow always
 // raises p_c. Deviation from beta: 1e-10 relative at 12 widths above p_cav (0.5 MPa).
+// With entrained air (air_fraction > 0) that is divided by AirDivisor, eq. (A1): beta falls at
+// low pressure. Without, the division is skipped (the same bits).
 template <class T, class P>
 T EffectiveBulkModulus(const PlantParams<P>& p, const T& pc) {
   using std::tanh;
   const T z = (pc - p.cavitation_pressure) / p.cavitation_width;
-  if (z > T(20.0)) return p.bulk_modulus;  // 1 - tanh(20) < 1e-17: exact in double (fast path)
-  return p.bulk_modulus * (0.5 + 0.5 * tanh(z));
+  // 1 - tanh(20) < 1e-17: exact in double (fast path)
+  const T beta = z > T(20.0) ? T(p.bulk_modulus) : T(p.bulk_modulus * (0.5 + 0.5 * tanh(z)));
+  if (IsStructurallyZero(p.air_fraction)) return beta;
+  return beta / AirDivisor(p, pc);
 }
 
 // Friction force f_f(v) [N], opposing motion (eq. 5).
@@ -244,6 +276,25 @@ T SaturateCommand(const PlantParams<P>& p, const T& u) {
   return u;
 }
 
+// Valve command deadband, eq. (V1) [m]: u - db+ for u > db+, u + db- for u < -db-, else 0.
+template <class T, class P>
+T ValveDeadband(const ValveParams<P>& v, const T& u) {
+  if (u > v.deadband_positive) return u - v.deadband_positive;
+  if (u < -v.deadband_negative) return u + v.deadband_negative;
+  return T(0.0);
+}
+
+// Valve backlash, eq. (V2), the play operator of total width b [m]: the output stays at
+// `previous` until the input moves more than b / 2 from it, then follows at that distance.
+// Exact for a piecewise-constant input applied piece by piece (the held command).
+template <class T, class P>
+T ValveBacklash(const ValveParams<P>& v, const T& u, const T& previous) {
+  const T half = 0.5 * v.backlash;
+  if (u > previous + half) return u - half;
+  if (u < previous - half) return u + half;
+  return previous;
+}
+
 // Load acceleration for a hydraulic force F [N] on the piston (either configuration):
 //   v' = (F - f_f(v) + m g + F_stop) / m.
 template <class T, class P>
@@ -280,6 +331,27 @@ State<T> Derivatives(const PlantParams<P>& p, const State<T>& s, const T& u, con
   return {s[kV], Acceleration(p, s[kX], s[kV], s[kPc], ps),
           PressureRate(p, s[kX], s[kV], s[kPc], s[kXv], ps), s[kXvDot],
           SpoolAcceleration(p, s[kXv], s[kXvDot], u)};
+}
+
+// Flow the supply delivers to a three-way plant, eq. (S1) [m^3/s]: the P -> control edge of
+// eq. (3), the rod side's -a v (it is at supply and gives back a v when extending), and the
+// leakage c_l (p_s - p_c) to the control side.
+template <class T, class P>
+T SupplyFlow(const PlantParams<P>& p, const State<T>& s, const T& ps) {
+  const T open = s[kXv] + p.valve.null_offset + p.underlap;
+  return EdgeFlow(p.flow_coefficient, open, T(ps - s[kPc]), p.laminar_pressure) -
+         p.annulus_area * s[kV] + p.leakage * (ps - s[kPc]);
+}
+
+// Supply sag, eq. (S2): tau s' = R q_s - s, over one sample of length h with q_s held, exactly:
+// s(h) = e^(-h/tau) s(0) + (1 - e^(-h/tau)) R q_s [Pa]. tau = 0: s = R q_s at once.
+template <class T, class P>
+T SupplySagStep(const PlantParams<P>& p, const T& sag, const T& q_s, double h) {
+  using std::exp;
+  const T target = p.supply_droop * q_s;
+  if (!(p.supply_time_constant > P(0.0))) return target;
+  const T decay = exp(-h / p.supply_time_constant);
+  return decay * sag + (1.0 - decay) * target;
 }
 
 // kExtended: the four-way plant's rod-side volume vanished (four_way.h).

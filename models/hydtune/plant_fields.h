@@ -251,6 +251,25 @@ constexpr void Visit(Visitor& v, P&... p) {
   v(F::Defaulted("cavitation_width", kPressure, "Pa", kPositive)
         .Plausible(1.0, 2e6, 5e4, "cavitation width"),
     p.cavitation_width...);
+  // Rig effects (docs/model.md#rig-effects): 0 is none, and a plant file gets the key only when
+  // it is set. Variable, with absolute variations (the nominal is usually 0).
+  // Entrained air, eq. (A1): a few % of free air by volume at most in a working circuit.
+  v(F::Defaulted("air_fraction", kDimensionless, "-", kNonNegative)
+        .WrittenIfNonzero()
+        .Variable()
+        .Plausible(0.0, 0.2, 0.01, "free-air volume fraction"),
+    p.air_fraction...);
+  // Supply sag, eq. (S2): 1e14 Pa s/m^3 drops 100 bar at 6 L/min.
+  v(F::Defaulted("supply_droop", kDimensionless, "Pa s/m^3", kNonNegative)
+        .WrittenIfNonzero()
+        .Variable()
+        .Plausible(0.0, 1e14, 1e10, "supply droop"),
+    p.supply_droop...);
+  v(F::Defaulted("supply_time_constant", kTime, "s", kNonNegative)
+        .WrittenIfNonzero()
+        .Variable()
+        .Plausible(0.0, 100.0, 0.02, "supply time constant"),
+    p.supply_time_constant...);
   v(F::Required("valve.natural_frequency", kFrequency, "rad/s", kPositive)
         .Variable()
         .Plausible(10.0, 2e4, 1500.0, "valve natural frequency"),  // 1.6 Hz .. 3.2 kHz
@@ -271,6 +290,26 @@ constexpr void Visit(Visitor& v, P&... p) {
         .WrittenIfNonzero()
         .Plausible(-1e-3, 1e-3, 1e-5, "valve null offset"),
     p.valve.null_offset...);
+  // Command deadband on each side of null and total backlash, eqs. (V1), (V2) [m of command]:
+  // below the spool limit, or the valve never opens.
+  v(F::Defaulted("valve.deadband_positive", kLength, "m", kNonNegative)
+        .Below("valve.spool_limit")
+        .WrittenIfNonzero()
+        .Variable()
+        .Plausible(0.0, 1e-2, 1e-5, "valve deadband"),
+    p.valve.deadband_positive...);
+  v(F::Defaulted("valve.deadband_negative", kLength, "m", kNonNegative)
+        .Below("valve.spool_limit")
+        .WrittenIfNonzero()
+        .Variable()
+        .Plausible(0.0, 1e-2, 1e-5, "valve deadband"),
+    p.valve.deadband_negative...);
+  v(F::Defaulted("valve.backlash", kLength, "m", kNonNegative)
+        .Below("valve.spool_limit")
+        .WrittenIfNonzero()
+        .Variable()
+        .Plausible(0.0, 1e-2, 1e-5, "valve backlash"),
+    p.valve.backlash...);
   v(F::Required("friction.viscous", kViscousFriction, "N s/m", kNonNegative)
         .Variable()
         .Plausible(0.0, 1e8, 1e3, "viscous friction"),  // seals .. presses of 100 t
