@@ -144,6 +144,17 @@ StepMetrics StepResponse(const RunTrace& tr, double spool_limit, double sample_r
   return sm;
 }
 
+// Modelled end stops: how long the piston is past either stop (EndStopForce's contact zone).
+double EndStopContact(const RunTrace& tr, const PlantParams<double>& plant, double sample_rate) {
+  const std::size_t cx = tr.Column("x");
+  std::size_t contact = 0;
+  for (std::size_t i = 0; i < tr.rows(); ++i) {
+    const double ext = tr.at(i, cx) - plant.retracted_length;
+    contact += ext < plant.end_stops.cushion || ext > plant.stroke;
+  }
+  return static_cast<double>(contact) / sample_rate;
+}
+
 }  // namespace
 
 RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr,
@@ -158,6 +169,7 @@ RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr,
   AdaptiveEstimates(tr, plant, &m);
   if (auto f = s.reference->SineFrequency(); f && count > 10) SineResponse(tr, *f, &m);
   if (step) m.step = StepResponse(tr, spool_limit, s.sample_rate, *step);
+  if (plant.end_stops.modelled) m.end_stop_contact_s = EndStopContact(tr, plant, s.sample_rate);
   return m;
 }
 

@@ -28,6 +28,8 @@ struct RunMetrics {
   std::optional<StepMetrics> step;
   double residual_motion_m = 0.0;           // peak-to-peak / 2 of x in the window
   double early_rms_error_m = 0.0;           // over the first quarter of the run
+  // Modelled end stops: samples of the whole run past a stop (in contact), times the period [s].
+  std::optional<double> end_stop_contact_s;
   // Adaptive runs: final estimates and their errors against the true plant [%].
   std::optional<double> theta1_final, theta2_final, theta1_error_percent, theta2_error_percent,
       c_error_percent;

@@ -6,12 +6,15 @@
 namespace hydtune {
 namespace {
 
-bool AnyChannel(const ChannelConfig& c) { return c.noise > 0.0 || c.quantization > 0.0; }
+bool AnyChannel(const ChannelConfig& c) {
+  return c.noise > 0.0 || c.quantization > 0.0 || c.bias != 0.0;
+}
 
 }  // namespace
 
 bool SensorsConfig::any() const {
   return AnyChannel(x) || AnyChannel(pc) || AnyChannel(ps) || AnyChannel(xv) ||
+         (pa && AnyChannel(*pa)) || (pb && AnyChannel(*pb)) ||
          v.source != "true" || AnyChannel(v.channel) || xv_dot.source != "true" ||
          AnyChannel(xv_dot.channel);
 }
@@ -48,7 +51,8 @@ Sensors::Sensors(const SensorsConfig& c, std::uint64_t seed)
 double Sensors::Channel(const ChannelConfig& c, double v) {
   // Draw even when noise is 0 so that enabling one channel does not shift the others' noise.
   const double n = normal_(rng_);
-  double out = v + c.noise * n;
+  // Without a bias, v + 0 would turn a -0 into +0: the sum is skipped (the same bits).
+  double out = c.bias != 0.0 ? (v + c.bias) + c.noise * n : v + c.noise * n;
   if (c.quantization > 0.0) out = c.quantization * std::round(out / c.quantization);
   return out;
 }
@@ -108,8 +112,8 @@ Measurement Sensors::Measure(const FourWayState<double>& s, double ps, double dt
     for (; skipped_draws_ > 0; --skipped_draws_) normal_(rng_);
   }
   m.x = Channel(c_.x, s[kFwX]);
-  m.pa = Channel(c_.pc, s[kPa]);
-  m.pb = Channel(c_.pc, s[kPb]);
+  m.pa = Channel(c_.PaChannel(), s[kPa]);
+  m.pb = Channel(c_.PbChannel(), s[kPb]);
   m.ps = Channel(c_.ps, ps);
   m.xv = Channel(c_.xv, s[kFwXv]);
   m.v = Velocity(c_.v, s[kFwV], m.x, dt, v_est_);

@@ -1,10 +1,11 @@
-// Sensors: each channel adds seeded Gaussian noise and rounds to a quantisation step. Velocities
+// Sensors: each channel adds a bias and seeded Gaussian noise and rounds to a quantisation step. Velocities
 // are either sensed (true value + noise), estimated from the sensed position by an alpha-beta
 // filter or a backward difference at the sample rate, or not provided ("none": NaN, as on a
 // rig that measures only x, p_c, p_s and x_v).
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -18,6 +19,7 @@ namespace hydtune {
 struct ChannelConfig {
   double noise = 0.0;         // standard deviation, channel units (SI)
   double quantization = 0.0;  // step, channel units (SI); 0 = none
+  double bias = 0.0;          // constant offset, channel units (SI): measured = true + bias + noise
 };
 
 struct VelocityConfig {
@@ -29,7 +31,11 @@ struct VelocityConfig {
 
 struct SensorsConfig {
   ChannelConfig x, pc, ps, xv;
+  // A four-way plant's chamber channels; each unset one is the pc channel's config.
+  std::optional<ChannelConfig> pa, pb;
   VelocityConfig v, xv_dot;
+  const ChannelConfig& PaChannel() const { return pa ? *pa : pc; }
+  const ChannelConfig& PbChannel() const { return pb ? *pb : pc; }
   bool any() const;  // any noise, quantisation or estimation: write <run>_measured.csv
 };
 
@@ -49,8 +55,8 @@ class Sensors {
   Sensors(const SensorsConfig& c, std::uint64_t seed);
   // Samples the true state at a sample instant; dt is the sample period.
   Measurement Measure(const State<double>& s, double ps, double dt);
-  // A four-way plant's state: p_a and p_b each through the pc channel's noise and quantisation
-  // (the pc of the result is NaN).
+  // A four-way plant's state: p_a and p_b through their own channels (PaChannel, PbChannel: the
+  // pc channel's unless set; the pc of the result is NaN).
   Measurement Measure(const FourWayState<double>& s, double ps, double dt);
 
  private:

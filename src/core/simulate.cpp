@@ -53,38 +53,57 @@ void MeasuredRow(const FourWayState<double>&, double t, const Measurement& m, do
   out->insert(out->end(), mrow, mrow + 7);
 }
 
+// The trace's columns for `y`'s configuration and `controller`, "t_actual" last under jitter,
+// with the buffers reserved for n rows.
+template <class Y>
+RunTrace BeginTrace(const Controller& controller, const Y& y, const RunSettings& s, long n) {
+  RunTrace tr;
+  tr.columns = FixedColumns(y);
+  if constexpr (std::is_same_v<Y, FourWayState<double>>) tr.measured_columns = kFourWayMeasuredColumns;
+  for (const auto& c : controller.LogColumns()) tr.columns.push_back(c);
+  if (s.jitter.active()) tr.columns.push_back("t_actual");
+  // Rows are appended whole (no zero-fill of n * ncol doubles first: it was 5 % of a 10 s run).
+  tr.data.reserve(static_cast<std::size_t>(n) * tr.columns.size());
+  tr.u_raw.reserve(n);
+  if (s.sensors.any())
+    tr.measured.reserve(static_cast<std::size_t>(n) * tr.measured_columns.size());
+  return tr;
+}
+
+void CheckWallBudget(const RunSettings& s, long i, double t,
+                     std::chrono::steady_clock::time_point start) {
+  if (s.wall_budget_s > 0.0 && i % 256 == 0 &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+          s.wall_budget_s)
+    throw NumericalError(
+        "run exceeded its wall-time budget of " + std::to_string(s.wall_budget_s) + " s", t);
+}
+
 template <class Y>
 RunTrace Run(const PlantParams<double>& plant, Controller& controller, const RunSettings& s,
              Y y, RowObserver* rows) {
   const double dt = 1.0 / s.sample_rate;
   const long n = std::lround(s.duration * s.sample_rate);
-  // No supply signal: the plant's nominal supply pressure.
-  const std::shared_ptr<const Signal> nominal_supply =
-      s.supply ? nullptr : std::shared_ptr<const Signal>(MakeConstant(plant.supply_pressure));
-  const Signal& supply = s.supply ? *s.supply : *nominal_supply;
   if (!s.reference) throw std::invalid_argument("SimulateRun: no reference signal");
-  auto integrator = MakeIntegrator(s.integrator, plant, supply);
+  if (!(s.jitter.amplitude >= 0.0 && s.jitter.amplitude < 0.5 * dt))
+    throw std::invalid_argument("SimulateRun: jitter amplitude outside [0, dt / 2)");
+  // No supply signal: the plant's nominal supply pressure; less the sag with a supply droop.
+  SuppliedPressure supply(plant, s.supply ? s.supply : std::shared_ptr<const Signal>(
+                                                           MakeConstant(plant.supply_pressure)));
+  auto integrator = MakeIntegrator(s.integrator, plant, supply.supply());
   RequireSensorChannels(controller, s.sensors);  // a law reading a missing channel: refused
   Sensors sensors(s.sensors, s.seed);
+  SampleClock clock(s.jitter, dt, n, s.seed);
+  ValveInput valve_input(plant.valve);  // deadband and backlash
   controller.Reset();
 
-  RunTrace tr;
-  tr.columns = FixedColumns(y);
-  if constexpr (std::is_same_v<Y, FourWayState<double>>) tr.measured_columns = kFourWayMeasuredColumns;
-  const std::size_t base = tr.columns.size();
-  for (const auto& c : controller.LogColumns()) tr.columns.push_back(c);
-  const std::size_t ncol = tr.columns.size();
-  // Rows are appended whole (no zero-fill of n * ncol doubles first: it was 5 % of a 10 s run).
-  tr.data.reserve(static_cast<std::size_t>(n) * ncol);
+  RunTrace tr = BeginTrace(controller, y, s, n);
+  const std::size_t base = FixedColumns(y).size(), ncol = tr.columns.size();
   std::vector<double> row(ncol);
-  tr.u_raw.reserve(n);
   const bool measured = s.sensors.any();
-  if (measured) tr.measured.reserve(static_cast<std::size_t>(n) * tr.measured_columns.size());
-
   // The valve sees the held command valve.delay later; before the first one arrives, 0.
   ValveDelay valve(plant.valve.delay, 0.0);
-
-  std::vector<double> extra(ncol - base, 0.0);
+  std::vector<double> extra(controller.LogColumns().size(), 0.0);
   // The reserves hold for the whole run: checked at each Ready.
   const double* const data_at = tr.data.data();
   const double* const measured_at = measured ? tr.measured.data() : nullptr;
@@ -93,16 +112,13 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
   try {
     for (long i = 0; i < n; ++i) {
       const double t = i * dt;
-      if (s.wall_budget_s > 0.0 && i % 256 == 0 &&
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count() >
-              s.wall_budget_s)
-        throw NumericalError(
-            "run exceeded its wall-time budget of " + std::to_string(s.wall_budget_s) + " s", t);
-      const double ps = supply.Value(t);
-      const Measurement m = sensors.Measure(y, ps, dt);
-      const SignalSample ref = s.reference->Eval(t);
-      double u_raw = controller.Step(t, m, ref, dt);
-      if (s.dither) u_raw += s.dither->Value(t);
+      CheckWallBudget(s, i, t, wall_start);
+      const SampleTimes at = clock.At(i);
+      const double ps = supply.supply().Value(at.actual);
+      const Measurement m = sensors.Measure(y, ps, at.controller_dt);
+      const SignalSample ref = s.reference->Eval(at.controller_t);
+      double u_raw = controller.Step(at.controller_t, m, ref, at.controller_dt);
+      if (s.dither) u_raw += s.dither->Value(at.controller_t);
       if (!std::isfinite(u_raw))
         throw NumericalError("controller '" + controller.type() + "' returned a non-finite command",
                              t);
@@ -111,6 +127,7 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
 
       FixedRow(plant, t, ref[0], y, ps, u, row.data());
       std::copy(extra.begin(), extra.end(), row.begin() + base);
+      if (s.jitter.active()) row.back() = at.actual;
       tr.data.insert(tr.data.end(), row.begin(), row.end());
       tr.u_raw.push_back(u_raw);
       if (measured) MeasuredRow(y, t, m, u, &tr.measured);
@@ -120,8 +137,11 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
         rows->Ready(static_cast<std::size_t>(i + 1));
       }
 
-      valve.Sample(t, (i + 1) * dt, dt, u,
-                   [&](double ta, double tb, double uv) { integrator->Advance(ta, tb, uv, y); });
+      const double q_s = supply.active() ? DeliveredFlow(plant, y, ps) : 0.0;
+      valve.Sample(at.actual, at.next, dt, u, [&](double ta, double tb, double uv) {
+        integrator->Advance(ta, tb, valve_input(uv), y);
+      });
+      supply.Advance(q_s, at.next - at.actual);
     }
   } catch (...) {
     if (rows) rows->Abandon();  // the observer stops reading before tr's rows are freed

@@ -11,6 +11,7 @@
 #include "core/controller.h"
 #include "core/integrators.h"
 #include "core/large_allocator.h"
+#include "core/rig_effects.h"
 #include "core/sensors.h"
 #include "core/signals.h"
 #include "hydtune/plant.h"
@@ -34,13 +35,15 @@ struct RunSettings {
   std::shared_ptr<const Signal> dither;     // optional spool signal [m] added to the command
                                             // (identification excitation); null = none
   std::optional<std::pair<double, double>> metrics_window;  // [s]; default: second half
+  JitterConfig jitter;  // sampling jitter (rig_effects.h); default none
   // Wall-clock budget of the whole run [s]; 0 = none. Past it the run stops with a
   // NumericalError (optimize scores that candidate infeasible instead of waiting on it).
   double wall_budget_s = 0.0;
 };
 
 // A run's time series, one row per sample i at t_i = i / sample_rate: the true state at t_i and
-// the saturated command held over [t_i, t_i+1].
+// the saturated command held over [t_i, t_i+1]. With sampling jitter, t stays t_i, the state is
+// the one at the actual instant, which a last column "t_actual" gives.
 // A four-way plant's columns have pa, pb in place of pc (kFourWay*Columns).
 struct RunTrace {
   std::vector<std::string> columns;  // t,ref,x,v,pc,ps,xv,u,force,xv_dot, then controller columns

@@ -157,10 +157,12 @@ int ReadComputationDelay(ObjectReader& r) {
   return static_cast<int>(r.Integer("computation_delay", 0, 0, 1));
 }
 
-ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim) {
-  ChannelConfig c;
-  c.noise = r.NonNegative("noise", dim, 0.0);
-  c.quantization = r.NonNegative("quantization", dim, 0.0);
+// A channel's keys over `base` (a four-way chamber channel starts from the pc channel's).
+ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim, ChannelConfig base = {}) {
+  ChannelConfig c = base;
+  c.noise = r.NonNegative("noise", dim, c.noise);
+  c.quantization = r.NonNegative("quantization", dim, c.quantization);
+  c.bias = r.Number("bias", dim, c.bias);
   r.Finish();
   return c;
 }
@@ -181,6 +183,9 @@ SensorsConfig SensorsFromJson(ObjectReader r) {
   SensorsConfig c;
   if (auto o = r.OptionalObject("x")) c.x = ChannelFromJson(*o, Dimension::kLength);
   if (auto o = r.OptionalObject("pc")) c.pc = ChannelFromJson(*o, Dimension::kPressure);
+  // A four-way plant's chambers: the pc channel's config with these keys over it.
+  if (auto o = r.OptionalObject("pa")) c.pa = ChannelFromJson(*o, Dimension::kPressure, c.pc);
+  if (auto o = r.OptionalObject("pb")) c.pb = ChannelFromJson(*o, Dimension::kPressure, c.pc);
   if (auto o = r.OptionalObject("ps")) c.ps = ChannelFromJson(*o, Dimension::kPressure);
   if (auto o = r.OptionalObject("xv")) c.xv = ChannelFromJson(*o, Dimension::kLength);
   if (auto o = r.OptionalObject("v")) c.v = VelocityFromJson(*o);

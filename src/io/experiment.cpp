@@ -54,6 +54,17 @@ IntegratorConfig IntegratorFromJson(ObjectReader r) {
   return c;
 }
 
+// "jitter": {"amplitude": "50 us", "timestamps": "nominal" | "measured"} (docs/model.md#rig-effects).
+JitterConfig JitterFromJson(ObjectReader r) {
+  JitterConfig j;
+  if (!r.Has("amplitude"))
+    r.Fail("amplitude", "missing: expected the largest sample-time offset (\"50 us\")");
+  j.amplitude = r.NonNegative("amplitude", Dimension::kTime, 0.0);
+  j.measured_timestamps = r.Choice("timestamps", {"nominal", "measured"}, "nominal") == "measured";
+  r.Finish();
+  return j;
+}
+
 void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings& p) {
   RunSettings& s = p.s;
   if (r.Has("duration")) s.duration = r.Positive("duration", Dimension::kTime);
@@ -63,6 +74,7 @@ void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings&
     s.seed = static_cast<std::uint64_t>(r.Integer("seed", 1, 0, (1LL << 62)));
   if (auto o = r.OptionalObject("integrator")) s.integrator = IntegratorFromJson(*o);
   if (auto o = r.OptionalObject("sensors")) s.sensors = SensorsFromJson(*o);
+  if (auto o = r.OptionalObject("jitter")) s.jitter = JitterFromJson(*o);
   if (auto o = r.OptionalObject("supply"))
     s.supply = SignalFromJson(*o, Dimension::kPressure, base_dir);
   if (auto o = r.OptionalObject("command_dither"))
@@ -159,6 +171,13 @@ RunSettings Resolve(const PendingSettings& p, const PlantParams<double>& plant, 
     step = StepSpec{p.step_ext->time, L + p.step_ext->initial, L + p.step_ext->final_value};
   if (s.metrics_window && s.metrics_window->second > s.duration + 1e-12)
     r.Fail("metrics_window", "window ends after the run's duration");
+  if (!(s.jitter.amplitude < 0.5 / s.sample_rate))
+    r.Fail("jitter", "amplitude " + ShortNumber(6, s.jitter.amplitude) +
+                         " s: expected less than half the sample period (" +
+                         ShortNumber(6, 0.5 / s.sample_rate) + " s), so that samples keep their order");
+  if (plant.configuration != Configuration::kFourWay && (s.sensors.pa || s.sensors.pb))
+    r.Fail("sensors", "\"pa\" and \"pb\" are the chamber channels of a four_way plant; this "
+                      "three_way plant's control pressure is \"pc\"");
   if (s.duration * s.sample_rate < 2.0) r.Fail("duration", "a run needs at least two samples");
   if (s.duration * s.sample_rate > 1e8) r.Fail("duration", "more than 1e8 samples: refused");
   return s;

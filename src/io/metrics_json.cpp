@@ -23,6 +23,7 @@ Json MetricsToJson(const RunMetrics& m) {
     j["abs_theta1_error_percent"] = std::abs(*m.theta1_error_percent);
     j["abs_theta2_error_percent"] = std::abs(*m.theta2_error_percent);
   }
+  if (m.end_stop_contact_s) j["end_stop_contact_s"] = *m.end_stop_contact_s;
   if (m.phase_lag_deg) j["phase_lag_deg"] = *m.phase_lag_deg;
   if (m.amplitude_ratio) j["amplitude_ratio"] = *m.amplitude_ratio;
   if (m.step) {
