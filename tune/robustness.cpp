@@ -1,5 +1,6 @@
 #include "tune/robustness.h"
 
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -7,6 +8,7 @@
 #include <utility>
 
 #include "core/errors.h"
+#include "core/run_variation.h"
 #include "core/sensors.h"
 #include "core/signals.h"
 #include "hydtune/four_way.h"
@@ -145,6 +147,7 @@ MonteCarloResult MonteCarlo(const TuneConfig& c, const Controller& proto, const 
       Scenario s = c.scenarios[j];
       s.plant = plant;
       s.settings.seed = StreamSeed(sample_seed, j);
+      ApplyRunValues(plants[k].values, &s.settings);  // the sample's sensor biases and jitter
       if (at_rest[j]) {
         const double ps0 = s.settings.supply ? s.settings.supply->Value(0.0) : plant.supply_pressure;
         SetRest(s.settings, plant, InitialX(s.settings, plant), ps0);

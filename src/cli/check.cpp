@@ -17,6 +17,7 @@
 #include "cli/commands.h"
 #include "cli/controller_inputs.h"
 #include "core/errors.h"
+#include "core/run_variation.h"
 #include "hydtune/plant_fields.h"
 #include "io/controller_reader.h"
 #include "io/experiment.h"
@@ -118,11 +119,10 @@ void PrintSamples(const tune::CheckRun& run) {
               static_cast<unsigned long long>(mc.seed), 100.0 * m.pass_fraction,
               100.0 * m.stability_pass_fraction, 100.0 * m.scenarios_pass_fraction);
   for (const tune::ParameterRange& r : mc.ranges) {
-    const auto f = FindField(r.name);
     std::printf("  %-26s %.4g .. %.4g %s\n", r.name.c_str(),
                 tune::RangeValue(r, r.low, run.config->plant.params),
                 tune::RangeValue(r, r.high, run.config->plant.params),
-                f ? std::string(f->unit).c_str() : "");
+                tune::VariationUnit(r.name).c_str());
   }
   std::printf("  %-18s %-28s %-24s %-28s %6s\n", "scenario", "rms err [m] med/p95/max",
               "sat [%] med/p95/max", "residual [m] med/p95/max", "pass");
@@ -161,8 +161,7 @@ void PrintSamples(const tune::CheckRun& run) {
   std::printf("  worst plant: #%zu (%s, violation %.4g):", k, w.feasible ? "passes" : "FAILS",
               w.violation);
   for (const tune::FieldValue& v : mc.plants[k].values) {
-    const auto f = FindField(v.name);
-    std::printf(" %s %.5g %s;", v.name.c_str(), v.value, f ? std::string(f->unit).c_str() : "");
+    std::printf(" %s %.5g %s;", v.name.c_str(), v.value, tune::VariationUnit(v.name).c_str());
   }
   std::printf("\n");
 }

@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "core/errors.h"
+#include "core/run_variation.h"
 #include "hydtune/plant_fields.h"
 
 namespace hydtune::tune {
@@ -179,7 +180,31 @@ std::vector<ParameterRange> DefaultRanges() {
           {"valve.delay", {0.0, false}, {5e-4, false}}};
 }
 
+namespace {
+
+// A range of a run setting (run_variation.h): absolute bounds, low <= high, each a value the
+// setting can take.
+std::optional<PlantIssue> CheckRunRange(const ParameterRange& r, Configuration c) {
+  const RunFieldInfo f = *FindRunField(r.name);
+  const std::string unit(f.unit);
+  if (r.low.relative || r.high.relative)
+    return PlantIssue{r.name, "a run setting has no nominal value to take a percentage of: give "
+                              "absolute values with units (e.g. [\"0 " + unit + "\", ...])"};
+  for (const double v : {r.low.value, r.high.value})
+    if (auto issue = CheckRunValue(r.name, v, c)) return issue;
+  if (r.low.value > r.high.value) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the low bound %g %s is above the high bound %g %s",
+                  r.low.value, unit.c_str(), r.high.value, unit.c_str());
+    return PlantIssue{r.name, buf};
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 std::optional<PlantIssue> CheckRange(const ParameterRange& r, const PlantParams<double>& nominal) {
+  if (FindRunField(r.name)) return CheckRunRange(r, nominal.configuration);
   if (auto issue = CheckVariableField(r.name, nominal)) return issue;
   const auto field = FindField(r.name);
   const double nom = *ScalarField(nominal, r.name);
@@ -223,13 +248,15 @@ std::vector<DrawnPlant> DrawRangeSamples(const std::vector<ParameterRange>& rang
   for (std::size_t k = 0; k < out.size(); ++k) {
     std::mt19937_64 rng(StreamSeed(seed, k));
     for (int attempt = 0;; ++attempt) {
-      std::vector<FieldValue> values;
+      std::vector<FieldValue> values, plant_values;
       for (std::size_t i = 0; i < ranges.size(); ++i) {
         const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;  // [0, 1)
         values.push_back({ranges[i].name, lo[i] + u * (hi[i] - lo[i])});
+        // A run setting's value travels in `values` only (ApplyRunValues).
+        if (!FindRunField(ranges[i].name)) plant_values.push_back(values.back());
       }
       PlantParams<double> q;
-      const auto issue = SetPlant(nominal, values, &q);
+      const auto issue = SetPlant(nominal, plant_values, &q);
       if (!issue) {
         out[k] = {q, std::move(values)};
         break;

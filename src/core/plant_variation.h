@@ -77,7 +77,8 @@ std::vector<PlantParams<double>> DrawParameterSamples(const IdentifiedCovariance
 
 // One parameter of a Monte Carlo run (a tune file's "ranges"): a variable field drawn uniformly
 // between its low and high bound, each either relative to the nominal value (a fraction:
-// -0.2 for "-20 %") or absolute [SI].
+// -0.2 for "-20 %") or absolute [SI]; or a run setting (core/run_variation.h: a sensor bias, the
+// jitter amplitude), absolute only.
 struct RangeBound {
   double value = 0.0;
   bool relative = false;
@@ -100,7 +101,8 @@ std::vector<ParameterRange> DefaultRanges();
 std::optional<PlantIssue> CheckRange(const ParameterRange& r, const PlantParams<double>& nominal);
 
 // A drawn plant and the values its drawn fields took [SI], in the order of the ranges (or of
-// the identified parameters).
+// the identified parameters). The values of run settings are in `values` only: a sample's
+// scenarios take them (ApplyRunValues).
 struct DrawnPlant {
   PlantParams<double> plant;
   std::vector<FieldValue> values;

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "core/errors.h"
+#include "core/run_variation.h"
 #include "hydtune/plant_fields.h"
 #include "io/units.h"
 
@@ -48,11 +49,14 @@ std::string SuggestVariableField(const std::string& name, Configuration c) {
 
 // `name` must be a variable field of a plant of configuration c: InputError at `r`'s key `name`
 // otherwise (a field of the other configuration names this plant's).
-void RequireVariableField(const ObjectReader& r, const std::string& name, Configuration c) {
+// `also` ends the list of names in the messages (the run settings of a range).
+void RequireVariableField(const ObjectReader& r, const std::string& name, Configuration c,
+                          const std::string& also = "") {
   const auto field = FindField(name);
   if (field && field->variable && field->AppliesTo(c)) return;
   std::string list;
   for (const std::string& n : VariableFieldNames(c)) list += (list.empty() ? "" : ", ") + n;
+  list += also;
   if (field && !field->AppliesTo(c))
     r.Fail(name, OtherConfigurationKey(*field, c) + " The variable ones of a \"" +
                      ConfigurationName(c) + "\" plant are " + list);
@@ -63,6 +67,19 @@ void RequireVariableField(const ObjectReader& r, const std::string& name, Config
   r.Fail(name, "unknown plant parameter" +
                    (near.empty() ? std::string() : " (did you mean '" + near + "'?)") +
                    "; the variable ones (plant-file keys) are " + list);
+}
+
+// A range's name: a run setting (run_variation.h), or a variable field as RequireVariableField
+// wants, whose messages then list the run settings too. Its dimension.
+Dimension RequireRangeName(const ObjectReader& r, const std::string& name, Configuration c) {
+  if (const auto f = FindRunField(name)) return f->dimension;
+  for (const RunFieldInfo& f : RunFields())  // "jitter" for "jitter.amplitude"
+    if (f.name.substr(0, name.size() + 1) == name + ".")
+      r.Fail(name, "unknown range parameter (did you mean '" + std::string(f.name) + "'?)");
+  std::string runs = "; or a run setting:";
+  for (const RunFieldInfo& f : RunFields()) runs += " " + std::string(f.name);
+  RequireVariableField(r, name, c, runs);
+  return FindField(name)->dimension;
 }
 
 }  // namespace
@@ -167,9 +184,8 @@ std::vector<ParameterRange> ReadParameterRanges(const PlantParams<double>& nomin
   const ObjectReader ranges(*rj, r.file(), r.KeyPath(key));
   std::vector<ParameterRange> out;
   for (const auto& [name, v] : rj->items()) {
-    RequireVariableField(ranges, name, nominal.configuration);
+    const Dimension dimension = RequireRangeName(ranges, name, nominal.configuration);
     if (!v.is_array() || v.size() != 2) ranges.Fail(name, expected);
-    const FieldInfo field = *FindField(name);
     ParameterRange range{name, {}, {}};
     RangeBound* bounds[2] = {&range.low, &range.high};
     for (int i = 0; i < 2; ++i) {
@@ -182,7 +198,7 @@ std::vector<ParameterRange> ReadParameterRanges(const PlantParams<double>& nomin
           *bounds[i] = {*f, true};
         } else {
           try {
-            *bounds[i] = {ParseQuantity(text, field.dimension), false};
+            *bounds[i] = {ParseQuantity(text, dimension), false};
           } catch (const std::invalid_argument& e) {
             ranges.Fail(name, std::string(i == 0 ? "low" : "high") + " bound: " + e.what() +
                                   " (or a percentage of the nominal value, \"-20 %\")");

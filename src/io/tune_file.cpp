@@ -22,7 +22,7 @@ namespace {
 
 // Keys a scenario (or "defaults") passes through to the experiment's run-settings reader.
 const char* kRunKeys[] = {"duration", "sample_rate", "seed", "integrator", "sensors", "supply",
-                          "initial", "reference", "metrics_window"};
+                          "jitter", "initial", "reference", "metrics_window"};
 
 StageSpec StageFromJson(ObjectReader& r, const std::string& key, const std::string& def,
                         long def_evals, const std::vector<std::string>& allowed) {
@@ -382,6 +382,17 @@ void ReadPareto(ObjectReader& r, TuneConfig& c) {
   c.pareto = std::move(p);
 }
 
+// A range of the jitter amplitude stays below half the sample period (the samples keep their
+// order), as a run's own jitter does.
+void CheckJitterRange(ObjectReader& r, const TuneConfig& c) {
+  for (const ParameterRange& p : c.ranges)
+    if (p.name == "jitter.amplitude" && !(p.high.value < 0.5 / c.sample_rate))
+      ObjectReader(r.Raw("ranges"), c.file, "ranges")
+          .Fail(p.name, "high bound " + ShortNumber(6, p.high.value) +
+                            " s: expected less than half the sample period (" +
+                            ShortNumber(6, 0.5 / c.sample_rate) + " s)");
+}
+
 }  // namespace
 
 std::string DelayFloorLabel(double floor_s) {
@@ -439,6 +450,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   ExpandOnSamples(r, samples, on_samples, c);
   ReadStability(r, c);
   c.ranges = ReadParameterRanges(c.plant.params, r, "ranges");
+  CheckJitterRange(r, c);
   ApplySpecStability(path, controller_stability, c.controller, c.stability);
   ApplySpecStability(path, pd_stability, c.pd, c.stability);
   if (c.baseline) ApplySpecStability(path, baseline_stability, *c.baseline, c.stability);
