@@ -15,6 +15,8 @@
 //   "checks": [{"file": "...", "path": "runs/name=pd/rms_error_m", "min": a, "max": b,
 //               "equals": v}, {"file": "...", "exists": false},
 //              {"csv_a": "...", "csv_b": "...", "column": "x", "abs": 1e-6, "rel": 1e-4},
+//              (optional "column_b", "offset", "min_abs": CheckCsvPair)
+//              {"csv": "...", "column": "ps", "stat": "last", "min": a, "max": b} (CheckCsvStat)
 //              {"same_bytes": ["{tmp}/a/metrics.json", "{tmp}/b/metrics.json"]},
 //              {"no_files_matching": "{tmp}/out/*.tmp*"}]  (a glob(3) pattern)
 //              {"json_a": "...", "path_a": "...", "json_b": "...", "path_b": "...", "rel": r}
@@ -297,6 +299,55 @@ void CheckResponse(const Json& c) {
     Fail("phases differ by " + std::to_string(lag_a - lag_s) + " deg");
 }
 
+// Two CSV columns row by row: column in csv_a against column_b (default: the same name) in
+// csv_b, less "offset" (default 0): the largest |a - b - offset| at most "abs" and at least
+// "min_abs" (the files differ), the largest relative difference at most "rel".
+void CheckCsvPair(const Json& c) {
+  const std::string a = Expand(c["csv_a"]), b = Expand(c["csv_b"]), col = c["column"];
+  const std::string col_b = c.value("column_b", col);
+  const double offset = c.value("offset", 0.0);
+  const auto va = CsvColumn(a, col), vb = CsvColumn(b, col_b);
+  if (va.empty() || va.size() != vb.size())
+    return Fail("column " + col + ": " + std::to_string(va.size()) + " vs " +
+                std::to_string(vb.size()) + " rows");
+  double worst_abs = 0.0, worst_rel = 0.0;
+  for (std::size_t i = 0; i < va.size(); ++i) {
+    const double d = std::abs(va[i] - vb[i] - offset);
+    worst_abs = std::max(worst_abs, d);
+    worst_rel = std::max(worst_rel, d / std::max(std::abs(va[i]), 1e-300));
+  }
+  std::cout << "column " << col << " - " << col_b << " - " << offset << ": max |.| = " << worst_abs
+            << ", max rel = " << worst_rel << "\n";
+  if (c.contains("abs") && !(worst_abs <= c["abs"].get<double>()))
+    Fail("column " + col + " differs by " + std::to_string(worst_abs));
+  if (c.contains("min_abs") && !(worst_abs >= c["min_abs"].get<double>()))
+    Fail("column " + col + " differs by only " + std::to_string(worst_abs));
+  if (c.contains("rel") && !(worst_rel <= c["rel"].get<double>()))
+    Fail("column " + col + " differs by relative " + std::to_string(worst_rel));
+}
+
+// {"csv": file, "column": c, "stat": "last" | "min" | "max" | "mean", "from_row": k, "min": a,
+//  "max": b}: a statistic of one column (over the rows from from_row, default 0) within bounds.
+void CheckCsvStat(const Json& c) {
+  const std::string file = Expand(c["csv"]), col = c["column"], stat = c["stat"];
+  const auto all = CsvColumn(file, col);
+  const std::size_t from = c.value("from_row", 0u);
+  if (all.size() <= from) return Fail(file + ": no rows of column " + col);
+  const std::vector<double> v(all.begin() + static_cast<long>(from), all.end());
+  double x = v.back();
+  if (stat == "min") x = *std::min_element(v.begin(), v.end());
+  if (stat == "max") x = *std::max_element(v.begin(), v.end());
+  if (stat == "mean") {
+    x = 0.0;
+    for (const double e : v) x += e / static_cast<double>(v.size());
+  }
+  std::cout << file << ": " << stat << " of " << col << " = " << x << "\n";
+  if (c.contains("min") && !(x >= c["min"].get<double>()))
+    Fail(col + " " + stat + " " + std::to_string(x) + " < min " + c["min"].dump());
+  if (c.contains("max") && !(x <= c["max"].get<double>()))
+    Fail(col + " " + stat + " " + std::to_string(x) + " > max " + c["max"].dump());
+}
+
 void Check(const Json& c) {
   if (c.contains("response")) return CheckResponse(c);
   if (c.contains("rows")) return CheckRows(c);
@@ -410,28 +461,8 @@ void Check(const Json& c) {
     if (!(rel <= c.value("rel", 0.0))) Fail("values differ by relative " + std::to_string(rel));
     return;
   }
-  if (c.contains("csv_a")) {
-    const std::string a = Expand(c["csv_a"]), b = Expand(c["csv_b"]), col = c["column"];
-    const auto va = CsvColumn(a, col), vb = CsvColumn(b, col);
-    if (va.empty() || va.size() != vb.size()) {
-      Fail("column " + col + ": " + std::to_string(va.size()) + " vs " +
-           std::to_string(vb.size()) + " rows");
-      return;
-    }
-    double worst_abs = 0.0, worst_rel = 0.0;
-    for (std::size_t i = 0; i < va.size(); ++i) {
-      const double d = std::abs(va[i] - vb[i]);
-      worst_abs = std::max(worst_abs, d);
-      worst_rel = std::max(worst_rel, d / std::max(std::abs(va[i]), 1e-300));
-    }
-    std::cout << "column " << col << ": max |a-b| = " << worst_abs << ", max rel = " << worst_rel
-              << "\n";
-    if (c.contains("abs") && !(worst_abs <= c["abs"].get<double>()))
-      Fail("column " + col + " differs by " + std::to_string(worst_abs));
-    if (c.contains("rel") && !(worst_rel <= c["rel"].get<double>()))
-      Fail("column " + col + " differs by relative " + std::to_string(worst_rel));
-    return;
-  }
+  if (c.contains("csv_a")) return CheckCsvPair(c);
+  if (c.contains("csv")) return CheckCsvStat(c);
   const std::string file = Expand(c["file"]);
   struct stat st {};
   const bool exists = stat(file.c_str(), &st) == 0;
