@@ -79,17 +79,33 @@ void CheckWallBudget(const RunSettings& s, long i, double t,
         "run exceeded its wall-time budget of " + std::to_string(s.wall_budget_s) + " s", t);
 }
 
+// The set supply pressure: the run's signal, or without one the plant's nominal pressure.
+std::shared_ptr<const Signal> SetSupply(const PlantParams<double>& plant, const RunSettings& s) {
+  return s.supply ? s.supply : std::shared_ptr<const Signal>(MakeConstant(plant.supply_pressure));
+}
+
+// What the readers guarantee (a bug otherwise).
+void RequireSettings(const RunSettings& s, double dt) {
+  if (!s.reference) throw std::invalid_argument("SimulateRun: no reference signal");
+  if (!(s.jitter.amplitude >= 0.0 && s.jitter.amplitude < 0.5 * dt))
+    throw std::invalid_argument("SimulateRun: jitter amplitude outside [0, dt / 2)");
+}
+
+// Tells `rows` that `count` rows are whole, once sure the trace's buffers have not moved.
+void ReadyRows(RowObserver& rows, const RunTrace& tr, const double* data_at,
+               const double* measured_at, std::size_t count) {
+  if (tr.data.data() != data_at || (measured_at && tr.measured.data() != measured_at))
+    throw std::logic_error("SimulateRun: the trace moved");
+  rows.Ready(count);
+}
+
 template <class Y>
 RunTrace Run(const PlantParams<double>& plant, Controller& controller, const RunSettings& s,
              Y y, RowObserver* rows) {
   const double dt = 1.0 / s.sample_rate;
   const long n = std::lround(s.duration * s.sample_rate);
-  if (!s.reference) throw std::invalid_argument("SimulateRun: no reference signal");
-  if (!(s.jitter.amplitude >= 0.0 && s.jitter.amplitude < 0.5 * dt))
-    throw std::invalid_argument("SimulateRun: jitter amplitude outside [0, dt / 2)");
-  // No supply signal: the plant's nominal supply pressure; less the sag with a supply droop.
-  SuppliedPressure supply(plant, s.supply ? s.supply : std::shared_ptr<const Signal>(
-                                                           MakeConstant(plant.supply_pressure)));
+  RequireSettings(s, dt);
+  SuppliedPressure supply(plant, SetSupply(plant, s));  // less the sag with a supply droop
   auto integrator = MakeIntegrator(s.integrator, plant, supply.supply());
   RequireSensorChannels(controller, s.sensors);  // a law reading a missing channel: refused
   Sensors sensors(s.sensors, s.seed);
@@ -131,11 +147,8 @@ RunTrace Run(const PlantParams<double>& plant, Controller& controller, const Run
       tr.data.insert(tr.data.end(), row.begin(), row.end());
       tr.u_raw.push_back(u_raw);
       if (measured) MeasuredRow(y, t, m, u, &tr.measured);
-      if (rows && ((i + 1) % RowObserver::kRowsPerReady == 0 || i + 1 == n)) {
-        if (tr.data.data() != data_at || (measured && tr.measured.data() != measured_at))
-          throw std::logic_error("SimulateRun: the trace moved");
-        rows->Ready(static_cast<std::size_t>(i + 1));
-      }
+      if (rows && ((i + 1) % RowObserver::kRowsPerReady == 0 || i + 1 == n))
+        ReadyRows(*rows, tr, data_at, measured_at, static_cast<std::size_t>(i + 1));
 
       const double q_s = supply.active() ? DeliveredFlow(plant, y, ps) : 0.0;
       valve.Sample(at.actual, at.next, dt, u, [&](double ta, double tb, double uv) {

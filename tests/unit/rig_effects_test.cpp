@@ -372,6 +372,29 @@ TEST(RigEffectRanges, BadRangeKeysAreRefusedNamingTheFileAndKey) {
   EXPECT_TRUE(Contains(e, "key 'ranges.valve.backlash'")) << e;
 }
 
+TEST(RigEffectRanges, CornersAndPlantSetMoveTheNewPlantFields) {
+  const PlantParams<double> p = Paper();
+  const Json st = {{"corners", {{"air_fraction", {"0", "0.02"}},
+                                {"valve.backlash", {"0 um", "20 um"}}}}};
+  ObjectReader r(st, "tune.json", "stability");
+  const std::vector<NamedPlant> corners = ReadCornerPlants(p, r, "corners");
+  ASSERT_EQ(corners.size(), 4u);
+  EXPECT_EQ(corners[3].second.air_fraction, 0.02);
+  EXPECT_EQ(corners[3].second.valve.backlash, 20e-6);
+  EXPECT_EQ(corners[0].second.valve.backlash, 0.0);
+  const Json set = {{"supply_droop", 1e10}, {"supply_time_constant", "20 ms"},
+                    {"valve.deadband_negative", "3 um"}};
+  const PlantParams<double> q = SetPlantFields(p, ObjectReader(set, "tune.json", "s.plant_set"));
+  EXPECT_EQ(q.supply_droop, 1e10);
+  EXPECT_EQ(q.supply_time_constant, 0.02);
+  EXPECT_EQ(q.valve.deadband_negative, 3e-6);
+  // A deadband at the spool limit would never open the valve: refused, naming the key.
+  const Json wide = {{"valve.deadband_positive", "5 mm"}};
+  const std::string e = FailureOf([&] { SetPlantFields(p, ObjectReader(wide, "tune.json", "s")); });
+  EXPECT_TRUE(Contains(e, "key 's.valve.deadband_positive'")) << e;
+  EXPECT_TRUE(Contains(e, "valve.spool_limit")) << e;
+}
+
 TEST(RigEffectRanges, AMonteCarloSampleRunsItsScenariosWithItsSensorBias) {
   const PlantConfig plant = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
   TuneConfig c = DefaultCheckTune(plant, 1000.0, 5);
