@@ -43,6 +43,12 @@ struct BacksteppingConfig {
   // turns a small velocity error into large spool demands). 0: the model's
   // friction.smoothing_velocity. The observer keeps the model's.
   double friction_smoothing = 0.0;
+  // The supply's rates fed forward: a third-order tracking filter on the measured p_s
+  // (RateTracker, core/rate_estimator.h, triple pole at supply_rate_bandwidth [rad/s]) gives the
+  // law dp_s/dt and d2p_s/dt2 (the third rate stays 0), so that supply ripple and sag enter
+  // x3d', x4d' instead of showing up as pressure errors. Off: the law takes the rates as 0.
+  bool supply_rate = false;
+  double supply_rate_bandwidth = 2.0 * 3.141592653589793 * 150.0;
 };
 
 // Adaptation of theta1 = beta and theta2 = beta c, eqs. (33)-(34) in gradient form

@@ -270,13 +270,17 @@ Stage4<T> SpoolDemand(const LawModel& m, const LawInput<T>& in, const T& x3d, co
   if (m.flow == FlowVariant::kExact) {
     const T q_req = (target - f3) * V / beta;
     const double eps = m.FlowSmoothing();
+    // The metering edges see x_v + x_0 (the model's null offset): x4d is the spool position
+    // that puts them at the opening the flow needs.
+    const double x0 = p.valve.null_offset;
     if (eps > 0.0) {
       const T phi0 = SmoothFlowAtNull(p.underlap, rs, rc, eps);
-      s.x4d = SmoothSpoolForFlow(p.underlap, rs, rc, T(q_req / p.flow_coefficient + phi0), eps);
-      s.g3 = beta / V * p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, s.x4d, eps).dphi;
+      const T xm = SmoothSpoolForFlow(p.underlap, rs, rc, T(q_req / p.flow_coefficient + phi0), eps);
+      s.g3 = beta / V * p.flow_coefficient * SmoothFlow(p.underlap, rs, rc, xm, eps).dphi;
+      s.x4d = xm - x0;
     } else {
       s.x4d = SpoolForFlow(p, pcg, in.ps, q_req);
-      s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, s.x4d);
+      s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, T(s.x4d + x0));
     }
   } else {
     s.g3 = beta / V * p.flow_coefficient * SpoolGainPerC(p, rs, rc, in.x[kXv]);

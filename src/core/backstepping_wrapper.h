@@ -32,7 +32,8 @@ class BacksteppingWrapper : public Controller {
   BacksteppingWrapper(const BacksteppingConfig& c, int computation_delay)
       : c_(c),
         r3_(c.filter == "alpha_beta", c.alpha, c.beta),
-        r4_(r3_), r5_(r3_), hold_(computation_delay) {
+        r4_(r3_), r5_(r3_), ps_rate_(c.supply_rate_bandwidth),
+        hold_(computation_delay) {
     m_.SetPlant(WithFrictionSmoothing(c.model, c.friction_smoothing));
     m_.g = c.gains;
     m_.flow = c.flow;
@@ -44,14 +45,19 @@ class BacksteppingWrapper : public Controller {
     r3_.Reset();
     r4_.Reset();
     r5_.Reset();
+    ps_rate_.Reset();
     hold_.Reset();
     primed_ = false;
-    if (observer_) SetDisturbance(0.0);
+    if (observer_) SetDisturbances(0.0, 0.0, 0.0);
   }
   double Step(double, const Measurement& me, const SignalSample& ref, double dt) override {
     Input in;
     for (int k = 0; k < 6; ++k) in.r[k] = ref[k];
     in.ps = me.ps;
+    if (c_.supply_rate && std::isfinite(me.ps)) {
+      ps_rate_.Update(me.ps, dt);
+      in.dps = {ps_rate_.rate(), ps_rate_.acceleration(), 0.0};
+    }
     if (!observer_) {
       Wrap::Measured(me, in);
       const double u = Law(in, dt);
@@ -71,15 +77,12 @@ class BacksteppingWrapper : public Controller {
       const double now = hold_.Current(me.xv);
       applied_ = SaturateCommand(m_.P<double>(), now);
       o.Predict(applied_, me.ps, dt);
-      in.x = o.state();
-      in.r = ShiftReference(ref, dt);
-      SetDisturbance(o.disturbance());
-      hold_.Hold(Law(in, dt));
+      Ahead(o, ref, dt, in);
+      hold_.Hold(Law(in, dt) - u0_used_);
       return now;
     }
-    in.x = o.state();
-    SetDisturbance(o.disturbance());
-    const double u = Law(in, dt);
+    Ahead(o, ref, 0.0, in);
+    const double u = Law(in, dt) - u0_used_;
     applied_ = SaturateCommand(m_.P<double>(), u);
     o.Predict(applied_, me.ps, dt);
     return u;
@@ -108,8 +111,11 @@ class BacksteppingWrapper : public Controller {
       s = {r3_.x(), r3_.v(), r4_.x(), r4_.v(), r5_.x(), r5_.v()};
     if (observer_) {
       const typename Obs::Vector& z = observer_->InternalState();
-      s.insert(s.end(), z.data(), z.data() + z.size());
+      for (const std::size_t k : ActiveObserverStates()) s.push_back(z[k]);
+      for (int k = 0; k < observer_->HistorySize(); ++k) s.push_back(observer_->History(k));
     }
+    if (c_.supply_rate)
+      s.insert(s.end(), {ps_rate_.x(), ps_rate_.rate(), ps_rate_.acceleration()});
     if (hold_.on()) s.push_back(hold_.held());
     return s;
   }
@@ -122,12 +128,17 @@ class BacksteppingWrapper : public Controller {
       i = 6;
     }
     if (observer_) {
-      HYDTUNE_CHECK(s.size() >= i + Wrap::kObsSize, "short internal state");
-      typename Obs::Vector z;
-      for (std::size_t k = 0; k < Wrap::kObsSize; ++k) z[k] = s[i + k];
+      const std::vector<std::size_t> active = ActiveObserverStates();
+      HYDTUNE_CHECK(s.size() >= i + active.size(), "short internal state");
+      typename Obs::Vector z = observer_->InternalState();
+      for (const std::size_t k : active) z[k] = s[i++];
       observer_->SetInternalState(z);
-      i += Wrap::kObsSize;
+      for (int k = 0; k < observer_->HistorySize(); ++k) observer_->SetHistory(k, s.at(i++));
       primed_ = true;
+    }
+    if (c_.supply_rate) {
+      ps_rate_.Set(s.at(i), s.at(i + 1), s.at(i + 2));
+      i += 3;
     }
     if (hold_.on()) hold_.Set(s.at(i));
   }
@@ -145,11 +156,14 @@ class BacksteppingWrapper : public Controller {
   BacksteppingConfig c_;
   LawModel m_;
   RateEstimator r3_, r4_, r5_;
+  RateTracker ps_rate_;  // p_s's rates from the measured supply (supply_rate)
   CommandHold hold_;
   LawOutput out_{};
   Input last_in_{};
   bool frozen_ = false;    // FreezeForLinearization
   double d_used_ = 0.0;    // the disturbance force in the law's model [N]
+  double q_used_ = 0.0;    // the flow offset x_q in the law's model [m]
+  double u0_used_ = 0.0;   // the command offset u_0 taken off the command [m]
 
  private:
   // The observer starts at the first measurement, at rest and without disturbance.
@@ -167,14 +181,39 @@ class BacksteppingWrapper : public Controller {
     observer_->SettleCovariance(u, ps, dt);
     observer_->FreezeCovariance(true);
   }
+  // The observer's states that move: the plant's and d, then x_q and u_0 when they are on (off,
+  // they stay 0 and would only add eigenvalues at 1 to a linearisation).
+  std::vector<std::size_t> ActiveObserverStates() const {
+    const ObserverConfig& oc = observer_->config();
+    std::vector<std::size_t> k;
+    for (std::size_t i = 0; i + 2 < Wrap::kObsSize; ++i) k.push_back(i);
+    if (oc.flow_offset_process > 0.0) k.push_back(Wrap::kObsSize - 2);
+    if (oc.command_offset_process > 0.0) k.push_back(Wrap::kObsSize - 1);
+    return k;
+  }
+  // The law at the estimate `ahead` [s] after the posterior (plus the modelled valve delay,
+  // where the command being computed will act), with the reference shifted as far and the
+  // observer's disturbances in its model.
+  void Ahead(const Obs& o, const SignalSample& ref, double ahead, Input& in) {
+    const double tau = o.config().delay;
+    in.x = tau > 0.0 ? o.PredictAhead(tau) : o.state();
+    if (ahead + tau > 0.0) in.r = ShiftReference(ref, ahead + tau);
+    SetDisturbances(o.disturbance(), o.flow_offset(), o.command_offset());
+  }
   // d [N] along +x enters the law's model exactly as the weight m g does: eq. (9)'s -m g and
   // the model acceleration's +m g (Lift) both become m g + d with g_eff = g + d / m. d is held
   // over the law's derivatives, as the observer models it (d' = 0), so x3d', x4d', x5d'
-  // differentiate it as the constant it is.
-  void SetDisturbance(double d) {
-    d_used_ = c_.disturbance_compensation ? d : 0.0;
+  // differentiate it as the constant it is. The flow offset x_q joins the model's null offset
+  // (the law's flow inversion then opens the spool x_q less), and the command offset u_0 is
+  // taken off the command (the valve is driven by sat(u) + u_0).
+  void SetDisturbances(double d, double x_q, double u_0) {
+    const bool on = c_.disturbance_compensation;
+    d_used_ = on ? d : 0.0;
+    q_used_ = on ? x_q : 0.0;
+    u0_used_ = on ? u_0 : 0.0;
     const double g = c_.model.gravity + d_used_ / c_.model.mass;
-    std::apply([&](auto&... p) { ((p.gravity = g), ...); }, m_.params);
+    const double x0 = c_.model.valve.null_offset + q_used_;
+    std::apply([&](auto&... p) { ((p.gravity = g, p.valve.null_offset = x0), ...); }, m_.params);
   }
 
   std::optional<Obs> observer_;

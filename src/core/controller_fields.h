@@ -118,6 +118,12 @@ void VisitObserverGains(O& o, V& v) {
   v(GainInfo{"observer.disturbance_process", D::kDimensionless, "N/sqrt(s)", N,
              d.disturbance_process},
     o.disturbance_process);
+  v(GainInfo{"observer.flow_offset_process", D::kDimensionless, "m/sqrt(s)", N,
+             d.flow_offset_process},
+    o.flow_offset_process);
+  v(GainInfo{"observer.command_offset_process", D::kDimensionless, "m/sqrt(s)", N,
+             d.command_offset_process},
+    o.command_offset_process);
 }
 
 }  // namespace controller_fields_internal

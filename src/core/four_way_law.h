@@ -169,13 +169,16 @@ Stage4<T> FourWaySpoolDemand(const LawModel& m, const FourWayLawInput<T>& in, co
   const FourWayForceRate<T> f = ForceRateParts(m, in, eps);
   const T q = (target - f.f3) / p.flow_coefficient;  // wanted G / c
   Stage4<T> s{fd, dfd, T(0.0), T(0.0)};
+  // The metering edges see x_v + x_0 (the model's null offset, with the observer's flow offset).
+  T xm;
   if (eps > 0.0) {
-    s.x4d = SmoothSpoolForFlow(p.underlap, f.rs, f.rc, T(q + f.phi0), eps);
-    s.g3 = p.flow_coefficient * SmoothFlow(p.underlap, f.rs, f.rc, s.x4d, eps).dphi;
+    xm = SmoothSpoolForFlow(p.underlap, f.rs, f.rc, T(q + f.phi0), eps);
+    s.g3 = p.flow_coefficient * SmoothFlow(p.underlap, f.rs, f.rc, xm, eps).dphi;
   } else {
-    s.x4d = PiecewiseSpoolForFlow(p.underlap, f.rs, f.rc, q);
-    s.g3 = p.flow_coefficient * SpoolGainPerC(p, f.rs, f.rc, s.x4d);
+    xm = PiecewiseSpoolForFlow(p.underlap, f.rs, f.rc, q);
+    s.g3 = p.flow_coefficient * SpoolGainPerC(p, f.rs, f.rc, xm);
   }
+  s.x4d = xm - p.valve.null_offset;
   return s;
 }
 

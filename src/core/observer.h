@@ -1,10 +1,17 @@
 // A discrete extended Kalman filter for output feedback: from the rig's measurements x, p_c, x_v
 // (and p_s, an input) and the controller's applied commands u, it estimates the plant state
-// {x, v, p_c, x_v, x_v'} and a lumped disturbance force d [N] that enters the load's
-// acceleration as +d/m (random walk), so that a law using d holds offset-free under unmodelled
-// load, friction or mass.
+// {x, v, p_c, x_v, x_v'} and three lumped disturbances, each a random walk, so that a law using
+// them holds offset-free whatever kind of constant error the rig has:
+//   d   [N]  a force on the load (v' gains d/m): unmodelled load, friction, mass, and a pressure
+//            sensor's bias (the force balance then holds at the biased pressure);
+//   x_q [m]  a flow offset, as a spool displacement at the metering edges (the model's null
+//            offset plus x_q): a valve null offset, leakage, a flow-coefficient error at rest;
+//   u_0 [m]  a command offset at the valve's input (the spool is driven by sat(u) + u_0): a
+//            valve's electrical null, a command deadband or backlash, seen on the measured x_v.
+// x_q and u_0 are off unless their process intensities are set (flow_offset_process,
+// command_offset_process); off, they stay 0 and the filter is the six-state one it was.
 //
-// z = [x, v, p_c, x_v, x_v', d]. Predict integrates the model's vector field (models/hydtune
+// z = [x, v, p_c, x_v, x_v', d, x_q, u_0]. Predict integrates the model's vector field (models/hydtune
 // plant.h, plus d/m) over one sample with the command held (RK4, `substeps` steps); its Jacobian
 // F = dz_{k+1}/dz_k is exact, by forward-mode duals (MultiDual<6>, one pass for all columns)
 // through the same RK4 steps. Update is the
@@ -17,8 +24,17 @@
 // pc_max bound each, and x is also kept below the rod-side volume's end
 // (L + stroke + V_b0 / a - min_extension).
 //
+// The valve's pure command delay `delay` (ObserverConfig) is modelled: the observer keeps the
+// commands of the last samples and, over each sample, drives its model with the one the valve
+// sees at each instant (two pieces of the sample when the delay is not a whole number of
+// samples). PredictAhead gives the estimate `delay` ahead, where the command being computed
+// will act, for a law to compensate the delay. At most kMaxDelaySamples samples of delay.
+//
+// Anti-windup: the disturbance states are not corrected while the latest command was saturated
+// or the estimated piston is past an end stop (its contact force is not a disturbance to learn),
+// and |d| is kept within disturbance_limit when set.
+//
 // Fixed-size Eigen only: Reset, Update and Predict allocate nothing and throw nothing.
-// Not modelled: the valve's pure command delay (valve.delay); u is assumed to act at once.
 #pragma once
 
 #include <Eigen/Core>
@@ -32,13 +48,17 @@
 
 namespace hydtune {
 
-inline constexpr std::size_t kObserverStateSize = 6;
+inline constexpr std::size_t kObserverStateSize = 8;
 inline constexpr std::size_t kObserverMeasurementSize = 3;  // x, p_c, x_v
-// z's indices 0..4 are StateIndex (kX .. kXvDot); the disturbance follows.
+// z's indices 0..4 are StateIndex (kX .. kXvDot); the disturbances follow.
 inline constexpr std::size_t kDisturbance = 5;
-// Typical magnitudes of z [m, m/s, Pa, m, m/s, N]: the covariance's units.
-inline constexpr std::array<double, kObserverStateSize> kObserverScale = {0.1, 0.1, 1e7,
-                                                                          1e-3, 0.1, 1e3};
+inline constexpr std::size_t kFlowOffset = 6;
+inline constexpr std::size_t kCommandOffset = 7;
+// Typical magnitudes of z [m, m/s, Pa, m, m/s, N, m, m]: the covariance's units.
+inline constexpr std::array<double, kObserverStateSize> kObserverScale = {
+    0.1, 0.1, 1e7, 1e-3, 0.1, 1e3, 1e-5, 1e-5};
+// The longest valve delay the observer models, in samples.
+inline constexpr int kMaxDelaySamples = 8;
 
 // Defaults: the paper's plant sampled at 1 kHz with a rig's sensors.
 struct ObserverConfig {
@@ -58,6 +78,8 @@ struct ObserverConfig {
   double xv_process = 1e-6;             // [m/sqrt(s)]
   double xv_dot_process = 1e-3;         // [m/s/sqrt(s)]
   double disturbance_process = 30.0;    // [N/sqrt(s)]
+  double flow_offset_process = 0.0;     // [m/sqrt(s)]; 0: x_q off
+  double command_offset_process = 0.0;  // [m/sqrt(s)]; 0: u_0 off
   // Initial standard deviations (Reset's P0).
   double x_initial = 1e-5;              // [m]
   double v_initial = 0.1;               // [m/s]
@@ -65,6 +87,12 @@ struct ObserverConfig {
   double xv_initial = 1e-4;             // [m]
   double xv_dot_initial = 0.05;         // [m/s]
   double disturbance_initial = 500.0;   // [N]
+  double flow_offset_initial = 1e-5;    // [m] (used only when x_q is on)
+  double command_offset_initial = 1e-5; // [m] (used only when u_0 is on)
+  // The valve's pure command delay the observer models [s] (<= kMaxDelaySamples samples).
+  double delay = 0.0;
+  // |d| <= disturbance_limit [N]; 0: no limit.
+  double disturbance_limit = 0.0;
   int substeps = 2;                     // RK4 steps per sample
   // The observer's own friction smoothing velocity [m/s] (tanh width of the model's Coulomb and
   // Stribeck terms); 0 keeps the model's friction.smoothing_velocity. A 1 mm/s width turns an
@@ -93,16 +121,19 @@ enum ObserverFlag : unsigned {
 // vector field (observer.cpp).
 struct ThreeWayObserverModel {
   static constexpr std::size_t kN = kObserverStateSize, kM = kObserverMeasurementSize;
-  static constexpr std::size_t kD = kDisturbance;
+  static constexpr std::size_t kD = kDisturbance, kQ = kFlowOffset, kU = kCommandOffset;
   using PlantState = State<double>;
 };
-inline constexpr std::size_t kFourWayObserverStateSize = 7;
+inline constexpr std::size_t kFourWayObserverStateSize = 9;
 inline constexpr std::size_t kFourWayObserverMeasurementSize = 4;  // x, p_a, p_b, x_v
 inline constexpr std::size_t kFourWayDisturbance = 6;
+inline constexpr std::size_t kFourWayFlowOffset = 7;
+inline constexpr std::size_t kFourWayCommandOffset = 8;
 struct FourWayObserverModel {
   static constexpr std::size_t kN = kFourWayObserverStateSize;
   static constexpr std::size_t kM = kFourWayObserverMeasurementSize;
-  static constexpr std::size_t kD = kFourWayDisturbance;
+  static constexpr std::size_t kD = kFourWayDisturbance, kQ = kFourWayFlowOffset;
+  static constexpr std::size_t kU = kFourWayCommandOffset;
   using PlantState = FourWayState<double>;
 };
 
@@ -165,6 +196,17 @@ class BasicObserver {
   // The estimate in SI units.
   PlantState state() const;
   double disturbance() const { return z_[Model::kD]; }  // [N]
+  double flow_offset() const { return z_[Model::kQ]; }   // x_q [m]
+  double command_offset() const { return z_[Model::kU]; }  // u_0 [m]
+  // The plant state `horizon` [s] ahead of the current estimate (0 <= horizon <= the modelled
+  // delay): the model driven by the commands already applied, as the valve will see them, with
+  // the disturbances held. For a law that computes the command for the instant it will act.
+  PlantState PredictAhead(double horizon) const;
+  // The commands of the latest samples (newest first) that the modelled delay still holds: part
+  // of the observer's dynamic state when delay > 0 (empty otherwise), for a linearisation.
+  int HistorySize() const { return c_.delay > 0.0 ? delay_samples_ + 1 : 0; }
+  double History(int i) const { return hist_[static_cast<std::size_t>(i)]; }
+  void SetHistory(int i, double u) { hist_[static_cast<std::size_t>(i)] = u; }
   // z = [x, v, p_c, x_v, x_v', d] [m, m/s, Pa, m, m/s, N]: the observer's whole dynamic state
   // for a sampled-data linearisation. SetInternalState leaves the covariance (or frozen gain).
   const Vector& InternalState() const { return z_; }
@@ -200,6 +242,13 @@ class BasicObserver {
   // nondimensional transition Jacobian. False if either is not finite.
   // flatten here, on the declaration: GCC drops it from an out-of-class template definition.
   __attribute__((flatten)) bool Propagate(double u, double dt, Vector& next, Matrix& f) const;
+  // The pieces of one sample [h, command] the valve sees under the modelled delay, after the
+  // history holds the newest command at 0; returns their count (1 or 2).
+  int Pieces(double dt, std::array<std::pair<double, double>, 2>& pieces) const;
+  // The disturbance rows are not corrected (anti-windup).
+  bool HoldDisturbances() const;
+  // Shifts the delay line by the command u applied now and sets the delay for period dt.
+  void PushCommand(double u, double dt);
   unsigned Clamp(Vector& z) const;
   void ResetCovariance();
 
@@ -215,9 +264,16 @@ class BasicObserver {
   Gain k_frozen_ = Gain::Zero();   // nondimensional
   double ps_ = 0.0;                // last finite supply pressure [Pa]
   bool frozen_ = false;
+  // Commands applied at the latest samples, newest first (the valve's delay line), and the
+  // modelled delay as whole samples plus a fraction, set by the latest Predict's dt.
+  std::array<double, kMaxDelaySamples + 2> hist_{};
+  int delay_samples_ = 0;
+  double dt_ = 0.0;  // the latest Predict's period [s]
+  bool saturated_ = false;  // the latest predicted-with command was at the spool limit
   // The posterior before the latest Predict, for RedoPredict.
   Vector z_before_ = Vector::Zero();
   Matrix p_before_ = Matrix::Zero();
+  std::array<double, kMaxDelaySamples + 2> hist_before_{};
   bool has_before_ = false;
 };
 

@@ -4,6 +4,8 @@
 // at rest: its rate is 0.
 #pragma once
 
+#include <cmath>
+
 namespace hydtune {
 
 class RateEstimator {
@@ -41,6 +43,63 @@ class RateEstimator {
  private:
   bool ab_;
   double a_, b_, x_ = 0.0, v_ = 0.0;
+  bool first_ = true;
+};
+
+}  // namespace hydtune
+
+namespace hydtune {
+
+// A signal's first two rates by a third-order tracking filter (alpha-beta-gamma): predict the
+// value, rate and acceleration one sample ahead as a parabola, then correct all three with the
+// residual r = z - value through the gains (alpha, beta / T, 2 gamma / T^2). In the scaled state
+// [value, T rate, T^2 acceleration / 2] the error dynamics' characteristic polynomial is
+//   w^3 + (alpha + beta + gamma) w^2 + (beta + 3 gamma) w + 2 gamma,  w = z - 1,
+// so a triple pole at z = exp(-omega T) (sigma = 1 - exp(-omega T)) gives
+//   alpha = 1 - (1 - sigma)^3,  beta = 3 sigma^2 - 1.5 sigma^3,  gamma = sigma^3 / 2.
+// It tracks a parabola without error; a sine at omega_s with an error of about (omega_s/omega)^3.
+// The first sample initialises it at rest.
+class RateTracker {
+ public:
+  explicit RateTracker(double bandwidth) : omega_(bandwidth) {}
+  void Reset() { first_ = true; }
+  void Update(double z, double dt) {
+    if (first_) {
+      first_ = false;
+      x_ = z;
+      v_ = a_ = 0.0;
+      return;
+    }
+    if (dt != dt_) SetGains(dt);
+    x_ += v_ * dt + 0.5 * a_ * dt * dt;
+    v_ += a_ * dt;
+    const double r = z - x_;
+    x_ += ka_ * r;
+    v_ += kb_ * r;
+    a_ += kc_ * r;
+  }
+  double rate() const { return v_; }
+  double acceleration() const { return a_; }
+  // The filter's state [value, rate, acceleration], as after an Update.
+  void Set(double x, double v, double a) {
+    x_ = x;
+    v_ = v;
+    a_ = a;
+    first_ = false;
+  }
+  double x() const { return x_; }
+
+ private:
+  void SetGains(double dt) {
+    dt_ = dt;
+    const double s = 1.0 - std::exp(-omega_ * dt), s3 = s * s * s;
+    ka_ = 1.0 - (1.0 - s) * (1.0 - s) * (1.0 - s);
+    kb_ = (3.0 * s * s - 1.5 * s3) / dt;
+    kc_ = s3 / (dt * dt);  // 2 gamma / T^2
+  }
+  double omega_;
+  double dt_ = 0.0, ka_ = 0.0, kb_ = 0.0, kc_ = 0.0;
+  double x_ = 0.0, v_ = 0.0, a_ = 0.0;
   bool first_ = true;
 };
 

@@ -10,6 +10,17 @@ namespace hydtune {
 namespace {
 
 void ReadObserver(ObjectReader& r, ControllerConfig& out);
+
+// The observer's rig settings: the offsets' initial spreads, the valve delay it models and the
+// disturbance limit (core/observer.h).
+void ReadObserverRigSettings(ObjectReader& o, ObserverConfig& oc) {
+  oc.flow_offset_initial =
+      o.NonNegative("flow_offset_initial", Dimension::kLength, oc.flow_offset_initial);
+  oc.command_offset_initial =
+      o.NonNegative("command_offset_initial", Dimension::kLength, oc.command_offset_initial);
+  oc.delay = o.NonNegative("delay", Dimension::kTime, oc.delay);
+  oc.disturbance_limit = o.NonNegative("disturbance_limit", Dimension::kForce, oc.disturbance_limit);
+}
 PlantParams<double> ReadLawModel(ObjectReader& r, const PlantParams<double>& plant,
                                  const std::string& base_dir);
 
@@ -98,6 +109,7 @@ void ReadObserver(ObjectReader& r, ControllerConfig& out) {
     oc.pc_max = o->Number("pc_max", Dimension::kPressure, oc.pc_max);
     if (o->Has("friction_smoothing"))
       oc.friction_smoothing = o->Positive("friction_smoothing", Dimension::kVelocity);
+    ReadObserverRigSettings(*o, oc);
     const std::string bad = ValidateObserverConfig(oc);
     if (!bad.empty()) r.Fail("observer", bad);
     o->Finish();
@@ -109,6 +121,12 @@ void ReadObserver(ObjectReader& r, ControllerConfig& out) {
   }
   if (r.Has("friction_smoothing"))
     c.friction_smoothing = r.Positive("friction_smoothing", Dimension::kVelocity);
+  if (auto o = r.OptionalObject("supply_rate")) {
+    c.supply_rate = o->Bool("enabled", true);
+    c.supply_rate_bandwidth =
+        o->Positive("bandwidth", Dimension::kFrequency, c.supply_rate_bandwidth);
+    o->Finish();
+  }
 }
 
 // "velocity": "measured" | "filter" of a pd; its "velocity_filter" [s] (the field list's,
@@ -252,8 +270,12 @@ Json ObserverToJson(const ObserverConfig& o) {
             {"min_extension", o.min_extension},
             {"pc_min", o.pc_min},
             {"pc_max", o.pc_max}};
-  // Only where set, so files without it keep their bytes.
+  // Only where set, so files without them keep their bytes.
   if (o.friction_smoothing > 0.0) j["friction_smoothing"] = o.friction_smoothing;
+  if (o.flow_offset_process > 0.0) j["flow_offset_initial"] = o.flow_offset_initial;
+  if (o.command_offset_process > 0.0) j["command_offset_initial"] = o.command_offset_initial;
+  if (o.delay > 0.0) j["delay"] = o.delay;
+  if (o.disturbance_limit > 0.0) j["disturbance_limit"] = o.disturbance_limit;
   return j;
 }
 
@@ -305,6 +327,8 @@ Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model)
   }
   WriteGains(c, j);
   if (b.friction_smoothing > 0.0) j["friction_smoothing"] = b.friction_smoothing;
+  if (b.supply_rate)
+    j["supply_rate"] = {{"bandwidth", b.supply_rate_bandwidth}};
   j["model"] = LawModelJson(b.model, model);
   j["derivatives"] = b.derivatives == DerivativeMode::kAnalytic ? "analytic" : "numerical";
   j["flow"] = b.flow == FlowVariant::kExact ? "exact" : "paper";

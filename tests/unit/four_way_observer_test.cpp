@@ -148,7 +148,7 @@ TEST(FourWayObserver, EstimateErrorUnderRigNoise) {
 // The exact (dual) transition Jacobian against central differences of Predict, entry by entry
 // in z's typical magnitudes [m, m/s, Pa, Pa, m, m/s, N].
 TEST(FourWayObserver, TransitionMatchesFiniteDifferences) {
-  const double kScale[] = {0.1, 0.1, 1e7, 1e7, 1e-3, 0.1, 1e3};
+  const double kScale[] = {0.1, 0.1, 1e7, 1e7, 1e-3, 0.1, 1e3, 1e-5, 1e-5};
   const auto p = Example();
   FourWayState<double> s = MidStroke(p);
   s[kFwV] = 0.1;

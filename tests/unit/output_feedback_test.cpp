@@ -328,7 +328,7 @@ TEST(OutputFeedback, InternalStateRoundTripsWithObserverAndDelay) {
     Measurement m{y[kX], nan, y[kPc], p.supply_pressure, y[kXv], nan};
     for (int k = 0; k < 20; ++k) a->Step(k * 1e-3, m, ref, 1e-3);
     const std::vector<double> z = a->InternalState();
-    ASSERT_EQ(z.size(), 6u + kObserverStateSize + 1u);
+    ASSERT_EQ(z.size(), 6u + kObserverStateSize - 2u + 1u);  // x_q, u_0 off
     auto b = a->Clone();
     b->Reset();
     b->SetInternalState(z);
@@ -363,9 +363,9 @@ TEST(OutputFeedback, FreezeStopsAdaptationAndFixesTheObserverGain) {
   ASSERT_TRUE(settled.SettleCovariance(y[kXv], p.supply_pressure, 1e-3));
   for (int k = 0; k < 20000; ++k) {
     run.Update(y[kX], y[kPc], y[kXv], p.supply_pressure);
-    run.SetInternalState((Observer::Vector() << y[kX], 0, y[kPc], y[kXv], 0, 0).finished());
+    run.SetInternalState((Observer::Vector() << y[kX], 0, y[kPc], y[kXv], 0, 0, 0, 0).finished());
     run.Predict(y[kXv], p.supply_pressure, 1e-3);
-    run.SetInternalState((Observer::Vector() << y[kX], 0, y[kPc], y[kXv], 0, 0).finished());
+    run.SetInternalState((Observer::Vector() << y[kX], 0, y[kPc], y[kXv], 0, 0, 0, 0).finished());
   }
   const Observer::Gain ks = settled.KalmanGain(), kr = run.KalmanGain();
   for (int i = 0; i < ks.rows(); ++i)
@@ -440,7 +440,7 @@ TEST(OutputFeedback, GainNamesFollowTheConfiguredOptions) {
   EXPECT_EQ(GainByName(bs, "observer.pc_process"), nullptr);
   bs.backstepping.observer = ObserverConfig{};
   const auto names = GainNames(bs);
-  EXPECT_EQ(names.size(), GainNames("adaptive_backstepping").size() + 6);
+  EXPECT_EQ(names.size(), GainNames("adaptive_backstepping").size() + 8);
   for (const auto& n : names) EXPECT_NE(GainByName(bs, n), nullptr) << n;
   *GainByName(bs, "observer.disturbance_process") = 77.0;
   EXPECT_EQ(bs.backstepping.observer->disturbance_process, 77.0);
