@@ -105,6 +105,87 @@ Json OptimizerJson(const TunedController& t) {
   return j;
 }
 
+Json ValuesJson(const std::vector<FieldValue>& values) {
+  Json j = Json::object();
+  for (const FieldValue& v : values) j[v.name] = v.value;
+  return j;
+}
+
+Json GainsJson(const ControllerSpec& spec, const std::vector<double>& gains) {
+  Json j = Json::object();
+  for (std::size_t k = 0; k < spec.free.size() && k < gains.size(); ++k) j[spec.free[k].key] = gains[k];
+  return j;
+}
+
+// The one-sided 95 % Wilson lower bound of a pass fraction of `passed` in `n`.
+double WilsonLower95(std::size_t passed, std::size_t n) {
+  if (n == 0) return 0.0;
+  const double z = 1.6448536269514722, N = static_cast<double>(n), p = passed / N;
+  const double centre = p + z * z / (2 * N), half = z * std::sqrt(p * (1 - p) / N + z * z / (4 * N * N));
+  return std::max(0.0, (centre - half) / (1 + z * z / N));
+}
+
+// The final check on fresh draws: the pass fractions, per scenario and point, and the worst plant.
+Json VerifyJson(const MonteCarloStage& m) {
+  const MonteCarloSummary& v = *m.verify;
+  Json j;
+  j["samples"] = v.count;
+  j["seed"] = m.spec.verify_seed;
+  j["passed"] = m.verify_passed;
+  j["pass_fraction"] = v.pass_fraction;
+  j["pass_fraction_lower_95"] = WilsonLower95(m.verify_passed, v.count);
+  j["meets"] = m.verify_passed >= RequiredPasses(m.spec.pass_fraction, v.count);
+  j["stability_pass_fraction"] = v.stability_pass_fraction;
+  j["scenarios_pass_fraction"] = v.scenarios_pass_fraction;
+  Json per = Json::array();
+  for (const ScenarioSpread& s : v.scenarios)
+    per.push_back({{"name", s.name}, {"pass_fraction", s.pass_fraction}});
+  for (const PointSpread& p : v.points)
+    per.push_back({{"name", p.name}, {"pass_fraction", p.pass_fraction}});
+  j["per_check"] = per;
+  j["worst"] = {{"sample", m.verify_worst}, {"why", m.verify_worst_why},
+                {"values", ValuesJson(m.verify_worst_values)}};
+  return j;
+}
+
+// A block's "monte_carlo": whether the stage ran (else why not), its verdict, the chosen gains'
+// pass fraction on the search draw and on the fresh one, the candidates, cuts and re-searches.
+Json MonteCarloJson(const TuneConfig& c, const TunedController& t) {
+  const MonteCarloStage& m = *t.monte_carlo;
+  Json j;
+  j["ran"] = m.ran;
+  if (!m.ran) {
+    j["skipped"] = m.skipped;
+    return j;
+  }
+  j["pass"] = m.pass;
+  j["required_pass_fraction"] = m.spec.pass_fraction;
+  const McCandidate& k = m.candidates[m.chosen];
+  j["search"] = {{"samples", k.count}, {"seed", m.spec.seed}, {"passed", k.passed},
+                 {"pass_fraction", k.count ? static_cast<double>(k.passed) / k.count : 0.0},
+                 {"meets", k.meets}};
+  j["verify"] = m.verify ? VerifyJson(m) : Json(nullptr);
+  j["corner_winner_cost"] = m.corner_cost;
+  Json cands = Json::array();
+  for (const McCandidate& x : m.candidates)
+    cands.push_back({{"round", x.round}, {"cost", x.cost}, {"passed", x.passed},
+                     {"samples", x.count}, {"meets", x.meets}, {"gains", GainsJson(t.spec, x.gains)}});
+  j["candidates"] = cands;
+  Json cuts = Json::array();
+  for (const McCut& x : m.cuts)
+    cuts.push_back({{"round", x.round}, {"sample", x.sample}, {"violation", x.violation},
+                    {"why", x.why}, {"values", ValuesJson(x.values)}});
+  j["cuts"] = cuts;
+  Json rs = Json::array();
+  for (const StageResult& st : m.rounds)
+    rs.push_back({{"algorithm", st.algorithm}, {"evaluations", st.evaluations}, {"result", st.result}});
+  j["re_searches"] = rs;
+  j["evaluations"] = m.evaluations;
+  j["interrupted"] = m.interrupted;
+  if (!m.pass) j["diagnosis"] = MonteCarloDiagnosis(c, t);
+  return j;
+}
+
 // One tuned controller's block: its best feasible gains (or the least violating), simulated
 // if the search did not, and the final gains' check again, with the loop margins at the valve
 // command reported for every point whatever the criterion (pass/fail is the criterion's, as in
@@ -119,13 +200,16 @@ Json Block(const TuneConfig& c, const TunedController& t) {
   const ControllerConfig k = CandidateConfig(t.spec, e.gains);
   Json b;
   b["controller"] = ControllerConfigToJson(k, t.spec.model);
-  b["feasible"] = e.feasible;
+  // Feasible: the tune's checks and, when the Monte Carlo stage ran, its pass fraction.
+  const bool mc_ok = !t.monte_carlo || !t.monte_carlo->ran || t.monte_carlo->pass;
+  b["feasible"] = e.feasible && mc_ok;
   b["cost"] = CostJson(e);
   StabilityOptions report = t.spec.stability;
   report.report_loop = true;
   const auto law = MakeController(k);
   b["margin"] = StabilityJson(c, t.spec.stability, StabilityPoints(c, *law, report, 1));
   b["optimizer"] = OptimizerJson(t);
+  if (t.monte_carlo) b["monte_carlo"] = MonteCarloJson(c, t);
   return b;
 }
 
@@ -141,6 +225,19 @@ Json Provenance(const TuneConfig& c) {
                      {"sha256", Sha256Hex(DumpJson(PlantToJson(c.plant)))}};
   prov["hydtune_version"] = HYDTUNE_VERSION;
   prov["seed"] = c.seed;
+  const MonteCarloSpec& mc = c.monte_carlo;
+  if (mc.enabled) {
+    // The draws of the Monte Carlo stage: `hydtune check --tune T --samples N --seed S` draws
+    // the same plants.
+    Json ranges = Json::object();
+    for (const ParameterRange& r : c.ranges)
+      ranges[r.name] = {RangeValue(r, r.low, c.plant.params), RangeValue(r, r.high, c.plant.params)};
+    prov["monte_carlo"] = {{"ranges", ranges},           {"samples", mc.samples},
+                           {"seed", mc.seed},            {"pass_fraction", mc.pass_fraction},
+                           {"verify_samples", mc.verify_samples}, {"verify_seed", mc.verify_seed}};
+  } else {
+    prov["monte_carlo"] = {{"skipped", mc.skipped}};
+  }
   return prov;
 }
 
@@ -185,8 +282,42 @@ std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r) {
   return FailedSearchDiagnosis(c, r.controller);
 }
 
+std::string MonteCarloDiagnosis(const TuneConfig& c, const TunedController& t) {
+  const MonteCarloStage& m = *t.monte_carlo;
+  const McCandidate& k = m.candidates[m.chosen];
+  const std::size_t need = RequiredPasses(m.spec.pass_fraction, k.count);
+  char buf[512];
+  if (!m.winner) {
+    std::snprintf(buf, sizeof buf,
+                  "no %s gains passed %zu of the %zu plants drawn within the ranges (seed %llu): "
+                  "%zu candidates over %zu re-searches with %zu failing plants added; the most "
+                  "passing (cost %.4g) passed %zu",
+                  t.spec.base.type.c_str(), need, k.count,
+                  static_cast<unsigned long long>(m.spec.seed), m.candidates.size(),
+                  m.rounds.size(), m.cuts.size(), k.cost, k.passed);
+  } else if (m.verify) {
+    std::snprintf(buf, sizeof buf,
+                  "the %s gains that passed %zu of %zu drawn plants passed %zu of %zu fresh ones "
+                  "(seed %llu), fewer than the %zu a pass fraction of %.4g asks for",
+                  t.spec.base.type.c_str(), k.passed, k.count, m.verify_passed, m.verify->count,
+                  static_cast<unsigned long long>(m.spec.verify_seed),
+                  RequiredPasses(m.spec.pass_fraction, m.verify->count), m.spec.pass_fraction);
+  } else {
+    return "the Monte Carlo stage was interrupted before its verification";
+  }
+  std::string out = buf;
+  if (m.verify && !m.verify_worst_why.empty())
+    out += "; worst fresh plant #" + std::to_string(m.verify_worst) + ": " + m.verify_worst_why;
+  else if (!m.cuts.empty())
+    out += "; most violated plant #" + std::to_string(m.cuts.front().sample) + ": " + m.cuts.front().why;
+  (void)c;
+  return out + ". Lower \"monte_carlo.pass_fraction\", narrow the \"ranges\", or add the "
+               "failing plants' parameters to the corners or scenarios";
+}
+
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TunedController& t) {
   if (t.best) return "";
+  if (t.monte_carlo && t.monte_carlo->ran) return MonteCarloDiagnosis(c, t);
   // What limits the least-violating candidate, and its gains.
   const Evaluation& lv = t.least_violating;
   const Evaluation e = lv.scenarios.empty() && !lv.gains.empty()
@@ -236,6 +367,7 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   // industrial baseline's (if tuned) under "baseline".
   const Json main = Block(c, r.controller);
   for (const char* k : {"controller", "feasible", "cost", "margin", "optimizer"}) j[k] = main[k];
+  if (main.contains("monte_carlo")) j["monte_carlo"] = main["monte_carlo"];
   // A failed search keeps its least-violating gains (for diagnosis; the runtime refuses them)
   // and the PD baseline, which is not lost.
   if (!r.controller.best) j["diagnosis"] = FailedSearchDiagnosis(c, r) + LimitsOfTheOthers(c, r);

@@ -3,7 +3,7 @@
 // one nonlinear inequality constraint. Library code never prints: progress goes to a callback.
 //   io/tune_file.h       the tune file as a typed config (LoadTune)
 //   tune/evaluation.h    one candidate: stability points, scenario simulations, cost
-//   tune/search.cpp      the NLopt stages and the grid (RunTune)
+//   tune/search.cpp      the NLopt stages and the grid, the Monte Carlo stage (RunTune)
 //   tune/controller_file_writer.cpp   CONTROLLER.json (ControllerFileJson)
 //   tune/pareto.cpp      the Pareto sweep's rows (ParetoRows; their CSV: io/tune_csv.h)
 #pragma once
@@ -19,6 +19,7 @@
 #include "io/json_reader.h"
 #include "io/tune_file.h"
 #include "tune/evaluation.h"
+#include "tune/robustness.h"
 #include "tune/stability.h"
 
 namespace hydtune::tune {
@@ -42,6 +43,54 @@ struct StageResult {
   long evaluations = 0;
 };
 
+// A corner-feasible point of a search: its cost and gains (in the order of spec.free).
+struct FeasiblePoint {
+  double cost = 0.0;
+  std::vector<double> gains;
+};
+
+// One candidate the Monte Carlo stage ran over the search draws.
+struct McCandidate {
+  int round = 0;  // 0: from the corner search; r: from re-search r
+  double cost = 0.0;
+  std::vector<double> gains;
+  std::size_t passed = 0, count = 0;
+  bool meets = false;  // passed >= RequiredPasses(pass_fraction, count)
+};
+
+// A failing drawn plant added as a constraint of the re-searches.
+struct McCut {
+  int round = 0;           // the re-search it was added for (1, 2, ...)
+  std::size_t sample = 0;  // its index in the search draw (its noise streams too)
+  double violation = 0.0;
+  std::string why;         // DescribeViolation of the candidate it failed
+  std::vector<FieldValue> values;
+};
+
+// The Monte Carlo stage of one controller (RunTune): the candidates run over the search draws
+// in order, the failing plants added as constraints, the re-searches, and the final check on
+// fresh draws of the gains the block carries.
+struct MonteCarloStage {
+  bool ran = false;
+  std::string skipped;  // why it did not run (no ranges, switched off, nothing feasible)
+  MonteCarloSpec spec;
+  std::vector<McCandidate> candidates;
+  std::vector<McCut> cuts;
+  std::vector<StageResult> rounds;  // the re-searches
+  long evaluations = 0;             // of the re-searches
+  double corner_cost = 0.0;         // the corner search's best feasible cost
+  std::optional<std::size_t> winner;  // into candidates: the first that meets the fraction
+  std::size_t chosen = 0;  // into candidates: the winner, else the most passing (then cheapest)
+  // The chosen gains on verify_samples fresh plants (seed verify_seed); empty with 0 samples.
+  std::optional<MonteCarloSummary> verify;
+  std::size_t verify_passed = 0, verify_worst = 0;
+  std::string verify_worst_why;
+  std::vector<FieldValue> verify_worst_values;
+  bool pass = false;  // a winner, and its verification (if any) meets the fraction too
+  bool interrupted = false;
+  double seconds = 0.0;  // wall time of the stage (printed, not written: the file is the same)
+};
+
 struct TunedController {
   ControllerSpec spec;
   std::optional<Evaluation> best;  // best feasible; empty if none
@@ -51,6 +100,11 @@ struct TunedController {
   long evaluations = 0, infeasible = 0;
   bool stopped_by_maxtime = false;
   bool interrupted = false;
+  std::vector<FeasiblePoint> feasible;  // every corner-feasible point, in evaluation order
+  // The Monte Carlo stage (the main controller and the "baseline"; not the bare PD). When it
+  // ran, `best` is its winner re-evaluated on the tune (empty if no gains met the fraction on
+  // both draws) and `least_violating` the gains the block carries otherwise.
+  std::optional<MonteCarloStage> monte_carlo;
 };
 
 // One floor of the Pareto sweep: the main controller's search with that delay-margin floor.
@@ -107,8 +161,13 @@ Json ScenarioJson(const ScenarioResult& s);
 // What limits a search that found no feasible gains for the main controller (its least-
 // violating gains and most violated point or scenario, in words); "" if it found some.
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TuneResult& r);
-// The same for one tuned controller (the main one, or a baseline).
+// The same for one tuned controller (the main one, or a baseline); after a Monte Carlo stage
+// that found no gains meeting its fraction, MonteCarloDiagnosis.
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TunedController& t);
+// Why a Monte Carlo stage that ran did not pass: no candidate met the fraction on the search
+// draw (how many the most passing one passed), or the winner missed it on the fresh draw, with
+// the worst plant.
+std::string MonteCarloDiagnosis(const TuneConfig& c, const TunedController& t);
 // CONTROLLER.json ("schema": "hydtune.controller/1"). If the main controller found no feasible
 // gains, its block holds the least-violating ones with "feasible": false and "diagnosis", and
 // the PD baseline is kept. A tune with a "baseline" gets a "baseline" block beside

@@ -119,7 +119,9 @@ CheckResult CheckController(const TuneConfig& c, const Controller& proto, const 
 
 MonteCarloResult MonteCarlo(const TuneConfig& c, const Controller& proto, const StabilityOptions& o,
                             const std::vector<DrawnPlant>& plants, std::uint64_t seed, int threads,
-                            const std::function<void(std::size_t, std::size_t)>& progress) {
+                            const std::function<void(std::size_t, std::size_t)>& progress,
+                            const std::vector<std::size_t>& streams) {
+  HYDTUNE_CHECK(streams.empty() || streams.size() == plants.size(), "one stream per plant");
   StabilityOptions report = o;
   report.report_loop = true;
   MonteCarloResult r;
@@ -140,7 +142,7 @@ MonteCarloResult MonteCarlo(const TuneConfig& c, const Controller& proto, const 
       std::snprintf(name, sizeof name, "rest %.4g m", ext);
       e.stability.push_back(CheckEquilibrium(plant, proto, ext, c.sample_rate, report, name));
     }
-    const std::uint64_t sample_seed = StreamSeed(seed, k);
+    const std::uint64_t sample_seed = StreamSeed(seed, streams.empty() ? k : streams[k]);
     for (std::size_t j = 0; j < c.scenarios.size(); ++j) {
       Scenario s = c.scenarios[j];
       s.plant = plant;

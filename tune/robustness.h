@@ -57,10 +57,13 @@ struct MonteCarloResult {
 // scenario that starts at rest at the nominal equilibrium starts at the drawn plant's; the
 // sensor noise of scenario j on plant k is seeded with StreamSeed(StreamSeed(seed, k), j).
 // Plants run in parallel on `threads`; the result is the same for any thread count.
-// `progress(done, total)` is called on the calling thread.
+// `progress(done, total)` is called on the calling thread. `streams` (optional, one per plant):
+// the index k each plant had in its draw, for its noise seeds, so that a subset of a draw (the
+// Monte Carlo stage's failing plants) runs as it did in the whole draw; empty: its position.
 MonteCarloResult MonteCarlo(const TuneConfig& c, const Controller& proto, const StabilityOptions& o,
                             const std::vector<DrawnPlant>& plants, std::uint64_t seed, int threads,
-                            const std::function<void(std::size_t, std::size_t)>& progress = {});
+                            const std::function<void(std::size_t, std::size_t)>& progress = {},
+                            const std::vector<std::size_t>& streams = {});
 
 // A metric's spread over the plants: order statistics by nearest rank.
 struct Spread {

@@ -17,12 +17,20 @@
 namespace hydtune::tune {
 namespace {
 
+// Failing drawn plants that a re-search of the Monte Carlo stage must pass as well: each runs
+// as in its draw (the same plant, the same noise streams; MonteCarlo).
+struct CutSet {
+  std::vector<DrawnPlant> plants;
+  std::vector<std::size_t> streams;  // each plant's index in the draw
+  std::uint64_t seed = 0;
+};
+
 // Objective and constraint share one evaluation per point: NLopt asks for both at the same x.
 class Evaluator {
  public:
   Evaluator(const TuneConfig& c, const ControllerSpec& s, const TuneOptions& o, TunedController& out,
-            long budget, std::chrono::steady_clock::time_point start)
-      : c_(c), s_(s), o_(o), out_(out), budget_(budget), start_(start) {}
+            long budget, std::chrono::steady_clock::time_point start, const CutSet* cuts)
+      : c_(c), s_(s), o_(o), out_(out), budget_(budget), start_(start), cuts_(cuts) {}
 
   const Evaluation& At(const double* x) {
     std::vector<double> lx(x, x + s_.free.size());
@@ -30,11 +38,13 @@ class Evaluator {
     std::vector<double> g;
     for (double v : lx) g.push_back(std::pow(10.0, v));
     last_ = EvaluateCandidate(c_, s_, g, o_.threads);
+    if (cuts_ && !cuts_->plants.empty() && last_.feasible) ApplyCuts(g);
     last_x_ = lx;
     has_last_ = true;
     ++out_.evaluations;
     ++stage_evals_;
     if (!last_.feasible) ++out_.infeasible;
+    if (last_.feasible) out_.feasible.push_back({last_.cost, g});
     if (last_.feasible && (!out_.best || last_.cost < out_.best->cost)) {
       out_.best = last_;
       out_.convergence.push_back({out_.evaluations, last_.cost});
@@ -55,6 +65,20 @@ class Evaluator {
   std::exception_ptr error;
 
  private:
+  // A corner-feasible candidate must pass every cut plant too: the constraint is the worst of
+  // theirs as well; the objective stays the tune's cost.
+  void ApplyCuts(const std::vector<double>& g) {
+    const auto law = MakeController(CandidateConfig(s_, g));
+    const MonteCarloResult m =
+        MonteCarlo(c_, *law, s_.stability, cuts_->plants, cuts_->seed, o_.threads, {}, cuts_->streams);
+    for (const Evaluation& e : m.samples) {
+      double v = std::isnan(e.violation) ? kMaxViolation : std::clamp(e.violation, -1.0, kMaxViolation);
+      if (!e.feasible && v <= 0.0) v = kMaxViolation;
+      last_.violation = std::max(last_.violation, v);
+      last_.feasible = last_.feasible && e.feasible;
+    }
+  }
+
   Progress Report() const {
     Progress p;
     p.stage = stage_;
@@ -74,6 +98,7 @@ class Evaluator {
   TunedController& out_;
   long budget_;
   std::chrono::steady_clock::time_point start_;
+  const CutSet* cuts_;
   std::string stage_;
   long done_before_ = 0, stage_evals_ = 0;
   bool has_last_ = false;
@@ -257,11 +282,12 @@ std::vector<double> Log10(const std::vector<double>& g) {
 // `label` + algorithm.
 TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
                      std::chrono::steady_clock::time_point start, long budget, long& done,
-                     const std::string& label, const TunedController* warm = nullptr) {
+                     const std::string& label, const TunedController* warm = nullptr,
+                     const CutSet* cuts = nullptr) {
   TunedController out;
   out.spec = spec;
   out.least_violating.violation = std::numeric_limits<double>::infinity();
-  Evaluator ev(c, spec, o, out, budget, start);
+  Evaluator ev(c, spec, o, out, budget, start, cuts);
   std::vector<double> x = Log10(StartGains(spec));
   if (warm && warm->best) {
     out.best = warm->best;
@@ -319,6 +345,230 @@ void ChoosePoint(const TuneConfig& c, TuneResult& r) {
   r.chosen_by += "; no floor has feasible gains";
 }
 
+// ---- The Monte Carlo stage ----
+// (a) the corner search (Tune) as before; (b) its corner-feasible points, cheapest first, run
+// over the search draw (`samples` plants within "ranges", seed `seed`), `candidates` per
+// round: the first that meets the fraction wins; else the failing plants of the round (most
+// violated first, `cuts` of them) become constraints of a local re-search from the last
+// re-search's best (the corner winner in round 1), whose feasible points are the next round's
+// candidates, for `rounds` rounds; (c) the winner (else the most passing candidate) on
+// `verify_samples` fresh plants (seed `verify_seed`): the pass fraction the file reports.
+
+bool Stop(const TuneOptions& o) { return o.interrupt && o.interrupt->load(); }
+
+// The points of a search, cheapest first (evaluation order among equals), each gains once.
+std::vector<FeasiblePoint> Ranked(std::vector<FeasiblePoint> pts) {
+  std::stable_sort(pts.begin(), pts.end(),
+                   [](const FeasiblePoint& a, const FeasiblePoint& b) { return a.cost < b.cost; });
+  std::vector<FeasiblePoint> out;
+  for (FeasiblePoint& p : pts) {
+    bool seen = false;
+    for (const FeasiblePoint& q : out) seen = seen || q.gains == p.gains;
+    if (!seen) out.push_back(std::move(p));
+  }
+  return out;
+}
+
+// `gains` of `spec` on `plants` (the same runs as `hydtune check --samples`), with progress.
+MonteCarloResult RunPlants(const TuneConfig& c, const ControllerSpec& spec,
+                           const std::vector<double>& gains, const std::vector<DrawnPlant>& plants,
+                           std::uint64_t seed, const TuneOptions& o, const std::string& stage,
+                           std::chrono::steady_clock::time_point start) {
+  const auto law = MakeController(CandidateConfig(spec, gains));
+  auto progress = [&](std::size_t done, std::size_t total) {
+    if (!o.progress) return;
+    Progress p;
+    p.stage = stage;
+    p.evaluations = static_cast<long>(done);
+    p.budget = static_cast<long>(total);
+    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    o.progress(p);
+  };
+  return MonteCarlo(c, *law, spec.stability, plants, seed, o.threads, progress);
+}
+
+std::size_t Passed(const MonteCarloResult& r) {
+  std::size_t n = 0;
+  for (const Evaluation& e : r.samples) n += e.feasible;
+  return n;
+}
+
+// Round `round`'s candidates from `pool` (those not run yet), each over the search draw, until
+// one meets the fraction (m.winner). Returns their runs, in order.
+std::vector<MonteCarloResult> CheckCandidates(const TuneConfig& c, const ControllerSpec& spec,
+                                              const TuneOptions& o,
+                                              const std::vector<DrawnPlant>& plants,
+                                              const std::vector<FeasiblePoint>& pool, int round,
+                                              const std::string& label,
+                                              std::chrono::steady_clock::time_point start,
+                                              MonteCarloStage& m) {
+  std::vector<MonteCarloResult> runs;
+  for (const FeasiblePoint& p : pool) {
+    if (static_cast<int>(runs.size()) >= m.spec.candidates || m.winner || Stop(o)) break;
+    bool run_before = false;
+    for (const McCandidate& k : m.candidates) run_before = run_before || k.gains == p.gains;
+    if (run_before) continue;
+    runs.push_back(RunPlants(c, spec, p.gains, plants, m.spec.seed, o,
+                             label + " MC round " + std::to_string(round), start));
+    McCandidate k{round, p.cost, p.gains, Passed(runs.back()), plants.size(), false};
+    k.meets = k.passed >= RequiredPasses(m.spec.pass_fraction, k.count);
+    m.candidates.push_back(std::move(k));
+    if (m.candidates.back().meets) m.winner = m.candidates.size() - 1;
+  }
+  return runs;
+}
+
+// The failing plants of `runs` not cut yet, most violated first (then by index), at most
+// m.spec.cuts of them, added to m.cuts and `cuts` for re-search `round`. False if none.
+bool AddCuts(const TuneConfig& c, const ControllerSpec& spec, const std::vector<DrawnPlant>& plants,
+             const std::vector<MonteCarloResult>& runs, int round, MonteCarloStage& m,
+             CutSet& cuts) {
+  std::vector<McCut> fresh;
+  for (const MonteCarloResult& r : runs)
+    for (std::size_t k = 0; k < r.samples.size(); ++k) {
+      const Evaluation& e = r.samples[k];
+      if (e.feasible) continue;
+      bool known = false;
+      for (std::size_t s : cuts.streams) known = known || s == k;
+      for (McCut& f : fresh)
+        if (f.sample == k) known = true, f.violation = std::max(f.violation, e.violation);
+      if (!known)
+        fresh.push_back({round, k, e.violation, DescribeViolation(e, spec.stability, c.sample_rate),
+                         plants[k].values});
+    }
+  std::stable_sort(fresh.begin(), fresh.end(), [](const McCut& a, const McCut& b) {
+    return a.violation > b.violation || (a.violation == b.violation && a.sample < b.sample);
+  });
+  if (fresh.size() > static_cast<std::size_t>(m.spec.cuts)) fresh.resize(m.spec.cuts);
+  for (McCut& f : fresh) {
+    cuts.plants.push_back(plants[f.sample]);
+    cuts.streams.push_back(f.sample);
+    m.cuts.push_back(std::move(f));
+  }
+  return !fresh.empty();
+}
+
+// One local re-search of `round_maxeval` evaluations from `from`, under the tune's checks and
+// every cut plant.
+TunedController ReSearch(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
+                         std::chrono::steady_clock::time_point start, long& done,
+                         const std::string& label, const std::vector<double>& from,
+                         const CutSet& cuts, const MonteCarloSpec& mc) {
+  TuneConfig cr = c;
+  cr.global = {};
+  cr.local.maxeval = mc.round_maxeval;
+  if (cr.local.algorithm.empty()) cr.local.algorithm = "LN_COBYLA";
+  ControllerSpec s = spec;
+  for (std::size_t i = 0; i < s.free.size(); ++i) s.free[i].initial = from[i];
+  return Tune(cr, s, o, start, done + mc.round_maxeval, done, label, nullptr, &cuts);
+}
+
+// The chosen candidate on verify_samples fresh plants.
+void Verify(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
+            const std::string& label, std::chrono::steady_clock::time_point start,
+            MonteCarloStage& m) {
+  const McCandidate& k = m.candidates[m.chosen];
+  if (m.spec.verify_samples <= 0 || Stop(o)) {
+    m.pass = m.winner.has_value() && m.spec.verify_samples <= 0;
+    return;
+  }
+  const std::vector<DrawnPlant> plants = DrawRangeSamples(
+      c.ranges, c.plant.params, m.spec.verify_samples, m.spec.verify_seed, c.file, "ranges");
+  const MonteCarloResult r =
+      RunPlants(c, spec, k.gains, plants, m.spec.verify_seed, o, label + " MC verify", start);
+  m.verify = SummarizeMonteCarlo(r);
+  m.verify_passed = Passed(r);
+  m.verify_worst = r.worst;
+  const Evaluation& w = r.samples[r.worst];
+  m.verify_worst_why = w.feasible ? "" : DescribeViolation(w, spec.stability, c.sample_rate);
+  m.verify_worst_values = plants[r.worst].values;
+  m.pass = m.winner.has_value() &&
+           m.verify_passed >= RequiredPasses(m.spec.pass_fraction, plants.size());
+}
+
+// The winner, else the most passing candidate (the cheapest among equals: the first run).
+std::size_t Chosen(const MonteCarloStage& m) {
+  if (m.winner) return *m.winner;
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < m.candidates.size(); ++i) {
+    const McCandidate &a = m.candidates[i], &b = m.candidates[best];
+    if (a.passed > b.passed || (a.passed == b.passed && a.cost < b.cost)) best = i;
+  }
+  return best;
+}
+
+// (b): rounds of candidates and cuts over the search draw.
+void SearchRounds(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+                  std::chrono::steady_clock::time_point start, long& done,
+                  const std::string& label, MonteCarloStage& m) {
+  const std::vector<DrawnPlant> plants =
+      DrawRangeSamples(c.ranges, c.plant.params, m.spec.samples, m.spec.seed, c.file, "ranges");
+  std::vector<FeasiblePoint> pool = t.feasible;
+  pool.push_back({t.best->cost, t.best->gains});  // a sweep's incumbent may not be in its points
+  pool = Ranked(std::move(pool));
+  CutSet cuts;
+  cuts.seed = m.spec.seed;
+  std::vector<double> from = t.best->gains;
+  for (int round = 0;; ++round) {
+    const auto runs = CheckCandidates(c, t.spec, o, plants, pool, round, label, start, m);
+    if (m.winner || round >= m.spec.rounds || Stop(o)) break;
+    if (!AddCuts(c, t.spec, plants, runs, round + 1, m, cuts)) break;
+    TunedController rs = ReSearch(c, t.spec, o, start, done,
+                                  label + " MC re-search " + std::to_string(round + 1), from,
+                                  cuts, m.spec);
+    for (StageResult st : rs.stages) {
+      st.algorithm += " (re-search " + std::to_string(round + 1) + ", " +
+                      std::to_string(cuts.plants.size()) + " plants added)";
+      m.rounds.push_back(std::move(st));
+    }
+    m.evaluations += rs.evaluations;
+    if (!rs.best) break;  // nothing passes the tune and the cut plants
+    from = rs.best->gains;
+    pool = Ranked(rs.feasible);
+  }
+  m.interrupted = Stop(o);
+}
+
+// The Monte Carlo stage of `t` (after its corner search): t.best becomes its winner
+// re-evaluated on the tune, or is emptied if no gains meet the fraction on both draws (then
+// t.least_violating is the chosen candidate's evaluation, for the file).
+void MonteCarloStageOf(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+                       std::chrono::steady_clock::time_point start, long& done,
+                       const std::string& label) {
+  MonteCarloStage m;
+  m.spec = c.monte_carlo;
+  m.skipped = m.spec.skipped;
+  if (m.spec.enabled && !t.best) m.skipped = "no gains passed the corner search";
+  if (m.spec.enabled && t.best && Stop(o)) m.skipped = "interrupted before it began";
+  if (!m.skipped.empty()) {
+    t.monte_carlo = std::move(m);
+    return;
+  }
+  m.ran = true;
+  m.corner_cost = t.best->cost;
+  const auto t0 = std::chrono::steady_clock::now();
+  SearchRounds(c, t, o, start, done, label, m);
+  if (m.candidates.empty()) {  // interrupted before the first candidate ran
+    m.ran = false;
+    m.skipped = "interrupted before it began";
+    t.interrupted = true;
+    t.monte_carlo = std::move(m);
+    return;
+  }
+  m.chosen = Chosen(m);
+  Verify(c, t.spec, o, label, start, m);
+  if (Stop(o)) t.interrupted = m.interrupted = true;
+  const Evaluation e = EvaluateCandidate(c, t.spec, m.candidates[m.chosen].gains, o.threads);
+  if (m.pass) {
+    t.best = e;
+  } else {
+    t.best.reset();
+    t.least_violating = e;
+  }
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  t.monte_carlo = std::move(m);
+}
+
 }  // namespace
 
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
@@ -344,14 +594,17 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
     ShareAcrossFloors(r);
     ChoosePoint(c, r);
     r.controller = r.pareto[r.chosen].tuned;
+    MonteCarloStageOf(c, r.controller, o, start, done, c.controller.base.type);
     r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
     if (c.baseline) r.baseline = Tune(c, *c.baseline, o, start, budget, done, "baseline pd_ff");
   } else {
     const long budget = (c.baseline ? 3 : 2) * per;
     r.controller = Tune(c, c.controller, o, start, budget, done, c.controller.base.type);
+    MonteCarloStageOf(c, r.controller, o, start, done, c.controller.base.type);
     r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
     if (c.baseline) r.baseline = Tune(c, *c.baseline, o, start, budget, done, "baseline pd_ff");
   }
+  if (r.baseline) MonteCarloStageOf(c, *r.baseline, o, start, done, "baseline pd_ff");
   // Interrupted before a baseline was tuned: report it at its starting gains.
   auto at_start = [&](TunedController& t, const ControllerSpec& spec) {
     if (t.evaluations != 0) return;

@@ -93,6 +93,46 @@ void PrintBlock(const char* title, const Json& b, const ControllerConfig& k,
   if (!limit.empty()) std::printf("  limited by: %s\n", limit.c_str());
 }
 
+// A block's Monte Carlo stage: skipped (why), or the chosen gains' pass fraction on the search
+// draw and on the fresh one, the candidates and the plants added, and the check that
+// reproduces the fresh figure.
+void PrintMonteCarlo(const Json& b, const std::string& use, const OptimizeArgs& a,
+                     const tune::TunedController& t) {
+  if (!b.contains("monte_carlo")) return;
+  const Json& m = b["monte_carlo"];
+  if (!m["ran"].get<bool>()) {
+    std::printf("  Monte Carlo stage: not run (%s)\n", m["skipped"].get<std::string>().c_str());
+    return;
+  }
+  const Json& s = m["search"];
+  std::printf("  Monte Carlo stage (%.4g %% of the plants must pass): %zu of %zu drawn plants "
+              "pass (seed %llu)",
+              100.0 * m["required_pass_fraction"].get<double>(), s["passed"].get<std::size_t>(),
+              s["samples"].get<std::size_t>(), s["seed"].get<unsigned long long>());
+  if (m["verify"].is_object()) {
+    const Json& v = m["verify"];
+    std::printf("; %zu of %zu fresh plants (seed %llu): %.2f %% pass, 95 %% lower bound %.2f %%",
+                v["passed"].get<std::size_t>(), v["samples"].get<std::size_t>(),
+                v["seed"].get<unsigned long long>(), 100.0 * v["pass_fraction"].get<double>(),
+                100.0 * v["pass_fraction_lower_95"].get<double>());
+  }
+  std::printf(" -> %s (%.1f s)\n", m["pass"].get<bool>() ? "met" : "NOT MET",
+              t.monte_carlo ? t.monte_carlo->seconds : 0.0);
+  for (const auto& k : m["candidates"])
+    std::printf("    candidate (round %d) cost %.6g: %zu of %zu pass%s\n", k["round"].get<int>(),
+                k["cost"].get<double>(), k["passed"].get<std::size_t>(),
+                k["samples"].get<std::size_t>(), k["meets"].get<bool>() ? "  <- meets" : "");
+  for (const auto& k : m["cuts"])
+    std::printf("    plant #%zu added to re-search %d: %s\n", k["sample"].get<std::size_t>(),
+                k["round"].get<int>(), k["why"].get<std::string>().c_str());
+  if (m["verify"].is_object())
+    std::printf("    the fresh figure again: hydtune check %s --use %s --tune %s --samples %zu "
+                "--seed %llu%s\n", a.out.c_str(), use.c_str(), a.tune.c_str(),
+                m["verify"]["samples"].get<std::size_t>(),
+                m["verify"]["seed"].get<unsigned long long>(),
+                a.plant.empty() ? "" : (" --plant " + a.plant).c_str());
+}
+
 // The Pareto sweep as a table: per floor, feasibility, best cost, the best gains' smallest
 // delay and gain margins, and the evaluations.
 void PrintPareto(const tune::TuneResult& r, const std::string& type) {
@@ -268,11 +308,20 @@ int Run(const OptimizeArgs& a) {
   const Written w = WriteOutputs(a, out, c, r, j);
   PrintBlock(c.pareto ? "tuned (the chosen floor)" : "tuned", j, BlockConfig(r.controller),
              Limit(c, r.controller));
-  if (r.baseline)
+  PrintMonteCarlo(j, "controller", a, r.controller);
+  if (r.baseline) {
     PrintBlock("baseline", j["baseline"], BlockConfig(*r.baseline), Limit(c, *r.baseline));
+    PrintMonteCarlo(j["baseline"], "baseline", a, *r.baseline);
+  }
   PrintBlock("pd baseline", j["pd_baseline"], BlockConfig(r.pd), Limit(c, r.pd));
   if (c.pareto) PrintPareto(r, c.controller.base.type);
   PrintTotals(c, r, wall, o.threads, w.files, interrupted);
+  // A baseline that misses the Monte Carlo fraction is reported as an infeasible baseline is:
+  // in its block, and here; the exit status is the main controller's.
+  if (r.baseline && r.baseline->monte_carlo && r.baseline->monte_carlo->ran &&
+      !r.baseline->monte_carlo->pass)
+    std::fprintf(stderr, "hydtune: optimize: baseline: %s\n",
+                 j["baseline"]["monte_carlo"]["diagnosis"].get<std::string>().c_str());
   if (!r.controller.best) {
     // The file keeps the PD baseline and the least-violating gains ("feasible": false, which
     // the deploy runtime refuses); the search itself failed, or was interrupted before it

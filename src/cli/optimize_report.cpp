@@ -183,6 +183,52 @@ void MarginSection(report::Page& page, const std::string& block, const Json& b) 
   page.Add(t);
 }
 
+// Each block's Monte Carlo stage: skipped (why), or the required fraction, the chosen gains'
+// pass fraction on the search draw and on the fresh one, and what the stage did.
+report::Table MonteCarloTable(const Json& j) {
+  report::Table t;
+  t.caption = "Monte Carlo stage: plants drawn within the tune's ranges, run as <code>hydtune "
+              "check --samples</code> runs them (scenarios and the check at rest on each)";
+  t.header = {"block", "required", "search draw: pass", "fresh draw: pass",
+              "fresh: 95 % lower bound", "verdict", "candidates", "plants added", "re-search evaluations"};
+  for (const auto& [block, bp] : Blocks(j)) {
+    if (!bp->contains("monte_carlo")) continue;
+    const Json& m = (*bp)["monte_carlo"];
+    if (!m.value("ran", false)) {
+      t.rows.push_back({Escape(block), "not run: " + Escape(m.value("skipped", "")), "", "", "", "",
+                        "", "", ""});
+      continue;
+    }
+    auto frac = [](const Json& d) {
+      if (!d.is_object()) return std::string("-");
+      return Value(d.value("passed", Json())) + " of " + Value(d.value("samples", Json())) +
+             " (seed " + Value(d.value("seed", Json())) + ")";
+    };
+    const Json v = m.value("verify", Json());
+    const bool pass = m.value("pass", false);
+    std::string verdict = report::Styled(pass ? "ok" : "bad", pass ? "met" : "NOT MET");
+    if (m.contains("diagnosis")) verdict += "<br><small>" + Value(m["diagnosis"]) + "</small>";
+    t.rows.push_back(
+        {Escape(block), report::Num(100.0 * m.value("required_pass_fraction", 1.0), "%.4g") + " %",
+         frac(m.value("search", Json())), frac(v),
+         v.is_object() ? report::Num(100.0 * v.value("pass_fraction_lower_95", 0.0), "%.2f") + " %"
+                       : "-",
+         verdict, Value(Json(m.value("candidates", Json::array()).size())),
+         Value(Json(m.value("cuts", Json::array()).size())), Value(m.value("evaluations", Json()))});
+  }
+  return t;
+}
+
+void MonteCarloSection(report::Page& page, const Json& j) {
+  page.Heading("Monte Carlo stage");
+  page.Paragraph("After each search, its cheapest corner-feasible gains run over plants drawn "
+                 "within the tune's <code>ranges</code>; the failing plants become constraints "
+                 "of local re-searches; the gains written are re-checked on fresh draws, the "
+                 "figure a user reproduces with <code>hydtune check --samples</code> "
+                 "(docs/tuning.md).");
+  page.Add(MonteCarloTable(j));
+}
+
 report::Table ParetoTable(const Json& pareto) {
   report::Table t;
   t.caption = "Pareto sweep over the delay-margin floor (chosen: " +
@@ -253,6 +299,8 @@ void WriteOptimizeReport(const std::string& path, const std::string& controller_
   MarginSection(page, "controller", j);
   if (j.contains("baseline")) MarginSection(page, "baseline", j["baseline"]);
   if (j.contains("pd_baseline")) MarginSection(page, "pd_baseline", j["pd_baseline"]);
+
+  MonteCarloSection(page, j);
 
   std::vector<std::string> sources = {controller_file, convergence_csv};
   if (convergence.written) sources.push_back(convergence.svg);

@@ -1,11 +1,12 @@
 // TUNE.json ("schema": "hydtune.tune/1") -> TuneConfig: one reader per block, in the order the
 // blocks are checked (plant, controller specs, defaults and scenarios, cost, parameter samples,
-// stability, Monte Carlo ranges, algorithm, Pareto sweep).
+// stability, Monte Carlo ranges, algorithm, the Monte Carlo stage, Pareto sweep).
 #include "io/tune_file.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iterator>
 #include <optional>
 
@@ -382,7 +383,73 @@ void ReadPareto(ObjectReader& r, TuneConfig& c) {
   c.pareto = std::move(p);
 }
 
+// "pass_fraction": a number in (0, 1] or a percentage ("100 %", "99.5%").
+double ReadPassFraction(ObjectReader& o, const std::string& key) {
+  const Json* v = o.OptionalRaw(key);
+  if (!v) return 1.0;
+  const char* expected = "expected a fraction of the plants in (0, 1] or a percentage (\"99 %\")";
+  double f = NAN;
+  if (v->is_number()) {
+    f = v->get<double>();
+  } else if (v->is_string()) {
+    const std::string t = v->get<std::string>();
+    char* end = nullptr;
+    const double x = std::strtod(t.c_str(), &end);
+    while (end && *end == ' ') ++end;
+    if (end && end != t.c_str() && *end == '%' && end[1] == '\0') f = x / 100.0;
+  }
+  if (!(f > 0.0 && f <= 1.0)) o.Fail(key, expected);
+  return f;
+}
+
+// "monte_carlo" (MonteCarloSpec): read after "ranges" and "algorithm". Absent: on, with the
+// defaults, when the tune has ranges; else off, and the reason recorded.
+void ReadMonteCarlo(ObjectReader& r, TuneConfig& c) {
+  MonteCarloSpec& m = c.monte_carlo;
+  m.seed = c.seed;
+  m.round_maxeval = c.local.algorithm.empty() || c.local.maxeval <= 0 ? 100 : c.local.maxeval;
+  const Json* raw = r.OptionalRaw("monte_carlo");
+  if (raw && raw->is_string() && raw->get<std::string>() == "none") {
+    m.skipped = "switched off (\"monte_carlo\": \"none\")";
+    return;
+  }
+  if (raw && !raw->is_object())
+    r.Fail("monte_carlo", "expected an object ({\"samples\": 200, \"pass_fraction\": \"100 %\", "
+                          "...}) or \"none\"");
+  if (c.ranges.empty()) {
+    if (raw)
+      r.Fail("monte_carlo", "needs a \"ranges\" block to draw the plants within "
+                            "({\"mass\": [\"0 %\", \"+10 %\"], ...})");
+    m.skipped = "the tune has no \"ranges\"";
+    return;
+  }
+  m.enabled = true;
+  if (!raw) {
+    m.verify_seed = m.seed + 1;
+    return;
+  }
+  ObjectReader o = r.Object("monte_carlo");
+  m.samples = static_cast<int>(o.Integer("samples", m.samples, 1, 100000));
+  m.pass_fraction = ReadPassFraction(o, "pass_fraction");
+  m.seed = static_cast<std::uint64_t>(o.Integer("seed", static_cast<long long>(m.seed), 0, (1LL << 62)));
+  m.verify_samples = static_cast<int>(o.Integer("verify_samples", m.verify_samples, 0, 1000000));
+  m.verify_seed = static_cast<std::uint64_t>(
+      o.Integer("verify_seed", static_cast<long long>(m.seed + 1), 0, (1LL << 62)));
+  if (m.verify_samples > 0 && m.verify_seed == m.seed)
+    o.Fail("verify_seed", "must differ from \"seed\": the verification draws fresh plants");
+  m.rounds = static_cast<int>(o.Integer("rounds", m.rounds, 0, 100));
+  m.candidates = static_cast<int>(o.Integer("candidates", m.candidates, 1, 100));
+  m.cuts = static_cast<int>(o.Integer("cuts", m.cuts, 1, 1000));
+  m.round_maxeval = o.Integer("round_maxeval", m.round_maxeval, 1, 10000000);
+  o.Finish();
+}
+
 }  // namespace
+
+std::size_t RequiredPasses(double fraction, std::size_t count) {
+  const double need = std::ceil(fraction * static_cast<double>(count) - 1e-9);
+  return std::min(count, static_cast<std::size_t>(std::max(0.0, need)));
+}
 
 std::string DelayFloorLabel(double floor_s) {
   char buf[48];
@@ -443,6 +510,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   ApplySpecStability(path, pd_stability, c.pd, c.stability);
   if (c.baseline) ApplySpecStability(path, baseline_stability, *c.baseline, c.stability);
   ReadAlgorithm(r, c);
+  ReadMonteCarlo(r, c);
   ReadPareto(r, c);
   for (auto& s : c.scenarios) s.settings.wall_budget_s = c.scenario_wall_budget;
   r.Finish();

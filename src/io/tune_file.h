@@ -74,6 +74,30 @@ struct ParetoSpec {
   std::optional<std::size_t> choose;  // index into floors; empty: the default above
 };
 
+// "monte_carlo": after each search (the main controller's and the "baseline"'s), its gains are
+// checked over plants drawn within "ranges" exactly as `hydtune check --samples` draws and runs
+// them (tune/robustness.h); a candidate is feasible only if at least `pass_fraction` of the
+// `samples` plants pass, and the winner is re-checked on `verify_samples` fresh draws
+// (`verify_seed`). Failing plants become constraints of `rounds` local re-searches of
+// `round_maxeval` evaluations each (tune/search.cpp). On by default when the tune has
+// "ranges"; "monte_carlo": "none" switches it off.
+struct MonteCarloSpec {
+  bool enabled = false;
+  std::string skipped;           // why it does not run, in words ("" when enabled)
+  int samples = 200;
+  double pass_fraction = 1.0;    // in (0, 1]
+  std::uint64_t seed = 1;        // default: the tune's seed
+  int verify_samples = 1000;     // 0: no verification
+  std::uint64_t verify_seed = 2;  // default: seed + 1
+  int rounds = 3;                // re-searches with the failing plants added
+  int candidates = 1;            // candidates checked per round, cheapest first
+  int cuts = 4;                  // failing plants added per round
+  long round_maxeval = 100;      // default: the local stage's maxeval (else 100)
+};
+
+// Plants of `count` that must pass for a pass fraction `fraction` (ceil, all for 1).
+std::size_t RequiredPasses(double fraction, std::size_t count);
+
 struct TuneConfig {
   std::string file, name;
   PlantConfig plant;
@@ -91,6 +115,7 @@ struct TuneConfig {
   // "ranges": the parameters `hydtune check --samples` draws plants within (uniformly);
   // empty: the plant's identification covariance, if any.
   std::vector<ParameterRange> ranges;
+  MonteCarloSpec monte_carlo;  // "monte_carlo", over `ranges`
   StageSpec global, local;
   std::uint64_t seed = 1;
   double maxtime = 600.0;  // [s] safety stop
