@@ -130,7 +130,7 @@ Json VerifyJson(const MonteCarloStage& m) {
   const MonteCarloSummary& v = *m.verify;
   Json j;
   j["samples"] = v.count;
-  j["seed"] = m.spec.verify_seed;
+  j["seed"] = m.verify_seed;
   j["passed"] = m.verify_passed;
   j["pass_fraction"] = v.pass_fraction;
   j["pass_fraction_lower_95"] = WilsonLower95(m.verify_passed, v.count);
@@ -173,13 +173,17 @@ Json MonteCarloJson(const TuneConfig& c, const TunedController& t) {
   j["candidates"] = cands;
   Json cuts = Json::array();
   for (const McCut& x : m.cuts)
-    cuts.push_back({{"round", x.round}, {"sample", x.sample}, {"violation", x.violation},
+    cuts.push_back({{"round", x.round}, {"seed", x.seed}, {"sample", x.sample}, {"violation", x.violation},
                     {"why", x.why}, {"values", ValuesJson(x.values)}});
   j["cuts"] = cuts;
   Json rs = Json::array();
   for (const StageResult& st : m.rounds)
     rs.push_back({{"algorithm", st.algorithm}, {"evaluations", st.evaluations}, {"result", st.result}});
   j["re_searches"] = rs;
+  Json earlier = Json::array();
+  for (const auto& v : m.earlier_verifies)
+    earlier.push_back({{"seed", v.seed}, {"passed", v.passed}, {"samples", v.count}});
+  j["earlier_verifications"] = earlier;
   j["evaluations"] = m.evaluations;
   j["interrupted"] = m.interrupted;
   if (!m.pass) j["diagnosis"] = MonteCarloDiagnosis(c, t);
@@ -300,7 +304,7 @@ std::string MonteCarloDiagnosis(const TuneConfig& c, const TunedController& t) {
                   "the %s gains that passed %zu of %zu drawn plants passed %zu of %zu fresh ones "
                   "(seed %llu), fewer than the %zu a pass fraction of %.4g asks for",
                   t.spec.base.type.c_str(), k.passed, k.count, m.verify_passed, m.verify->count,
-                  static_cast<unsigned long long>(m.spec.verify_seed),
+                  static_cast<unsigned long long>(m.verify_seed),
                   RequiredPasses(m.spec.pass_fraction, m.verify->count), m.spec.pass_fraction);
   } else {
     return "the Monte Carlo stage was interrupted before its verification";

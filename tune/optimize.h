@@ -9,6 +9,7 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -61,7 +62,8 @@ struct McCandidate {
 // A failing drawn plant added as a constraint of the re-searches.
 struct McCut {
   int round = 0;           // the re-search it was added for (1, 2, ...)
-  std::size_t sample = 0;  // its index in the search draw (its noise streams too)
+  std::uint64_t seed = 0;  // its draw's: the search draw's, or a verification's
+  std::size_t sample = 0;  // its index in that draw (its noise streams too)
   double violation = 0.0;
   std::string why;         // DescribeViolation of the candidate it failed
   std::vector<FieldValue> values;
@@ -81,8 +83,15 @@ struct MonteCarloStage {
   double corner_cost = 0.0;         // the corner search's best feasible cost
   std::optional<std::size_t> winner;  // into candidates: the first that meets the fraction
   std::size_t chosen = 0;  // into candidates: the winner, else the most passing (then cheapest)
-  // The chosen gains on verify_samples fresh plants (seed verify_seed); empty with 0 samples.
+  // The chosen gains on verify_samples fresh plants (seed verify_seed: the spec's, or the next
+  // ones after a failed verification whose plants were cut); empty with 0 samples.
   std::optional<MonteCarloSummary> verify;
+  std::uint64_t verify_seed = 0;
+  struct EarlierVerify {
+    std::uint64_t seed;
+    std::size_t passed, count;
+  };
+  std::vector<EarlierVerify> earlier_verifies;  // failed, their plants cut, in order
   std::size_t verify_passed = 0, verify_worst = 0;
   std::string verify_worst_why;
   std::vector<FieldValue> verify_worst_values;

@@ -19,11 +19,12 @@ namespace {
 
 // Failing drawn plants that a re-search of the Monte Carlo stage must pass as well: each runs
 // as in its draw (the same plant, the same noise streams; MonteCarlo).
-struct CutSet {
+struct CutGroup {
+  std::uint64_t seed = 0;            // the draw's seed
   std::vector<DrawnPlant> plants;
   std::vector<std::size_t> streams;  // each plant's index in the draw
-  std::uint64_t seed = 0;
 };
+using CutSet = std::vector<CutGroup>;  // one group per draw the plants came from
 
 // Objective and constraint share one evaluation per point: NLopt asks for both at the same x.
 class Evaluator {
@@ -38,7 +39,7 @@ class Evaluator {
     std::vector<double> g;
     for (double v : lx) g.push_back(std::pow(10.0, v));
     last_ = EvaluateCandidate(c_, s_, g, o_.threads);
-    if (cuts_ && !cuts_->plants.empty() && last_.feasible) ApplyCuts(g);
+    if (cuts_ && !cuts_->empty() && last_.feasible) ApplyCuts(g);
     last_x_ = lx;
     has_last_ = true;
     ++out_.evaluations;
@@ -69,13 +70,16 @@ class Evaluator {
   // theirs as well; the objective stays the tune's cost.
   void ApplyCuts(const std::vector<double>& g) {
     const auto law = MakeController(CandidateConfig(s_, g));
-    const MonteCarloResult m =
-        MonteCarlo(c_, *law, s_.stability, cuts_->plants, cuts_->seed, o_.threads, {}, cuts_->streams);
-    for (const Evaluation& e : m.samples) {
-      double v = std::isnan(e.violation) ? kMaxViolation : std::clamp(e.violation, -1.0, kMaxViolation);
-      if (!e.feasible && v <= 0.0) v = kMaxViolation;
-      last_.violation = std::max(last_.violation, v);
-      last_.feasible = last_.feasible && e.feasible;
+    for (const CutGroup& group : *cuts_) {
+      const MonteCarloResult m = MonteCarlo(c_, *law, s_.stability, group.plants, group.seed,
+                                            o_.threads, {}, group.streams);
+      for (const Evaluation& e : m.samples) {
+        double v =
+            std::isnan(e.violation) ? kMaxViolation : std::clamp(e.violation, -1.0, kMaxViolation);
+        if (!e.feasible && v <= 0.0) v = kMaxViolation;
+        last_.violation = std::max(last_.violation, v);
+        last_.feasible = last_.feasible && e.feasible;
+      }
     }
   }
 
@@ -418,31 +422,33 @@ std::vector<MonteCarloResult> CheckCandidates(const TuneConfig& c, const Control
   return runs;
 }
 
-// The failing plants of `runs` not cut yet, most violated first (then by index), at most
-// m.spec.cuts of them, added to m.cuts and `cuts` for re-search `round`. False if none.
+// The failing plants of `runs` (over `plants`, drawn with `seed`) not cut yet, most violated
+// first (then by index), at most m.spec.cuts of them, added to m.cuts and `cuts` for re-search
+// `round`. False if none.
 bool AddCuts(const TuneConfig& c, const ControllerSpec& spec, const std::vector<DrawnPlant>& plants,
-             const std::vector<MonteCarloResult>& runs, int round, MonteCarloStage& m,
-             CutSet& cuts) {
+             std::uint64_t seed, const std::vector<MonteCarloResult>& runs, int round,
+             MonteCarloStage& m, CutSet& cuts) {
+  auto group = std::find_if(cuts.begin(), cuts.end(), [&](const CutGroup& g) { return g.seed == seed; });
+  if (group == cuts.end()) group = cuts.insert(cuts.end(), CutGroup{seed, {}, {}});
   std::vector<McCut> fresh;
   for (const MonteCarloResult& r : runs)
     for (std::size_t k = 0; k < r.samples.size(); ++k) {
       const Evaluation& e = r.samples[k];
       if (e.feasible) continue;
-      bool known = false;
-      for (std::size_t s : cuts.streams) known = known || s == k;
+      bool known = std::find(group->streams.begin(), group->streams.end(), k) != group->streams.end();
       for (McCut& f : fresh)
         if (f.sample == k) known = true, f.violation = std::max(f.violation, e.violation);
       if (!known)
-        fresh.push_back({round, k, e.violation, DescribeViolation(e, spec.stability, c.sample_rate),
-                         plants[k].values});
+        fresh.push_back({round, seed, k, e.violation,
+                         DescribeViolation(e, spec.stability, c.sample_rate), plants[k].values});
     }
   std::stable_sort(fresh.begin(), fresh.end(), [](const McCut& a, const McCut& b) {
     return a.violation > b.violation || (a.violation == b.violation && a.sample < b.sample);
   });
   if (fresh.size() > static_cast<std::size_t>(m.spec.cuts)) fresh.resize(m.spec.cuts);
   for (McCut& f : fresh) {
-    cuts.plants.push_back(plants[f.sample]);
-    cuts.streams.push_back(f.sample);
+    group->plants.push_back(plants[f.sample]);
+    group->streams.push_back(f.sample);
     m.cuts.push_back(std::move(f));
   }
   return !fresh.empty();
@@ -463,27 +469,38 @@ TunedController ReSearch(const TuneConfig& c, const ControllerSpec& spec, const 
   return Tune(cr, s, o, start, done + mc.round_maxeval, done, label, nullptr, &cuts);
 }
 
-// The chosen candidate on verify_samples fresh plants.
+// The seed of fresh draw `attempt` (0, 1, ...): verify_seed, then the next seeds, never the
+// search draw's.
+std::uint64_t VerifySeed(const MonteCarloSpec& mc, int attempt) {
+  std::uint64_t seed = mc.verify_seed;
+  for (int k = 0; k < attempt; ++k)
+    if (++seed == mc.seed) ++seed;
+  return seed;
+}
+
+// The chosen candidate on verify_samples fresh plants (draw `attempt`); the draw and its run
+// are left in *plants and *run for the cuts of a further round.
 void Verify(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
-            const std::string& label, std::chrono::steady_clock::time_point start,
-            MonteCarloStage& m) {
+            const std::string& label, std::chrono::steady_clock::time_point start, int attempt,
+            MonteCarloStage& m, std::vector<DrawnPlant>* plants, MonteCarloResult* run) {
   const McCandidate& k = m.candidates[m.chosen];
   if (m.spec.verify_samples <= 0 || Stop(o)) {
     m.pass = m.winner.has_value() && m.spec.verify_samples <= 0;
     return;
   }
-  const std::vector<DrawnPlant> plants = DrawRangeSamples(
-      c.ranges, c.plant.params, m.spec.verify_samples, m.spec.verify_seed, c.file, "ranges");
-  const MonteCarloResult r =
-      RunPlants(c, spec, k.gains, plants, m.spec.verify_seed, o, label + " MC verify", start);
-  m.verify = SummarizeMonteCarlo(r);
-  m.verify_passed = Passed(r);
-  m.verify_worst = r.worst;
-  const Evaluation& w = r.samples[r.worst];
+  if (m.verify) m.earlier_verifies.push_back({m.verify_seed, m.verify_passed, m.verify->count});
+  m.verify_seed = VerifySeed(m.spec, attempt);
+  *plants = DrawRangeSamples(c.ranges, c.plant.params, m.spec.verify_samples, m.verify_seed,
+                             c.file, "ranges");
+  *run = RunPlants(c, spec, k.gains, *plants, m.verify_seed, o, label + " MC verify", start);
+  m.verify = SummarizeMonteCarlo(*run);
+  m.verify_passed = Passed(*run);
+  m.verify_worst = run->worst;
+  const Evaluation& w = run->samples[run->worst];
   m.verify_worst_why = w.feasible ? "" : DescribeViolation(w, spec.stability, c.sample_rate);
-  m.verify_worst_values = plants[r.worst].values;
+  m.verify_worst_values = (*plants)[run->worst].values;
   m.pass = m.winner.has_value() &&
-           m.verify_passed >= RequiredPasses(m.spec.pass_fraction, plants.size());
+           m.verify_passed >= RequiredPasses(m.spec.pass_fraction, plants->size());
 }
 
 // The winner, else the most passing candidate (the cheapest among equals: the first run).
@@ -497,34 +514,85 @@ std::size_t Chosen(const MonteCarloStage& m) {
   return best;
 }
 
-// (b): rounds of candidates and cuts over the search draw.
+// What the rounds carry from one to the next.
+struct McState {
+  std::vector<DrawnPlant> plants;   // the search draw
+  std::vector<FeasiblePoint> pool;  // the next candidates, cheapest first
+  CutSet cuts;
+  std::vector<double> from;  // where the next re-search starts
+  int round = 0;
+};
+
+// Re-search round s.round + 1 under the cuts so far; false if it found nothing feasible (or
+// was the last allowed).
+bool NextRound(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+               std::chrono::steady_clock::time_point start, long& done, const std::string& label,
+               MonteCarloStage& m, McState& s) {
+  ++s.round;
+  std::size_t added = 0;
+  for (const CutGroup& g : s.cuts) added += g.plants.size();
+  TunedController rs = ReSearch(c, t.spec, o, start, done,
+                                label + " MC re-search " + std::to_string(s.round), s.from, s.cuts,
+                                m.spec);
+  for (StageResult st : rs.stages) {
+    st.algorithm += " (re-search " + std::to_string(s.round) + ", " + std::to_string(added) +
+                    " plants added)";
+    m.rounds.push_back(std::move(st));
+  }
+  m.evaluations += rs.evaluations;
+  if (!rs.best) return false;  // nothing passes the tune and the cut plants
+  s.from = rs.best->gains;
+  s.pool = Ranked(rs.feasible);
+  return true;
+}
+
+// (b): rounds of candidates and cuts over the search draw, until a winner or the last round.
 void SearchRounds(const TuneConfig& c, TunedController& t, const TuneOptions& o,
                   std::chrono::steady_clock::time_point start, long& done,
-                  const std::string& label, MonteCarloStage& m) {
-  const std::vector<DrawnPlant> plants =
+                  const std::string& label, MonteCarloStage& m, McState& s) {
+  for (;;) {
+    const auto runs = CheckCandidates(c, t.spec, o, s.plants, s.pool, s.round, label, start, m);
+    if (m.winner || s.round >= m.spec.rounds || Stop(o)) break;
+    if (!AddCuts(c, t.spec, s.plants, m.spec.seed, runs, s.round + 1, m, s.cuts)) break;
+    if (!NextRound(c, t, o, start, done, label, m, s)) break;
+  }
+}
+
+// (b) and (c): the rounds, then the chosen gains on a fresh draw; while it misses the fraction
+// and rounds are left, its failing plants are cut too and the rounds go on, each verification
+// on a draw of its own, so the one reported never chose the gains it judges.
+void RoundsAndVerify(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+                     std::chrono::steady_clock::time_point start, long& done,
+                     const std::string& label, MonteCarloStage& m) {
+  McState s;
+  s.plants =
       DrawRangeSamples(c.ranges, c.plant.params, m.spec.samples, m.spec.seed, c.file, "ranges");
-  std::vector<FeasiblePoint> pool = t.feasible;
-  pool.push_back({t.best->cost, t.best->gains});  // a sweep's incumbent may not be in its points
-  pool = Ranked(std::move(pool));
-  CutSet cuts;
-  cuts.seed = m.spec.seed;
-  std::vector<double> from = t.best->gains;
-  for (int round = 0;; ++round) {
-    const auto runs = CheckCandidates(c, t.spec, o, plants, pool, round, label, start, m);
-    if (m.winner || round >= m.spec.rounds || Stop(o)) break;
-    if (!AddCuts(c, t.spec, plants, runs, round + 1, m, cuts)) break;
-    TunedController rs = ReSearch(c, t.spec, o, start, done,
-                                  label + " MC re-search " + std::to_string(round + 1), from,
-                                  cuts, m.spec);
-    for (StageResult st : rs.stages) {
-      st.algorithm += " (re-search " + std::to_string(round + 1) + ", " +
-                      std::to_string(cuts.plants.size()) + " plants added)";
-      m.rounds.push_back(std::move(st));
+  s.pool = t.feasible;
+  s.pool.push_back({t.best->cost, t.best->gains});  // a sweep's incumbent may not be in its points
+  s.pool = Ranked(std::move(s.pool));
+  s.from = t.best->gains;
+  // A winner whose verification failed: it stays the block's gains, with that verification,
+  // unless a later round finds another winner.
+  std::optional<std::size_t> verified;
+  for (int attempt = 0;; ++attempt) {
+    SearchRounds(c, t, o, start, done, label, m, s);
+    if (m.candidates.empty()) break;  // interrupted
+    if (!m.winner && verified) {
+      m.winner = m.chosen = *verified;
+      break;
     }
-    m.evaluations += rs.evaluations;
-    if (!rs.best) break;  // nothing passes the tune and the cut plants
-    from = rs.best->gains;
-    pool = Ranked(rs.feasible);
+    m.chosen = Chosen(m);
+    std::vector<DrawnPlant> fresh;
+    MonteCarloResult run;
+    Verify(c, t.spec, o, label, start, attempt, m, &fresh, &run);
+    if (m.pass || !m.winner || !m.verify || s.round >= m.spec.rounds || Stop(o)) break;
+    if (!AddCuts(c, t.spec, fresh, m.verify_seed, {run}, s.round + 1, m, s.cuts)) break;
+    verified = m.winner;
+    m.winner.reset();
+    if (!NextRound(c, t, o, start, done, label, m, s)) {
+      m.winner = m.chosen = *verified;
+      break;
+    }
   }
   m.interrupted = Stop(o);
 }
@@ -537,6 +605,7 @@ void MonteCarloStageOf(const TuneConfig& c, TunedController& t, const TuneOption
                        const std::string& label) {
   MonteCarloStage m;
   m.spec = c.monte_carlo;
+  m.verify_seed = m.spec.verify_seed;
   m.skipped = m.spec.skipped;
   if (m.spec.enabled && !t.best) m.skipped = "no gains passed the corner search";
   if (m.spec.enabled && t.best && Stop(o)) m.skipped = "interrupted before it began";
@@ -547,7 +616,7 @@ void MonteCarloStageOf(const TuneConfig& c, TunedController& t, const TuneOption
   m.ran = true;
   m.corner_cost = t.best->cost;
   const auto t0 = std::chrono::steady_clock::now();
-  SearchRounds(c, t, o, start, done, label, m);
+  RoundsAndVerify(c, t, o, start, done, label, m);
   if (m.candidates.empty()) {  // interrupted before the first candidate ran
     m.ran = false;
     m.skipped = "interrupted before it began";
@@ -555,8 +624,6 @@ void MonteCarloStageOf(const TuneConfig& c, TunedController& t, const TuneOption
     t.monte_carlo = std::move(m);
     return;
   }
-  m.chosen = Chosen(m);
-  Verify(c, t.spec, o, label, start, m);
   if (Stop(o)) t.interrupted = m.interrupted = true;
   const Evaluation e = EvaluateCandidate(c, t.spec, m.candidates[m.chosen].gains, o.threads);
   if (m.pass) {

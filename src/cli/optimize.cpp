@@ -123,8 +123,13 @@ void PrintMonteCarlo(const Json& b, const std::string& use, const OptimizeArgs& 
                 k["cost"].get<double>(), k["passed"].get<std::size_t>(),
                 k["samples"].get<std::size_t>(), k["meets"].get<bool>() ? "  <- meets" : "");
   for (const auto& k : m["cuts"])
-    std::printf("    plant #%zu added to re-search %d: %s\n", k["sample"].get<std::size_t>(),
+    std::printf("    plant #%zu of seed %llu added to re-search %d: %s\n",
+                k["sample"].get<std::size_t>(), k["seed"].get<unsigned long long>(),
                 k["round"].get<int>(), k["why"].get<std::string>().c_str());
+  for (const auto& k : m["earlier_verifications"])
+    std::printf("    earlier gains on fresh plants (seed %llu): %zu of %zu pass; its failing "
+                "plants were added\n", k["seed"].get<unsigned long long>(),
+                k["passed"].get<std::size_t>(), k["samples"].get<std::size_t>());
   if (m["verify"].is_object())
     std::printf("    the fresh figure again: hydtune check %s --use %s --tune %s --samples %zu "
                 "--seed %llu%s\n", a.out.c_str(), use.c_str(), a.tune.c_str(),

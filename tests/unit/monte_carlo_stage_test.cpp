@@ -139,11 +139,36 @@ TEST(MonteCarloStage, FreshFigureIsTheCheckOfTheWrittenGainsForAnyThreadCount) {
   const double kp = ControllerFileJson(c, a)["controller"]["kp"].get<double>();
   EXPECT_EQ(kp, m.candidates[m.chosen].gains[0]);
   const auto law = MakeController(CandidateConfig(c.controller, {kp}));
-  const auto plants = DrawRangeSamples(c.ranges, c.plant.params, 16, c.monte_carlo.verify_seed,
-                                       c.file, "ranges");
-  const MonteCarloSummary s = SummarizeMonteCarlo(
-      MonteCarlo(c, *law, c.controller.stability, plants, c.monte_carlo.verify_seed, 2));
+  const auto plants =
+      DrawRangeSamples(c.ranges, c.plant.params, 16, m.verify_seed, c.file, "ranges");
+  const MonteCarloSummary s =
+      SummarizeMonteCarlo(MonteCarlo(c, *law, c.controller.stability, plants, m.verify_seed, 2));
   EXPECT_EQ(s.pass_fraction, m.verify->pass_fraction);
+}
+
+// At 100 %, the first winner sits on the floor at the worst plant cut and a fresh plant beyond
+// it fails: that verification's failing plants are cut too, the rounds go on, and the
+// verification reported is on a draw none of whose plants chose the gains.
+TEST(MonteCarloStage, AFailedVerificationIsCutAndTheReportedOneIsFresh) {
+  const TuneConfig c = PdTune(R"({"samples": 12, "verify_samples": 24, "rounds": 4, "cuts": 2})");
+  const TuneResult r = Tuned(c);
+  const MonteCarloStage& m = *r.controller.monte_carlo;
+  ASSERT_TRUE(m.ran);
+  ASSERT_FALSE(m.earlier_verifies.empty());
+  EXPECT_EQ(m.earlier_verifies[0].seed, 4u);
+  EXPECT_LT(m.earlier_verifies[0].passed, 24u);
+  bool cut_from_verification = false;
+  for (const McCut& k : m.cuts) {
+    EXPECT_NE(k.seed, m.verify_seed) << "the reported verification's plant #" << k.sample << " was cut";
+    cut_from_verification = cut_from_verification || k.seed == 4u;
+  }
+  EXPECT_TRUE(cut_from_verification);
+  ASSERT_TRUE(m.verify.has_value());
+  EXPECT_NE(m.verify_seed, c.monte_carlo.seed);
+  const Json j = ControllerFileJson(c, r);
+  EXPECT_EQ(j["monte_carlo"]["verify"]["seed"].get<std::uint64_t>(), m.verify_seed);
+  EXPECT_EQ(j["monte_carlo"]["earlier_verifications"][0]["seed"].get<std::uint64_t>(), 4u);
+  EXPECT_EQ(j["feasible"].get<bool>(), m.pass);
 }
 
 TEST(MonteCarloStage, SkippedWithoutRangesAndSaysSo) {

@@ -138,6 +138,46 @@ TEST(TuneFile, DefaultsWithoutOptionalBlocks) {
   EXPECT_FALSE(c.pareto.has_value());
   EXPECT_EQ(c.scenarios[0].max_rms_error, 5e-3);  // Scenario's default
   EXPECT_EQ(c.stability.criterion, StabilityOptions{}.criterion);
+  EXPECT_FALSE(c.monte_carlo.enabled);  // no ranges: no Monte Carlo stage, and why
+  EXPECT_EQ(c.monte_carlo.skipped, "the tune has no \"ranges\"");
+}
+
+// "monte_carlo": on by default with ranges (all of 200 plants, the tune's seed, 1000 fresh
+// ones with the next seed), every key read, "none" switches it off.
+TEST(TuneFile, MonteCarloStageDefaultsKeysAndNone) {
+  Json j = GoodTune();
+  TuneConfig c = LoadTune(Write(j));
+  EXPECT_TRUE(c.monte_carlo.enabled);
+  EXPECT_EQ(c.monte_carlo.samples, 200);
+  EXPECT_EQ(c.monte_carlo.pass_fraction, 1.0);
+  EXPECT_EQ(c.monte_carlo.seed, 7u);
+  EXPECT_EQ(c.monte_carlo.verify_samples, 1000);
+  EXPECT_EQ(c.monte_carlo.verify_seed, 8u);
+  EXPECT_EQ(c.monte_carlo.rounds, 3);
+  EXPECT_EQ(c.monte_carlo.candidates, 1);
+  EXPECT_EQ(c.monte_carlo.cuts, 4);
+  EXPECT_EQ(c.monte_carlo.round_maxeval, 100);  // local "none": 100
+  j["monte_carlo"] = Json::parse(R"({"samples": 50, "pass_fraction": "99.5 %", "seed": 11,
+      "verify_samples": 0, "rounds": 2, "candidates": 3, "cuts": 5, "round_maxeval": 40})");
+  c = LoadTune(Write(j));
+  EXPECT_EQ(c.monte_carlo.samples, 50);
+  EXPECT_DOUBLE_EQ(c.monte_carlo.pass_fraction, 0.995);
+  EXPECT_EQ(c.monte_carlo.seed, 11u);
+  EXPECT_EQ(c.monte_carlo.verify_samples, 0);
+  EXPECT_EQ(c.monte_carlo.verify_seed, 12u);
+  EXPECT_EQ(c.monte_carlo.rounds, 2);
+  EXPECT_EQ(c.monte_carlo.candidates, 3);
+  EXPECT_EQ(c.monte_carlo.cuts, 5);
+  EXPECT_EQ(c.monte_carlo.round_maxeval, 40);
+  j["monte_carlo"] = {{"pass_fraction", 0.9}};
+  EXPECT_DOUBLE_EQ(LoadTune(Write(j)).monte_carlo.pass_fraction, 0.9);
+  j["monte_carlo"] = "none";
+  c = LoadTune(Write(j));
+  EXPECT_FALSE(c.monte_carlo.enabled);
+  EXPECT_NE(c.monte_carlo.skipped.find("switched off"), std::string::npos);
+  EXPECT_EQ(RequiredPasses(1.0, 200), 200u);
+  EXPECT_EQ(RequiredPasses(0.995, 200), 199u);
+  EXPECT_EQ(RequiredPasses(0.9, 25), 23u);  // 22.5 rounds up
 }
 
 // `plant_file` replaces the tune's plant and is recorded as its source.
@@ -252,6 +292,33 @@ TEST(TuneFile, EachBadInputNamesTheFileAndKey) {
       {"pareto under damping",
        [](Json& j) { j["controller"]["stability"]["criterion"] = "damping"; }, "key 'pareto'",
        "damping criterion of controller"},
+      {"monte carlo key",
+       [](Json& j) {
+         j["monte_carlo"] = {{"sample", 20}};
+       },
+       "unknown key 'monte_carlo.sample'", "did you mean 'samples'"},
+      {"monte carlo samples", [](Json& j) { j["monte_carlo"] = {{"samples", 0}}; },
+       "key 'monte_carlo.samples'", ""},
+      {"monte carlo fraction", [](Json& j) { j["monte_carlo"] = {{"pass_fraction", "150 %"}}; },
+       "key 'monte_carlo.pass_fraction'", "percentage"},
+      {"monte carlo fraction unit",
+       [](Json& j) {
+         j["monte_carlo"] = {{"pass_fraction", "99 percent"}};
+       },
+       "key 'monte_carlo.pass_fraction'", "(0, 1]"},
+      {"monte carlo verify seed",
+       [](Json& j) {
+         j["monte_carlo"] = {{"seed", 3}, {"verify_seed", 3}};
+       },
+       "key 'monte_carlo.verify_seed'", "fresh plants"},
+      {"monte carlo not an object", [](Json& j) { j["monte_carlo"] = true; }, "key 'monte_carlo'",
+       "\"none\""},
+      {"monte carlo without ranges",
+       [](Json& j) {
+         j.erase("ranges");
+         j["monte_carlo"] = {{"samples", 20}};
+       },
+       "key 'monte_carlo'", "needs a \"ranges\" block"},
       {"samples without covariance",
        [](Json& j) {
          j["parameter_samples"] = {{"count", 3}};
