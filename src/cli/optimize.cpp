@@ -281,6 +281,16 @@ void PrintTotals(const tune::TuneConfig& c, const tune::TuneResult& r, double wa
       "\n%ld candidates (%ld infeasible, not simulated) in %.1f s wall, %.1f per second, "
       "%d threads\n",
       n, infeasible, wall, wall > 0.0 ? n / wall : 0.0, threads);
+  long re_search = 0;
+  double mc_seconds = 0.0;
+  for (const tune::TunedController* t : {&r.controller, r.baseline ? &*r.baseline : nullptr})
+    if (t && t->monte_carlo && t->monte_carlo->ran) {
+      re_search += t->monte_carlo->evaluations;
+      mc_seconds += t->monte_carlo->seconds;
+    }
+  if (mc_seconds > 0.0)
+    std::printf("of which the Monte Carlo stages %.1f s (with %ld more candidates in their "
+                "re-searches)\n", mc_seconds, re_search);
   std::string names;
   for (const auto& w : written) names += (names.empty() ? "" : ", ") + w;
   std::printf("written: %s%s\n", names.c_str(),
