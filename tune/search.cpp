@@ -531,7 +531,9 @@ bool NextRound(const TuneConfig& c, TunedController& t, const TuneOptions& o,
   ++s.round;
   std::size_t added = 0;
   for (const CutGroup& g : s.cuts) added += g.plants.size();
-  TunedController rs = ReSearch(c, t.spec, o, start, done,
+  // Its own progress count: the outer searches' budget line does not count re-searches.
+  long re_done = done;
+  TunedController rs = ReSearch(c, t.spec, o, start, re_done,
                                 label + " MC re-search " + std::to_string(s.round), s.from, s.cuts,
                                 m.spec);
   for (StageResult st : rs.stages) {
