@@ -17,12 +17,21 @@
 namespace hydtune::tune {
 namespace {
 
+// Failing drawn plants that a re-search of the Monte Carlo stage must pass as well: each runs
+// as in its draw (the same plant, the same noise streams; MonteCarlo).
+struct CutGroup {
+  std::uint64_t seed = 0;            // the draw's seed
+  std::vector<DrawnPlant> plants;
+  std::vector<std::size_t> streams;  // each plant's index in the draw
+};
+using CutSet = std::vector<CutGroup>;  // one group per draw the plants came from
+
 // Objective and constraint share one evaluation per point: NLopt asks for both at the same x.
 class Evaluator {
  public:
   Evaluator(const TuneConfig& c, const ControllerSpec& s, const TuneOptions& o, TunedController& out,
-            long budget, std::chrono::steady_clock::time_point start)
-      : c_(c), s_(s), o_(o), out_(out), budget_(budget), start_(start) {}
+            long budget, std::chrono::steady_clock::time_point start, const CutSet* cuts)
+      : c_(c), s_(s), o_(o), out_(out), budget_(budget), start_(start), cuts_(cuts) {}
 
   const Evaluation& At(const double* x) {
     std::vector<double> lx(x, x + s_.free.size());
@@ -30,11 +39,13 @@ class Evaluator {
     std::vector<double> g;
     for (double v : lx) g.push_back(std::pow(10.0, v));
     last_ = EvaluateCandidate(c_, s_, g, o_.threads);
+    if (cuts_ && !cuts_->empty() && last_.feasible) ApplyCuts(g);
     last_x_ = lx;
     has_last_ = true;
     ++out_.evaluations;
     ++stage_evals_;
     if (!last_.feasible) ++out_.infeasible;
+    if (last_.feasible) out_.feasible.push_back({last_.cost, g});
     if (last_.feasible && (!out_.best || last_.cost < out_.best->cost)) {
       out_.best = last_;
       out_.convergence.push_back({out_.evaluations, last_.cost});
@@ -55,6 +66,23 @@ class Evaluator {
   std::exception_ptr error;
 
  private:
+  // A corner-feasible candidate must pass every cut plant too: the constraint is the worst of
+  // theirs as well; the objective stays the tune's cost.
+  void ApplyCuts(const std::vector<double>& g) {
+    const auto law = MakeController(CandidateConfig(s_, g));
+    for (const CutGroup& group : *cuts_) {
+      const MonteCarloResult m = MonteCarlo(c_, *law, s_.stability, group.plants, group.seed,
+                                            o_.threads, {}, group.streams);
+      for (const Evaluation& e : m.samples) {
+        double v =
+            std::isnan(e.violation) ? kMaxViolation : std::clamp(e.violation, -1.0, kMaxViolation);
+        if (!e.feasible && v <= 0.0) v = kMaxViolation;
+        last_.violation = std::max(last_.violation, v);
+        last_.feasible = last_.feasible && e.feasible;
+      }
+    }
+  }
+
   Progress Report() const {
     Progress p;
     p.stage = stage_;
@@ -74,6 +102,7 @@ class Evaluator {
   TunedController& out_;
   long budget_;
   std::chrono::steady_clock::time_point start_;
+  const CutSet* cuts_;
   std::string stage_;
   long done_before_ = 0, stage_evals_ = 0;
   bool has_last_ = false;
@@ -257,11 +286,12 @@ std::vector<double> Log10(const std::vector<double>& g) {
 // `label` + algorithm.
 TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
                      std::chrono::steady_clock::time_point start, long budget, long& done,
-                     const std::string& label, const TunedController* warm = nullptr) {
+                     const std::string& label, const TunedController* warm = nullptr,
+                     const CutSet* cuts = nullptr) {
   TunedController out;
   out.spec = spec;
   out.least_violating.violation = std::numeric_limits<double>::infinity();
-  Evaluator ev(c, spec, o, out, budget, start);
+  Evaluator ev(c, spec, o, out, budget, start, cuts);
   std::vector<double> x = Log10(StartGains(spec));
   if (warm && warm->best) {
     out.best = warm->best;
@@ -319,6 +349,295 @@ void ChoosePoint(const TuneConfig& c, TuneResult& r) {
   r.chosen_by += "; no floor has feasible gains";
 }
 
+// ---- The Monte Carlo stage ----
+// (a) the corner search (Tune) as before; (b) its corner-feasible points, cheapest first, run
+// over the search draw (`samples` plants within "ranges", seed `seed`), `candidates` per
+// round: the first that meets the fraction wins; else the failing plants of the round (most
+// violated first, `cuts` of them) become constraints of a local re-search from the last
+// re-search's best (the corner winner in round 1), whose feasible points are the next round's
+// candidates, for `rounds` rounds; (c) the winner (else the most passing candidate) on
+// `verify_samples` fresh plants (seed `verify_seed`): the pass fraction the file reports.
+
+bool Stop(const TuneOptions& o) { return o.interrupt && o.interrupt->load(); }
+
+// The points of a search, cheapest first (evaluation order among equals), each gains once.
+std::vector<FeasiblePoint> Ranked(std::vector<FeasiblePoint> pts) {
+  std::stable_sort(pts.begin(), pts.end(),
+                   [](const FeasiblePoint& a, const FeasiblePoint& b) { return a.cost < b.cost; });
+  std::vector<FeasiblePoint> out;
+  for (FeasiblePoint& p : pts) {
+    bool seen = false;
+    for (const FeasiblePoint& q : out) seen = seen || q.gains == p.gains;
+    if (!seen) out.push_back(std::move(p));
+  }
+  return out;
+}
+
+// `gains` of `spec` on `plants` (the same runs as `hydtune check --samples`), with progress.
+MonteCarloResult RunPlants(const TuneConfig& c, const ControllerSpec& spec,
+                           const std::vector<double>& gains, const std::vector<DrawnPlant>& plants,
+                           std::uint64_t seed, const TuneOptions& o, const std::string& stage,
+                           std::chrono::steady_clock::time_point start) {
+  const auto law = MakeController(CandidateConfig(spec, gains));
+  auto progress = [&](std::size_t done, std::size_t total) {
+    if (!o.progress) return;
+    Progress p;
+    p.stage = stage;
+    p.evaluations = static_cast<long>(done);
+    p.budget = static_cast<long>(total);
+    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    o.progress(p);
+  };
+  return MonteCarlo(c, *law, spec.stability, plants, seed, o.threads, progress);
+}
+
+std::size_t Passed(const MonteCarloResult& r) {
+  std::size_t n = 0;
+  for (const Evaluation& e : r.samples) n += e.feasible;
+  return n;
+}
+
+// Round `round`'s candidates from `pool` (those not run yet), each over the search draw, until
+// one meets the fraction (m.winner). Returns their runs, in order.
+std::vector<MonteCarloResult> CheckCandidates(const TuneConfig& c, const ControllerSpec& spec,
+                                              const TuneOptions& o,
+                                              const std::vector<DrawnPlant>& plants,
+                                              const std::vector<FeasiblePoint>& pool, int round,
+                                              const std::string& label,
+                                              std::chrono::steady_clock::time_point start,
+                                              MonteCarloStage& m) {
+  std::vector<MonteCarloResult> runs;
+  for (const FeasiblePoint& p : pool) {
+    if (static_cast<int>(runs.size()) >= m.spec.candidates || m.winner || Stop(o)) break;
+    bool run_before = false;
+    for (const McCandidate& k : m.candidates) run_before = run_before || k.gains == p.gains;
+    if (run_before) continue;
+    runs.push_back(RunPlants(c, spec, p.gains, plants, m.spec.seed, o,
+                             label + " MC round " + std::to_string(round), start));
+    McCandidate k{round, p.cost, p.gains, Passed(runs.back()), plants.size(), false};
+    k.meets = k.passed >= RequiredPasses(m.spec.pass_fraction, k.count);
+    m.candidates.push_back(std::move(k));
+    if (m.candidates.back().meets) m.winner = m.candidates.size() - 1;
+  }
+  return runs;
+}
+
+// The failing plants of `runs` (over `plants`, drawn with `seed`) not cut yet, most violated
+// first (then by index), at most m.spec.cuts of them, added to m.cuts and `cuts` for re-search
+// `round`. False if none.
+bool AddCuts(const TuneConfig& c, const ControllerSpec& spec, const std::vector<DrawnPlant>& plants,
+             std::uint64_t seed, const std::vector<MonteCarloResult>& runs, int round,
+             MonteCarloStage& m, CutSet& cuts) {
+  auto group = std::find_if(cuts.begin(), cuts.end(), [&](const CutGroup& g) { return g.seed == seed; });
+  if (group == cuts.end()) group = cuts.insert(cuts.end(), CutGroup{seed, {}, {}});
+  std::vector<McCut> fresh;
+  for (const MonteCarloResult& r : runs)
+    for (std::size_t k = 0; k < r.samples.size(); ++k) {
+      const Evaluation& e = r.samples[k];
+      if (e.feasible) continue;
+      bool known = std::find(group->streams.begin(), group->streams.end(), k) != group->streams.end();
+      for (McCut& f : fresh)
+        if (f.sample == k) known = true, f.violation = std::max(f.violation, e.violation);
+      if (!known)
+        fresh.push_back({round, seed, k, e.violation,
+                         DescribeViolation(e, spec.stability, c.sample_rate), plants[k].values});
+    }
+  std::stable_sort(fresh.begin(), fresh.end(), [](const McCut& a, const McCut& b) {
+    return a.violation > b.violation || (a.violation == b.violation && a.sample < b.sample);
+  });
+  if (fresh.size() > static_cast<std::size_t>(m.spec.cuts)) fresh.resize(m.spec.cuts);
+  for (McCut& f : fresh) {
+    group->plants.push_back(plants[f.sample]);
+    group->streams.push_back(f.sample);
+    m.cuts.push_back(std::move(f));
+  }
+  return !fresh.empty();
+}
+
+// One local re-search of `round_maxeval` evaluations from `from`, under the tune's checks and
+// every cut plant.
+TunedController ReSearch(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
+                         std::chrono::steady_clock::time_point start, long& done,
+                         const std::string& label, const std::vector<double>& from,
+                         const CutSet& cuts, const MonteCarloSpec& mc) {
+  TuneConfig cr = c;
+  cr.global = {};
+  cr.local.maxeval = mc.round_maxeval;
+  if (cr.local.algorithm.empty()) cr.local.algorithm = "LN_COBYLA";
+  ControllerSpec s = spec;
+  for (std::size_t i = 0; i < s.free.size(); ++i) s.free[i].initial = from[i];
+  return Tune(cr, s, o, start, done + mc.round_maxeval, done, label, nullptr, &cuts);
+}
+
+// The seed of fresh draw `attempt` (0, 1, ...): verify_seed, then the next seeds, never the
+// search draw's.
+std::uint64_t VerifySeed(const MonteCarloSpec& mc, int attempt) {
+  std::uint64_t seed = mc.verify_seed;
+  for (int k = 0; k < attempt; ++k)
+    if (++seed == mc.seed) ++seed;
+  return seed;
+}
+
+// The chosen candidate on verify_samples fresh plants (draw `attempt`); the draw and its run
+// are left in *plants and *run for the cuts of a further round.
+void Verify(const TuneConfig& c, const ControllerSpec& spec, const TuneOptions& o,
+            const std::string& label, std::chrono::steady_clock::time_point start, int attempt,
+            MonteCarloStage& m, std::vector<DrawnPlant>* plants, MonteCarloResult* run) {
+  const McCandidate& k = m.candidates[m.chosen];
+  if (m.spec.verify_samples <= 0 || Stop(o)) {
+    m.pass = m.winner.has_value() && m.spec.verify_samples <= 0;
+    return;
+  }
+  if (m.verify) m.earlier_verifies.push_back({m.verify_seed, m.verify_passed, m.verify->count});
+  m.verify_seed = VerifySeed(m.spec, attempt);
+  *plants = DrawRangeSamples(c.ranges, c.plant.params, m.spec.verify_samples, m.verify_seed,
+                             c.file, "ranges");
+  *run = RunPlants(c, spec, k.gains, *plants, m.verify_seed, o, label + " MC verify", start);
+  m.verify = SummarizeMonteCarlo(*run);
+  m.verify_passed = Passed(*run);
+  m.verify_worst = run->worst;
+  const Evaluation& w = run->samples[run->worst];
+  m.verify_worst_why = w.feasible ? "" : DescribeViolation(w, spec.stability, c.sample_rate);
+  m.verify_worst_values = (*plants)[run->worst].values;
+  m.pass = m.winner.has_value() &&
+           m.verify_passed >= RequiredPasses(m.spec.pass_fraction, plants->size());
+}
+
+// The winner, else the most passing candidate (the cheapest among equals: the first run).
+std::size_t Chosen(const MonteCarloStage& m) {
+  if (m.winner) return *m.winner;
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < m.candidates.size(); ++i) {
+    const McCandidate &a = m.candidates[i], &b = m.candidates[best];
+    if (a.passed > b.passed || (a.passed == b.passed && a.cost < b.cost)) best = i;
+  }
+  return best;
+}
+
+// What the rounds carry from one to the next.
+struct McState {
+  std::vector<DrawnPlant> plants;   // the search draw
+  std::vector<FeasiblePoint> pool;  // the next candidates, cheapest first
+  CutSet cuts;
+  std::vector<double> from;  // where the next re-search starts
+  int round = 0;
+};
+
+// Re-search round s.round + 1 under the cuts so far; false if it found nothing feasible (or
+// was the last allowed).
+bool NextRound(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+               std::chrono::steady_clock::time_point start, long& done, const std::string& label,
+               MonteCarloStage& m, McState& s) {
+  ++s.round;
+  std::size_t added = 0;
+  for (const CutGroup& g : s.cuts) added += g.plants.size();
+  // Its own progress count: the outer searches' budget line does not count re-searches.
+  long re_done = done;
+  TunedController rs = ReSearch(c, t.spec, o, start, re_done,
+                                label + " MC re-search " + std::to_string(s.round), s.from, s.cuts,
+                                m.spec);
+  for (StageResult st : rs.stages) {
+    st.algorithm += " (re-search " + std::to_string(s.round) + ", " + std::to_string(added) +
+                    " plants added)";
+    m.rounds.push_back(std::move(st));
+  }
+  m.evaluations += rs.evaluations;
+  if (!rs.best) return false;  // nothing passes the tune and the cut plants
+  s.from = rs.best->gains;
+  s.pool = Ranked(rs.feasible);
+  return true;
+}
+
+// (b): rounds of candidates and cuts over the search draw, until a winner or the last round.
+void SearchRounds(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+                  std::chrono::steady_clock::time_point start, long& done,
+                  const std::string& label, MonteCarloStage& m, McState& s) {
+  for (;;) {
+    const auto runs = CheckCandidates(c, t.spec, o, s.plants, s.pool, s.round, label, start, m);
+    if (m.winner || s.round >= m.spec.rounds || Stop(o)) break;
+    if (!AddCuts(c, t.spec, s.plants, m.spec.seed, runs, s.round + 1, m, s.cuts)) break;
+    if (!NextRound(c, t, o, start, done, label, m, s)) break;
+  }
+}
+
+// (b) and (c): the rounds, then the chosen gains on a fresh draw; while it misses the fraction
+// and rounds are left, its failing plants are cut too and the rounds go on, each verification
+// on a draw of its own, so the one reported never chose the gains it judges.
+void RoundsAndVerify(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+                     std::chrono::steady_clock::time_point start, long& done,
+                     const std::string& label, MonteCarloStage& m) {
+  McState s;
+  s.plants =
+      DrawRangeSamples(c.ranges, c.plant.params, m.spec.samples, m.spec.seed, c.file, "ranges");
+  s.pool = t.feasible;
+  s.pool.push_back({t.best->cost, t.best->gains});  // a sweep's incumbent may not be in its points
+  s.pool = Ranked(std::move(s.pool));
+  s.from = t.best->gains;
+  // A winner whose verification failed: it stays the block's gains, with that verification,
+  // unless a later round finds another winner.
+  std::optional<std::size_t> verified;
+  for (int attempt = 0;; ++attempt) {
+    SearchRounds(c, t, o, start, done, label, m, s);
+    if (m.candidates.empty()) break;  // interrupted
+    if (!m.winner && verified) {
+      m.winner = m.chosen = *verified;
+      break;
+    }
+    m.chosen = Chosen(m);
+    std::vector<DrawnPlant> fresh;
+    MonteCarloResult run;
+    Verify(c, t.spec, o, label, start, attempt, m, &fresh, &run);
+    if (m.pass || !m.winner || !m.verify || s.round >= m.spec.rounds || Stop(o)) break;
+    if (!AddCuts(c, t.spec, fresh, m.verify_seed, {run}, s.round + 1, m, s.cuts)) break;
+    verified = m.winner;
+    m.winner.reset();
+    if (!NextRound(c, t, o, start, done, label, m, s)) {
+      m.winner = m.chosen = *verified;
+      break;
+    }
+  }
+  m.interrupted = Stop(o);
+}
+
+// The Monte Carlo stage of `t` (after its corner search): t.best becomes its winner
+// re-evaluated on the tune, or is emptied if no gains meet the fraction on both draws (then
+// t.least_violating is the chosen candidate's evaluation, for the file).
+void MonteCarloStageOf(const TuneConfig& c, TunedController& t, const TuneOptions& o,
+                       std::chrono::steady_clock::time_point start, long& done,
+                       const std::string& label) {
+  MonteCarloStage m;
+  m.spec = c.monte_carlo;
+  m.verify_seed = m.spec.verify_seed;
+  m.skipped = m.spec.skipped;
+  if (m.spec.enabled && !t.best) m.skipped = "no gains passed the corner search";
+  if (m.spec.enabled && t.best && Stop(o)) m.skipped = "interrupted before it began";
+  if (!m.skipped.empty()) {
+    t.monte_carlo = std::move(m);
+    return;
+  }
+  m.ran = true;
+  m.corner_cost = t.best->cost;
+  const auto t0 = std::chrono::steady_clock::now();
+  RoundsAndVerify(c, t, o, start, done, label, m);
+  if (m.candidates.empty()) {  // interrupted before the first candidate ran
+    m.ran = false;
+    m.skipped = "interrupted before it began";
+    t.interrupted = true;
+    t.monte_carlo = std::move(m);
+    return;
+  }
+  if (Stop(o)) t.interrupted = m.interrupted = true;
+  const Evaluation e = EvaluateCandidate(c, t.spec, m.candidates[m.chosen].gains, o.threads);
+  if (m.pass) {
+    t.best = e;
+  } else {
+    t.best.reset();
+    t.least_violating = e;
+  }
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  t.monte_carlo = std::move(m);
+}
+
 }  // namespace
 
 TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
@@ -344,14 +663,17 @@ TuneResult RunTune(const TuneConfig& c, const TuneOptions& o) {
     ShareAcrossFloors(r);
     ChoosePoint(c, r);
     r.controller = r.pareto[r.chosen].tuned;
+    MonteCarloStageOf(c, r.controller, o, start, done, c.controller.base.type);
     r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
     if (c.baseline) r.baseline = Tune(c, *c.baseline, o, start, budget, done, "baseline pd_ff");
   } else {
     const long budget = (c.baseline ? 3 : 2) * per;
     r.controller = Tune(c, c.controller, o, start, budget, done, c.controller.base.type);
+    MonteCarloStageOf(c, r.controller, o, start, done, c.controller.base.type);
     r.pd = Tune(c, c.pd, o, start, budget, done, c.pd.base.type);
     if (c.baseline) r.baseline = Tune(c, *c.baseline, o, start, budget, done, "baseline pd_ff");
   }
+  if (r.baseline) MonteCarloStageOf(c, *r.baseline, o, start, done, "baseline pd_ff");
   // Interrupted before a baseline was tuned: report it at its starting gains.
   auto at_start = [&](TunedController& t, const ControllerSpec& spec) {
     if (t.evaluations != 0) return;
