@@ -288,6 +288,7 @@ constexpr void Visit(Visitor& v, P&... p) {
   // A worn or mis-set null: a few % of the spool stroke at most.
   v(F::Defaulted("valve.null_offset", kLength, "m", kFinite)
         .WrittenIfNonzero()
+        .Variable()
         .Plausible(-1e-3, 1e-3, 1e-5, "valve null offset"),
     p.valve.null_offset...);
   // Command deadband on each side of null and total backlash, eqs. (V1), (V2) [m of command]:

@@ -58,7 +58,9 @@ namespace hydtune {
 // so a triple pole at z = exp(-omega T) (sigma = 1 - exp(-omega T)) gives
 //   alpha = 1 - (1 - sigma)^3,  beta = 3 sigma^2 - 1.5 sigma^3,  gamma = sigma^3 / 2.
 // It tracks a parabola without error; a sine at omega_s with an error of about (omega_s/omega)^3.
-// The first sample initialises it at rest.
+// The first sample initialises it at rest; the value is kept relative to that first sample, so
+// that the state a linearisation perturbs is small (a supply pressure of 1e7 Pa would put the
+// residual's rounding, 2e-9 Pa, into a finite difference of the rate).
 class RateTracker {
  public:
   explicit RateTracker(double bandwidth) : omega_(bandwidth) {}
@@ -66,21 +68,21 @@ class RateTracker {
   void Update(double z, double dt) {
     if (first_) {
       first_ = false;
-      x_ = z;
-      v_ = a_ = 0.0;
+      z0_ = z;
+      x_ = v_ = a_ = 0.0;
       return;
     }
     if (dt != dt_) SetGains(dt);
     x_ += v_ * dt + 0.5 * a_ * dt * dt;
     v_ += a_ * dt;
-    const double r = z - x_;
+    const double r = (z - z0_) - x_;
     x_ += ka_ * r;
     v_ += kb_ * r;
     a_ += kc_ * r;
   }
   double rate() const { return v_; }
   double acceleration() const { return a_; }
-  // The filter's state [value, rate, acceleration], as after an Update.
+  // The filter's state [value less the first sample's, rate, acceleration], as after an Update.
   void Set(double x, double v, double a) {
     x_ = x;
     v_ = v;
@@ -99,7 +101,7 @@ class RateTracker {
   }
   double omega_;
   double dt_ = 0.0, ka_ = 0.0, kb_ = 0.0, kc_ = 0.0;
-  double x_ = 0.0, v_ = 0.0, a_ = 0.0;
+  double z0_ = 0.0, x_ = 0.0, v_ = 0.0, a_ = 0.0;
   bool first_ = true;
 };
 
