@@ -37,12 +37,28 @@ Json StabilityJson(const TuneConfig& c, const StabilityOptions& o,
     e["min_damping"] = p.min_damping;
     e["radius_margin"] = p.radius_margin;
     e["damping_margin"] = p.damping_margin;
+    e["margins"] = MarginKindName(p.kind);
+    if (p.substeps > 0) e["substeps"] = p.substeps;
+    if (p.kind == MarginKind::kFloquet) {
+      e["period_s"] = p.period_s;
+      e["window_start_s"] = p.window_start_s;
+      e["window_s"] = p.window_s;
+    } else if (p.kind == MarginKind::kFrozenTime) {
+      e["frozen_samples"] = p.frozen_samples;
+      e["worst_time_s"] = p.worst_time_s;
+    }
     if (p.has_loop) {
       e["gain_margin"] = Finite(p.gain_margin);
-      e["phase_margin_deg"] = Finite(p.phase_margin_deg);
       e["delay_margin_s"] = Finite(p.delay_margin_s);
-      e["crossover_rad_s"] = p.crossover_rad_s;
-      e["modulus_margin"] = p.modulus_margin;
+      if (p.kind == MarginKind::kFloquet) {
+        // The command scalings at which the periodic loop loses stability (null: none found).
+        e["gain_scale_low"] = p.gain_low > 0.0 ? Json(p.gain_low) : Json(nullptr);
+        e["gain_scale_high"] = Finite(p.gain_high);
+      } else {
+        e["phase_margin_deg"] = Finite(p.phase_margin_deg);
+        e["crossover_rad_s"] = p.crossover_rad_s;
+        e["modulus_margin"] = Finite(p.modulus_margin);
+      }
     }
     e["pass"] = p.pass;
     if (!p.error.empty()) e["error"] = p.error;

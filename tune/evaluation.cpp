@@ -157,6 +157,18 @@ int ActiveTerm(const PointReport& p) {
   return static_cast<int>(std::max_element(std::begin(terms), std::end(terms)) - terms);
 }
 
+// "Floquet " or "frozen-time " ahead of a margin along a reference; "" at rest.
+const char* KindPrefix(const PointReport& p) {
+  switch (p.kind) {
+    case MarginKind::kFloquet:
+      return "Floquet ";
+    case MarginKind::kFrozenTime:
+      return "frozen-time ";
+    default:
+      return "";
+  }
+}
+
 // A point's active requirement in words, "<what> <value> <relation> the floor <floor>".
 std::string TermText(const PointReport& p, const StabilityOptions& o, double sample_rate,
                      const char* relation, int term) {
@@ -172,14 +184,20 @@ std::string TermText(const PointReport& p, const StabilityOptions& o, double sam
                     o.min_damping);
       break;
     case 2:
-      std::snprintf(buf, sizeof buf, "gain margin %.3g %s the floor %.3g", p.gain_margin, relation,
+      std::snprintf(buf, sizeof buf, "%sgain margin %.3g %s the floor %.3g", KindPrefix(p),
+                    p.gain_margin, relation,
                     o.min_gain_margin);
       break;
     default:
-      std::snprintf(buf, sizeof buf,
-                    "delay margin %.3g ms %s the floor %.3g ms (crossover %.0f "
-                    "rad/s)",
-                    1e3 * p.delay_margin_s, relation, 1e3 * floor_dm, p.crossover_rad_s);
+      if (p.kind == MarginKind::kFloquet)  // the periodic loop has no single crossover
+        std::snprintf(buf, sizeof buf, "Floquet delay margin %.3g ms %s the floor %.3g ms",
+                      1e3 * p.delay_margin_s, relation, 1e3 * floor_dm);
+      else
+        std::snprintf(buf, sizeof buf,
+                      "%sdelay margin %.3g ms %s the floor %.3g ms (crossover %.0f "
+                      "rad/s)",
+                      KindPrefix(p), 1e3 * p.delay_margin_s, relation, 1e3 * floor_dm,
+                      p.crossover_rad_s);
   }
   return buf;
 }

@@ -27,6 +27,7 @@ struct PlantModel;
 template <>
 struct PlantModel<State<double>> : ThreeWayPlant {
   static constexpr double kScale[kStateSize] = {1e-4, 1e-3, 1e4, 1e-6, 1e-4};
+  static constexpr std::size_t kVelocity = kV;
   // x, p_c, p_s, x_v, and v and x_v' only if read (NaN otherwise, as with sensors "none").
   static Measurement Measure(unsigned reads, const State<double>& y, double ps) {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -38,6 +39,7 @@ struct PlantModel<State<double>> : ThreeWayPlant {
 template <>
 struct PlantModel<FourWayState<double>> : FourWayPlant {
   static constexpr double kScale[kFourWayStateSize] = {1e-4, 1e-3, 1e4, 1e4, 1e-6, 1e-4};
+  static constexpr std::size_t kVelocity = kFwV;
   // As a four-way run's sensors give it: p_a and p_b, p_c NaN.
   static Measurement Measure(unsigned reads, const FourWayState<double>& y, double ps) {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -105,6 +107,27 @@ class SampledMap {
     const int n1 = static_cast<int>(std::lround(substeps_ * line_.frac));
     const Y y1 = seg(y0, t, ts, cmd(line_.whole + 1), n1);
     return seg(y1, ts, t + dt_, cmd(line_.whole), substeps_ - n1);
+  }
+  // The plant's RK4 steps over a sample, as PlantStep takes them: fractions [s0, s1] of the
+  // sample and the command the valve sees (issued `cmd` samples ago).
+  struct Piece {
+    double s0, s1;
+    int cmd;
+  };
+  std::vector<Piece> Pieces() const {
+    std::vector<Piece> out;
+    auto add = [&](double a, double b, int cmd, int n) {
+      n = std::max(1, n);
+      for (int i = 0; i < n; ++i) out.push_back({a + (b - a) * i / n, a + (b - a) * (i + 1) / n, cmd});
+    };
+    if (line_.frac == 0.0) {
+      add(0.0, 1.0, line_.whole, substeps_);
+    } else {
+      const int n1 = static_cast<int>(std::lround(substeps_ * line_.frac));
+      add(0.0, line_.frac, line_.whole + 1, n1);
+      add(line_.frac, 1.0, line_.whole, substeps_ - n1);
+    }
+    return out;
   }
   // The delay line after this sample's command `u` entered it.
   void Shift(double* line, double u) const {
@@ -208,9 +231,108 @@ class SampledMap {
     return true;
   }
 
+  // The sample's loop broken at the law's command (tune/stability.h, LoopSample), in the
+  // scaled coordinates of `scale` (filled on first use as Jacobian fills it): the law and each
+  // of the plant's RK4 steps differenced separately.
+  bool Linearize(const Controller& c, const std::vector<double>& z, double t,
+                 const SignalSample& ref, double h, std::vector<double>& scale,
+                 LoopSample& out) const {
+    if (scale.size() != z.size()) FillScale(c, z, t, ref, h, scale);
+    if (!LinearizeLaw(c, z, t, ref, h, scale, out)) return false;
+    const double u0 = SaturateCommand(p_, ControllerStep(c, z, t, ref, nullptr));
+    return LinearizePlant(z, u0, h, scale, out);
+  }
+
   double dt() const { return dt_; }
+  int substeps() const { return substeps_; }
 
  private:
+  // Plant and delay-line scales fixed; the law's states' from their response to the plant's.
+  void FillScale(const Controller& c, const std::vector<double>& z, double t,
+                 const SignalSample& ref, double h, std::vector<double>& scale) const {
+    const std::size_t n = z.size(), nf = fixed();
+    scale.assign(n, 0.0);
+    for (std::size_t i = 0; i < kStateSize; ++i) scale[i] = PlantModel<Y>::kScale[i];
+    for (std::size_t i = kStateSize; i < nf; ++i) scale[i] = kCommandScale;
+    std::vector<double> s(n - nf, 0.0), ip, im;
+    for (std::size_t j = 0; j < kStateSize; ++j) {
+      std::vector<double> zp = z, zm = z;
+      zp[j] += h * scale[j];
+      zm[j] -= h * scale[j];
+      ControllerStep(c, zp, t, ref, &ip);
+      ControllerStep(c, zm, t, ref, &im);
+      for (std::size_t i = 0; i < n - nf; ++i)
+        s[i] = std::max(s[i], std::abs(ip[i] - im[i]) / (2.0 * h));
+    }
+    for (std::size_t i = nf; i < n; ++i)
+      scale[i] = s[i - nf] > 0.0 ? s[i - nf] : std::max(1e-3 * std::abs(z[i]), 1e-12);
+  }
+  // out.k and out.c: the law's command and state update per scaled plant and law state.
+  bool LinearizeLaw(const Controller& c, const std::vector<double>& z, double t,
+                    const SignalSample& ref, double h, const std::vector<double>& scale,
+                    LoopSample& out) const {
+    const std::size_t n = z.size(), nf = fixed(), nc = n - nf, nw = kStateSize + nc;
+    out.k.assign(nw, 0.0);
+    out.c.assign(nc * nw, 0.0);
+    std::vector<double> ip, im;
+    for (std::size_t jw = 0; jw < nw; ++jw) {
+      const std::size_t j = jw < kStateSize ? jw : jw - kStateSize + nf;
+      std::vector<double> zp = z, zm = z;
+      zp[j] += h * scale[j];
+      zm[j] -= h * scale[j];
+      const double up = ControllerStep(c, zp, t, ref, &ip), um = ControllerStep(c, zm, t, ref, &im);
+      out.k[jw] = (up - um) / (2.0 * h) / kCommandScale;
+      for (std::size_t i = 0; i < nc; ++i)
+        out.c[i * nw + jw] = (ip[i] - im[i]) / (2.0 * h) / scale[nf + i];
+    }
+    for (double v : out.k)
+      if (!std::isfinite(v)) return false;
+    for (double v : out.c)
+      if (!std::isfinite(v)) return false;
+    return true;
+  }
+  // out.a, out.g, out.piece_end: the plant over the sample's RK4 steps, from the nominal
+  // commands (the delay line's and this sample's `u0`).
+  bool LinearizePlant(const std::vector<double>& z, double u0, double h,
+                      const std::vector<double>& scale, LoopSample& out) const {
+    constexpr std::size_t np = kStateSize;
+    const double ps = p_.supply_pressure;
+    const std::vector<Piece> pieces = Pieces();
+    const std::size_t P = pieces.size();
+    Eigen::MatrixXd acc = Eigen::MatrixXd::Identity(np, np), g(np, P), aj(np, np);
+    Eigen::VectorXd bj(np);
+    Y y = Plant(z);
+    out.piece_end.clear();
+    for (std::size_t j = 0; j < P; ++j) {
+      const Piece& pc = pieces[j];
+      const double uv = pc.cmd == 0 ? u0 : z[kStateSize + nd_ - pc.cmd], len = (pc.s1 - pc.s0) * dt_;
+      auto step = [&](const Y& y0, double u) {
+        auto f = [&](double, const Y& s) { return PlantModel<Y>::Rate(p_, s, u, ps); };
+        return Rk4Integrate(f, 0.0, len, y0, 1);
+      };
+      for (std::size_t l = 0; l < np; ++l) {
+        Y yp = y, ym = y;
+        yp[l] += h * scale[l];
+        ym[l] -= h * scale[l];
+        const Y fp = step(yp, uv), fm = step(ym, uv);
+        for (std::size_t i = 0; i < np; ++i) aj(i, l) = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
+      }
+      const Y fp = step(y, uv + h * kCommandScale), fm = step(y, uv - h * kCommandScale);
+      for (std::size_t i = 0; i < np; ++i) bj[i] = (fp[i] - fm[i]) / (2.0 * h) / scale[i];
+      if (j > 0) g.leftCols(j) = aj * g.leftCols(j);
+      g.col(j) = bj;
+      acc = aj * acc;
+      y = step(y, uv);
+      out.piece_end.push_back(j + 1 == P ? 1.0 : pc.s1);
+    }
+    out.a.resize(np * np);
+    out.g.resize(np * P);
+    for (std::size_t i = 0; i < np; ++i) {
+      for (std::size_t l = 0; l < np; ++l) out.a[i * np + l] = acc(i, l);
+      for (std::size_t j = 0; j < P; ++j) out.g[i * P + j] = g(i, j);
+    }
+    return acc.allFinite() && g.allFinite();
+  }
   static Y Plant(const std::vector<double>& z) {
     Y y;
     std::copy(z.begin(), z.begin() + kStateSize, y.begin());
@@ -312,6 +434,8 @@ ModeSummary SummarizeModes(const std::vector<double>& jacobian, int n, double dt
 
 namespace {
 
+constexpr int kSweepPoints = 800;
+
 // L(e^{j theta}) = -K (zI - A)^-1 B of ComputeLoopMargins. Modal form: L(z) = -sum_i r_i /
 // (z - lambda_i), O(n) per frequency. A defective or badly conditioned basis falls back to an LU
 // solve at each frequency.
@@ -343,12 +467,16 @@ class DiscreteLoop {
     }
   }
 
-  C operator()(double theta) const {
-    const C z = std::polar(1.0, theta);
-    if (modal_) {
-      C g = 0.0;
-      for (int i = 0; i < n_; ++i) g += res_[i] / (z - lam_[i]);
-      return -g;
+  C operator()(C z) const {
+    if (modal_) {  // r / d = r conj(d) / |d|^2: no overflow guard needed on the unit circle
+      double gr = 0.0, gi = 0.0;
+      for (int i = 0; i < n_; ++i) {
+        const double dr = z.real() - lam_[i].real(), di = z.imag() - lam_[i].imag();
+        const double rr = res_[i].real(), ri = res_[i].imag(), q = 1.0 / (dr * dr + di * di);
+        gr += (rr * dr + ri * di) * q;
+        gi += (ri * dr - rr * di) * q;
+      }
+      return C(-gr, -gi);
     }
     Eigen::MatrixXcd M = -Am_.cast<C>();
     M.diagonal().array() += z;
@@ -367,8 +495,8 @@ class DiscreteLoop {
 // gain change that puts L on -1, either way) into ln_gm, and a gain crossing |L| = 1 (phase
 // margin and the delay that rotates L onto -1) into m. At theta = pi (`last`) L is real (a real
 // system), so the Nyquist point is a crossing too.
-void Crossings(double th0, std::complex<double> l0, double th, std::complex<double> l, bool last,
-               double dt, double& ln_gm, LoopMargins& m) {
+void Crossings(double th0, std::complex<double> l0, double a0, double th, std::complex<double> l,
+               double a1, bool last, double dt, double& ln_gm, LoopMargins& m) {
   using C = std::complex<double>;
   if (last) {
     if (l.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-l.real())));
@@ -377,7 +505,6 @@ void Crossings(double th0, std::complex<double> l0, double th, std::complex<doub
     const C lx = l0 + s * (l - l0);
     if (lx.real() < 0.0) ln_gm = std::min(ln_gm, std::abs(std::log(-lx.real())));
   }
-  const double a0 = std::log(std::abs(l0)), a1 = std::log(std::abs(l));
   if ((a0 <= 0.0) != (a1 <= 0.0) && std::isfinite(a0) && std::isfinite(a1)) {
     const double s = a0 / (a0 - a1);
     const double thc = th0 + s * (th - th0);
@@ -398,19 +525,32 @@ LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<d
                                const std::vector<double>& K, int n, double dt) {
   using C = std::complex<double>;
   const DiscreteLoop loop(A, B, K, n);
-  constexpr int kPoints = 800;  // log-spaced over 1e-4 pi .. pi: 1.2 % per step
+  // log-spaced over 1e-4 pi .. pi: 1.2 % per step; the points on the unit circle computed once.
+  struct Grid {
+    double th[kSweepPoints];
+    C z[kSweepPoints];
+    Grid() {
+      for (int i = 0; i < kSweepPoints; ++i) {
+        th[i] = std::numbers::pi * std::pow(10.0, -4.0 + 4.0 * i / (kSweepPoints - 1));
+        z[i] = std::polar(1.0, th[i]);
+      }
+    }
+  };
+  static const Grid grid;
   LoopMargins m;
-  double th0 = 0.0;
+  double th0 = 0.0, a0 = 0.0;
   C l0 = 0.0;
   double ln_gm = INFINITY;
-  for (int i = 0; i < kPoints; ++i) {
-    const double th = std::numbers::pi * std::pow(10.0, -4.0 + 4.0 * i / (kPoints - 1));
-    const C l = loop(th);
+  for (int i = 0; i < kSweepPoints; ++i) {
+    const double th = grid.th[i];
+    const C l = loop(grid.z[i]);
     if (!std::isfinite(l.real()) || !std::isfinite(l.imag())) continue;
-    m.modulus_margin = std::min(m.modulus_margin, std::abs(1.0 + l));
-    if (i > 0) Crossings(th0, l0, th, l, i == kPoints - 1, dt, ln_gm, m);
+    const double mod = std::norm(1.0 + l), a = 0.5 * std::log(std::norm(l));
+    if (mod < m.modulus_margin * m.modulus_margin) m.modulus_margin = std::sqrt(mod);
+    if (i > 0) Crossings(th0, l0, a0, th, l, a, i == kSweepPoints - 1, dt, ln_gm, m);
     th0 = th;
     l0 = l;
+    a0 = a;
   }
   m.gain_margin = std::exp(ln_gm);
   return m;
@@ -516,6 +656,39 @@ void LinearizeAtFixedPoint(const SampledMap<Y>& f, const Controller& c, const Si
   }
 }
 
+// The map's RK4 steps per sample: at least `floor`, and enough that h |lambda| <= 1 on the
+// stiffest mode of the plant's vector field (continuous-time Jacobian, scaled) at each probe
+// state, taken at v = 0 where the friction's tanh is steepest ((F_c + F_s) / v_eps / m).
+template <class Y>
+int MapSubsteps(const PlantParams<double>& p, const std::vector<Y>& probes, double dt, int floor) {
+  constexpr std::size_t np = std::tuple_size_v<Y>;
+  double fastest = 0.0;
+  for (Y y : probes) {
+    y[PlantModel<Y>::kVelocity] = 0.0;
+    const double u = y[PlantModel<Y>::kSpool], ps = p.supply_pressure;
+    Eigen::MatrixXd J(np, np);
+    for (std::size_t j = 0; j < np; ++j) {
+      const double h = 1e-4 * PlantModel<Y>::kScale[j];
+      Y yp = y, ym = y;
+      yp[j] += h;
+      ym[j] -= h;
+      const Y fp = PlantModel<Y>::Rate(p, yp, u, ps), fm = PlantModel<Y>::Rate(p, ym, u, ps);
+      for (std::size_t i = 0; i < np; ++i)
+        J(i, j) = (fp[i] - fm[i]) / (2.0 * h) * PlantModel<Y>::kScale[j] / PlantModel<Y>::kScale[i];
+    }
+    if (!J.allFinite()) continue;
+    Eigen::EigenSolver<Eigen::MatrixXd> es(J, false);
+    if (es.info() != Eigen::Success) continue;
+    for (int i = 0; i < static_cast<int>(np); ++i)
+      fastest = std::max(fastest, std::abs(es.eigenvalues()[i]));
+  }
+  constexpr double kStiffness = 1.0;  // h |lambda| on the stiffest mode
+  constexpr int kMaxSubsteps = 1000;
+  const double need = std::ceil(dt * fastest / kStiffness - 1e-9);
+  return std::clamp(static_cast<int>(std::min<double>(need, kMaxSubsteps)), std::max(1, floor),
+                    std::max(kMaxSubsteps, floor));
+}
+
 template <class Y>
 RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Controller& controller,
                                     double extension, double sample_rate, const StabilityOptions& o,
@@ -525,9 +698,12 @@ RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Cont
   r.name = name;
   const double dt = 1.0 / sample_rate;
   out.dt = dt;
-  const SampledMap<Y> f(plant, dt, o.substeps);
-  r.delay_states = f.delay_states();
   const double xr = plant.retracted_length + extension;
+  const int substeps = MapSubsteps(
+      plant, std::vector<Y>{PlantModel<Y>::Rest(plant, xr, plant.supply_pressure)}, dt, o.substeps);
+  const SampledMap<Y> f(plant, dt, substeps);
+  r.delay_states = f.delay_states();
+  r.substeps = substeps;
   SignalSample ref{};
   ref[0] = xr;
   // Frozen adaptation and observer gain; the filters settle on the equilibrium's measurement
@@ -553,93 +729,194 @@ RestLinearization LinearizeAtRestIn(const PlantParams<double>& plant, const Cont
   return out;
 }
 
-// The monodromy window's first sample: the last whole number of reference periods (<= 10) that
-// spans a whole number of samples, inside the second half of the N-sample run; -1 for none (not
-// a single sine, or no such window).
-long MonodromyStart(const Signal& reference, double sample_rate, long N) {
-  long mono_start = -1;
-  if (auto hz = reference.SineFrequency(); hz && *hz > 0.0) {
-    const double per = sample_rate / *hz;
-    for (int m = 1; m <= 10; ++m) {
-      const double len = m * per;
-      if (std::abs(len - std::round(len)) < 1e-6 * len) {
-        const long start = N - std::lround(len);
-        if (start >= N / 2) mono_start = start;
-        break;
-      }
-    }
+// The window of a periodic reference: the fewest whole periods spanning a whole number of
+// samples (at most kMaxFloquetWindow); 0 for none (not periodic, or no such window).
+long PeriodWindow(const Signal& reference, double sample_rate) {
+  const auto period = reference.Period();
+  if (!period || !(*period > 0.0)) return 0;
+  const double per = *period * sample_rate;
+  for (int m = 1; m <= kMaxPeriodRatio && m * per <= kMaxFloquetWindow + 0.5; ++m) {
+    const double len = m * per;
+    if (std::abs(len - std::round(len)) < 1e-6 * len) return std::lround(len);
   }
-  return mono_start;
+  return 0;
 }
 
-// The samples of the frozen Jacobians: `count` spread over the second half of the run.
-std::vector<long> FrozenSamples(long N, int count) {
-  std::vector<long> frozen;
-  for (int i = 0; i < count; ++i)
-    frozen.push_back(N / 2 + (N - 1 - N / 2) * i / std::max(1, count - 1));
-  frozen.erase(std::unique(frozen.begin(), frozen.end()), frozen.end());
-  return frozen;
+// The noise-free closed loop from `initial` for N samples, as a rig runs it: the run adapts and
+// propagates its covariance; `at(k, t, ref, running controller, plant state, delay line)` is
+// called before each sample's step and returns false to stop. An error text, or empty.
+template <class Y, class At>
+std::string RunAlong(const PlantParams<double>& plant, const SampledMap<Y>& f,
+                     const Controller& controller, const Signal& reference, const Y& initial,
+                     long N, const At& at) {
+  auto c = controller.Clone();
+  c->Reset();
+  Y y = initial;
+  std::vector<double> line(f.delay_states(), 0.0);  // SimulateRun commands 0 until the first
+  const double ps = plant.supply_pressure, dt = f.dt();
+  for (long k = 0; k < N; ++k) {
+    const double t = k * dt;
+    const SignalSample ref = reference.Eval(t);
+    if (PlantModel<Y>::Domain(plant, y) != DomainStatus::kOk)
+      return std::string("closed loop left the model's domain at t = ") + std::to_string(t) +
+             " s: " + DomainStatusName(PlantModel<Y>::Domain(plant, y));
+    if (!at(k, t, ref, *c, y, line)) return {};
+    const double u_raw = c->Step(t, MeasureFor(*c, y, ps), ref, dt);
+    if (!std::isfinite(u_raw))
+      return "controller returned a non-finite command at t = " + std::to_string(t) + " s";
+    const double u = SaturateCommand(plant, u_raw);
+    y = f.PlantStep(y, line.data(), t, u);
+    f.Shift(line.data(), u);
+  }
+  return {};
 }
 
-// What CheckAlongReferenceIn gathers along the run: the worst frozen modes and the monodromy
-// matrix's product so far.
-struct AlongState {
-  double worst_radius = 0.0, worst_damping = 1.0;
-  Eigen::MatrixXd monodromy;
-  std::vector<double> scale, J;
+// The frozen-time loop of one sample (LoopSample at the plant's own delay): its modes, and its
+// margins when `margins`.
+struct FrozenLoop {
+  ModeSummary modes{0.0, 1.0};
+  bool has_loop = false;
+  LoopMargins loop;
 };
-
-// At sample time t, on a frozen clone of the running controller: a frozen point's modes and
-// loop margins, and the monodromy product's next factor. False (with r.error) on a non-finite
-// linearisation.
-template <class Y>
-bool LinearizeAlong(const SampledMap<Y>& f, const Controller& running, const Y& y,
-                    const std::vector<double>& line, double t, const SignalSample& ref,
-                    const StabilityOptions& o, bool is_frozen, bool in_mono, double dt,
-                    AlongState& st, PointReport& r) {
-  auto frozen_c = running.Clone();
-  frozen_c->FreezeForLinearization(true);
-  const std::vector<double> z = Concat(y, line, frozen_c->InternalState());
-  const int n = static_cast<int>(z.size());
-  if (!f.Jacobian(*frozen_c, z, t, ref, o.fd_step, st.scale, st.J)) {
-    r.error = "non-finite Jacobian at t = " + std::to_string(t) + " s";
-    return false;
+FrozenLoop FrozenOf(const SampledLoop& one, bool margins) {
+  std::vector<double> A, B, K;
+  int n = 0;
+  SampleLoopMatrices(one, 0, A, B, K, n);
+  std::vector<double> J = A;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) J[i * n + j] += B[i] * K[j];
+  FrozenLoop out;
+  out.modes = SummarizeModes(J, n, one.dt);
+  if (margins) {
+    out.loop = ComputeLoopMargins(A, B, K, n, one.dt);
+    out.has_loop = true;
   }
-  if (is_frozen) {
-    const ModeSummary s = SummarizeModes(st.J, n, dt);
-    st.worst_radius = std::max(st.worst_radius, s.radius);
-    st.worst_damping = std::min(st.worst_damping, s.min_damping);
-    if (UsesMargins(o) || o.report_loop) {
-      std::vector<double> Aw, Bw, Kw;
-      if (f.Loop(*frozen_c, z, t, ref, o.fd_step, st.scale, Aw, Bw, Kw)) {
-        AddLoop(r, ComputeLoopMargins(Aw, Bw, Kw, n, dt));
-      } else if (UsesMargins(o)) {
-        r.error = "non-finite loop linearisation at t = " + std::to_string(t) + " s";
-        return false;
-      }
-    }
-  }
-  if (in_mono) {
-    Eigen::MatrixXd Jk(n, n);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) Jk(i, j) = st.J[i * n + j];
-    st.monodromy = st.monodromy.size() == 0 ? Jk : Eigen::MatrixXd(Jk * st.monodromy);
-  }
-  return true;
+  return out;
 }
 
-// The radius per sample: the worst frozen one, or the monodromy matrix's over `len` samples
-// (its N-th root) if larger.
-void MonodromyRadius(const AlongState& st, long len, PointReport& r) {
-  const Eigen::MatrixXd& M = st.monodromy;
-  Eigen::EigenSolver<Eigen::MatrixXd> es(M, false);
-  double rho = 0.0;
-  if (es.info() == Eigen::Success && M.allFinite()) {
-    for (int i = 0; i < M.rows(); ++i) rho = std::max(rho, std::abs(es.eigenvalues()[i]));
-    r.spectral_radius = std::max(st.worst_radius, std::pow(rho, 1.0 / static_cast<double>(len)));
-  } else {
-    r.error = "monodromy eigenvalues failed";
+template <class Y>
+SampledLoop EmptyLoop(const SampledMap<Y>& f, const PlantParams<double>& plant) {
+  SampledLoop loop;
+  loop.np = static_cast<int>(std::tuple_size_v<Y>);
+  loop.dt = f.dt();
+  loop.delay_s = plant.valve.delay;
+  return loop;
+}
+
+// A periodic reference's Floquet point over the window [start, start + len) samples.
+template <class Y>
+void CheckFloquet(const PlantParams<double>& plant, const SampledMap<Y>& f,
+                  const Controller& controller, const Signal& reference, const Y& initial,
+                  long start, long len, const StabilityOptions& o, PointReport& r) {
+  const double dt = f.dt();
+  r.kind = MarginKind::kFloquet;
+  r.window_start_s = start * dt;
+  r.window_s = len * dt;
+  r.period_s = reference.Period().value_or(0.0);
+  SampledLoop loop = EmptyLoop(f, plant);
+  std::vector<double> scale;
+  r.error = RunAlong(plant, f, controller, reference, initial, start + len,
+                     [&](long k, double t, const SignalSample& ref, const Controller& running,
+                         const Y& y, const std::vector<double>& line) {
+    if (k < start) return true;
+    auto frozen = running.Clone();
+    frozen->FreezeForLinearization(true);
+    LoopSample s;
+    if (!f.Linearize(*frozen, Concat(y, line, frozen->InternalState()), t, ref, o.fd_step, scale, s)) {
+      r.error = "non-finite linearisation at t = " + std::to_string(t) + " s";
+      return false;
+    }
+    loop.samples.push_back(std::move(s));
+    return true;
+  });
+  if (!r.error.empty()) return;
+  loop.nc = static_cast<int>(loop.samples.front().k.size()) - loop.np;
+  if (UsesDamping(o)) {  // frozen-time damping: Floquet multipliers' angles are ambiguous
+    SampledLoop one = loop;
+    for (const LoopSample& s : loop.samples) {
+      one.samples.assign(1, s);
+      r.min_damping = std::min(r.min_damping, FrozenOf(one, false).modes.min_damping);
+    }
   }
+  if (UsesMargins(o) || o.report_loop) {
+    const FloquetMargins m = ComputeFloquetMargins(loop);
+    r.spectral_radius = m.radius;
+    r.has_loop = true;
+    r.gain_margin = m.gain_margin;
+    r.gain_low = m.gain_low;
+    r.gain_high = m.gain_high;
+    r.delay_margin_s = m.delay_margin_s;
+    r.phase_margin_deg = r.modulus_margin = NAN;  // not defined for the periodic loop
+  } else {
+    r.spectral_radius = LoopRadius(loop, 1.0, 0.0);
+  }
+}
+
+// The largest scaled change of the linearisation point.
+double Moved(const std::vector<double>& a, const std::vector<double>& b,
+             const std::vector<double>& scale) {
+  if (a.size() != b.size() || scale.size() != a.size()) return INFINITY;
+  double m = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]) / scale[i]);
+  return m;
+}
+
+// Any other reference: the worst frozen-time loop over the samples [start, N).
+template <class Y>
+void CheckFrozen(const PlantParams<double>& plant, const SampledMap<Y>& f,
+                 const Controller& controller, const Signal& reference, const Y& initial,
+                 long start, long N, const StabilityOptions& o, PointReport& r) {
+  r.kind = MarginKind::kFrozenTime;
+  r.spectral_radius = 0.0;
+  SampledLoop one = EmptyLoop(f, plant);
+  std::vector<double> scale, last;
+  const bool constant = reference.IsConstant(), margins = UsesMargins(o) || o.report_loop;
+  double worst = INFINITY;  // the least margin relative to its floor, or -radius
+  r.error = RunAlong(plant, f, controller, reference, initial, N,
+                     [&](long k, double t, const SignalSample& ref, const Controller& running,
+                         const Y& y, const std::vector<double>& line) {
+    if (k < std::max(1L, start)) return true;
+    auto frozen = running.Clone();
+    frozen->FreezeForLinearization(true);
+    std::vector<double> z = Concat(y, line, frozen->InternalState());
+    if (constant && Moved(z, last, scale) < 1e-3 * o.fd_step) return true;  // the same point
+    one.samples.resize(1);
+    if (!f.Linearize(*frozen, z, t, ref, o.fd_step, scale, one.samples[0])) {
+      r.error = "non-finite linearisation at t = " + std::to_string(t) + " s";
+      return false;
+    }
+    last = std::move(z);
+    one.nc = static_cast<int>(one.samples[0].k.size()) - one.np;
+    const FrozenLoop fl = FrozenOf(one, margins);
+    ++r.frozen_samples;
+    r.spectral_radius = std::max(r.spectral_radius, fl.modes.radius);
+    r.min_damping = std::min(r.min_damping, fl.modes.min_damping);
+    double here = -fl.modes.radius;
+    if (fl.has_loop) {
+      AddLoop(r, fl.loop);
+      here = std::min(fl.loop.gain_margin / o.min_gain_margin,
+                      fl.loop.delay_margin_s / DelayFloor(o, f.dt()));
+    }
+    if (here < worst) worst = here, r.worst_time_s = t;
+    return true;
+  });
+}
+
+// The probes of MapSubsteps along a reference: the start, and rest at the reference's lowest
+// and highest position over the run.
+template <class Y>
+std::vector<Y> ReferenceProbes(const PlantParams<double>& plant, const Signal& reference,
+                               const Y& initial, long N, double dt) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (long k = 0; k < N; ++k) {
+    const double x = reference.Value(k * dt);
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  std::vector<Y> probes{initial};
+  for (double x : {lo, hi})
+    if (std::isfinite(x)) probes.push_back(PlantModel<Y>::Rest(plant, x, plant.supply_pressure));
+  return probes;
 }
 
 template <class Y>
@@ -651,46 +928,23 @@ PointReport CheckAlongReferenceIn(const PlantParams<double>& plant, const Contro
   r.name = name;
   const double dt = 1.0 / sample_rate;
   const long N = std::lround(duration * sample_rate);
-  const SampledMap<Y> f(plant, dt, o.substeps);
+  const long window = PeriodWindow(reference, sample_rate);
+  const long settle = std::lround(o.settle_time * sample_rate);
+  // A fixed phase: a whole number of windows from t = 0, the first at or after the settling.
+  const long start = window > 0 ? (settle + window - 1) / window * window : std::min(settle, N / 2);
+  const long run = window > 0 ? start + window : N;
+  const int substeps =
+      MapSubsteps(plant, ReferenceProbes(plant, reference, initial, run, dt), dt, o.substeps);
+  const SampledMap<Y> f(plant, dt, substeps);
   r.delay_states = f.delay_states();
-  const long mono_start = MonodromyStart(reference, sample_rate, N);
-  const std::vector<long> frozen = FrozenSamples(N, o.frozen_points);
-  // The run adapts and propagates its covariance as on a rig; each linearisation freezes a
-  // clone where it stands.
-  auto c = controller.Clone();
-  c->Reset();
-  Y y = initial;
-  std::vector<double> line(f.delay_states(), 0.0);  // SimulateRun commands 0 until the first
-  const double ps = plant.supply_pressure;
-  AlongState st;
-  std::size_t next_frozen = 0;
-  for (long k = 0; k < N; ++k) {
-    const double t = k * dt;
-    const SignalSample ref = reference.Eval(t);
-    if (PlantModel<Y>::Domain(plant, y) != DomainStatus::kOk) {
-      r.error = std::string("closed loop left the model's domain at t = ") + std::to_string(t) +
-                " s: " + DomainStatusName(PlantModel<Y>::Domain(plant, y));
-      break;
-    }
-    const bool is_frozen = next_frozen < frozen.size() && frozen[next_frozen] == k;
-    const bool in_mono = mono_start >= 0 && k >= mono_start;
-    // The internal state is only meaningful once the filters have seen a sample.
-    if ((is_frozen || in_mono) && k > 0 &&
-        !LinearizeAlong(f, *c, y, line, t, ref, o, is_frozen, in_mono, dt, st, r))
-      break;
-    if (is_frozen) ++next_frozen;
-    const double u_raw = c->Step(t, MeasureFor(*c, y, ps), ref, dt);
-    if (!std::isfinite(u_raw)) {
-      r.error = "controller returned a non-finite command at t = " + std::to_string(t) + " s";
-      break;
-    }
-    const double u = SaturateCommand(plant, u_raw);
-    y = f.PlantStep(y, line.data(), t, u);
-    f.Shift(line.data(), u);
-  }
-  r.spectral_radius = st.worst_radius;
-  r.min_damping = st.worst_damping;
-  if (r.error.empty() && st.monodromy.size() > 0) MonodromyRadius(st, N - mono_start, r);
+  r.substeps = substeps;
+  if (window > 0)
+    CheckFloquet(plant, f, controller, reference, initial, start, window, o, r);
+  else
+    CheckFrozen(plant, f, controller, reference, initial, start, N, o, r);
+  if (r.error.empty() && r.kind == MarginKind::kFrozenTime && r.frozen_samples == 0)
+    r.error = "no sample to linearise along the reference (duration " + std::to_string(duration) +
+              " s)";
   Judge(r, o, true, dt);
   return r;
 }

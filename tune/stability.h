@@ -31,6 +31,8 @@
 
 namespace hydtune::tune {
 
+inline constexpr long kMaxFloquetWindow = 20000;  // samples
+
 // Radius and minimum damping of a square matrix's eigenvalues at sample period dt.
 struct ModeSummary {
   double radius, min_damping;
@@ -45,6 +47,58 @@ struct LoopMargins {
 };
 LoopMargins ComputeLoopMargins(const std::vector<double>& A, const std::vector<double>& B,
                                const std::vector<double>& K, int n, double dt);
+
+// A loop linearised sample by sample along a trajectory and broken at the law's command u
+// [scaled: kCommandScale], in scaled coordinates w = [y (np plant states), c (nc law states)]:
+//   u_k = k . [y_k; c_k]
+//   y_{k+1} = a y_k + sum_j g_j (the command the valve sees over piece j of the sample)
+//   c_{k+1} = c_mat [y_k; c_k]      (the law's filters and observer see the command it computed)
+// Piece j spans the fractions (piece_end[j-1], piece_end[j]] of the sample (piece_end[-1] = 0,
+// the last 1): the plant's RK4 steps. The valve sees the commands through the loop's pure delay
+// (delay_s: the plant's valve.delay, plus the extra delay a margin adds): with
+// tau = (W + F) T it sees u_{k-W-1} until F T into sample k and u_{k-W} after (u_k for W = 0), and
+// a piece that F splits is shared in proportion.
+struct LoopSample {
+  std::vector<double> a;          // np x np, row-major
+  std::vector<double> g;          // np x pieces, row-major
+  std::vector<double> piece_end;  // ascending fractions of the sample, the last 1
+  std::vector<double> k;          // np + nc
+  std::vector<double> c;          // nc x (np + nc), row-major
+};
+struct SampledLoop {
+  int np = 0, nc = 0;
+  double dt = 0.0;       // [s]
+  double delay_s = 0.0;  // the loop's own delay from the law's command to the valve [s]
+  std::vector<LoopSample> samples;
+};
+
+// The spectral radius per sample of the loop's monodromy matrix over all its samples
+// (Phi = M_{N-1} ... M_0, the N-th root of rho(Phi)), with the command scaled by `gain` at the
+// plant's input and `extra_delay_s` added to the loop's delay. For a periodic loop these are its
+// Floquet multipliers: the loop is asymptotically stable iff the result is < 1.
+double LoopRadius(const SampledLoop& loop, double gain, double extra_delay_s);
+// A single sample as a discrete LTI loop in the state [y, c, delay line of past commands]:
+// w+ = A w + B u, u = K w (ComputeLoopMargins' form), at the loop's own delay.
+void SampleLoopMatrices(const SampledLoop& loop, std::size_t i, std::vector<double>& A,
+                        std::vector<double>& B, std::vector<double>& K, int& n);
+
+// Floquet (periodic) margins of a loop whose samples span whole periods of its trajectory:
+//   gain_high, gain_low: the command scalings k > 1 and k < 1 nearest 1 at which the radius of
+//     LoopRadius(k, 0) reaches 1 (INFINITY and 0 if none within [1/kFloquetGainLimit,
+//     kFloquetGainLimit]); gain_margin = min(gain_high, 1 / gain_low);
+//   delay_margin_s: the least extra pure delay (fractional samples included) at which the radius
+//     of LoopRadius(1, tau) reaches 1 (INFINITY if none up to kFloquetDelayLimit).
+// Each is bracketed on a scan (gain steps of 25 %, delay steps of T/4 growing by 15 %) and
+// bisected to 0.2 % (gain) and max(0.2 %, T/1000) (delay). An unstable loop (radius >= 1 at
+// k = 1) gets NaN margins.
+inline constexpr double kFloquetGainLimit = 100.0;
+inline constexpr double kFloquetDelayLimit = 0.2;  // [s]
+struct FloquetMargins {
+  double radius = 0.0;  // LoopRadius(1, 0)
+  double gain_low = 0.0, gain_high = INFINITY, gain_margin = INFINITY;
+  double delay_margin_s = INFINITY;
+};
+FloquetMargins ComputeFloquetMargins(const SampledLoop& loop);
 
 // At rest at extension (x - L) with a constant reference there: the fixed point of F is found
 // by Newton's method (it moves when the plant differs from the controller's model).
@@ -65,9 +119,18 @@ RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Contro
                                   double extension, double sample_rate, const StabilityOptions& o,
                                   const std::string& name, bool for_analysis);
 
-// Along a reference (absolute length) from `initial`: the noise-free closed loop is simulated
-// for `duration`; Jacobians are frozen at points of the second half; a single-sine reference
-// also gets the monodromy matrix over its last full period.
+// Along a reference (absolute length) from `initial`, on the noise-free closed loop:
+//   - a periodic reference (Signal::Period, whole periods spanning a whole number of samples,
+//     at most kMaxFloquetWindow samples): Floquet margins (ComputeFloquetMargins) and radius of
+//     the loop over one window that starts at a fixed phase of the reference, the first whole
+//     number of windows at or after o.settle_time. The run is simulated to the window's end,
+//     whatever `duration` is: the result does not depend on the scenario's length;
+//   - any other reference: frozen-time margins and radius at every sample from
+//     min(o.settle_time, duration / 2) to the end of `duration` (the worst of them); a sample
+//     whose linearisation point moved less than 1e-3 of a difference step since the last one
+//     computed, with a constant reference, repeats it.
+// The map's RK4 substeps are raised above o.substeps to the stiffest time constant of the
+// plant (MapSubsteps).
 PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
                                 const Signal& reference, const State<double>& initial,
                                 double duration, double sample_rate, const StabilityOptions& o,

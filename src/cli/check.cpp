@@ -65,6 +65,24 @@ tune::MonteCarloRun DrawPlants(const CheckArgs& a, const ControllerInputs& in) {
   return mc;
 }
 
+// What a point's margins are, for the table: "floquet, 3 periods from 0.5 s", "frozen-time,
+// 500 samples, worst at 0.83 s", "rest".
+std::string MarginsText(const tune::PointReport& p) {
+  char b[96];
+  if (p.kind == tune::MarginKind::kFloquet) {
+    std::snprintf(b, sizeof b, "floquet, %.0f period%s from %.3g s",
+                  p.period_s > 0.0 ? p.window_s / p.period_s : 0.0,
+                  std::lround(p.window_s / p.period_s) == 1 ? "" : "s", p.window_start_s);
+    return b;
+  }
+  if (p.kind == tune::MarginKind::kFrozenTime) {
+    std::snprintf(b, sizeof b, "frozen-time, %ld samples, worst at %.3g s", p.frozen_samples,
+                  p.worst_time_s);
+    return b;
+  }
+  return tune::MarginKindName(p.kind);
+}
+
 void PrintNominal(const tune::CheckRun& run, const ControllerConfig& k) {
   const tune::Evaluation& e = run.nominal.evaluation;
   std::printf("%s (%s) on %s at %g Hz, %s\n", run.controller_file.c_str(), run.use.c_str(),
@@ -91,8 +109,11 @@ void PrintNominal(const tune::CheckRun& run, const ControllerConfig& k) {
     std::printf(", GM >= %.3g, DM >= %.3g ms", o.min_gain_margin,
                 1e3 * (o.min_delay_margin > 0.0 ? o.min_delay_margin
                                                  : 1.0 / run.config->sample_rate));
-  std::printf("\n  %-40s %9s %10s %7s %9s %6s\n", "point", "radius", "decay 1/s", "GM", "DM [ms]",
-              "pass");
+  std::printf("\n  margins: rest = the LTI loop at rest; floquet = the periodic loop over whole periods "
+              "of the reference\n  (monodromy, command scaled / delayed); frozen-time = the worst "
+              "frozen loop over the samples (a heuristic)\n");
+  std::printf("  %-40s %9s %10s %7s %9s %6s  %s\n", "point", "radius", "decay 1/s", "GM", "DM [ms]",
+              "pass", "margins");
   for (const auto& p : e.stability) {
     if (!p.error.empty()) {
       std::printf("  %-40s %9s %10s %7s %9s %6s  (%s)\n", p.name.c_str(), "-", "-", "-", "-", "NO",
@@ -100,10 +121,10 @@ void PrintNominal(const tune::CheckRun& run, const ControllerConfig& k) {
       continue;
     }
     const bool stable = p.spectral_radius < 1.0;
-    std::printf("  %-40s %9.5f %10.4g %7s %9s %6s\n", p.name.c_str(), p.spectral_radius,
+    std::printf("  %-40s %9.5f %10.4g %7s %9s %6s  %s\n", p.name.c_str(), p.spectral_radius,
                 p.decay_rate, stable ? Num(p.gain_margin, "%.3g").c_str() : "unst.",
                 stable ? Num(1e3 * p.delay_margin_s, "%.3g").c_str() : "-",
-                p.pass ? "yes" : "NO");
+                p.pass ? "yes" : "NO", MarginsText(p).c_str());
   }
   if (!e.stability.empty())
     std::printf("  limited by: %s\n",

@@ -50,6 +50,9 @@ class Sine final : public Signal {
   std::optional<double> SineFrequency() const override {
     return a_ != 0.0 ? std::optional<double>(f_) : std::nullopt;
   }
+  std::optional<double> Period() const override {
+    return a_ != 0.0 ? std::optional<double>(1.0 / f_) : std::nullopt;
+  }
   bool IsConstant() const override { return a_ == 0.0; }
 
  private:
@@ -445,6 +448,29 @@ class Sum final : public Signal {
       }
     }
     return f;
+  }
+  // The least common multiple of the terms' periods: the smallest multiple m of the longest
+  // one (m <= kMaxPeriodRatio) that is a whole number of every other, to 1e-9 relative.
+  std::optional<double> Period() const override {
+    std::vector<double> periods;
+    for (const auto& s : terms_) {
+      if (s->IsConstant()) continue;
+      const auto p = s->Period();
+      if (!p) return std::nullopt;
+      periods.push_back(*p);
+    }
+    if (periods.empty()) return std::nullopt;
+    const double longest = *std::max_element(periods.begin(), periods.end());
+    for (int m = 1; m <= kMaxPeriodRatio; ++m) {
+      const double P = m * longest;
+      bool whole = true;
+      for (double p : periods) {
+        const double q = P / p;
+        whole = whole && q <= kMaxPeriodRatio && std::abs(q - std::round(q)) < 1e-9 * q;
+      }
+      if (whole) return P;
+    }
+    return std::nullopt;
   }
 
  private:

@@ -12,7 +12,8 @@
 
 namespace hydtune {
 
-inline constexpr int kSignalOrder = 6;                // value and derivatives 1..5
+inline constexpr int kSignalOrder = 6;
+inline constexpr int kMaxPeriodRatio = 1000;  // Signal::Period: the longest P / (a term's period)                // value and derivatives 1..5
 using SignalSample = std::array<double, kSignalOrder>;  // [s(t), s'(t), ..., s^(5)(t)]
 
 class Signal {
@@ -23,6 +24,12 @@ class Signal {
   virtual std::unique_ptr<Signal> Clone() const = 0;
   // Frequency [Hz] if the signal is a single sinusoid (used for the phase-lag metric).
   virtual std::optional<double> SineFrequency() const { return std::nullopt; }
+  // The smallest period P [s] with s(t + P) = s(t) for every t >= 0, if the signal is periodic:
+  // a sine's 1/f; a sum's least common multiple of its terms' periods when they are
+  // commensurate (multisine components whose ratios are rationals with denominators up to
+  // kMaxPeriodRatio); nullopt for a constant, which has every period (IsConstant), and for
+  // everything else.
+  virtual std::optional<double> Period() const { return std::nullopt; }
   virtual bool IsConstant() const { return false; }
 };
 

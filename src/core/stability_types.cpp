@@ -22,6 +22,18 @@ double PointReport::violation() const {
   return std::clamp(v, -1.0, kFailViolation);
 }
 
+const char* MarginKindName(MarginKind k) {
+  switch (k) {
+    case MarginKind::kRest:
+      return "rest";
+    case MarginKind::kFloquet:
+      return "floquet";
+    case MarginKind::kFrozenTime:
+      return "frozen-time";
+  }
+  return "?";
+}
+
 const char* CriterionName(Criterion c) {
   switch (c) {
     case Criterion::kDamping:

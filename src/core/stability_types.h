@@ -19,15 +19,30 @@ struct StabilityOptions {
   double min_damping = 0.1;       // zeta floor on every discrete mode
   double min_gain_margin = 2.0;   // factor (6 dB), either direction
   double min_delay_margin = 0.0;  // [s]; 0 = one sample period
-  int substeps = 4;               // RK4 steps per sample in the map (the scenarios' RK4/4)
-  double fd_step = 1e-4;          // central-difference step, relative to each state's scale
-  int frozen_points = 12;         // along a reference: frozen Jacobians over the second half
+  int substeps = 4;  // RK4 steps per sample in the map (the scenarios' RK4/4), at least: raised
+                     // so that h |lambda| <= 1 on the plant's stiffest mode (MapSubsteps)
+  double fd_step = 1e-4;     // central-difference step, relative to each state's scale
+  double settle_time = 0.5;  // [s] along a reference: the transient not judged
   // Compute the loop margins for the report even when the criterion does not judge them.
   bool report_loop = false;
 };
 
+// What a point's margins are: the LTI loop at a rest point, the Floquet (periodic) loop over
+// whole periods of a periodic reference, or the worst frozen-time loop along any other reference.
+enum class MarginKind { kRest, kFloquet, kFrozenTime };
+const char* MarginKindName(MarginKind k);  // "rest", "floquet", "frozen-time"
+
 struct PointReport {
   std::string name;
+  MarginKind kind = MarginKind::kRest;
+  int substeps = 0;  // RK4 steps per sample the map used
+  // Floquet points: the window [window_start_s, + window_s) of whole reference periods, and the
+  // command scalings at which the loop loses stability (0 / infinite: none within the search).
+  double window_start_s = 0.0, window_s = 0.0, period_s = 0.0;
+  double gain_low = 0.0, gain_high = INFINITY;
+  // Frozen-time points: how many sample instants were linearised, and the worst's time.
+  long frozen_samples = 0;
+  double worst_time_s = 0.0;
   double spectral_radius = 0.0;  // per sample (monodromy: its N-th root)
   double decay_rate = 0.0;       // -ln(radius) / T [1/s] (negative: growing)
   int delay_states = 0;          // valve delay-line states in the map

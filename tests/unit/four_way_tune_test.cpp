@@ -136,7 +136,6 @@ TEST(FourWayStability, AlongASineReference) {
   auto ref = MakeSine(0.02, 2.0, 0.0, L + 0.15);
   const FourWayState<double> y0 = FourWayEquilibrium(p, L + 0.15, p.supply_pressure);
   tune::StabilityOptions o;
-  o.frozen_points = 4;
   const tune::PointReport r =
       tune::CheckAlongReference(p, *FilteredPd(0.25), *ref, y0, 1.0, 1000.0, o, "along");
   EXPECT_TRUE(r.error.empty()) << r.error;
