@@ -803,6 +803,8 @@ SampledLoop EmptyLoop(const SampledMap<Y>& f, const PlantParams<double>& plant) 
   return loop;
 }
 
+constexpr int kDampingInstants = 12;
+
 // A periodic reference's Floquet point over the window [start, start + len) samples.
 template <class Y>
 void CheckFloquet(const PlantParams<double>& plant, const SampledMap<Y>& f,
@@ -831,10 +833,15 @@ void CheckFloquet(const PlantParams<double>& plant, const SampledMap<Y>& f,
   });
   if (!r.error.empty()) return;
   loop.nc = static_cast<int>(loop.samples.front().k.size()) - loop.np;
-  if (UsesDamping(o)) {  // frozen-time damping: Floquet multipliers' angles are ambiguous
+  if (UsesDamping(o)) {
+    // The damping criterion judges frozen loops at kDampingInstants spread over the window (a
+    // heuristic, as it was over the run's second half): a Floquet multiplier's N-th root has no
+    // defined angle, and the frozen loops at every sample can be unstable (zeta < 0) where the
+    // periodic loop is not.
     SampledLoop one = loop;
-    for (const LoopSample& s : loop.samples) {
-      one.samples.assign(1, s);
+    const std::size_t N = loop.samples.size();
+    for (int i = 0; i < kDampingInstants; ++i) {
+      one.samples.assign(1, loop.samples[(N - 1) * i / (kDampingInstants - 1)]);
       r.min_damping = std::min(r.min_damping, FrozenOf(one, false).modes.min_damping);
     }
   }
