@@ -58,30 +58,43 @@ double RadiusOf(const Mat& M, double log_scale, long samples) {
   return std::exp((std::log(rho) + log_scale) / static_cast<double>(samples));
 }
 
-// First scan point at which `unstable` holds, then bisection between it and the last stable one
-// until hi / lo <= 1 + rel or hi - lo <= abs; `next` gives the scan. INFINITY (or the scan's
-// end value) if none.
-template <class Unstable, class Next>
-double FirstCrossing(double start, double limit, const Unstable& unstable, const Next& next,
+// The first point of the scan x_{i+1} = next(x_i) from `start` (up to `limit`) where the loop's
+// per-sample radius reaches 1, refined by regula falsi (Illinois) on ln(radius) between it and
+// the last stable point until they are within `rel` (relative) or `abs_tol`; INFINITY (upward)
+// or 0 (downward) if the scan finds none.
+template <class Radius, class Next>
+double FirstCrossing(double start, double limit, const Radius& radius, const Next& next,
                      double rel, double abs_tol, bool upward) {
-  double lo = start, hi = start;
+  double lo = start, hi = start, flo = std::log(radius(start)), fhi = 0.0;
   bool found = false;
   for (int i = 0; i < 200; ++i) {
     const double x = next(lo);
     if (upward ? x > limit : x < limit) break;
-    if (unstable(x)) {
-      hi = x;
-      found = true;
+    const double f = std::log(radius(x));
+    if (!(f < 0.0)) {
+      hi = x, fhi = f, found = true;
       break;
     }
-    lo = x;
+    lo = x, flo = f;
   }
   if (!found) return upward ? INFINITY : 0.0;
+  int side = 0;  // Illinois: halve the weight of an end kept twice
   for (int i = 0; i < 60; ++i) {
-    const double a = std::min(lo, hi), b = std::max(lo, hi);
-    if (b <= a * (1.0 + rel) || b - a <= abs_tol) break;
-    const double mid = a > 0.0 ? std::sqrt(a * b) : 0.5 * (a + b);
-    (unstable(mid) ? hi : lo) = mid;
+    if (std::abs(hi - lo) <= rel * std::max(std::abs(lo), std::abs(hi)) ||
+        std::abs(hi - lo) <= abs_tol)
+      break;
+    const double mid = std::isfinite(fhi) ? lo + (hi - lo) * (-flo) / (fhi - flo)
+                                          : 0.5 * (lo + hi);
+    const double f = std::log(radius(mid));
+    if (f < 0.0) {
+      lo = mid, flo = f;
+      if (side == -1 && std::isfinite(fhi)) fhi *= 0.5;
+      side = -1;
+    } else {
+      hi = mid, fhi = f;
+      if (side == 1) flo *= 0.5;
+      side = 1;
+    }
   }
   return 0.5 * (lo + hi);
 }
@@ -158,18 +171,17 @@ FloquetMargins ComputeFloquetMargins(const SampledLoop& loop) {
     m.gain_low = m.gain_high = m.gain_margin = m.delay_margin_s = NAN;
     return m;
   }
-  auto gain_unstable = [&](double k) { return !(LoopRadius(loop, k, 0.0) < 1.0); };
+  auto gain = [&](double k) { return LoopRadius(loop, k, 0.0); };
   m.gain_high = FirstCrossing(
-      1.0, kFloquetGainLimit, gain_unstable, [](double k) { return 1.25 * k; }, 2e-3, 0.0, true);
+      1.0, kFloquetGainLimit, gain, [](double k) { return 1.5 * k; }, 2e-3, 0.0, true);
   m.gain_low = FirstCrossing(
-      1.0, 1.0 / kFloquetGainLimit, gain_unstable, [](double k) { return k / 1.25; }, 2e-3, 0.0,
-      false);
+      1.0, 1.0 / kFloquetGainLimit, gain, [](double k) { return k / 2.0; }, 2e-3, 0.0, false);
   m.gain_margin = std::min(m.gain_high, m.gain_low > 0.0 ? 1.0 / m.gain_low : INFINITY);
   const double dt = loop.dt;
-  auto delay_unstable = [&](double tau) { return !(LoopRadius(loop, 1.0, tau) < 1.0); };
+  auto delay = [&](double tau) { return LoopRadius(loop, 1.0, tau); };
   m.delay_margin_s = FirstCrossing(
-      0.0, kFloquetDelayLimit, delay_unstable,
-      [dt](double tau) { return std::max(tau + 0.25 * dt, 1.15 * tau); }, 2e-3, 1e-3 * dt, true);
+      0.0, kFloquetDelayLimit, delay,
+      [dt](double tau) { return std::max(tau + 0.5 * dt, 1.25 * tau); }, 2e-3, 1e-3 * dt, true);
   return m;
 }
 

@@ -859,6 +859,10 @@ void CheckFloquet(const PlantParams<double>& plant, const SampledMap<Y>& f,
   }
 }
 
+// A linearisation point that moved less than this (in units of each state's scale) since the
+// last one computed repeats its loop: the loop's matrices move by about as much, relatively.
+constexpr double kSamePoint = 1e-3;
+
 // The largest scaled change of the linearisation point.
 double Moved(const std::vector<double>& a, const std::vector<double>& b,
              const std::vector<double>& scale) {
@@ -886,7 +890,7 @@ void CheckFrozen(const PlantParams<double>& plant, const SampledMap<Y>& f,
     auto frozen = running.Clone();
     frozen->FreezeForLinearization(true);
     std::vector<double> z = Concat(y, line, frozen->InternalState());
-    if (constant && Moved(z, last, scale) < 1e-3 * o.fd_step) return true;  // the same point
+    if (constant && Moved(z, last, scale) < kSamePoint) return true;  // the same loop
     one.samples.resize(1);
     if (!f.Linearize(*frozen, z, t, ref, o.fd_step, scale, one.samples[0])) {
       r.error = "non-finite linearisation at t = " + std::to_string(t) + " s";

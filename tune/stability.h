@@ -88,8 +88,9 @@ void SampleLoopMatrices(const SampledLoop& loop, std::size_t i, std::vector<doub
 //     kFloquetGainLimit]); gain_margin = min(gain_high, 1 / gain_low);
 //   delay_margin_s: the least extra pure delay (fractional samples included) at which the radius
 //     of LoopRadius(1, tau) reaches 1 (INFINITY if none up to kFloquetDelayLimit).
-// Each is bracketed on a scan (gain steps of 25 %, delay steps of T/4 growing by 15 %) and
-// bisected to 0.2 % (gain) and max(0.2 %, T/1000) (delay). An unstable loop (radius >= 1 at
+// Each is bracketed on a scan (gain up by factors of 1.5, down by 2; delay in steps of T/2
+// growing by 25 %) and refined by regula falsi on ln(radius) to 0.2 % (delay: or T/1000). A
+// narrower unstable band between two scan points is not seen. An unstable loop (radius >= 1 at
 // k = 1) gets NaN margins.
 inline constexpr double kFloquetGainLimit = 100.0;
 inline constexpr double kFloquetDelayLimit = 0.2;  // [s]
@@ -126,9 +127,9 @@ RestLinearization LinearizeAtRest(const PlantParams<double>& plant, const Contro
 //     number of windows at or after o.settle_time. The run is simulated to the window's end,
 //     whatever `duration` is: the result does not depend on the scenario's length;
 //   - any other reference: frozen-time margins and radius at every sample from
-//     min(o.settle_time, duration / 2) to the end of `duration` (the worst of them); a sample
-//     whose linearisation point moved less than 1e-3 of a difference step since the last one
-//     computed, with a constant reference, repeats it.
+//     min(o.settle_time, duration / 2) to the end of `duration` (the worst of them); with a
+//     constant reference, a sample whose linearisation point moved less than 1e-3 of every
+//     state's scale (0.1 um, 1 um/s, 10 Pa, ...) since the last one computed repeats it.
 // The map's RK4 substeps are raised above o.substeps to the stiffest time constant of the
 // plant (MapSubsteps).
 PointReport CheckAlongReference(const PlantParams<double>& plant, const Controller& controller,
