@@ -68,8 +68,11 @@ double FirstCrossing(double start, double limit, const Radius& radius, const Nex
   double lo = start, hi = start, flo = std::log(radius(start)), fhi = 0.0;
   bool found = false;
   for (int i = 0; i < 200; ++i) {
-    const double x = next(lo);
-    if (upward ? x > limit : x < limit) break;
+    double x = next(lo);
+    if (upward ? x > limit : x < limit) {  // the limit itself is the scan's last point
+      if (lo == limit) break;
+      x = limit;
+    }
     const double f = std::log(radius(x));
     if (!(f < 0.0)) {
       hi = x, fhi = f, found = true;
@@ -164,7 +167,8 @@ void SampleLoopMatrices(const SampledLoop& loop, std::size_t i, std::vector<doub
   for (int c = 0; c < nw; ++c) K[c] = s.k[c];
 }
 
-FloquetMargins ComputeFloquetMargins(const SampledLoop& loop) {
+FloquetMargins ComputeFloquetMargins(const SampledLoop& loop, double gain_limit,
+                                      double delay_limit) {
   FloquetMargins m;
   m.radius = LoopRadius(loop, 1.0, 0.0);
   if (!(m.radius < 1.0)) {
@@ -173,14 +177,14 @@ FloquetMargins ComputeFloquetMargins(const SampledLoop& loop) {
   }
   auto gain = [&](double k) { return LoopRadius(loop, k, 0.0); };
   m.gain_high = FirstCrossing(
-      1.0, kFloquetGainLimit, gain, [](double k) { return 1.5 * k; }, 2e-3, 0.0, true);
+      1.0, gain_limit, gain, [](double k) { return 1.5 * k; }, 2e-3, 0.0, true);
   m.gain_low = FirstCrossing(
-      1.0, 1.0 / kFloquetGainLimit, gain, [](double k) { return k / 2.0; }, 2e-3, 0.0, false);
+      1.0, 1.0 / gain_limit, gain, [](double k) { return k / 2.0; }, 2e-3, 0.0, false);
   m.gain_margin = std::min(m.gain_high, m.gain_low > 0.0 ? 1.0 / m.gain_low : INFINITY);
   const double dt = loop.dt;
   auto delay = [&](double tau) { return LoopRadius(loop, 1.0, tau); };
   m.delay_margin_s = FirstCrossing(
-      0.0, kFloquetDelayLimit, delay,
+      0.0, delay_limit, delay,
       [dt](double tau) { return std::max(tau + 0.5 * dt, 1.25 * tau); }, 2e-3, 1e-3 * dt, true);
   return m;
 }

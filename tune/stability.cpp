@@ -846,7 +846,12 @@ void CheckFloquet(const PlantParams<double>& plant, const SampledMap<Y>& f,
     }
   }
   if (UsesMargins(o) || o.report_loop) {
-    const FloquetMargins m = ComputeFloquetMargins(loop);
+    // Without a report (a search's evaluation) the margins only count up to twice their floors
+    // (Judge caps the relative margins at 1): the scans end there, with the same violation.
+    const bool capped = !o.report_loop && UsesMargins(o);
+    const FloquetMargins m = ComputeFloquetMargins(
+        loop, capped ? std::max(2.0, 2.0 * o.min_gain_margin) : kFloquetGainLimit,
+        capped ? 2.0 * DelayFloor(o, dt) : kFloquetDelayLimit);
     r.spectral_radius = m.radius;
     r.has_loop = true;
     r.gain_margin = m.gain_margin;

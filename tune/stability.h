@@ -99,7 +99,10 @@ struct FloquetMargins {
   double gain_low = 0.0, gain_high = INFINITY, gain_margin = INFINITY;
   double delay_margin_s = INFINITY;
 };
-FloquetMargins ComputeFloquetMargins(const SampledLoop& loop);
+// `gain_limit` and `delay_limit` end the scans (the check's search evaluations end them where
+// the violation stops changing: twice the floors).
+FloquetMargins ComputeFloquetMargins(const SampledLoop& loop, double gain_limit = kFloquetGainLimit,
+                                     double delay_limit = kFloquetDelayLimit);
 
 // At rest at extension (x - L) with a constant reference there: the fixed point of F is found
 // by Newton's method (it moves when the plant differs from the controller's model).

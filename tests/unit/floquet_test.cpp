@@ -118,8 +118,8 @@ TEST(FloquetAlongTheSine, MarginsDoNotDependOnTheScenarioLength) {
   const Scenario& s = *w.scenario;
   for (const std::string use : {"controller", "baseline"}) {
     const auto c = CommittedBlock(w.tune, use);
-    const StabilityOptions& o =
-        use == "baseline" ? w.tune.baseline->stability : w.tune.controller.stability;
+    StabilityOptions o = use == "baseline" ? w.tune.baseline->stability : w.tune.controller.stability;
+    o.report_loop = true;  // as the check reports them: the margins' searches not capped
     std::vector<PointReport> r;
     for (double duration : {1.0, 1.25, 1.5, 2.0, 3.0}) {
       r.push_back(CheckAlongReference(s.plant, *c, *s.settings.reference, s.settings.initial,
