@@ -16,7 +16,10 @@ namespace {
 // One free gain (kp), cost the RMS error of a short sine (so the search raises kp until the
 // gain margin of 2 at rest at 0.15 m, nominal plant only, stops it), and ranges in which the
 // valve's flow coefficient is up to 30 % higher than the nominal one.
-TuneConfig PdTune(const std::string& monte_carlo) {
+// ranges: the flow coefficient from nominal up by default, where the corner winner (at its
+// margin floor on the nominal plant) loses margin on every draw.
+TuneConfig PdTune(const std::string& monte_carlo,
+                  const std::string& ranges = R"({ "flow_coefficient": ["0 %", "+30 %"] })") {
   const std::string path = ::testing::TempDir() + "/mc_stage_tune.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "mc",
@@ -28,7 +31,7 @@ TuneConfig PdTune(const std::string& monte_carlo) {
     "scenarios": [
       { "name": "sine", "reference": { "type": "sine", "amplitude": "2 mm", "frequency": "2 Hz", "offset": "0.15 m" } } ],
     "stability": { "extensions": ["0.15 m"] },
-    "ranges": { "flow_coefficient": ["0 %", "+30 %"] },
+    "ranges": )" + ranges + R"(,
     "monte_carlo": )" + monte_carlo + R"(,
     "algorithm": { "global": "none", "local": "LN_COBYLA", "local_maxeval": 25 }
   })");
@@ -118,8 +121,11 @@ TEST(MonteCarloStage, WithoutReSearchesTheShortfallIsReportedNotHidden) {
 }
 
 // A fraction the corner winner meets keeps it: the stage changes nothing it does not have to.
+// The draws lower the flow coefficient (less loop gain than the nominal plant the winner's
+// margins were met on), so the winner passes them.
 TEST(MonteCarloStage, AFractionTheCornerWinnerMeetsKeepsIt) {
-  const TuneConfig c = PdTune(R"({"samples": 12, "pass_fraction": "1 %", "verify_samples": 12})");
+  const TuneConfig c = PdTune(R"({"samples": 12, "pass_fraction": "1 %", "verify_samples": 12})",
+                              R"({ "flow_coefficient": ["-30 %", "0 %"] })");
   const TuneResult r = Tuned(c);
   const MonteCarloStage& m = *r.controller.monte_carlo;
   ASSERT_TRUE(m.winner.has_value());
