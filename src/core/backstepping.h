@@ -73,8 +73,9 @@ struct AdaptiveConfig {
 // t_{k+1}, and the law runs at that predicted state with the reference at t_{k+1}
 // (ShiftReference); its command is applied at t_{k+1}. Without an observer the command is
 // just held one sample.
-// InternalState: [rate estimators (numerical mode, 6)] [observer z (6)] [held command (1)],
-// each part present only when configured. Log columns after the law's (and the adaptive
+// InternalState: [rate estimators (numerical mode, 6)] [observer z: the plant's states and d,
+// then x_q and u_0 when on] [the observer's delay line (observer.delay > 0)] [the supply-rate
+// tracker (3, supply_rate)] [held command (1)], each part present only when configured. Log columns after the law's (and the adaptive
 // estimates): with an observer x_hat, v_hat, pc_hat, xv_hat, xv_dot_hat, d_hat (the estimate
 // the law used), with a delay u_computed (the command computed at this sample).
 // On a four-way model (c.model.configuration) MakeBackstepping builds the force law of
