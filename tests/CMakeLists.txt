@@ -13,12 +13,14 @@ include(tiers.cmake)
 # suite's SetUpTestSuite fixture runs once; each process gets its own scratch folder
 # (unit/main.cpp). A single test whose tier differs from its suite's runs as its own entry.
 file(GLOB HYDTUNE_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
-add_executable(hydtune_unit_tests unit/main.cpp ${HYDTUNE_UNIT_SOURCES})
+add_executable(hydtune_unit_tests unit/main.cpp unit/test_paths.cpp ${HYDTUNE_UNIT_SOURCES})
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_io_sim GTest::gtest)
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_identify)
 target_link_libraries(hydtune_unit_tests PRIVATE hydtune_tune_search hydtune_deploy)
-target_compile_definitions(hydtune_unit_tests PRIVATE
-  HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HYDTUNE_BINARY="$<TARGET_FILE:hydtune>")
+# The paths are definitions of one unit only (unit/test_paths.h), so that a clone elsewhere hits
+# ccache on every other test unit.
+set_source_files_properties(unit/test_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "HYDTUNE_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";HYDTUNE_BINARY=\"$<TARGET_FILE:hydtune>\"")
 add_dependencies(hydtune_unit_tests hydtune)
 hydtune_add_unit_suites(hydtune_unit_tests ${HYDTUNE_UNIT_SOURCES})
 
@@ -132,10 +134,20 @@ set_tests_properties(deploy_demo_rig_tuned PROPERTIES LABELS quick
 # Every committed output, regenerated and compared byte for byte (scripts/golden.sh): each
 # experiment's metrics.json and run CSVs, identified.json and the tuned controllers. Release only
 # (labelled regen): the tunes' maxtime stop can cut them short under the sanitizers.
-add_test(NAME golden_outputs
-         COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/golden.sh check $<TARGET_FILE:hydtune>)
-set_tests_properties(golden_outputs PROPERTIES TIMEOUT 900 LABELS regen
-  PASS_REGULAR_EXPRESSION "byte-identical")
+# One test per part, so that ctest -j spreads them over the cores; a tune's optimize uses every
+# core (PROCESSORS 2).
+foreach(golden_part simulate identify tune:tune_backstepping_ideal tune:tune_identified_ideal
+        tune:tune_backstepping tune:tune_identified tune:tune_four_way)
+  string(REPLACE "tune:" "" golden_name "${golden_part}")
+  add_test(NAME golden.${golden_name}
+           COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/golden.sh check $<TARGET_FILE:hydtune>
+                   ${golden_part})
+  set_tests_properties(golden.${golden_name} PROPERTIES TIMEOUT 1500 LABELS regen
+    PASS_REGULAR_EXPRESSION "byte-identical")
+  if(golden_part MATCHES "^tune:")
+    set_tests_properties(golden.${golden_name} PROPERTIES PROCESSORS 2)
+  endif()
+endforeach()
 
 # The HTML reports (tests/report/check_report.sh): each command's report on a small input is
 # written, self-contained (no script, no outside resource), has its tables and inline SVGs, still
