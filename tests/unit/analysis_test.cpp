@@ -13,12 +13,13 @@
 #include "io/plant_config.h"
 #include "tune/analysis.h"
 #include "tune/stability.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 TEST(Analysis, RestLinearizationIsTheChecksPoint) {

@@ -11,12 +11,13 @@
 
 #include "core/backstepping.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 LawModel Model(const PlantParams<double>& p, double flow_smoothing) {

@@ -13,6 +13,7 @@
 #include "core/backstepping.h"
 #include "io/plant_config.h"
 #include "law_finite_differences.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -20,7 +21,7 @@ namespace {
 using law_fd::LD;
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 int Region(double xv, double d) { return xv < -d ? 0 : (xv > d ? 2 : 1); }

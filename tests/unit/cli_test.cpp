@@ -12,13 +12,14 @@
 
 #include "io/json_reader.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 using testing::Contains;
 
-const std::string kSource = HYDTUNE_SOURCE_DIR;
+const std::string kSource = hydtune::test::SourceDir();
 
 struct Outcome {
   int exit_code = -1;
@@ -28,7 +29,7 @@ struct Outcome {
 // Runs `hydtune ARGS` through the shell; ARGS are quoted by the caller.
 Outcome Hydtune(const std::string& args) {
   Outcome o;
-  const std::string command = std::string("'") + HYDTUNE_BINARY + "' " + args + " 2>&1";
+  const std::string command = std::string("'") + hydtune::test::Binary() + "' " + args + " 2>&1";
   FILE* p = ::popen(command.c_str(), "r");
   if (p == nullptr) return o;
   std::array<char, 4096> buf;

@@ -26,6 +26,7 @@
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
 #include "hydtune/rk.h"
+#include "test_paths.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -60,7 +61,7 @@ namespace {
 // observer: the backstepping law on an observer (else it reads v and x_v'); filter: the PD
 // differentiates x itself (else it reads v).
 std::string WriteControllerFile(bool observer = true, bool filter = true, int delay = 0) {
-  const PlantConfig plant = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  const PlantConfig plant = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json"));
   Json ctl = {{"type", "backstepping"}, {"k1", 4e5}, {"k2", 1e4}, {"k3", 100.0}, {"k4", 200.0},
               {"k5", 200.0}, {"gamma3", 1e-10}, {"gamma4", 3e10}, {"gamma5", 3e7},
               {"derivatives", "analytic"}, {"model", PlantToJson(plant)}};
@@ -86,7 +87,7 @@ std::string WriteControllerFile(bool observer = true, bool filter = true, int de
 RigMeasurement Rig(const State<double>& s, double ps) { return {s[kX], s[kPc], ps, s[kXv]}; }
 
 TEST(Deploy, ReplaysASimulateRunBitForBitWithoutAllocating) {
-  const auto p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  const auto p = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
   for (int delay : {0, 1})
   for (const char* use : {"controller", "baseline", "pd_baseline"}) {
     const std::string file = WriteControllerFile(true, true, delay);
@@ -129,7 +130,7 @@ TEST(Deploy, ReplaysASimulateRunBitForBitWithoutAllocating) {
 
 TEST(Deploy, NanMeasurementGivesTheSafeNullWithAFault) {
   Runtime rt = Runtime::Load(WriteControllerFile());
-  const auto p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  const auto p = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
   const State<double> y = Equilibrium(p, p.retracted_length + 0.15, p.supply_pressure);
   SignalSample ref{};
   ref[0] = y[kX];
@@ -148,7 +149,7 @@ TEST(Deploy, RateLimitBoundsTheCommandStep) {
   RuntimeOptions o;
   o.rate_limit = 0.1;  // 0.1 m/s -> 1e-4 m per 1 ms sample
   Runtime rt = Runtime::Load(WriteControllerFile(), "pd_baseline", o);
-  const auto p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  const auto p = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
   SignalSample ref{};
   ref[0] = p.retracted_length + 0.2;  // 5 cm away: the PD asks for a saturated command
   const RigMeasurement m{p.retracted_length + 0.15, 5.48e6, p.supply_pressure, 0.0};
@@ -159,7 +160,7 @@ TEST(Deploy, RateLimitBoundsTheCommandStep) {
 }
 
 PlantParams<double> PaperRig() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 // At rest at x (the static pressure, the null spool), as the sensors would report it.
@@ -515,7 +516,7 @@ TEST(Deploy, LawsThatReadVelocitiesAreRefusedAtLoad) {
   }
   // The committed tuned files predate the observer: simulate still runs them, the runtime
   // does not.
-  EXPECT_THROW(Runtime::Load(HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_identified_ideal.controller.json"),
+  EXPECT_THROW(Runtime::Load(hydtune::test::Source("/experiments/tuned/tune_identified_ideal.controller.json")),
                InputError);
 }
 

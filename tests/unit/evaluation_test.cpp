@@ -13,6 +13,7 @@
 #include "io/json_reader.h"
 #include "io/tune_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -77,7 +78,7 @@ TuneConfig PdTune() {
   const std::string path = ::testing::TempDir() + "/evaluation_test_tune.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "e",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "defaults": { "duration": "0.3 s", "integrator": { "type": "rk", "substeps": 4 } },
     "controller": { "type": "pd", "kp": 0.08, "kd": 1e-5,
                     "free": { "kp": [0.01, 1], "kd": [1e-7, 1e-3] } },

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -39,7 +40,7 @@ std::string ReadText(const std::string& path) {
   return ss.str();
 }
 
-Json PaperPlantJson() { return LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json"); }
+Json PaperPlantJson() { return LoadJsonFile(hydtune::test::Source("/models/paper_rig.json")); }
 PlantParams<double> Paper() { return PlantFromJson(PaperPlantJson(), "", "").params; }
 
 // Shared settings at the top, three runs: one inheriting everything, one overriding the scalar

@@ -15,6 +15,7 @@
 #include "io/plant_config.h"
 #include "io/tune_file.h"
 #include "tune/stability.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -96,7 +97,7 @@ struct Sine6Hz {
 };
 
 Sine6Hz WorkedExample() {
-  Sine6Hz w{LoadTune(HYDTUNE_SOURCE_DIR "/experiments/tune_backstepping.json"), nullptr};
+  Sine6Hz w{LoadTune(hydtune::test::Source("/experiments/tune_backstepping.json")), nullptr};
   for (const Scenario& s : w.tune.scenarios)
     if (s.name == "sine_6hz") w.scenario = &s;
   return w;
@@ -104,7 +105,7 @@ Sine6Hz WorkedExample() {
 
 std::unique_ptr<Controller> CommittedBlock(const TuneConfig& t, const std::string& use) {
   const Json ref = {
-      {"file", HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_backstepping.controller.json"},
+      {"file", hydtune::test::Source("/experiments/tuned/tune_backstepping.controller.json")},
       {"use", use}};
   return MakeController(ControllerConfigFromJson(ObjectReader(ref, "test", ""), t.plant.params, "."));
 }

@@ -13,6 +13,7 @@
 #include "core/simulate.h"
 #include "io/plant_config.h"
 #include "law_finite_differences.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -20,7 +21,7 @@ namespace {
 using law_fd::LD;
 
 PlantParams<double> Example() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/four_way_example.json")).params;
 }
 
 LawModel ModelOf(const PlantParams<double>& p, double flow_smoothing) {

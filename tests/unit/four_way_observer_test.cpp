@@ -16,6 +16,7 @@
 #include "core/simulate.h"
 #include "hydtune/rk.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -24,7 +25,7 @@ constexpr double kDt = 1e-3;
 constexpr double kPi = 3.14159265358979323846;
 
 PlantParams<double> Example() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/four_way_example.json")).params;
 }
 
 struct Trace {

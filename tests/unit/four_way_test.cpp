@@ -14,6 +14,7 @@
 #include "io/log.h"
 #include "io/plant_config.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -21,7 +22,7 @@ namespace {
 using testing::Contains;
 using testing::FailureOf;
 
-PlantConfig Example() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json"); }
+PlantConfig Example() { return LoadPlantFile(hydtune::test::Source("/models/four_way_example.json")); }
 
 TEST(FourWay, ExampleFileReadsTheDatasheetValues) {
   const PlantConfig c = Example();
@@ -196,7 +197,7 @@ TEST(FourWay, DomainEndsWhereAChamberVolumeVanishes) {
 
 // --- the plant file ---
 
-Json ExampleJson() { return LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json"); }
+Json ExampleJson() { return LoadJsonFile(hydtune::test::Source("/models/four_way_example.json")); }
 
 TEST(FourWayFile, ThreeWayKeysAreRefusedWithTheFourWayNames) {
   Json j = ExampleJson();
@@ -212,7 +213,7 @@ TEST(FourWayFile, ThreeWayKeysAreRefusedWithTheFourWayNames) {
 }
 
 TEST(FourWayFile, FourWayKeysAreRefusedInAThreeWayFile) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   j["dead_volume_a"] = 0;
   std::string err = FailureOf([&] { PlantFromJson(j, "p.json", ""); });
   EXPECT_TRUE(Contains(err, "p.json: key 'dead_volume_a': is no key of a \"three_way\" plant"))
@@ -231,7 +232,7 @@ TEST(FourWayFile, DoubleRodIsAFourWayPlantOnly) {
   j["annulus_area"] = "21 cm^2";
   const std::string err = FailureOf([&] { PlantFromJson(j, "p.json", ""); });
   EXPECT_TRUE(Contains(err, "key 'annulus_area': expected a value at most piston_area")) << err;
-  Json t = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json t = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   t["annulus_area"] = t["piston_area"];
   EXPECT_TRUE(Contains(FailureOf([&] { PlantFromJson(t, "p.json", ""); }),
                        "key 'annulus_area': expected a value below piston_area"));
@@ -267,7 +268,7 @@ TEST(FourWayFile, WrittenAndReadBackItIsTheSamePlant) {
     EXPECT_EQ(x, y) << f.name;
   });
   // A three-way plant is written without the key, as before it existed.
-  const Json t = PlantToJson(LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json"));
+  const Json t = PlantToJson(LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")));
   EXPECT_FALSE(t.contains("configuration"));
   EXPECT_FALSE(t.contains("dead_volume_a"));
   EXPECT_TRUE(t.contains("dead_volume"));
@@ -383,7 +384,7 @@ TEST(FourWayLog, ColumnsMapThePressuresOfBothChambers) {
   map["pc"] = ColumnSpec{"P_A", "bar"};
   err = FailureOf([&] { ReadLog(path, map, &p); });
   EXPECT_TRUE(Contains(err, "signal 'pc' is no signal of a four_way plant")) << err;
-  const PlantParams<double> three = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  const PlantParams<double> three = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
   err = FailureOf([&] { ReadLog(plain, {}, &three); });
   EXPECT_TRUE(Contains(err, "missing column 'pc'; required columns: t, x, xv, pc, u")) << err;
 }

@@ -25,15 +25,16 @@
 #include "io/plant_config.h"
 #include "io/plant_variation_reader.h"
 #include "tune/stability.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 PlantParams<double> FourWayPlant() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/four_way_example.json")).params;
 }
 PlantParams<double> ThreeWayPlant() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 std::unique_ptr<Controller> FilteredPd(double kp) {

@@ -8,6 +8,7 @@
 #include "io/json_reader.h"
 #include "io/tune_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -19,7 +20,7 @@ using ::hydtune::testing::FailureOf;
 std::string TuneWithKd(const Json& kd) {
   Json j = Json::parse(R"({
     "schema": "hydtune.tune/1", "name": "free_gain_start",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "sample_rate": "1000 Hz",
     "defaults": { "duration": "0.3 s" },
     "controller": { "type": "pd", "kp": 0.3, "free": { "kp": [0.01, 10], "kd": [1e-6, 0.1] } },

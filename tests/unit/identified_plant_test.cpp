@@ -11,6 +11,7 @@
 #include "io/plant_config.h"
 #include "io/sha256.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -18,7 +19,7 @@ namespace {
 using testing::Contains;
 using testing::FailureOf;
 
-const std::string kSource = HYDTUNE_SOURCE_DIR;
+const std::string kSource = hydtune::test::SourceDir();
 
 // A three-way record: beta and c free (correlated -0.4), mass fixed; a fitted log that exists
 // (its SHA-256 is read), one --free auto step.

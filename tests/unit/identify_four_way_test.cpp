@@ -17,6 +17,7 @@
 #include "identify/identify.h"
 #include "io/plant_config.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -25,7 +26,7 @@ using testing::Contains;
 using testing::FailureOf;
 
 PlantParams<double> Example() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/four_way_example.json")).params;
 }
 
 // A rig-like four-way log (10 s, 1 kHz) from the plant itself: PD (kp 0.25, as

@@ -9,6 +9,7 @@
 #include "io/json_reader.h"
 #include "tune/optimize.h"
 #include "tune/robustness.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -23,7 +24,7 @@ TuneConfig PdTune(const std::string& monte_carlo,
   const std::string path = ::testing::TempDir() + "/mc_stage_tune.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "mc",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "seed": 3,
     "defaults": { "duration": "0.3 s", "integrator": { "type": "rk", "substeps": 2 } },
     "controller": { "type": "pd", "kp": 0.05, "kd": 0, "free": { "kp": [0.01, 1] } },
@@ -181,7 +182,7 @@ TEST(MonteCarloStage, SkippedWithoutRangesAndSaysSo) {
   const std::string path = ::testing::TempDir() + "/mc_stage_none.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "mc",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "defaults": { "duration": "0.2 s", "integrator": { "type": "rk", "substeps": 2 } },
     "controller": { "type": "pd", "kp": 0.05, "kd": 0, "free": { "kp": [0.01, 1] } },
     "scenarios": [ { "name": "hold", "reference": { "type": "constant", "value": "0.15 m" } } ],

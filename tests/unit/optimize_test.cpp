@@ -11,6 +11,7 @@
 #include "io/json_reader.h"
 #include "io/plant_config.h"
 #include "tune/optimize.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -22,7 +23,7 @@ TuneConfig SmallTune(const std::string& extra_scenario = "") {
   const std::string path = ::testing::TempDir() + "/optimize_test_tune.json";
   std::string text = R"({
     "schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "defaults": { "duration": "0.4 s", "integrator": { "type": "rk", "substeps": 4 } },
     "controller": { "type": "backstepping", "k1": 4e5, "k2": 1e4, "k3": 100, "k4": 200,
                     "k5": 200, "gamma4": 3e10, "gamma5": 3e7,
@@ -119,7 +120,7 @@ TEST(Optimize, RunIsDeterministicAndFindsFeasibleGains) {
 TEST(Optimize, BadBoundsAreInputErrors) {
   const std::string path = ::testing::TempDir() + "/optimize_test_bad.json";
   WriteFileAtomic(path, R"({"schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "controller": {"type": "pd", "free": {"kp": [10, 1]}},
     "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}]})");
   try {
@@ -184,7 +185,7 @@ TEST(Optimize, TypedGainsEvaluateAsTheJsonPathBitForBit) {
   const std::string path = ::testing::TempDir() + "/optimize_test_adaptive.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "defaults": { "duration": "0.2 s", "integrator": { "type": "rk", "substeps": 4 } },
     "controller": { "type": "adaptive_backstepping", "k1": 4e5, "k2": 1e4, "k4": 200,
                     "k5": 200, "gamma4": 3e10, "gamma5": 3e7, "theta1_initial": "650 MPa",
@@ -220,7 +221,7 @@ void ExpectInputError(const std::string& tune_text, const std::vector<std::strin
 // A free gain the controller type does not have is refused, naming the file and key.
 TEST(Optimize, UnknownFreeGainIsRefusedNamingTheKey) {
   const std::string head = R"({"schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}],)";
   ExpectInputError(head + R"("controller": {"type": "backstepping",
                                  "free": {"k3": [1, 10], "gamma_theta1": [1e-15, 1e-13]}}})",
@@ -239,7 +240,7 @@ TEST(Optimize, UnknownFreeGainIsRefusedNamingTheKey) {
 TEST(Optimize, ObserverAndVelocityFilterGainsCanBeFree) {
   const std::string path = ::testing::TempDir() + "/optimize_test_observer_free.json";
   WriteFileAtomic(path, R"({"schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}],
     "controller": {"type": "backstepping", "observer": {"disturbance_process": 50},
                    "free": {"k3": [1, 1000], "observer.disturbance_process": [1, 1e4]}},
@@ -257,7 +258,7 @@ TEST(Optimize, ObserverAndVelocityFilterGainsCanBeFree) {
   EXPECT_EQ(c.pd.free[1].initial, 0.004);
   EXPECT_EQ(CandidateConfig(c.pd, {0.1, 2e-3}).pd.velocity_filter, 2e-3);
   const std::string head = R"({"schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "scenarios": [{"name": "s", "reference": {"type": "constant", "value": "0.15 m"}}],)";
   ExpectInputError(head + R"("controller": {"type": "backstepping",
                                  "free": {"observer.v_process": [1e-4, 1]}}})",
@@ -269,7 +270,7 @@ TEST(Optimize, ObserverAndVelocityFilterGainsCanBeFree) {
 TEST(Optimize, ControllerBlocksRoundTripThroughTheTypedWriter) {
   for (const char* name : {"tune_backstepping", "tune_backstepping_ideal", "tune_identified", "tune_identified_ideal"}) {
     const std::string file =
-        std::string(HYDTUNE_SOURCE_DIR "/experiments/tuned/") + name + ".controller.json";
+        std::string(hydtune::test::Source("/experiments/tuned/")) + name + ".controller.json";
     const Json j = LoadJsonFile(file);
     const Json& block = j["controller"];
     const PlantConfig model = PlantFromJson(block["model"], file, "controller.model");
@@ -316,7 +317,7 @@ namespace {
 // An identified plant as `hydtune identify` writes it: beta and c with their sigma and a
 // correlation of -0.6 between them.
 PlantConfig IdentifiedPlant(double rho, bool with_correlation = true) {
-  PlantConfig p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  PlantConfig p = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json"));
   Json id;
   id["parameters"] = {{"bulk_modulus", {{"value", 7e8}, {"std", 2e7}, {"free", true}}},
                       {"flow_coefficient", {{"value", 1.5e-4}, {"std", 3e-6}, {"free", true}}}};
@@ -367,7 +368,7 @@ TEST(Optimize, ParameterSamplesFollowTheIdentificationCovariance) {
 }
 
 TEST(Optimize, ParameterSamplesNeedACovariance) {
-  PlantConfig none = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  PlantConfig none = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json"));
   EXPECT_THROW(Draw(none, 2, 1, "f", "k"), InputError);
   EXPECT_THROW(Draw(IdentifiedPlant(0.0, false), 2, 1, "f", "k"), InputError);
   try {

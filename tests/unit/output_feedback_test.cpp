@@ -22,12 +22,13 @@
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
 #include "tune/stability.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 // The rig's sensors: noisy x, p_c, x_v; no velocity channels.
@@ -69,7 +70,7 @@ BacksteppingConfig ObserverLaw(const PlantParams<double>& model) {
 // x_v noise), the tuned ones do not.
 BacksteppingConfig TunedObserverLaw(const PlantParams<double>& p) {
   const Json spec = {
-      {"file", HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_backstepping_ideal.controller.json"}};
+      {"file", hydtune::test::Source("/experiments/tuned/tune_backstepping_ideal.controller.json")}};
   ControllerConfig c = ControllerConfigFromJson(ObjectReader(spec, "test", "controller"), p, ".");
   c.backstepping.observer = ObserverConfig{};
   return c.backstepping;

@@ -13,6 +13,7 @@
 #include "io/tune_csv.h"
 #include "test_util.h"
 #include "tune/optimize.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -26,7 +27,7 @@ std::string TuneText(const std::string& pareto, const std::string& stability =
                                                     R"({"criterion": "margins"})") {
   return R"({
     "schema": "hydtune.tune/1", "name": "t",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "defaults": { "duration": "0.3 s", "integrator": { "type": "rk", "substeps": 4 } },
     "controller": { "type": "backstepping", "k1": 4e5, "k2": 1e4, "k3": 270, "k4": 150,
                     "k5": 350, "gamma4": 3e10, "gamma5": 3e7,

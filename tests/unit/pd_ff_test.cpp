@@ -17,12 +17,13 @@
 #include "core/simulate.h"
 #include "hydtune/four_way.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 // The feed-forward's physical values (pd_ff.h) on a rigid model at mid-stroke: the valve's lag

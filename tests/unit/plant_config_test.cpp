@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -56,7 +57,7 @@ void ExpectSamePlant(const PlantParams<double>& a, const PlantParams<double>& b)
 }
 
 TEST(PlantConfigTest, ShippedPaperRigLoads) {
-  const std::string path = std::string(HYDTUNE_SOURCE_DIR) + "/models/paper_rig.json";
+  const std::string path = hydtune::test::SourceDir() + "/models/paper_rig.json";
   const PlantConfig plant = LoadPlantFile(path);
   const PlantParams<double>& p = plant.params;
   EXPECT_EQ(plant.name, "paper_rig");
@@ -257,7 +258,7 @@ TEST(PlantConfigTest, MissingPlantFile) {
 
 
 TEST(PlantConfigTest, FlowCoefficientFromValveDatasheet) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   // 40 L/min at 35 bar per edge, 1 mm rated opening; the paper rig's underlap is 55.4 um.
   j["flow_coefficient"] = {{"rated_flow", "40 L/min"}, {"rated_pressure_drop", "35 bar"},
                            {"rated_opening", "1 mm"}};

@@ -28,11 +28,12 @@
 #include "io/json_reader.h"
 #include "io/plant_config.h"
 #include "io/plant_variation_reader.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
-const std::string kSource = HYDTUNE_SOURCE_DIR;
+const std::string kSource = hydtune::test::SourceDir();
 
 PlantConfig PaperRig() { return LoadPlantFile(kSource + "/models/paper_rig.json"); }
 

@@ -10,11 +10,12 @@
 #include "core/signals.h"
 #include "hydtune/dual.h"
 #include "hydtune/plant.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
-PlantParams<double> Paper() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params; }
+PlantParams<double> Paper() { return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params; }
 
 TEST(Plant, Eq5StaticBalanceMatchesNotes) {
   const auto p = Paper();

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -31,7 +32,7 @@ std::vector<PlantParams<double>> Draw(const PlantConfig& p, int n, std::uint64_t
 using ::hydtune::testing::Contains;
 using ::hydtune::testing::FailureOf;
 
-PlantConfig PaperConfig() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json"); }
+PlantConfig PaperConfig() { return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")); }
 
 PlantParams<double> Vary(const PlantParams<double>& p, const Json& j) {
   return VaryPlant(p, ObjectReader(j, "tune.json", "stability.corners[1]"));

@@ -17,11 +17,12 @@
 #include "io/json_reader.h"
 #include "io/log.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
-const std::string kSource = HYDTUNE_SOURCE_DIR;
+const std::string kSource = hydtune::test::SourceDir();
 
 std::string FailureOf(const std::function<void()>& f) {
   try {

@@ -7,12 +7,13 @@
 #include "core/errors.h"
 #include "core/plant_variation.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 Json Paper() {
-  return LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  return LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
 }
 
 TEST(Priors, AloneMakeTheCovarianceAndVaryTheSamples) {
@@ -43,7 +44,7 @@ TEST(Priors, AloneMakeTheCovarianceAndVaryTheSamples) {
 }
 
 TEST(Priors, JoinAFittedCovarianceIndependently) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/experiments/examples/identify/identified.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/experiments/examples/identify/identified.json"));
   const std::size_t n0 = PlantFromJson(j, "id.json", "").covariance->names.size();
   j["identification"]["priors"] = {{"mass", "2 kg"}};
   const PlantConfig p = PlantFromJson(j, "id.json", "");
@@ -78,7 +79,7 @@ TEST(Priors, BadOnesAreRefusedNamingTheKey) {
   fails({{"mass", "5 bar"}}, "expected a sigma");
   fails({{"friction.coulomb", "10 %"}}, "percentage of friction.coulomb = 0");
   fails(Json::array(), "expected an object");
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/experiments/examples/identify/identified.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/experiments/examples/identify/identified.json"));
   j["identification"]["priors"] = {{"bulk_modulus", "5 %"}};
   EXPECT_THROW(PlantFromJson(j, "id.json", ""), InputError);
 }

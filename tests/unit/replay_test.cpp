@@ -14,12 +14,13 @@
 #include "core/signals.h"
 #include "core/simulate.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 IntegratorConfig Cvode() {

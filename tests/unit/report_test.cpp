@@ -12,6 +12,7 @@
 
 #include "io/experiment.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune::report {
 namespace {
@@ -154,7 +155,7 @@ TEST(Report, SimulateWritesItsReportFromMetricsJson) {
     "claims": [ { "id": "c", "claim": "PD tracks", "value": "pd.rms_error_m",
                   "op": "<=", "threshold": 0.01 } ] })");
   const ExperimentConfig e =
-      ExperimentFromJson(j, HYDTUNE_SOURCE_DIR "/experiments/exp.json");
+      ExperimentFromJson(j, hydtune::test::Source("/experiments/exp.json"));
   SimulateOptions o;
   o.plots = false;
   o.report = true;

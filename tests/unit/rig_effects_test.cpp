@@ -25,6 +25,7 @@
 #include "io/tune_file.h"
 #include "test_util.h"
 #include "tune/robustness.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -33,10 +34,10 @@ using testing::Contains;
 using testing::FailureOf;
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 PlantParams<double> FourWay() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/four_way_example.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/four_way_example.json")).params;
 }
 
 // Holding still at mid-stroke from rest, PD on true states unless sensors are set.
@@ -304,7 +305,7 @@ TEST(RigEffects, ModelledEndStopsLetAClosedLoopSineRunOnAndReportContact) {
 }
 
 TEST(RigEffects, PlantFileRefusesANegativeBacklashNamingTheKey) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   j["valve"]["backlash"] = "-5 um";
   const std::string e = FailureOf([&] { PlantFromJson(j, "p.json", ""); });
   EXPECT_TRUE(Contains(e, "p.json: key 'valve.backlash'")) << e;
@@ -396,7 +397,7 @@ TEST(RigEffectRanges, CornersAndPlantSetMoveTheNewPlantFields) {
 }
 
 TEST(RigEffectRanges, AMonteCarloSampleRunsItsScenariosWithItsSensorBias) {
-  const PlantConfig plant = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  const PlantConfig plant = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json"));
   TuneConfig c = DefaultCheckTune(plant, 1000.0, 5);
   c.scenarios.resize(2);  // the sine and holding low
   for (Scenario& s : c.scenarios) s.settings.duration = 0.4;
@@ -423,7 +424,7 @@ TEST(RigEffectRanges, TuneScenariosCarrySupplyRippleAndJitter) {
   auto tune = [&](const std::string& extra) {
     WriteFileAtomic(path, R"({
       "schema": "hydtune.tune/1", "name": "t",
-      "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+      "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
       "controller": { "type": "pd", "kp": 0.07, "free": { "kp": [0.01, 1] } },
       "scenarios": [ { "name": "hold", "reference": { "type": "constant", "value": "0.15 m" },
         "supply": { "type": "sine", "amplitude": "2 bar", "frequency": "50 Hz",

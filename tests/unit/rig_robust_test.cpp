@@ -21,6 +21,7 @@
 #include "core/simulate.h"
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -28,7 +29,7 @@ namespace {
 constexpr double kDelay = 0.5e-3;  // the rig's valve delay [s]
 
 PlantParams<double> Rig() {
-  PlantParams<double> p = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  PlantParams<double> p = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
   p.valve.delay = kDelay;
   return p;
 }
@@ -37,7 +38,7 @@ PlantParams<double> Rig() {
 // tuned), with the rig settings of the observer given here.
 BacksteppingConfig WorkedExample(const PlantParams<double>& model, bool offsets, bool delay) {
   const Json spec = {
-      {"file", HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_backstepping.controller.json"}};
+      {"file", hydtune::test::Source("/experiments/tuned/tune_backstepping.controller.json")}};
   ControllerConfig c = ControllerConfigFromJson(ObjectReader(spec, "test", "controller"), model,
                                                 ".");
   BacksteppingConfig b = c.backstepping;

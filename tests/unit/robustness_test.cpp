@@ -18,6 +18,7 @@
 #include "hydtune/plant_fields.h"
 #include "io/json_reader.h"
 #include "io/plant_config.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -25,7 +26,7 @@ namespace {
 using ::hydtune::testing::Contains;
 using ::hydtune::testing::FailureOf;
 
-PlantConfig Paper() { return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json"); }
+PlantConfig Paper() { return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")); }
 
 std::vector<ParameterRange> Read(const PlantParams<double>& p, const Json& ranges) {
   const Json top = {{"ranges", ranges}};
@@ -111,7 +112,7 @@ TEST(Ranges, LoadTuneReadsTheBlockAndNamesTheTuneFile) {
   auto tune = [&](const std::string& ranges) {
     WriteFileAtomic(path, R"({
       "schema": "hydtune.tune/1", "name": "t",
-      "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+      "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
       "controller": { "type": "pd", "kp": 0.07, "free": { "kp": [0.01, 1] } },
       "scenarios": [ { "name": "hold", "reference": { "type": "constant", "value": "0.15 m" } } ],
       "ranges": )" + ranges + "}");

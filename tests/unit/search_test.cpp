@@ -11,6 +11,7 @@
 #include "io/json_reader.h"
 #include "io/tune_file.h"
 #include "tune/optimize.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -20,7 +21,7 @@ TuneConfig GridTune(const std::string& algorithm) {
   const std::string path = ::testing::TempDir() + "/search_test_tune.json";
   WriteFileAtomic(path, R"({
     "schema": "hydtune.tune/1", "name": "grid",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "defaults": { "duration": "0.3 s", "integrator": { "type": "rk", "substeps": 4 } },
     "controller": { "type": "pd", "free": { "kp": [0.01, 1], "kd": [1e-7, 1e-4] } },
     "pd_baseline": { "type": "pd", "free": { "kp": [0.01, 1] } },

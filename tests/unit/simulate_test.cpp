@@ -17,6 +17,7 @@
 #include "core/signals.h"
 #include "core/simulate.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -24,7 +25,7 @@ namespace {
 using testing::NanAfter;
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 RunSettings PdSine(const PlantParams<double>& p, const std::string& integrator) {

@@ -15,12 +15,13 @@
 #include "core/signals.h"
 #include "core/simulate.h"
 #include "tune/stability.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
 
 PlantParams<double> Paper() {
-  return LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+  return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
 
 std::unique_ptr<Controller> PaperBackstepping(const PlantParams<double>& p,

@@ -19,6 +19,7 @@
 #include "io/experiment.h"
 #include "io/plant_config.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -31,7 +32,7 @@ class TraceStreamTest : public ::testing::Test {
     std::string templ = ::testing::TempDir() + "hydtune_stream_XXXXXX";
     ASSERT_NE(mkdtemp(templ.data()), nullptr);
     dir_ = templ;
-    p_ = LoadPlantFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json").params;
+    p_ = LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 

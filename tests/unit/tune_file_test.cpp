@@ -13,6 +13,7 @@
 #include "core/errors.h"
 #include "io/json_reader.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace hydtune::tune {
 namespace {
@@ -24,7 +25,7 @@ using ::hydtune::testing::FailureOf;
 Json GoodTune() {
   return Json::parse(R"({
     "schema": "hydtune.tune/1", "name": "reader",
-    "plant": ")" HYDTUNE_SOURCE_DIR R"(/models/paper_rig.json",
+    "plant": ")" + hydtune::test::SourceDir() + R"(/models/paper_rig.json",
     "sample_rate": "2000 Hz", "seed": 7,
     "defaults": { "duration": "0.3 s", "integrator": { "type": "rk", "substeps": 4 },
                   "max_rms_error": "2 mm" },
@@ -61,7 +62,7 @@ TEST(TuneFile, GoodFileBecomesItsTypedConfig) {
   EXPECT_EQ(c.name, "reader");
   EXPECT_EQ(c.sample_rate, 2000.0);
   EXPECT_EQ(c.seed, 7u);
-  EXPECT_EQ(c.plant_file, HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  EXPECT_EQ(c.plant_file, hydtune::test::Source("/models/paper_rig.json"));
   // The free gains: bounds as written, the spec's fixed value as start (k3 100, k4 200).
   ASSERT_EQ(c.controller.free.size(), 2u);
   EXPECT_EQ(c.controller.free[0].key, "k3");
@@ -182,7 +183,7 @@ TEST(TuneFile, MonteCarloStageDefaultsKeysAndNone) {
 
 // `plant_file` replaces the tune's plant and is recorded as its source.
 TEST(TuneFile, PlantFileReplacesTheTunesPlant) {
-  const std::string plant = HYDTUNE_SOURCE_DIR "/models/paper_rig.json";
+  const std::string plant = hydtune::test::Source("/models/paper_rig.json");
   Json j = GoodTune();
   j["plant"] = "no_such_plant.json";
   const TuneConfig c = LoadTune(Write(j), plant);
