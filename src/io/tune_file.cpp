@@ -455,6 +455,47 @@ void ReadMonteCarlo(ObjectReader& r, TuneConfig& c) {
   o.Finish();
 }
 
+// The observer's measurement noise, where the tune's "controller.observer" does not give it,
+// comes from what the scenarios' sensors are said to deliver (docs/tuning.md#observer-noise):
+// per channel the largest over the scenarios of sqrt(noise^2 + quantization^2 / 12), and for x
+// also the sampling jitter seen as position noise, |v_ref|max a / sqrt(3) (a sample taken up to
+// a late or early while the loop is told the nominal instant). A channel no scenario gives a
+// noise or step for keeps the observer's default.
+double ReferencePeakSpeed(const RunSettings& s) {
+  double v = 0.0;
+  if (!s.reference) return v;
+  const long n = std::lround(s.duration * s.sample_rate);
+  for (long i = 0; i <= n; ++i)
+    v = std::max(v, std::abs(s.reference->Eval(static_cast<double>(i) / s.sample_rate)[1]));
+  return v;
+}
+
+double ChannelVariance(const ChannelConfig& ch) {
+  return ch.noise * ch.noise + ch.quantization * ch.quantization / 12.0;
+}
+
+void DeriveObserverNoise(const Json& tune, TuneConfig& c) {
+  if (!c.controller.base.backstepping.observer) return;
+  ObserverConfig& o = *c.controller.base.backstepping.observer;
+  const Json* given = nullptr;
+  if (tune.contains("controller") && tune["controller"].contains("observer"))
+    given = &tune["controller"]["observer"];
+  auto has = [&](const char* k) { return given && given->is_object() && given->contains(k); };
+  double x2 = 0.0, pc2 = 0.0, xv2 = 0.0;
+  for (const Scenario& sc : c.scenarios) {
+    const SensorsConfig& n = sc.settings.sensors;
+    const double a = sc.settings.jitter.amplitude;
+    const double v = a > 0.0 ? ReferencePeakSpeed(sc.settings) : 0.0;
+    x2 = std::max(x2, ChannelVariance(n.x) + v * v * a * a / 3.0);
+    pc2 = std::max({pc2, ChannelVariance(n.pc), ChannelVariance(n.PaChannel()),
+                    ChannelVariance(n.PbChannel())});
+    xv2 = std::max(xv2, ChannelVariance(n.xv));
+  }
+  if (!has("x_noise") && x2 > 0.0) o.x_noise = std::sqrt(x2);
+  if (!has("pc_noise") && pc2 > 0.0) o.pc_noise = std::sqrt(pc2);
+  if (!has("xv_noise") && xv2 > 0.0) o.xv_noise = std::sqrt(xv2);
+}
+
 }  // namespace
 
 std::size_t RequiredPasses(double fraction, std::size_t count) {
@@ -510,6 +551,7 @@ TuneConfig LoadTune(const std::string& path, const std::string& plant_file) {
   ReadControllerSpecs(r, c, controller_stability, pd_stability, baseline_stability);
   std::vector<bool> on_samples;
   ReadScenarios(r, c, on_samples);
+  DeriveObserverNoise(j, c);
   ReadCost(r, c);
   c.extensions = DefaultRestPoints(c.plant.params);
   c.corners = {{"nominal", c.plant.params}};

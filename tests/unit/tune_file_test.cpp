@@ -360,5 +360,25 @@ TEST(TuneFile, DelayFloorLabelAndRestPoints) {
   EXPECT_DOUBLE_EQ(r[2], 0.3 - 0.005 - 0.003);
 }
 
+// The observer's measurement noise comes from the scenarios' sensors where the tune does not
+// give it: noise and quantisation per channel, and for x the jitter times the reference's peak
+// speed (the sine's 5 mm at 4 Hz: 0.126 m/s).
+TEST(TuneFile, ObserverNoiseFromTheScenariosSensors) {
+  Json j = GoodTune();
+  j["controller"]["observer"] = Json::object();
+  j["defaults"]["sensors"] = {{"x", {{"noise", "2 um"}, {"quantization", "1 um"}}},
+                              {"pc", {{"noise", "30 kPa"}}}};
+  j["defaults"]["jitter"] = {{"amplitude", "50 us"}};
+  const TuneConfig c = LoadTune(Write(j));
+  const ObserverConfig& o = *c.controller.base.backstepping.observer;
+  const double v = 2.0 * M_PI * 4.0 * 5e-3, a = 50e-6;
+  EXPECT_NEAR(o.x_noise, std::sqrt(4e-12 + 1e-12 / 12.0 + v * v * a * a / 3.0), 1e-9);
+  EXPECT_NEAR(o.pc_noise, 3e4, 1e-6);
+  EXPECT_EQ(o.xv_noise, ObserverConfig{}.xv_noise);  // no scenario says: the default
+  // A value the tune gives is kept.
+  j["controller"]["observer"]["x_noise"] = "5 um";
+  EXPECT_NEAR(LoadTune(Write(j)).controller.base.backstepping.observer->x_noise, 5e-6, 1e-15);
+}
+
 }  // namespace
 }  // namespace hydtune::tune
