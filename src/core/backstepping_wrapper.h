@@ -48,6 +48,7 @@ class BacksteppingWrapper : public Controller {
     ps_rate_.Reset();
     hold_.Reset();
     primed_ = false;
+    nominal_dt_ = 0.0;
     if (observer_) SetDisturbances(0.0, 0.0, 0.0);
   }
   double Step(double, const Measurement& me, const SignalSample& ref, double dt) override {
@@ -68,23 +69,27 @@ class BacksteppingWrapper : public Controller {
     }
     Obs& o = *observer_;
     if (!primed_) Prime(me, dt);
+    if (!(nominal_dt_ > 0.0)) nominal_dt_ = dt;
+    if (dt != dt_) RedoElapsed(dt);
     ps_ = me.ps;
-    dt_ = dt;
+    // The next interval is not known yet: predict over the nominal one (the first interval
+    // seen); with measured timestamps the next Step redoes it over the one that passed.
+    dt_ = nominal_dt_;
     Wrap::Update(o, me);
     if (hold_.on()) {
       // The command computed last sample is applied over [t_k, t_{k+1}]: predict with it, then
       // compute the law where its own command will take effect, at t_{k+1}.
       const double now = hold_.Current(me.xv);
       applied_ = SaturateCommand(m_.P<double>(), now);
-      o.Predict(applied_, me.ps, dt);
-      Ahead(o, ref, dt, in);
+      o.Predict(applied_, me.ps, dt_);
+      Ahead(o, ref, dt_, in);
       hold_.Hold(Law(in, dt) - u0_used_);
       return now;
     }
     Ahead(o, ref, 0.0, in);
     const double u = Law(in, dt) - u0_used_;
     applied_ = SaturateCommand(m_.P<double>(), u);
-    o.Predict(applied_, me.ps, dt);
+    o.Predict(applied_, me.ps, dt_);
     return u;
   }
   unsigned ReadsChannels() const override {
@@ -177,6 +182,12 @@ class BacksteppingWrapper : public Controller {
     primed_ = true;
     if (frozen_) FreezeObserverAt(applied_, ps_, dt_);
   }
+  // Measured timestamps: the interval that passed, `dt`, differs from the one the latest
+  // prediction assumed; the prediction is redone over it from the same posterior.
+  void RedoElapsed(double dt) {
+    if (!(dt > 0.0 && std::isfinite(dt))) return;
+    if (!(observer_->RedoPredict(applied_, ps_, dt) & kObserverRejected)) dt_ = dt;
+  }
   void FreezeObserverAt(double u, double ps, double dt) {
     observer_->SettleCovariance(u, ps, dt);
     observer_->FreezeCovariance(true);
@@ -219,6 +230,7 @@ class BacksteppingWrapper : public Controller {
   std::optional<Obs> observer_;
   bool primed_ = false;  // the observer has seen a measurement since Reset
   double applied_ = 0.0, ps_ = 0.0, dt_ = 0.0;  // latest predicted-with command [m], p_s, dt
+  double nominal_dt_ = 0.0;  // the first interval since Reset [s]: what each prediction spans
 };
 
 }  // namespace hydtune::detail

@@ -15,6 +15,7 @@
 
 #include "core/backstepping.h"
 #include "core/controller_config.h"
+#include "core/errors.h"
 #include "core/observer.h"
 #include "core/sensors.h"
 #include "core/signals.h"
@@ -43,11 +44,12 @@ BacksteppingConfig WorkedExample(const PlantParams<double>& model, bool offsets,
                                                 ".");
   BacksteppingConfig b = c.backstepping;
   EXPECT_TRUE(b.observer.has_value());
-  if (offsets) {
-    b.observer->flow_offset_process = 3e-5;
-    b.observer->command_offset_process = 1e-4;
-  }
-  if (delay) b.observer->delay = kDelay;
+  // Every rig setting as the test says, whatever the file carries.
+  b.observer->flow_offset_process = offsets ? 3e-5 : 0.0;
+  b.observer->command_offset_process = offsets ? 1e-4 : 0.0;
+  b.observer->delay = delay ? kDelay : 0.0;
+  b.observer->x_noise = 1e-6;
+  b.supply_rate = false;
   return b;
 }
 
@@ -125,6 +127,36 @@ TEST(RigRobust, SupplyRateFeedsRippleForward) {
   const Hold with = Measure(plant, b, s);
   EXPECT_LT(with.half_p2p, 0.3 * without.half_p2p) << with.half_p2p << " vs " << without.half_p2p;
   EXPECT_LT(with.half_p2p, 25e-6);
+}
+
+// Sampling jitter of +-200 us (a fifth of the period) on the 6 Hz sine. Told the measured
+// instants, the observer redoes each prediction over the interval that passed; told the nominal
+// ones, it must be told that x then reads wrong by up to v a (docs/tuning.md#observer-noise):
+// trusting x as the 1 um sensor, the loop saturates or diverges.
+double JitterRms(const BacksteppingConfig& b, bool measured) {
+  const PlantParams<double> plant = Rig();
+  RunSettings s = RigRun(plant, 0.01, 1.0);
+  s.jitter.amplitude = 200e-6;
+  s.jitter.measured_timestamps = measured;
+  try {
+    return Measure(plant, b, s).rms;
+  } catch (const NumericalError&) {
+    return INFINITY;  // a non-finite command
+  }
+}
+
+TEST(RigRobust, MeasuredTimestampsRedoThePrediction) {
+  const double rms = JitterRms(WorkedExample(Rig(), false, true), true);
+  EXPECT_LT(rms, 0.1e-3);
+}
+
+TEST(RigRobust, JitterAsPositionNoiseKeepsTheSine) {
+  BacksteppingConfig b = WorkedExample(Rig(), false, true);
+  const double trusting = JitterRms(b, false);
+  b.observer->x_noise = 1e-5;  // 0.377 m/s * 200 us / sqrt(3) is 44 um at the sine's peak speed
+  const double told = JitterRms(b, false);
+  EXPECT_GT(trusting, 1e-3) << "the effect must show with x trusted as the sensor";
+  EXPECT_LT(told, 0.1e-3);
 }
 
 TEST(RigRobust, ObserverOffsetsOffKeepTheSixStateFilter) {
