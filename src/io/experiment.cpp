@@ -30,6 +30,7 @@ struct PendingSettings {
   RunSettings s;
   InitialSpec initial;
   std::shared_ptr<const Signal> reference_ext;  // in extension x - L
+  bool dither_from_file = false;  // s.dither is a "file" reference's dither column
   std::optional<StepSpec> step_ext;
 };
 
@@ -65,6 +66,35 @@ JitterConfig JitterFromJson(ObjectReader r) {
   return j;
 }
 
+// "reference": a signal, or hydtune excite's CSV ({"type": "file"}), whose dither column becomes
+// the command dither; a later reference that is no file drops that dither again.
+void ReadReference(ObjectReader& o, bool dither_beside, const std::string& base_dir,
+                   PendingSettings& p) {
+  const Json& j = o.json();
+  p.step_ext.reset();
+  if (p.dither_from_file) p.s.dither.reset();
+  p.dither_from_file = false;
+  if (IsExcitationFile(j)) {
+    if (dither_beside)
+      o.Fail("type", "a \"file\" excitation brings its own dither column, so \"command_dither\" "
+                     "beside it is refused: remove one of the two");
+    PlayedExcitation e = ExcitationFromJson(o, base_dir);
+    p.reference_ext = std::move(e.reference_ext);
+    p.s.dither = std::move(e.dither);
+    p.dither_from_file = true;
+    return;
+  }
+  if (j.contains("type") && j["type"] == "step") {
+    StepSpec st{0.0, 0.0, 0.0};
+    ObjectReader peek(j, o.file(), o.path());
+    st.time = peek.NonNegative("time", Dimension::kTime, 0.0);
+    st.initial = peek.Number("offset", Dimension::kLength, 0.0);
+    st.final_value = st.initial + peek.Number("amplitude", Dimension::kLength);
+    p.step_ext = st;
+  }
+  p.reference_ext = SignalFromJson(o, Dimension::kLength, base_dir);
+}
+
 void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings& p) {
   RunSettings& s = p.s;
   if (r.Has("duration")) s.duration = r.Positive("duration", Dimension::kTime);
@@ -77,8 +107,10 @@ void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings&
   if (auto o = r.OptionalObject("jitter")) s.jitter = JitterFromJson(*o);
   if (auto o = r.OptionalObject("supply"))
     s.supply = SignalFromJson(*o, Dimension::kPressure, base_dir);
-  if (auto o = r.OptionalObject("command_dither"))
+  if (auto o = r.OptionalObject("command_dither")) {
     s.dither = SignalFromJson(*o, Dimension::kLength, base_dir);
+    p.dither_from_file = false;
+  }
   if (auto o = r.OptionalObject("initial")) {
     InitialSpec& i = p.initial;
     i = {};
@@ -91,19 +123,8 @@ void ReadSettings(ObjectReader& r, const std::string& base_dir, PendingSettings&
     i.xv_dot = o->OptionalNumber("xv_dot", Dimension::kVelocity);
     o->Finish();
   }
-  if (auto o = r.OptionalObject("reference")) {
-    const Json& j = o->json();
-    p.step_ext.reset();
-    if (j.contains("type") && j["type"] == "step") {
-      StepSpec st{0.0, 0.0, 0.0};
-      ObjectReader peek(j, o->file(), o->path());
-      st.time = peek.NonNegative("time", Dimension::kTime, 0.0);
-      st.initial = peek.Number("offset", Dimension::kLength, 0.0);
-      st.final_value = st.initial + peek.Number("amplitude", Dimension::kLength);
-      p.step_ext = st;
-    }
-    p.reference_ext = SignalFromJson(*o, Dimension::kLength, base_dir);
-  }
+  if (auto o = r.OptionalObject("reference"))
+    ReadReference(*o, r.Has("command_dither"), base_dir, p);
   if (const Json* w = r.OptionalRaw("metrics_window")) {
     if (!w->is_array() || w->size() != 2)
       r.Fail("metrics_window", "expected [start, end] in seconds");

@@ -1,10 +1,14 @@
 #include "io/signal_reader.h"
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
+#include "core/errors.h"
 #include "io/log.h"
 
 namespace hydtune {
@@ -13,9 +17,14 @@ std::unique_ptr<Signal> SignalFromJson(ObjectReader r, Dimension dim, const std:
   if (!r.Has("type"))
     r.Fail("type", "missing: expected one of constant, sine, multisine, step, chirp, sum, csv");
   const std::string type =
-      r.Choice("type", {"constant", "sine", "multisine", "step", "chirp", "sum", "csv"}, "sine");
+      r.Choice("type", {"constant", "sine", "multisine", "step", "chirp", "sum", "csv", "file"},
+               "sine");
   std::unique_ptr<Signal> out;
-  if (type == "constant") {
+  if (type == "file") {
+    r.Fail("type", "a \"file\" excitation (hydtune excite's CSV) drives the reference and the "
+                   "spool dither together, so it is a run's \"reference\" on its own, not a term "
+                   "of a sum or another signal");
+  } else if (type == "constant") {
     out = MakeConstant(r.Number("value", dim));
   } else if (type == "sine") {
     const double a = r.Number("amplitude", dim);
@@ -83,6 +92,31 @@ std::unique_ptr<Signal> SignalFromJson(ObjectReader r, Dimension dim, const std:
   }
   r.Finish();
   return out;
+}
+
+bool IsExcitationFile(const Json& signal) {
+  return signal.is_object() && signal.contains("type") && signal["type"] == "file";
+}
+
+PlayedExcitation ExcitationFromJson(ObjectReader r, const std::string& base_dir) {
+  r.Choice("type", {"file"}, "file");
+  std::string file = r.String("path");
+  if (file.empty()) r.Fail("path", "expected the excitation CSV (t,reference,dither)");
+  if (file[0] != '/' && !base_dir.empty()) file = base_dir + "/" + file;
+  if (std::FILE* f = std::fopen(file.c_str(), "rb")) {
+    std::fclose(f);
+  } else {
+    r.Fail("path", "cannot open " + file + " (" + std::strerror(errno) +
+                       "); expected hydtune excite's CSV with columns t,reference,dither");
+  }
+  r.Finish();
+  auto cols = ReadCsvColumns(file, {"t", "reference", "dither"});
+  ExcitationSamples s{std::move(cols[0]), std::move(cols[1]), std::move(cols[2])};
+  try {
+    return PlayExcitation(s);
+  } catch (const InputError& e) {
+    throw InputError(file + ": " + e.what());
+  }
 }
 
 }  // namespace hydtune
