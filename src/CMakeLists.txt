@@ -47,11 +47,15 @@ target_link_libraries(hydtune_cli_common PUBLIC hydtune_core CLI11::CLI11)
 file(GLOB HYDTUNE_CLI_SOURCES CONFIGURE_DEPENDS ${CLI}/*.cpp)
 set(HYDTUNE_IDENTIFY_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.cpp
                                  ${CLI}/identify_main.cpp PARENT_SCOPE)
+# excite designs with NLopt, so it runs in hydtune-optimize too; it reads the controller file as
+# check does (controller_inputs.cpp, compiled into both executables).
 set(HYDTUNE_OPTIMIZE_CLI_SOURCES ${CLI}/optimize.cpp ${CLI}/optimize_report.cpp
-                                 ${CLI}/optimize_main.cpp PARENT_SCOPE)
+                                 ${CLI}/optimize_main.cpp ${CLI}/excite.cpp ${CLI}/excite_report.cpp
+                                 ${CLI}/controller_inputs.cpp PARENT_SCOPE)
 list(REMOVE_ITEM HYDTUNE_CLI_SOURCES ${CLI}/identify.cpp ${CLI}/identify_report.cpp
      ${CLI}/identify_main.cpp ${CLI}/optimize.cpp ${CLI}/optimize_report.cpp
-     ${CLI}/optimize_main.cpp ${CLI}/app.cpp ${CLI}/interrupt.cpp)
+     ${CLI}/optimize_main.cpp ${CLI}/excite.cpp ${CLI}/excite_report.cpp ${CLI}/app.cpp
+     ${CLI}/interrupt.cpp)
 add_executable(hydtune ${HYDTUNE_CLI_SOURCES})
 target_link_libraries(hydtune PRIVATE hydtune_io_sim hydtune_cli_common)
 # A quick start for hydtune and hydtune-optimize (docs/benchmarks.md): static SUNDIALS (above) and

@@ -4,11 +4,14 @@
 # hydtune_tune: checking gains needs no optimizer.
 find_package(Threads REQUIRED)
 file(GLOB HYDTUNE_TUNE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM HYDTUNE_TUNE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/search.cpp)
+list(REMOVE_ITEM HYDTUNE_TUNE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/search.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/excite_search.cpp)
 add_library(hydtune_tune STATIC ${HYDTUNE_TUNE_SOURCES})
 target_include_directories(hydtune_tune PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hydtune_tune PUBLIC hydtune_io_sim Threads::Threads)
-add_library(hydtune_tune_search STATIC ${CMAKE_CURRENT_SOURCE_DIR}/search.cpp)
+# excite's design search (excite_search.cpp) is the other NLopt user.
+add_library(hydtune_tune_search STATIC ${CMAKE_CURRENT_SOURCE_DIR}/search.cpp
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/excite_search.cpp)
 target_link_libraries(hydtune_tune_search PUBLIC hydtune_tune NLopt::nlopt)
 target_link_libraries(hydtune PRIVATE hydtune_tune)
 add_executable(hydtune-optimize ${HYDTUNE_OPTIMIZE_CLI_SOURCES})

@@ -32,6 +32,7 @@ struct HelperCommand {
 inline constexpr HelperCommand kHelperCommands[] = {
     {"identify", "hydtune-identify", kIdentifyDescription},
     {"optimize", "hydtune-optimize", kOptimizeDescription},
+    {"excite", "hydtune-optimize", kExciteDescription},  // NLopt too
 };
 // Registers their pages for --help.
 void AddHelperLaunchers(CLI::App& app);

@@ -16,6 +16,10 @@ Action AddIdentify(CLI::App& app);
 inline constexpr const char* kIdentifyDescription = "Fit plant parameters to rig logs (Ceres)";
 inline constexpr const char* kOptimizeDescription =
     "Tune controller gains under a stability check";
+// excite designs with NLopt, so it runs in hydtune-optimize beside optimize (cli/app.h).
+Action AddExcite(CLI::App& app);
+inline constexpr const char* kExciteDescription =
+    "Design a closed-loop identification experiment (reference and spool dither)";
 Action AddCheck(CLI::App& app);
 Action AddAnalyze(CLI::App& app);
 

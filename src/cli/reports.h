@@ -69,4 +69,11 @@ void WriteAnalyzeReport(const std::string& dir, const std::string& what,
                         const std::vector<ReportPlot>& plots,
                         const std::vector<std::string>& inputs);
 
+// excite: the reference and the dither of EXCITE.csv (read back) against time, two panels.
+std::optional<std::string> PlotExcitation(const std::string& csv, const std::string& svg);
+// excite: `<stem>_report.html` from EXCITE.json and EXCITE.csv (read back) and the signals'
+// plot: the predicted sigma designed against hand-made, the design, and the limits.
+void WriteExciteReport(const std::string& report, const std::string& json, const std::string& csv,
+                       const ReportPlot& plot, const std::vector<std::string>& inputs);
+
 }  // namespace hydtune::cli
