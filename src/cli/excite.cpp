@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "cli/controller_inputs.h"
 #include "cli/reports.h"
+#include "core/controller_config.h"
 #include "core/errors.h"
 #include "hydtune/plant_fields.h"
 #include "io/controller_reader.h"
@@ -69,7 +70,19 @@ tune::ExciteSetup ReadSetup(const ExciteArgs& a) {
   s.sensors = RigSensors();
   if (!a.sensors.empty()) {
     const Json j = LoadJsonFile(a.sensors);
-    s.sensors = SensorsFromJson(ObjectReader(j, a.sensors, ""));
+    if (!j.is_object() || !j.contains("sensors") || !j["sensors"].is_object())
+      throw InputError(a.sensors + ": key 'sensors': missing: --sensors reads the \"sensors\" "
+                       "object of an experiment (or any JSON object that has one)");
+    s.sensors = SensorsFromJson(ObjectReader(j["sensors"], a.sensors, "sensors"));
+  }
+  try {  // a law reading a channel the sensors lack: the user's choice of files, so exit 2
+    RequireSensorChannels(*MakeController(s.controller), s.sensors);
+  } catch (const NumericalError& e) {
+    const std::string what = e.what();
+    throw InputError(a.controller + " (" + a.use + ") under " +
+                     (a.sensors.empty() ? std::string("the default rig sensors") : a.sensors) +
+                     ": " + what.substr(0, what.find(" (at simulated t")) +
+                     "; or give --sensors with that channel");
   }
   s.integrator.type = "rk";
   s.integrator.substeps = 4;
@@ -166,8 +179,8 @@ Action AddExcite(CLI::App& app) {
                 "flow_coefficient,friction.viscous,friction.coulomb,mass)");
   s->add_option("--seed", args->seed, "the sensors' noise seed")->capture_default_str();
   s->add_option("--sensors", args->sensors,
-                "the sensors (an experiment's \"sensors\" object as a file; default the rig's: "
-                "x 1 um, p_c 10 kPa, x_v 0.1 um, no velocity channels)");
+                "a file whose \"sensors\" object (an experiment's) gives the sensors' noise; "
+                "default the rig's: x 1 um, p_c 10 kPa, x_v 0.1 um, no velocity channels");
   s->add_option("--out", args->out, "the excitation CSV to write (t,reference,dither)");
   s->add_flag("--no-plots", args->no_plots, "do not render the signals' SVG");
   s->add_flag("--no-report", args->no_report, "do not write <stem>_report.html");
