@@ -5,6 +5,7 @@
 #include <nlopt.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -186,6 +187,12 @@ ExcitationDesign Scaled(ExcitationDesign d, double f) {
   return d;
 }
 
+std::string Number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 void Say(const ExciteSetup& s, const std::string& line) {
   if (s.progress) s.progress(line);
 }
@@ -256,9 +263,10 @@ ExcitationRecord DesignExcitation(const ExciteSetup& s) {
   r.method = "D-optimal: " + std::to_string(cands.size()) + " frequency sets screened, the best " +
              std::to_string(kRefined) + " refined by NLopt COBYLA from two starts (" +
              std::to_string(kMaxEvaluations) + " evaluations each) over " +
-             std::to_string(kRamp + kPeriod) + " s runs with forward differences; the winner and "
+             Number(kRamp + kPeriod) + " s runs with forward differences; the winner and "
              "the hand-made multisine evaluated over the whole run with central differences";
-  Say(s, "checking the design and the hand-made multisine over " + std::to_string(s.duration_s) + " s");
+  Say(s, "checking the design and the hand-made multisine over " + Number(s.duration_s) +
+             " s");
   const std::vector<double> down = {1.0, 0.8, 0.64, 0.51, 0.41, 0.33};
   r.designed = Predict(s, MakeDesign(s, cands[winner], best.x.data()), down);
   r.handmade = Predict(s, HandMadeDesign(s, 1.0), {1.0, 0.5, 0.25, 0.12, 0.06, 0.03});
