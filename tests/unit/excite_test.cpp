@@ -11,6 +11,7 @@
 #include "io/experiment.h"
 #include "io/plant_config.h"
 #include "tune/excite.h"
+#include "test_paths.h"
 
 namespace hydtune {
 namespace {
@@ -82,7 +83,7 @@ std::string WriteFile(const std::string& name, const std::string& text) {
 Json FileExperiment(const std::string& csv, bool with_dither) {
   Json e = {{"schema", "hydtune.experiment/1"},
             {"name", "played"},
-            {"plant", HYDTUNE_SOURCE_DIR "/models/paper_rig.json"},
+            {"plant", hydtune::test::Source("/models/paper_rig.json")},
             {"duration", "0.1 s"},
             {"reference", {{"type", "file"}, {"path", csv}}},
             {"runs", {{{"name", "pd"}, {"controller", {{"type", "pd"}, {"kp", 0.1}}}}}}};
@@ -124,7 +125,7 @@ TEST(Excitation, FileReferenceErrorsNameTheKey) {
 
 tune::ExciteSetup PdSetup() {
   tune::ExciteSetup s;
-  s.plant = LoadPlantFile(HYDTUNE_SOURCE_DIR "/experiments/examples/identify/guess.json").params;
+  s.plant = LoadPlantFile(hydtune::test::Source("/experiments/examples/identify/guess.json")).params;
   s.controller.type = "pd";
   s.controller.pd.kp = 0.44;
   s.controller.pd.kd = 0.0018;
@@ -165,7 +166,7 @@ TEST(Excitation, PlayedFileGivesTheDesignsPrediction) {
 // relative step of 1e-3 forward and central differences gave sigmas 2x apart on this design.
 TEST(Excitation, BacksteppingSensitivitiesAgreeForwardAndCentral) {
   tune::ExciteSetup s = PdSetup();
-  const Json ref = {{"file", HYDTUNE_SOURCE_DIR "/experiments/tuned/tune_identified.controller.json"},
+  const Json ref = {{"file", hydtune::test::Source("/experiments/tuned/tune_identified.controller.json")},
                     {"use", "controller"}};
   s.controller = ControllerConfigFromJson(ObjectReader(ref, "ctl", ""), s.plant, ".");
   s.sensors = RigSensors();
