@@ -404,6 +404,9 @@ Json ControllerFileJson(const TuneConfig& c, const TuneResult& r) {
   // law without a model of its own (pd) its stroke and pressures. Three-way files stay as they
   // were (the runtime's default).
   if (c.plant.params.configuration == Configuration::kFourWay) j["plant"] = PlantToJson(c.plant);
+  // The valve's electrical side, when the plant gives it: the runtime's command in signal units.
+  if (const ValveSignal v = ValveSignalOf(c.plant.params); v.unit != SignalUnit::kNone)
+    j["valve_signal"] = ValveSignalJson(v);
   j["pd_baseline"] = Block(c, r.pd);
   if (r.baseline) {
     // The industrial baseline (pd_ff), tuned as the main controller is.

@@ -20,6 +20,7 @@ enum class Dimension {
   kViscousFriction,  // N*s/m, N.s/m, N s/m, Ns/m
   kVelocity,         // m/s, mm/s
   kAcceleration,     // m/s^2
+  kSignal,           // a valve's electrical signal: a current (A, mA) or a voltage (V, mV)
 };
 
 }  // namespace hydtune

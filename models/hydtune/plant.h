@@ -51,6 +51,13 @@ struct ValveParams {
   T deadband_positive{0.0};
   T deadband_negative{0.0};
   T backlash{0.0};
+  // The electrical side: the signal (a current or a voltage, rated_signal in A or V, SI) that
+  // opens the spool by rated_opening [m]; a command u [m] is the signal u / rated_opening *
+  // rated_signal. 0 (and kNone): not given. Only the deploy runtime reads them (the command in
+  // signal units); written to a plant file only when given.
+  T rated_signal{0.0};
+  T rated_opening{0.0};
+  SignalUnit signal_unit{SignalUnit::kNone};  // what rated_signal is: not a field (a choice)
 };
 
 // End stops. The control-side chamber keeps `cushion` of length at full retraction, so the
@@ -104,6 +111,7 @@ struct PlantParams {
   PlantParams<U> Cast() const {
     PlantParams<U> o;
     o.configuration = configuration;
+    o.valve.signal_unit = valve.signal_unit;
     VisitFields(*this, o, [](const FieldInfo&, const auto& from, auto& to) {
       to = static_cast<std::remove_reference_t<decltype(to)>>(from);
     });

@@ -29,6 +29,11 @@ struct PlantParams;
 //              cylinder.
 enum class Configuration : unsigned char { kThreeWay = 1, kFourWay = 2 };
 
+// What a valve's rated signal is (ValveParams::signal_unit, set with valve.rated_signal): its
+// electrical input is a current (a servo valve's torque motor, "10 mA", "40 mA") or a voltage (a
+// proportional valve's on-board electronics, "10 V"). kNone: the plant gives no rated signal.
+enum class SignalUnit : unsigned char { kNone = 0, kAmpere = 1, kVolt = 2 };
+
 // What the physics needs of a value on its own. Relations between fields are FieldInfo::below
 // and FieldInfo::above.
 enum class Bound {
@@ -311,6 +316,18 @@ constexpr void Visit(Visitor& v, P&... p) {
         .Variable()
         .Plausible(0.0, 1e-2, 1e-5, "valve backlash"),
     p.valve.backlash...);
+  // The electrical side (the deploy runtime's command in signal units): the signal that opens
+  // the spool by rated_opening. 0: not given (both or neither; plant_config.cpp), and a file gets
+  // the keys only when given. rated_signal is a current or a voltage (ValveParams::signal_unit):
+  // a file writes it with its unit, "0.04 A" or "10 V".
+  v(F::Defaulted("valve.rated_signal", kSignal, "A or V", kNonNegative)
+        .WrittenIfNonzero()
+        .Plausible(0.0, 100.0, 0.01, "rated valve signal"),  // 1 mA .. 100 mA, 10 V, 24 V
+    p.valve.rated_signal...);
+  v(F::Defaulted("valve.rated_opening", kLength, "m", kNonNegative)
+        .WrittenIfNonzero()
+        .Plausible(0.0, 5e-2, 1e-3, "spool opening at the rated signal"),  // as spool_limit
+    p.valve.rated_opening...);
   v(F::Required("friction.viscous", kViscousFriction, "N s/m", kNonNegative)
         .Variable()
         .Plausible(0.0, 1e8, 1e3, "viscous friction"),  // seals .. presses of 100 t

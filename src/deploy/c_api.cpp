@@ -12,6 +12,7 @@
 
 #include "deploy/hydtune_runtime.h"
 #include "deploy/runtime.h"
+#include "io/plant_config.h"
 
 struct hydtune_runtime {
   explicit hydtune_runtime(hydtune::deploy::Runtime r) : rt(std::move(r)) {}
@@ -143,6 +144,22 @@ void hydtune_runtime_last_reference(const hydtune_runtime* runtime, double out[6
   if (!out) return;
   for (int k = 0; k < hydtune::kSignalOrder; ++k)
     out[k] = runtime ? runtime->rt.last_reference()[k] : kNaN;
+}
+
+double hydtune_runtime_command_signal(const hydtune_runtime* runtime, double u) {
+  return runtime ? runtime->rt.CommandSignal(u) : kNaN;
+}
+
+const char* hydtune_runtime_signal_unit(const hydtune_runtime* runtime) {
+  return runtime ? hydtune::SignalUnitSymbol(runtime->rt.signal_unit()) : "";
+}
+
+double hydtune_runtime_rated_signal(const hydtune_runtime* runtime) {
+  return runtime ? runtime->rt.rated_signal() : kNaN;
+}
+
+double hydtune_runtime_rated_opening(const hydtune_runtime* runtime) {
+  return runtime ? runtime->rt.rated_opening() : kNaN;
 }
 
 size_t hydtune_fault_names(unsigned faults, char* buffer, size_t size) {

@@ -111,6 +111,19 @@ HYDTUNE_API int hydtune_runtime_configuration(const hydtune_runtime* runtime);
 /* The reference the latest step_setpoint passed to the law: x^d [m] and derivatives 1..5. */
 HYDTUNE_API void hydtune_runtime_last_reference(const hydtune_runtime* runtime, double out[6]);
 
+/* The valve's electrical side, from the controller file's "valve_signal" (the plant's
+ * valve.rated_signal and valve.rated_opening): the command u [m] in the valve's signal units,
+ * u / rated_opening * rated_signal in A or V (SI: 0.04 for 40 mA, 10 for 10 V), clamped at the
+ * spool limit's signal (+-rated_signal when the spool limit is the rated opening). NaN when the
+ * file has no "valve_signal", or for a NULL handle. For c.u of a step, every sample. */
+HYDTUNE_API double hydtune_runtime_command_signal(const hydtune_runtime* runtime, double u);
+/* "A" (a current) or "V" (a voltage): what command_signal returns; "" when the file has no
+ * "valve_signal", or for a NULL handle. A static string. */
+HYDTUNE_API const char* hydtune_runtime_signal_unit(const hydtune_runtime* runtime);
+/* The rated signal [A or V] and the spool opening at it [m]; 0 when not given, NaN for NULL. */
+HYDTUNE_API double hydtune_runtime_rated_signal(const hydtune_runtime* runtime);
+HYDTUNE_API double hydtune_runtime_rated_opening(const hydtune_runtime* runtime);
+
 /* "nonfinite,out_of_range,...": the names of the bits in faults, into buffer (NUL-terminated,
  * truncated to size); returns the full length. */
 HYDTUNE_API size_t hydtune_fault_names(unsigned faults, char* buffer, size_t size);

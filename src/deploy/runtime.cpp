@@ -147,8 +147,30 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   r.LoadLaw(file, root, use);
   r.SetFaultThresholds(options);
   r.safe_u_ = ReadSafeState(root, r.model_, r.null_, &r.safe_null_);
+  r.ReadValveSignal(root);
   r.Reset();
   return r;
+}
+
+void Runtime::ReadValveSignal(ObjectReader& root) {
+  std::optional<ObjectReader> o = root.OptionalObject("valve_signal");
+  if (!o) return;
+  const ValveSignal v = hydtune::ReadValveSignal(*o);
+  o->Finish();
+  if (v.unit == SignalUnit::kNone)
+    o->Fail("rated_signal", "missing: expected the valve's rated signal (a current or a voltage, "
+                            "e.g. \"10 mA\" or \"10 V\") and rated_opening, or no "
+                            "\"valve_signal\" at all");
+  rated_signal_ = v.rated_signal;
+  rated_opening_ = v.rated_opening;
+  signal_unit_ = v.unit;
+  // The spool limit's signal: exactly rated_signal when the limit is the rated opening.
+  signal_limit_ = model_.valve.spool_limit / v.rated_opening * v.rated_signal;
+}
+
+double Runtime::CommandSignal(double u) const noexcept {
+  if (signal_unit_ == SignalUnit::kNone) return std::numeric_limits<double>::quiet_NaN();
+  return std::clamp(u / rated_opening_ * rated_signal_, -signal_limit_, signal_limit_);
 }
 
 void Runtime::Reset() noexcept {

@@ -114,6 +114,15 @@ class Runtime {
   double safe_command() const { return safe_u_; }
   // The rig's configuration: kThreeWay needs RigMeasurement::pc, kFourWay pa and pb.
   Configuration configuration() const { return model_.configuration; }
+  // The command u [m] in the valve's signal units, A or V (SI: 0.04 for 40 mA): u /
+  // rated_opening * rated_signal from the file's "valve_signal" (written from the plant's
+  // valve.rated_signal and valve.rated_opening), clamped at the spool limit's signal (so
+  // +-rated_signal when the spool limit is the rated opening). NaN when the file has none.
+  double CommandSignal(double u) const noexcept;
+  // kAmpere or kVolt; kNone when the file gives no "valve_signal" (then CommandSignal is NaN).
+  SignalUnit signal_unit() const { return signal_unit_; }
+  double rated_signal() const { return rated_signal_; }    // [A] or [V]; 0 when not given
+  double rated_opening() const { return rated_opening_; }  // [m]; 0 when not given
 
  private:
   static constexpr int kMaxOrder = kSmoothStepMaxOrder;
@@ -164,6 +173,10 @@ class Runtime {
                               bool* is_null);
   double safe_u_ = 0.0;  // the command on a fault [m]
   bool safe_null_ = true;
+  // The valve's electrical side ("valve_signal") and the signal's clamp [A or V].
+  double rated_signal_ = 0.0, rated_opening_ = 0.0, signal_limit_ = 0.0;
+  SignalUnit signal_unit_ = SignalUnit::kNone;
+  void ReadValveSignal(ObjectReader& root);
 };
 
 }  // namespace hydtune::deploy

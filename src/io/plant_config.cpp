@@ -35,8 +35,14 @@ double RequiredNonNegative(ObjectReader& r, const std::string& key, Dimension di
 // dp_N across that edge. Eq. (3) as coded (Flow in plant.h) passes c (x_v + d) sqrt(dp) through
 // the supply edge, so Q_N = c (x_N + d) sqrt(dp_N): c needs the underlap d, which the file gives
 // after flow_coefficient, so the datasheet is read here and converted once d is known.
+// The opening x_N may be left out when the plant's valve gives its rated signal and opening:
+// the datasheet's flow is then the one at the rated signal (x_N = valve.rated_opening), or at the
+// datasheet's own `rated_signal` (x_N = its share of valve.rated_opening).
 struct Datasheet {
-  double qn, dpn, xn;
+  double qn = 0.0, dpn = 0.0, xn = 0.0;
+  bool has_xn = false;
+  double signal = 0.0;  // the signal rated_flow is quoted at; 0: the rated one
+  SignalUnit signal_unit = SignalUnit::kNone;
 };
 
 Datasheet ReadDatasheet(ObjectReader& r) {
@@ -44,9 +50,51 @@ Datasheet ReadDatasheet(ObjectReader& r) {
   Datasheet s;
   s.qn = d.Positive("rated_flow", Dimension::kFlow);
   s.dpn = d.Positive("rated_pressure_drop", Dimension::kPressure);
-  s.xn = d.Positive("rated_opening", Dimension::kLength);
+  s.has_xn = d.OptionalRaw("rated_opening") != nullptr;
+  if (s.has_xn) s.xn = d.Positive("rated_opening", Dimension::kLength);
+  if (d.OptionalRaw("rated_signal") != nullptr) {
+    s.signal = ReadRatedSignal(d, "rated_signal", &s.signal_unit);
+    if (s.has_xn)
+      d.Fail("rated_signal", "given with rated_opening: expected one of them, the spool opening or "
+                             "the signal at which rated_flow is quoted");
+  }
   d.Finish();
   return s;
+}
+
+// x_N: the datasheet's rated_opening, else the valve's opening at the datasheet's signal (the
+// rated one unless it names another). InputError naming the key when neither is given.
+double DatasheetOpening(Datasheet* s, const ValveParams<double>& v, const ObjectReader& r,
+                        std::vector<std::string>* notes) {
+  if (s->has_xn) return s->xn;
+  if (!(v.rated_opening > 0.0)) {
+    if (s->signal > 0.0)
+      r.Fail("flow_coefficient.rated_signal",
+             "needs valve.rated_signal and valve.rated_opening in the plant, which turn the signal "
+             "into a spool opening");
+    r.Fail("flow_coefficient",
+           "expected rated_opening, the spool opening at which rated_flow is quoted (a length, "
+           "e.g. \"1 mm\"), or valve.rated_signal and valve.rated_opening in the plant (rated_flow "
+           "is then the flow at the rated signal)");
+  }
+  double share = 1.0;
+  if (s->signal > 0.0) {
+    if (s->signal_unit != v.signal_unit)
+      r.Fail("flow_coefficient.rated_signal",
+             std::string("a ") + (s->signal_unit == SignalUnit::kVolt ? "voltage" : "current") +
+                 ", but valve.rated_signal is a " +
+                 (v.signal_unit == SignalUnit::kVolt ? "voltage" : "current"));
+    share = s->signal / v.rated_signal;
+  }
+  char note[300];
+  std::snprintf(note, sizeof note,
+                "flow_coefficient's rated opening from the valve: x_N = %.6g x valve.rated_opening "
+                "= %.6g m (rated_flow at %.6g %s; valve.rated_signal %.6g %s)",
+                share, share * v.rated_opening, share * v.rated_signal,
+                SignalUnitSymbol(v.signal_unit), v.rated_signal, SignalUnitSymbol(v.signal_unit));
+  notes->push_back(note);
+  s->xn = share * v.rated_opening;
+  return s->xn;
 }
 
 // A four-way plant's datasheet rates the whole valve: Q_N passes P -> A and B -> T, two edges
@@ -102,6 +150,39 @@ double ReadScalar(ObjectReader& r, const FieldInfo& f, double default_value, Pla
       break;
   }
   return f.required ? r.Number(key, f.dimension) : r.Number(key, f.dimension, default_value);
+}
+
+// Both electrical keys or neither (`prefix`: "valve." in a plant, "" in a "valve_signal" block).
+void RequireSignalPair(const ObjectReader& o, const ValveSignal& s, const std::string& prefix) {
+  if (s.rated_signal > 0.0 && !(s.rated_opening > 0.0))
+    o.Fail(prefix + "rated_signal",
+           "given without " + prefix +
+               "rated_opening: expected the spool opening at the rated signal too (a length, "
+               "e.g. \"1 mm\"), which turns a command [m] into the valve's signal");
+  if (s.rated_opening > 0.0 && !(s.rated_signal > 0.0))
+    o.Fail(prefix + "rated_opening",
+           "given without " + prefix +
+               "rated_signal: expected the rated signal too (a current or a voltage, e.g. "
+               "\"10 mA\" or \"10 V\")");
+}
+
+// One scalar field's key. Three have their own form: flow_coefficient may be a valve datasheet
+// (kept in `datasheet`, converted once the underlap is known), valve.rated_signal carries its
+// unit (a current or a voltage), and the valve's electrical keys are positive when given.
+double ReadField(ObjectReader& o, const FieldInfo& f, double default_value, PlantAuthor author,
+                 SignalUnit* signal_unit, std::optional<Datasheet>* datasheet) {
+  const std::string key(f.leaf());
+  if (f.name == "flow_coefficient") {
+    const Json* fc = o.OptionalRaw(key);
+    if (fc && fc->is_object()) {
+      *datasheet = ReadDatasheet(o);
+      return default_value;
+    }
+  }
+  if (f.name == "valve.rated_signal")
+    return o.OptionalRaw(key) ? ReadRatedSignal(o, key, signal_unit) : default_value;
+  if (f.name == "valve.rated_opening") return o.Positive(key, f.dimension, default_value);
+  return ReadScalar(o, f, default_value, author);
 }
 
 // A group ("valve") is required in the file when one of its fields is.
@@ -298,19 +379,15 @@ PlantConfig PlantFromJson(const Json& j, const std::string& file, const std::str
     if constexpr (IsFlag<decltype(value)>) {
       value = o->Bool(std::string(f.leaf()), default_value);
     } else {
-      // The one field with a second form: a valve datasheet instead of the number.
-      const Json* fc = f.name == "flow_coefficient" ? o->OptionalRaw("flow_coefficient") : nullptr;
-      if (fc && fc->is_object()) {
-        datasheet = ReadDatasheet(*o);
-      } else {
-        value = ReadScalar(*o, f, default_value, author);
-      }
+      value = ReadField(*o, f, default_value, author, &out.params.valve.signal_unit, &datasheet);
     }
   });
   groups.Finish();
+  RequireSignalPair(r, ValveSignalOf(out.params), "valve.");
   if (datasheet) {
     // The underlap is read (it comes after flow_coefficient) but not checked yet: a negative
     // one is refused below by its own bound, whatever c it gave.
+    DatasheetOpening(&*datasheet, out.params.valve, r, &out.notes);
     out.params.flow_coefficient = FlowCoefficientFromDatasheet(
         *datasheet, std::max(out.params.underlap, 0.0), out.params.configuration, &out.notes);
   }
@@ -382,6 +459,7 @@ bool SplitWritten(const Json& w, const FieldInfo& f, std::string* number, std::s
 std::string SuggestUnit(const FieldInfo& f, const std::string& number,
                         const std::string& written_unit, double lo, double hi) {
   std::string best;
+  if (f.dimension == Dimension::kSignal) return best;  // "10 V" is no slip for "10 mA"
   double best_distance = INFINITY;
   double written_factor = NAN;
   try {
@@ -515,8 +593,69 @@ Json PlantToJson(const PlantConfig& plant) {
     const std::string leaf(f.leaf());
     (f.group().empty() ? j : j[std::string(f.group())])[leaf] = v;
   });
+  // A current or a voltage: the number alone would not say which.
+  if (const ValveSignal s = ValveSignalOf(plant.params);
+      s.unit != SignalUnit::kNone || s.rated_signal != 0.0)
+    j["valve"]["rated_signal"] = ValveSignalJson(s)["rated_signal"];
   if (plant.identification.is_object()) j["identification"] = plant.identification;
   return j;
+}
+
+const char* SignalUnitSymbol(SignalUnit unit) {
+  switch (unit) {
+    case SignalUnit::kAmpere:
+      return "A";
+    case SignalUnit::kVolt:
+      return "V";
+    case SignalUnit::kNone:
+      break;
+  }
+  return "";
+}
+
+double ReadRatedSignal(ObjectReader& o, const std::string& key, SignalUnit* unit) {
+  const Json& raw = o.Raw(key);
+  if (raw.is_number()) {
+    const std::string n = raw.dump();
+    o.Fail(key, "a plain number (" + n + ") is ambiguous for a valve's rated signal, a current "
+                "or a voltage: write the unit, \"" + n + " mA\" or \"" + n + " V\"");
+  }
+  if (!raw.is_string())
+    o.Fail(key, std::string("expected a current (A, mA) or a voltage (V, mV), e.g. \"10 mA\" "
+                            "or \"10 V\", got ") + raw.type_name());
+  const std::string text = raw.get<std::string>();
+  double v = 0.0;
+  try {
+    v = ParseQuantity(text, Dimension::kSignal);
+  } catch (const std::invalid_argument& e) {
+    o.Fail(key, e.what());
+  }
+  if (!(v > 0.0)) o.Fail(key, "expected a positive current or voltage, got \"" + text + "\"");
+  // ParseQuantity took the text: its unit is A, mA, V or mV.
+  *unit = text[text.find_last_not_of(" \t\r\n")] == 'V' ? SignalUnit::kVolt : SignalUnit::kAmpere;
+  return v;
+}
+
+ValveSignal ReadValveSignal(ObjectReader& o) {
+  ValveSignal s;
+  if (o.OptionalRaw("rated_signal") != nullptr)
+    s.rated_signal = ReadRatedSignal(o, "rated_signal", &s.unit);
+  s.rated_opening = o.Positive("rated_opening", Dimension::kLength, 0.0);
+  RequireSignalPair(o, s, "");
+  return s;
+}
+
+Json ValveSignalJson(const ValveSignal& s) {
+  HYDTUNE_CHECK(s.unit != SignalUnit::kNone && s.rated_signal > 0.0 && s.rated_opening > 0.0,
+                "a valve signal without its unit, signal or opening");
+  char buf[32];  // the shortest text that reads back to the same double
+  const auto end = std::to_chars(buf, buf + sizeof buf, s.rated_signal).ptr;
+  return Json{{"rated_opening", s.rated_opening},
+              {"rated_signal", std::string(buf, end) + " " + SignalUnitSymbol(s.unit)}};
+}
+
+ValveSignal ValveSignalOf(const PlantParams<double>& p) {
+  return {p.valve.rated_signal, p.valve.rated_opening, p.valve.signal_unit};
 }
 
 Json PlantFileJson(const PlantConfig& plant) {

@@ -57,6 +57,25 @@ Json PlantToJson(const PlantConfig& plant);
 // double), so that LoadPlantFile reads it back (PlantAuthor::kUser).
 Json PlantFileJson(const PlantConfig& plant);
 
+// The valve's electrical side (valve.rated_signal, valve.rated_opening in a plant file; a
+// controller file's "valve_signal" block): a command u [m] is the signal u / rated_opening *
+// rated_signal, in A or V. `unit` kNone: not given.
+struct ValveSignal {
+  double rated_signal = 0.0;   // [A] or [V], SI, > 0 when given
+  double rated_opening = 0.0;  // [m], > 0 when given
+  SignalUnit unit = SignalUnit::kNone;
+};
+// `key` of `o` as a rated signal: a string "<number> <unit>" of a current (A, mA) or a voltage
+// (V, mV), > 0; a plain number is refused (A or V?). InputError naming file and key.
+double ReadRatedSignal(ObjectReader& o, const std::string& key, SignalUnit* unit);
+// "rated_signal" and "rated_opening" of `o`, both or neither (InputError naming the missing key).
+ValveSignal ReadValveSignal(ObjectReader& o);
+// {"rated_opening": x, "rated_signal": "0.04 A"}: the shortest text that reads back to the same
+// doubles.
+Json ValveSignalJson(const ValveSignal& s);
+ValveSignal ValveSignalOf(const PlantParams<double>& p);
+const char* SignalUnitSymbol(SignalUnit unit);  // "A", "V"; "" for kNone
+
 // CheckPlant as an InputError (file, key, expected range).
 void ValidatePlant(const PlantParams<double>& p, const std::string& file, const std::string& path);
 

@@ -66,6 +66,10 @@ constexpr UnitEntry kUnits[] = {
     {Dimension::kVelocity, "m/s", 1.0, 1.0},
     {Dimension::kVelocity, "mm/s", 1.0, 1e3},
     {Dimension::kAcceleration, "m/s^2", 1.0, 1.0},
+    {Dimension::kSignal, "A", 1.0, 1.0},
+    {Dimension::kSignal, "mA", 1.0, 1e3},
+    {Dimension::kSignal, "V", 1.0, 1.0},
+    {Dimension::kSignal, "mV", 1.0, 1e3},
 };
 
 bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
@@ -171,6 +175,8 @@ const char* DimensionName(Dimension d) {
       return "velocity";
     case Dimension::kAcceleration:
       return "acceleration";
+    case Dimension::kSignal:
+      return "current or voltage";
   }
   return "quantity";
 }

@@ -17,6 +17,7 @@
 #include "core/errors.h"
 #include "deploy/runtime.h"
 #include "io/experiment.h"
+#include "io/plant_config.h"
 
 namespace py = pybind11;
 using hydtune::deploy::Command;
@@ -136,10 +137,24 @@ PYBIND11_MODULE(_hydtune, m) {
                              [](const PyRuntime& r) { return r.rt().safe_command(); })
       .def_property_readonly("last_reference",
                              [](const PyRuntime& r) { return r.rt().last_reference(); })
-      .def_property_readonly("configuration", [](const PyRuntime& r) {
-        return r.rt().configuration() == hydtune::Configuration::kFourWay ? "four_way"
-                                                                          : "three_way";
-      });
+      .def_property_readonly("configuration",
+                             [](const PyRuntime& r) {
+                               return r.rt().configuration() == hydtune::Configuration::kFourWay
+                                          ? "four_way"
+                                          : "three_way";
+                             })
+      .def("command_signal", [](const PyRuntime& r, double u) { return r.rt().CommandSignal(u); },
+           py::arg("u"))
+      .def_property_readonly("signal_unit",
+                             [](const PyRuntime& r) -> std::optional<std::string> {
+                               if (r.rt().signal_unit() == hydtune::SignalUnit::kNone)
+                                 return std::nullopt;
+                               return hydtune::SignalUnitSymbol(r.rt().signal_unit());
+                             })
+      .def_property_readonly("rated_signal",
+                             [](const PyRuntime& r) { return r.rt().rated_signal(); })
+      .def_property_readonly("rated_opening",
+                             [](const PyRuntime& r) { return r.rt().rated_opening(); });
   m.def("fault_names", &hydtune::deploy::FaultNames, py::arg("faults"));
   m.def("simulate", &Simulate, py::arg("experiment_file"), py::arg("controller") = "",
         py::arg("out") = std::nullopt);

@@ -79,5 +79,14 @@ target_compile_definitions(hydtune_safe_state_test PRIVATE
 add_test(NAME deploy_safe_state COMMAND hydtune_safe_state_test)
 set_tests_properties(deploy_safe_state PROPERTIES LABELS quick)
 
+# The command in the valve's signal units (the file's "valve_signal"), C ABI and C++.
+add_executable(hydtune_valve_signal_test valve_signal_test.cpp)
+target_link_libraries(hydtune_valve_signal_test PRIVATE hydtune_deploy hydtune::runtime
+                      GTest::gtest_main)
+target_compile_definitions(hydtune_valve_signal_test PRIVATE
+                           HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME deploy_valve_signal COMMAND hydtune_valve_signal_test)
+set_tests_properties(deploy_valve_signal PROPERTIES LABELS quick)
+
 # Every test here has one tier label too (tests/tiers.cmake).
 hydtune_check_tiers()

@@ -3,10 +3,12 @@
 - Runtime.step / step_setpoint replay hydtune_deploy_record's closed loops (the C++ runtime's
   commands, in hexadecimal) bit for bit, for the backstepping law and the PD baseline;
 - so does the C ABI called through ctypes (when the .so is given);
-- simulate(EXPERIMENT) equals the run CSVs `hydtune simulate` writes, value for value.
+- simulate(EXPERIMENT) equals the run CSVs `hydtune simulate` writes, value for value;
+- Runtime.command_signal gives the command in the file's valve signal units.
 """
 import csv
 import ctypes
+import json
 import math
 import os
 import subprocess
@@ -116,6 +118,35 @@ def check_simulate(tmp):
         print(f"simulate: {name}: {len(header)} columns x {data.shape[0]} rows equal the CSV")
 
 
+def check_valve_signal(tmp):
+    """Runtime.command_signal: NaN and no unit without the file's "valve_signal"; with it the
+    C++ runtime's u / rated_opening * rated_signal, clamped at the spool limit's signal."""
+    rt = hydtune.Runtime(controller)
+    check(rt.signal_unit is None and math.isnan(rt.command_signal(1e-3)),
+          "no valve_signal: signal_unit None, command_signal NaN")
+    with open(controller) as f:
+        j = json.load(f)
+    limit = j["saturation"]["spool_limit"]
+    j["valve_signal"] = {"rated_signal": "10 V", "rated_opening": limit}
+    path = os.path.join(tmp, "valve_signal.controller.json")
+    with open(path, "w") as f:
+        json.dump(j, f)
+    rt = hydtune.Runtime(path)
+    check(rt.signal_unit == "V" and rt.rated_signal == 10.0 and rt.rated_opening == limit,
+          f"signal_unit {rt.signal_unit}, rated {rt.rated_signal}, opening {rt.rated_opening}")
+    check(rt.command_signal(0.5 * limit) == 5.0, f"half the limit: {rt.command_signal(0.5 * limit)}")
+    check(rt.command_signal(-2 * limit) == -10.0, "clamped at -10 V")
+    j["valve_signal"] = {"rated_signal": 10, "rated_opening": limit}
+    with open(path, "w") as f:
+        json.dump(j, f)
+    try:
+        hydtune.Runtime(path)
+        check(False, "a plain-number rated_signal was accepted")
+    except ValueError as e:
+        check("valve_signal.rated_signal" in str(e), f"the error names the key: {e}")
+    print("Runtime.command_signal: ok")
+
+
 with tempfile.TemporaryDirectory() as tmp:
     print("hydtune", hydtune.__version__)
     for use in ("controller", "pd_baseline"):
@@ -138,6 +169,7 @@ with tempfile.TemporaryDirectory() as tmp:
         check(False, "use='bogus' was accepted")
     except ValueError as e:
         check("bogus" in str(e), f"the error names the use: {e}")
+    check_valve_signal(tmp)
     check_simulate(tmp)
 
 print("python_test:", "FAILED" if failures else "ok")

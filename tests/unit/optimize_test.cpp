@@ -403,5 +403,30 @@ TEST(Optimize, ParameterSamplesEnterTheTune) {
   EXPECT_EQ(c.scenarios[3].name, "hold");
 }
 
+// The plant's valve signal travels into the controller file ("valve_signal"), which the deploy
+// runtime reads; a plant without it writes no such key (the committed files keep their bytes).
+TEST(Optimize, ControllerFileCarriesTheValveSignal) {
+  TuneConfig c = SmallTune();
+  TuneOptions o;
+  o.threads = 2;
+  const TuneResult r = RunTune(c, o);
+  ASSERT_TRUE(r.controller.best.has_value());
+  EXPECT_FALSE(ControllerFileJson(c, r).contains("valve_signal"));
+  PlantParams<double>& p = c.plant.params;
+  p.valve.rated_signal = 0.04;
+  p.valve.rated_opening = 2.0 * p.valve.spool_limit;
+  p.valve.signal_unit = SignalUnit::kAmpere;
+  const Json j = ControllerFileJson(c, r);
+  EXPECT_EQ(j["valve_signal"],
+            Json({{"rated_opening", p.valve.rated_opening}, {"rated_signal", "0.04 A"}}));
+  // Read back as the runtime reads it (its law here reads velocities, which a rig's refuses;
+  // deploy_valve_signal loads such blocks into the runtime).
+  ObjectReader block(j["valve_signal"], "c.json", "valve_signal");
+  const ValveSignal v = ReadValveSignal(block);
+  EXPECT_EQ(v.unit, SignalUnit::kAmpere);
+  EXPECT_EQ(v.rated_signal, 0.04);
+  EXPECT_EQ(v.rated_opening, p.valve.rated_opening);
+}
+
 }  // namespace
 }  // namespace hydtune::tune

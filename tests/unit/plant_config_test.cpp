@@ -283,5 +283,87 @@ TEST(PlantConfigTest, FlowCoefficientFromValveDatasheet) {
   EXPECT_THROW(PlantFromJson(j, "datasheet.json", ""), InputError);
 }
 
+// The valve's electrical side: a current or a voltage with its opening, both or neither.
+TEST(PlantConfigTest, ValveRatedSignalReadsWithItsUnit) {
+  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  const PlantParams<double> none = PlantFromJson(j, "plant.json", "").params;
+  EXPECT_EQ(none.valve.signal_unit, SignalUnit::kNone);
+  EXPECT_EQ(none.valve.rated_signal, 0.0);
+  EXPECT_FALSE(PlantToJson({"p", none})["valve"].contains("rated_signal"));
+  j["valve"]["rated_signal"] = "40 mA";
+  j["valve"]["rated_opening"] = "4 mm";
+  const PlantConfig c = PlantFromJson(j, "plant.json", "");
+  EXPECT_EQ(c.params.valve.signal_unit, SignalUnit::kAmpere);
+  EXPECT_EQ(c.params.valve.rated_signal, 0.04);
+  EXPECT_EQ(c.params.valve.rated_opening, 4e-3);
+  // Written with the unit (a plain number would not say A or V), read back the same.
+  const Json w = PlantToJson(c);
+  EXPECT_EQ(w["valve"]["rated_signal"], "0.04 A");
+  EXPECT_EQ(w["valve"]["rated_opening"], 4e-3);
+  const PlantConfig back = PlantFromJson(PlantFileJson(c), "back.json", "", PlantAuthor::kUser);
+  ExpectSamePlant(back.params, c.params);
+  EXPECT_EQ(back.params.valve.signal_unit, SignalUnit::kAmpere);
+  EXPECT_EQ(c.params.Cast<double>().valve.signal_unit, SignalUnit::kAmpere);
+  j["valve"]["rated_signal"] = "10 V";
+  EXPECT_EQ(PlantFromJson(j, "plant.json", "").params.valve.signal_unit, SignalUnit::kVolt);
+}
+
+TEST(PlantConfigTest, BadValveRatedSignalsNameTheKey) {
+  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  j["valve"]["rated_signal"] = "10 mA";
+  std::string e = PlantError(j);
+  EXPECT_TRUE(Contains(e, "plant.json: key 'valve.rated_signal': given without "
+                          "valve.rated_opening: expected the spool opening")) << e;
+  j["valve"].erase("rated_signal");
+  j["valve"]["rated_opening"] = "1 mm";
+  e = PlantError(j);
+  EXPECT_TRUE(Contains(e, "key 'valve.rated_opening': given without valve.rated_signal")) << e;
+  j["valve"]["rated_signal"] = 10;
+  e = PlantError(j);
+  EXPECT_TRUE(Contains(e, "key 'valve.rated_signal': a plain number (10) is ambiguous")) << e;
+  j["valve"]["rated_signal"] = "10 bar";
+  e = PlantError(j);
+  EXPECT_TRUE(Contains(e, "key 'valve.rated_signal': unit 'bar' is a pressure, expected a "
+                          "current or voltage (A, mA, V, mV)")) << e;
+  j["valve"]["rated_signal"] = "0 mA";
+  EXPECT_TRUE(Contains(PlantError(j), "expected a positive current or voltage")) << PlantError(j);
+  j["valve"]["rated_signal"] = "10 mA";
+  j["valve"]["rated_opening"] = "0 mm";
+  EXPECT_TRUE(Contains(PlantError(j), "key 'valve.rated_opening': expected a positive length"));
+  j["valve"]["rated_opening"] = 1;  // 1 m
+  EXPECT_TRUE(Contains(PlantError(j), "is no plausible spool opening at the rated signal"));
+}
+
+// The datasheet's flow at the rated signal: its opening is the valve's.
+TEST(PlantConfigTest, DatasheetFlowAtTheRatedSignal) {
+  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  j["flow_coefficient"] = {{"rated_flow", "40 L/min"}, {"rated_pressure_drop", "35 bar"},
+                           {"rated_opening", "4 mm"}};
+  const double explicit_c = PlantFromJson(j, "plant.json", "").params.flow_coefficient;
+  j["flow_coefficient"].erase("rated_opening");
+  std::string e = PlantError(j);
+  EXPECT_TRUE(Contains(e, "key 'flow_coefficient': expected rated_opening")) << e;
+  EXPECT_TRUE(Contains(e, "or valve.rated_signal and valve.rated_opening")) << e;
+  j["valve"]["rated_signal"] = "10 mA";
+  j["valve"]["rated_opening"] = "4 mm";
+  const PlantConfig c = PlantFromJson(j, "plant.json", "");
+  EXPECT_EQ(c.params.flow_coefficient, explicit_c);
+  ASSERT_EQ(c.notes.size(), 2u);
+  EXPECT_TRUE(Contains(c.notes[0], "x_N = 1 x valve.rated_opening = 0.004 m")) << c.notes[0];
+  // Quoted at half the rated signal: half the opening.
+  j["flow_coefficient"]["rated_signal"] = "5 mA";
+  j["flow_coefficient"]["rated_opening"] = "2 mm";
+  EXPECT_TRUE(Contains(PlantError(j), "key 'flow_coefficient.rated_signal': given with "
+                                      "rated_opening")) << PlantError(j);
+  j["flow_coefficient"].erase("rated_opening");
+  const double half = PlantFromJson(j, "plant.json", "").params.flow_coefficient;
+  j["flow_coefficient"]["rated_opening"] = "2 mm";
+  j["flow_coefficient"].erase("rated_signal");
+  EXPECT_EQ(half, PlantFromJson(j, "plant.json", "").params.flow_coefficient);
+  j["flow_coefficient"].erase("rated_opening");
+  j["flow_coefficient"]["rated_signal"] = "5 V";
+  EXPECT_TRUE(Contains(PlantError(j), "a voltage, but valve.rated_signal is a current"));
+}
+
 }  // namespace
 }  // namespace hydtune

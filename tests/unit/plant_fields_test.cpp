@@ -93,8 +93,10 @@ TEST(PlantFields, VisitorReachesEveryByteOfThePlantOnce) {
     }
   });
   EXPECT_EQ(visits, kFieldCount);
-  // The one member outside the list: the configuration, which says which fields apply.
+  // The members outside the list: the configuration, which says which fields apply, and what
+  // the valve's rated signal is (a current or a voltage).
   p.configuration = static_cast<Configuration>(0xFF);
+  p.valve.signal_unit = static_cast<SignalUnit>(0xFF);
   const auto* bytes = reinterpret_cast<const unsigned char*>(&p);
   std::size_t run = 0, longest = 0;
   for (std::size_t i = 0; i < sizeof p; ++i) {
@@ -201,6 +203,7 @@ TEST(PlantFields, ReadingThenWritingAPlantFileIsIdentity) {
     }
   });
   distinct.params.cavitation_pressure *= -1.0;  // the one relation the typical values break
+  distinct.params.valve.signal_unit = SignalUnit::kAmpere;  // a rated signal says what it is
   ASSERT_FALSE(CheckPlant(distinct.params));
   ASSERT_FALSE(CheckPlausible(distinct.params));
   const PlantParams<double> def;
