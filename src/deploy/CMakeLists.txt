@@ -65,3 +65,17 @@ add_custom_command(TARGET hydtune_runtime_static POST_BUILD
 target_link_libraries(hydtune_runtime_static INTERFACE stdc++ m)
 add_library(hydtune::runtime ALIAS hydtune_runtime_shared)
 add_library(hydtune::runtime_static ALIAS hydtune_runtime_static)
+
+# The C++ runtime for installed C++ programs (hydtune::deploy, docs/deploy-c-python.md): the
+# runtime's objects as one archive (their hidden visibility matters to a shared library only),
+# with deploy/runtime.h and the headers it includes, installed under include/hydtune/cxx.
+add_library(hydtune_deploy_cxx STATIC $<TARGET_OBJECTS:hydtune_runtime_objects>)
+set_target_properties(hydtune_deploy_cxx PROPERTIES EXPORT_NAME deploy)
+target_include_directories(hydtune_deploy_cxx INTERFACE
+                           $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                           $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/models>
+                           $<BUILD_INTERFACE:${HYDTUNE_RUNTIME_INCLUDE}>
+                           $<INSTALL_INTERFACE:include/hydtune/cxx>
+                           $<INSTALL_INTERFACE:include>)
+target_compile_features(hydtune_deploy_cxx INTERFACE cxx_std_20)
+add_library(hydtune::deploy ALIAS hydtune_deploy_cxx)

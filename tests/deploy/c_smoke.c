@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   c = hydtune_runtime_step_setpoint(rt, k * dt, &m, x0);
   CHECK(c.faults & HYDTUNE_FAULT_NONFINITE);
   CHECK(c.u == hydtune_runtime_safe_command(rt));
-  printf("hydtune %s, T = %g s, u = %.6g m\n", hydtune_version(), dt, c.u);
+  printf("hydtune %s, T = %g s, u = %.17g m\n", hydtune_version(), dt, c.u);
   hydtune_runtime_free(rt);
   return failures ? 1 : 0;
 }

@@ -13,7 +13,8 @@ dpkg-deb -c "$deb" > "$tmp/files"
 for f in usr/bin/hydtune usr/bin/hydtune-optimize usr/bin/hydtune-identify \
          usr/include/hydtune/hydtune_runtime.h usr/lib/libhydtune_runtime.so \
          usr/lib/libhydtune_runtime.a usr/lib/cmake/hydtune/hydtuneConfig.cmake \
-         usr/lib/pkgconfig/hydtune-runtime.pc; do
+         usr/lib/pkgconfig/hydtune-runtime.pc usr/lib/libhydtune_deploy_cxx.a \
+         usr/include/hydtune/cxx/deploy/runtime.h; do
   grep -q "\./$f\$\|\./$f " "$tmp/files" || { echo "FAIL: $f not in $deb"; exit 1; }
 done
 dpkg-deb --fsys-tarfile "$deb" | tar -xO ./usr/lib/pkgconfig/hydtune-runtime.pc | grep -qx 'prefix=/usr' ||

@@ -2,7 +2,8 @@
 #   P/bin/hydtune, hydtune-identify, hydtune-optimize (hydtune runs them from its own directory)
 #   and hydtune_deploy_demo;
 #   P/include/hydtune/hydtune_runtime.h; P/lib/libhydtune_runtime.so and .a;
-#   P/lib/cmake/hydtune/hydtuneConfig.cmake (+ version) with hydtune::runtime(_static);
+#   P/lib/cmake/hydtune/hydtuneConfig.cmake (+ version) with hydtune::runtime(_static) and
+#   hydtune::deploy (the C++ runtime: P/lib/libhydtune_deploy_cxx.a, P/include/hydtune/cxx);
 #   P/lib/pkgconfig/hydtune-runtime.pc; the Python package (src/python/CMakeLists.txt).
 # CPack (`cpack --config build/CPackConfig.cmake -G DEB`) makes a .deb of the same.
 # cpack installs without building `all` first (the unit tests): the installed targets are
@@ -23,6 +24,19 @@ install(TARGETS hydtune_runtime_shared hydtune_runtime_static EXPORT hydtuneTarg
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/src/deploy/hydtune_runtime.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydtune COMPONENT runtime)
+# The C++ runtime (hydtune::deploy): the archive and the headers deploy/runtime.h includes, in
+# the tree's layout under include/hydtune/cxx ("deploy/runtime.h", "hydtune/plant.h").
+install(TARGETS hydtune_deploy_cxx EXPORT hydtuneTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime)
+foreach(h deploy/runtime.h core/controller.h core/signals.h core/errors.h)
+  get_filename_component(d ${h} DIRECTORY)
+  install(FILES ${PROJECT_SOURCE_DIR}/src/${h}
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydtune/cxx/${d} COMPONENT runtime)
+endforeach()
+foreach(h dimension.h plant.h plant_fields.h scalar.h)
+  install(FILES ${PROJECT_SOURCE_DIR}/models/hydtune/${h}
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydtune/cxx/hydtune COMPONENT runtime)
+endforeach()
 set(HYDTUNE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hydtune)
 install(EXPORT hydtuneTargets NAMESPACE hydtune:: DESTINATION ${HYDTUNE_CMAKE_DIR}
         COMPONENT runtime)
