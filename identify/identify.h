@@ -87,6 +87,10 @@ Identification IdentifyAuto(const PlantParams<double>& guess, const std::vector<
 IdentificationRecord Record(const Identification& id, const IdentifyOptions& options,
                             const std::string& columns_file);
 
+// The plant keys of the parameters `options` fits (its `free`, else the default free set).
+std::vector<std::string> FittedKeys(const IdentifyOptions& options, Configuration configuration,
+                                    const std::string& model = "");
+
 // --free's plant keys, in order; empty = DefaultFreeParams(). InputError naming an unknown key
 // (with the nearest name), one given twice, or one of the other configuration's plant (a
 // three-way plant's dead_volume or leakage on a four-way one; `model`, the guess's file, is

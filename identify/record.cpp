@@ -76,4 +76,14 @@ IdentificationRecord Record(const Identification& id, const IdentifyOptions& opt
   return r;
 }
 
+std::vector<std::string> FittedKeys(const IdentifyOptions& options, Configuration configuration,
+                                    const std::string& model) {
+  std::vector<std::string> keys;
+  for (ParamId id : options.free.empty()
+                        ? ParseFreeParams(DefaultFreeParams(), configuration, model)
+                        : options.free)
+    keys.push_back(AllParams()[static_cast<int>(id)].key);
+  return keys;
+}
+
 }  // namespace hydtune

@@ -183,41 +183,6 @@ std::vector<ReportPlot> Plot(const std::string& dir, const std::vector<tune::Ana
   return drawn;
 }
 
-// The rest points: --extensions, else the tune's, else the default ones; each inside the
-// stroke less its cushions.
-std::vector<double> RestPoints(const AnalyzeArgs& a, const ControllerInputs& in) {
-  const PlantParams<double>& nominal = in.plant.params;
-  std::vector<double> ext = a.extensions;
-  if (ext.empty()) ext = in.tune ? in.tune->extensions : tune::DefaultRestPoints(nominal);
-  const double lo = nominal.end_stops.cushion, hi = nominal.stroke - nominal.end_stops.cushion;
-  for (double e : ext)
-    if (!(e >= lo && e <= hi))
-      throw InputError("--extensions: " + std::to_string(e) + " m is outside the stroke less "
-                       "its cushions (" + std::to_string(lo) + " .. " + std::to_string(hi) + " m)");
-  return ext;
-}
-
-// Every point: each plant (nominal, or with --corners the tune's corners) at each rest point,
-// under the block's stability options with the loop margins reported.
-std::vector<tune::AnalysisPoint> AnalyzePoints(const AnalyzeArgs& a, const ControllerInputs& in,
-                                               const std::vector<double>& ext) {
-  tune::StabilityOptions o = in.tune ? BlockStability(*in.tune, a.use) : tune::StabilityOptions{};
-  o.report_loop = true;
-  std::vector<std::pair<std::string, PlantParams<double>>> plants = {{"nominal", in.plant.params}};
-  if (a.corners) plants = in.tune->corners;
-  for (double f : a.frequencies)
-    if (!(f > 0.0 && f <= 0.5 * in.sample_rate))
-      throw InputError("--frequencies: " + std::to_string(f) + " Hz: expected 0 < f <= Nyquist (" +
-                       std::to_string(0.5 * in.sample_rate) + " Hz)");
-  const std::vector<double> hz = tune::AnalysisFrequencies(in.sample_rate, a.frequencies);
-  const auto law = MakeController(in.controller);
-  std::vector<tune::AnalysisPoint> pts;
-  for (const auto& [name, p] : plants)
-    for (double e : ext)
-      pts.push_back(tune::AnalyzeAtRest(p, *law, e, in.sample_rate, o, name, hz));
-  return pts;
-}
-
 void PrintTable(const std::vector<tune::AnalysisPoint>& pts) {
   // Frequencies in Hz with rad/s beside them.
   auto hz_rad = [](double hz) {
@@ -285,8 +250,9 @@ int Run(const AnalyzeArgs& args) {
   if (!a.tune.empty()) inputs.push_back(a.tune);
   if (!a.plant.empty()) inputs.push_back(a.plant);
   if (!a.out.empty()) RefuseOverwrite({a.out + "/analysis.json", a.out + "/report.html"}, inputs);
-  const std::vector<double> ext = RestPoints(a, in);
-  const std::vector<tune::AnalysisPoint> pts = AnalyzePoints(a, in, ext);
+  const std::vector<double> ext = tune::AnalysisRestPoints(in, a.extensions);
+  const std::vector<tune::AnalysisPoint> pts =
+      tune::AnalyzeControllerInputs(in, a.use, ext, a.frequencies, a.corners);
   const std::string what = a.controller + " (" + a.use + ", " + in.controller.type + ")";
   std::printf("%s at %g Hz on %s\n", what.c_str(), in.sample_rate, in.plant.name.c_str());
   PrintTable(pts);

@@ -37,35 +37,6 @@ struct CheckArgs {
   bool as_deployed = false;  // --as-deployed: the output-feedback options a rig needs
 };
 
-// The Monte Carlo plants: the tune's "ranges", else its plant's identification covariance;
-// without a tune, the default ranges (tune::DefaultRanges) on the plant.
-tune::MonteCarloRun DrawPlants(const CheckArgs& a, const ControllerInputs& in) {
-  tune::MonteCarloRun mc;
-  mc.seed = static_cast<std::uint64_t>(a.seed);
-  const PlantParams<double>& nominal = in.plant.params;
-  if (in.tune && in.tune->ranges.empty()) {
-    if (!in.plant.covariance)
-      throw InputError(a.tune + ": key 'ranges': missing: --samples draws plants within a "
-                       "\"ranges\" block ({\"mass\": [\"0 %\", \"+10 %\"], ...}) or from an "
-                       "identified plant's covariance (" + in.plant.no_covariance_reason + ")");
-    mc.source = "identification covariance";
-    const auto& cov = RequireCovariance(in.plant, a.tune, "plant.identification");
-    const auto plants = tune::DrawParameterSamples(cov, nominal, a.samples, mc.seed, 1.0, a.tune,
-                                                   "plant.identification");
-    for (const auto& p : plants) {
-      tune::DrawnPlant d{p, {}};
-      for (const std::string& name : cov.names) d.values.push_back({name, *ScalarField(p, name)});
-      mc.plants.push_back(std::move(d));
-    }
-    return mc;
-  }
-  mc.source = "ranges";
-  mc.ranges = in.tune ? in.tune->ranges : tune::DefaultRanges();
-  mc.plants = tune::DrawRangeSamples(mc.ranges, nominal, a.samples, mc.seed,
-                                     in.tune ? a.tune : "check default ranges", "ranges");
-  return mc;
-}
-
 // What a point's margins are, for the table: "floquet, 3 periods from 0.5 s", "frozen-time,
 // 500 samples, worst at 0.83 s", "rest".
 std::string MarginsText(const tune::PointReport& p) {
@@ -191,10 +162,7 @@ void PrintSamples(const tune::CheckRun& run) {
 // second on a terminal, rewritten in place, every 10 s in a log) unless --quiet; its wall time
 // in *seconds.
 tune::MonteCarloRun RunSamples(const CheckArgs& a, const ControllerInputs& in,
-                               const tune::TuneConfig& config, const Controller& law,
-                               const tune::StabilityOptions& stability, int threads,
-                               double* seconds) {
-  tune::MonteCarloRun mc = DrawPlants(a, in);
+                               const tune::CheckRun& run, int threads, double* seconds) {
   const bool tty = isatty(fileno(stderr));
   double last = -1.0;
   const auto t1 = std::chrono::steady_clock::now();
@@ -207,10 +175,10 @@ tune::MonteCarloRun RunSamples(const CheckArgs& a, const ControllerInputs& in,
                  tty ? "" : "\n");
     std::fflush(stderr);
   };
-  mc.result = tune::MonteCarlo(config, law, stability, mc.plants, mc.seed, threads, progress);
+  tune::MonteCarloRun mc = tune::CheckSamples(in, run, a.tune, a.samples,
+                                              static_cast<std::uint64_t>(a.seed), threads, progress);
   *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   if (!a.quiet && tty) std::fprintf(stderr, "\n");
-  mc.summary = tune::SummarizeMonteCarlo(mc.result);
   return mc;
 }
 
@@ -240,23 +208,13 @@ int Run(const CheckArgs& a) {
   const int threads =
       a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 
-  const tune::TuneConfig config =
-      in.tune ? *in.tune
-              : tune::DefaultCheckTune(in.plant, in.sample_rate, static_cast<std::uint64_t>(a.seed));
-  tune::CheckRun run;
-  run.controller_file = a.controller;
-  run.use = a.use;
-  run.controller_type = in.controller.type;
-  run.setup = in.tune ? a.tune : "defaults";
-  run.config = &config;
-  run.stability = in.tune ? BlockStability(*in.tune, a.use) : config.stability;
-  const auto law = MakeController(in.controller);
+  const tune::TuneConfig config = tune::CheckSetup(in, static_cast<std::uint64_t>(a.seed));
   const auto t0 = std::chrono::steady_clock::now();
-  run.nominal = tune::CheckController(config, *law, run.stability, threads);
+  tune::CheckRun run = tune::CheckNominal(in, config, a.controller, a.use, a.tune, threads);
   const double t_nominal =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   double t_mc = 0.0;
-  if (a.samples > 0) run.samples = RunSamples(a, in, config, *law, run.stability, threads, &t_mc);
+  if (a.samples > 0) run.samples = RunSamples(a, in, run, threads, &t_mc);
   if (!a.out.empty()) {
     EnsureDirectory(DirName(a.out));
     WriteFileAtomic(a.out, DumpJson(tune::CheckFileJson(run)));

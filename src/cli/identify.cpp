@@ -154,23 +154,14 @@ void ReadLogs(const IdentifyArgs& a, const PlantConfig& guess, std::vector<LogDa
 // parameters that were not fitted (a guess's prior on a parameter now fitted is dropped: the
 // fit gives its sigma). InputError for a bad --prior, naming it.
 Json Priors(const IdentifyArgs& a, const PlantConfig& guess, const IdentifyOptions& o) {
-  std::vector<std::string> fitted;
-  for (ParamId id : o.free.empty() ? ParseFreeParams(DefaultFreeParams(),
-                                                     guess.params.configuration, a.model)
-                                   : o.free)
-    fitted.push_back(AllParams()[static_cast<int>(id)].key);
+  const std::vector<std::string> fitted = FittedKeys(o, guess.params.configuration, a.model);
   auto is_fitted = [&](const std::string& n) {
     return std::find(fitted.begin(), fitted.end(), n) != fitted.end();
   };
-  Json out = Json::object();
-  if (guess.identification.is_object() && guess.identification.contains("priors")) {
-    for (const auto& [name, v] : guess.identification.at("priors").items()) {
-      if (is_fitted(name))
-        std::printf("%s: prior on %s dropped: it is fitted now\n", a.model.c_str(), name.c_str());
-      else
-        out[name] = v;
-    }
-  }
+  std::vector<std::string> dropped;
+  Json out = GuessPriors(guess, fitted, &dropped);
+  for (const std::string& name : dropped)
+    std::printf("%s: prior on %s dropped: it is fitted now\n", a.model.c_str(), name.c_str());
   for (const std::string& p : a.priors) {
     const auto eq = p.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == p.size())
@@ -294,13 +285,7 @@ int Run(const IdentifyArgs& a) {
     }
   }
   PrintTable(r);
-  // A fitted value no rig has (beta = 10 Pa from a log in bar) is the logs' units or a guess far
-  // off, not a result; a plant file holding it would be refused when read back.
-  if (const auto issue = CheckPlausible(r.plant)) {
-    throw InputError("identify: the fitted " + issue->key + " is implausible: " + issue->message +
-                     ": the logs do not fit this plant as read; check the logs' units "
-                     "(--columns MAP.json) and the guess " + a.model + "; nothing written");
-  }
+  RequirePlausibleFit(r.plant, a.model);
   const IdentificationRecord record = Record(r, o, a.columns);
   EnsureDirectory(DirName(a.out));
   WriteIdentifiedPlant(a.out, guess, record,

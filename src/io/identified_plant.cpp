@@ -1,7 +1,9 @@
 #include "io/identified_plant.h"
 
+#include <algorithm>
 #include <cmath>
 
+#include "core/errors.h"
 #include "io/sha256.h"
 
 namespace hydtune {
@@ -243,6 +245,27 @@ void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
                           const IdentificationRecord& record, const std::string& name,
                           const Json& priors) {
   WriteFileAtomic(path, DumpJson(PlantFileJson(IdentifiedPlant(guess, record, name, priors))));
+}
+
+Json GuessPriors(const PlantConfig& guess, const std::vector<std::string>& fitted,
+                 std::vector<std::string>* dropped) {
+  Json out = Json::object();
+  if (!guess.identification.is_object() || !guess.identification.contains("priors")) return out;
+  for (const auto& [name, v] : guess.identification.at("priors").items()) {
+    if (std::find(fitted.begin(), fitted.end(), name) == fitted.end()) {
+      out[name] = v;
+    } else if (dropped != nullptr) {
+      dropped->push_back(name);
+    }
+  }
+  return out;
+}
+
+void RequirePlausibleFit(const PlantParams<double>& fitted, const std::string& model) {
+  if (const auto issue = CheckPlausible(fitted))
+    throw InputError("identify: the fitted " + issue->key + " is implausible: " + issue->message +
+                     ": the logs do not fit this plant as read; check the logs' units "
+                     "(--columns MAP.json) and the guess " + model + "; nothing written");
 }
 
 }  // namespace hydtune

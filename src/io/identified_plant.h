@@ -6,6 +6,9 @@
 #pragma once
 
 #include <string>
+#include <vector>
+
+#include <string>
 
 #include "core/identification_record.h"
 #include "io/json_reader.h"
@@ -25,6 +28,16 @@ std::string IdentifiedName(const std::string& guess);
 // parameters that were not fitted (PlantConfig::priors).
 PlantConfig IdentifiedPlant(const PlantConfig& guess, const IdentificationRecord& record,
                             const std::string& name, const Json& priors = Json::object());
+
+// The identified plant's priors from the guess: the guess's identification.priors, less those of
+// the parameters now fitted (`fitted`, plant keys), whose names go to `dropped` (may be null).
+Json GuessPriors(const PlantConfig& guess, const std::vector<std::string>& fitted,
+                 std::vector<std::string>* dropped);
+
+// A fitted value no rig has (beta = 10 Pa from a log in bar) is the logs' units or a guess far
+// off, not a result; a plant file holding it would be refused when read back. InputError naming
+// the field and the guess file `model`.
+void RequirePlausibleFit(const PlantParams<double>& fitted, const std::string& model);
 
 // Writes IdentifiedPlant atomically to `path`, as a plant file (PlantFileJson).
 void WriteIdentifiedPlant(const std::string& path, const PlantConfig& guess,
