@@ -58,6 +58,28 @@ if(TARGET hydtune_python)
                        ENVIRONMENT "PYTHONPATH=${HYDTUNE_PYTHON_BUILD_DIR}")
 endif()
 
+# The package's analyze, check, optimize and identify against the CLI pages' files, one test
+# each (tests/deploy/python/, small inputs).
+if(TARGET hydtune_python)
+  set(HYDTUNE_PY_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  add_test(NAME deploy_python_analyze
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/analyze_test.py
+                   $<TARGET_FILE:hydtune> ${CTL})
+  add_test(NAME deploy_python_check
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/check_test.py
+                   $<TARGET_FILE:hydtune> ${CTL})
+  add_test(NAME deploy_python_optimize
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/optimize_test.py
+                   $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR}/models/paper_rig.json)
+  add_test(NAME deploy_python_identify
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/identify_test.py
+                   $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR}/experiments/examples/identify)
+  foreach(t analyze check optimize identify)
+    set_tests_properties(deploy_python_${t} PROPERTIES LABELS "quick;no_sanitizer"
+                         ENVIRONMENT "PYTHONPATH=${HYDTUNE_PYTHON_BUILD_DIR}:${HYDTUNE_PY_TESTS}")
+  endforeach()
+endif()
+
 # The real-time loop example (examples/rt_loop.c): 10 s at the controller's 1 kHz on the
 # simulated rig. The watchdog trips at 50 misses in a row here (a machine shared with builds
 # misses single deadlines; a hung loop misses them all).
