@@ -284,24 +284,8 @@ py::object IdentifyPlant(const std::string& model, const std::vector<std::string
   return ToPython(j);
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_hydtune, m) {
-  m.doc() = "hydtune's deploy runtime and simulator (native part of the hydtune package)";
-  py::register_exception<hydtune::InputError>(m, "InputError", PyExc_ValueError);
-  py::register_exception<hydtune::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
-  m.attr("__version__") = HYDTUNE_VERSION;
-  py::class_<RuntimeOptions>(m, "RuntimeOptions")
-      .def(py::init<>())
-      .def_readwrite("rate_limit", &RuntimeOptions::rate_limit)
-      .def_readwrite("prefilter_bandwidth", &RuntimeOptions::prefilter_bandwidth)
-      .def_readwrite("prefilter_order", &RuntimeOptions::prefilter_order)
-      .def_readwrite("max_position_step", &RuntimeOptions::max_position_step)
-      .def_readwrite("frozen_samples", &RuntimeOptions::frozen_samples)
-      .def_readwrite("frozen_spool_open", &RuntimeOptions::frozen_spool_open)
-      .def_readwrite("min_supply_fraction", &RuntimeOptions::min_supply_fraction);
-  const auto nan = py::arg_v("", kNaN, "nan");
-  (void)nan;
+// hydtune.Runtime: deploy::Runtime, its per-sample calls and its properties.
+void BindRuntime(py::module_& m) {
   py::class_<PyRuntime>(m, "Runtime")
       .def(py::init<const std::string&, const std::string&, const RuntimeOptions&>(),
            py::arg("controller_file"), py::arg("use") = "controller",
@@ -339,6 +323,26 @@ PYBIND11_MODULE(_hydtune, m) {
                              [](const PyRuntime& r) { return r.rt().rated_signal(); })
       .def_property_readonly("rated_opening",
                              [](const PyRuntime& r) { return r.rt().rated_opening(); });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_hydtune, m) {
+  m.doc() = "hydtune's deploy runtime, simulator, analysis, check, tuner and identification (native "
+            "part of the hydtune package)";
+  py::register_exception<hydtune::InputError>(m, "InputError", PyExc_ValueError);
+  py::register_exception<hydtune::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
+  m.attr("__version__") = HYDTUNE_VERSION;
+  py::class_<RuntimeOptions>(m, "RuntimeOptions")
+      .def(py::init<>())
+      .def_readwrite("rate_limit", &RuntimeOptions::rate_limit)
+      .def_readwrite("prefilter_bandwidth", &RuntimeOptions::prefilter_bandwidth)
+      .def_readwrite("prefilter_order", &RuntimeOptions::prefilter_order)
+      .def_readwrite("max_position_step", &RuntimeOptions::max_position_step)
+      .def_readwrite("frozen_samples", &RuntimeOptions::frozen_samples)
+      .def_readwrite("frozen_spool_open", &RuntimeOptions::frozen_spool_open)
+      .def_readwrite("min_supply_fraction", &RuntimeOptions::min_supply_fraction);
+  BindRuntime(m);
   m.def("fault_names", &hydtune::deploy::FaultNames, py::arg("faults"));
   m.def("simulate", &Simulate, py::arg("experiment_file"), py::arg("controller") = "",
         py::arg("out") = std::nullopt);
