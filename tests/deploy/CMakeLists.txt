@@ -58,6 +58,28 @@ if(TARGET hydtune_python)
                        ENVIRONMENT "PYTHONPATH=${HYDTUNE_PYTHON_BUILD_DIR}")
 endif()
 
+# The package's analyze, check, optimize and identify against the CLI pages' files, one test
+# each (tests/deploy/python/, small inputs).
+if(TARGET hydtune_python)
+  set(HYDTUNE_PY_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  add_test(NAME deploy_python_analyze
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/analyze_test.py
+                   $<TARGET_FILE:hydtune> ${CTL})
+  add_test(NAME deploy_python_check
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/check_test.py
+                   $<TARGET_FILE:hydtune> ${CTL})
+  add_test(NAME deploy_python_optimize
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/optimize_test.py
+                   $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR}/models/paper_rig.json)
+  add_test(NAME deploy_python_identify
+           COMMAND ${Python3_EXECUTABLE} ${HYDTUNE_PY_TESTS}/identify_test.py
+                   $<TARGET_FILE:hydtune> ${PROJECT_SOURCE_DIR}/experiments/examples/identify)
+  foreach(t analyze check optimize identify)
+    set_tests_properties(deploy_python_${t} PROPERTIES LABELS "quick;no_sanitizer"
+                         ENVIRONMENT "PYTHONPATH=${HYDTUNE_PYTHON_BUILD_DIR}:${HYDTUNE_PY_TESTS}")
+  endforeach()
+endif()
+
 # The real-time loop example (examples/rt_loop.c): 10 s at the controller's 1 kHz on the
 # simulated rig. The watchdog trips at 50 misses in a row here (a machine shared with builds
 # misses single deadlines; a hung loop misses them all).
@@ -78,6 +100,15 @@ target_compile_definitions(hydtune_safe_state_test PRIVATE
                            HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME deploy_safe_state COMMAND hydtune_safe_state_test)
 set_tests_properties(deploy_safe_state PROPERTIES LABELS quick)
+
+# The command in the valve's signal units (the file's "valve_signal"), C ABI and C++.
+add_executable(hydtune_valve_signal_test valve_signal_test.cpp)
+target_link_libraries(hydtune_valve_signal_test PRIVATE hydtune_deploy hydtune::runtime
+                      GTest::gtest_main)
+target_compile_definitions(hydtune_valve_signal_test PRIVATE
+                           HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME deploy_valve_signal COMMAND hydtune_valve_signal_test)
+set_tests_properties(deploy_valve_signal PROPERTIES LABELS quick)
 
 # Every test here has one tier label too (tests/tiers.cmake).
 hydtune_check_tiers()
