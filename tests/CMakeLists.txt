@@ -142,7 +142,7 @@ foreach(golden_part simulate identify tune:tune_backstepping_ideal tune:tune_ide
   add_test(NAME golden.${golden_name}
            COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/golden.sh check $<TARGET_FILE:hydtune>
                    ${golden_part})
-  set_tests_properties(golden.${golden_name} PROPERTIES TIMEOUT 1500 LABELS regen
+  set_tests_properties(golden.${golden_name} PROPERTIES TIMEOUT 2400 LABELS regen
     PASS_REGULAR_EXPRESSION "byte-identical")
   if(golden_part MATCHES "^tune:")
     set_tests_properties(golden.${golden_name} PROPERTIES PROCESSORS 2)

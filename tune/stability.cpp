@@ -444,12 +444,16 @@ class DiscreteLoop {
   using C = std::complex<double>;
 
   DiscreteLoop(const std::vector<double>& A, const std::vector<double>& B,
-               const std::vector<double>& K, int n)
-      : n_(n), Am_(n, n), Bm_(n), Km_(n) {
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j) Am_(i, j) = A[i * n + j];
-      Bm_[i] = B[i];
-      Km_[i] = K[i];
+               const std::vector<double>& K, int n) {
+    const std::vector<int> keep = Reachable(A, B, n);
+    n_ = static_cast<int>(keep.size());
+    Am_.resize(n_, n_);
+    Bm_.resize(n_);
+    Km_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      for (int j = 0; j < n_; ++j) Am_(i, j) = A[keep[i] * n + keep[j]];
+      Bm_[i] = B[keep[i]];
+      Km_[i] = K[keep[i]];
     }
     Eigen::EigenSolver<Eigen::MatrixXd> es(Am_, true);
     if (es.info() != Eigen::Success) return;
@@ -484,7 +488,33 @@ class DiscreteLoop {
   }
 
  private:
-  int n_;
+  // The states the loop's input reaches through A's pattern (B's nonzero entries, then every
+  // state an edge A(k, i) != 0 leads to from a reached i), in order. The others, e.g. a supply-
+  // rate filter driven only by the measured supply, leave (zI - A)^-1 B zero in their rows, so
+  // L(z) is the same without them, and they cannot make the modal basis defective.
+  static std::vector<int> Reachable(const std::vector<double>& A, const std::vector<double>& B,
+                                    int n) {
+    std::vector<char> seen(n, 0);
+    std::vector<int> stack;
+    auto reach = [&](int i) {
+      seen[i] = 1;
+      stack.push_back(i);
+    };
+    for (int i = 0; i < n; ++i)
+      if (B[i] != 0.0) reach(i);
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      for (int k = 0; k < n; ++k)
+        if (!seen[k] && A[k * n + i] != 0.0) reach(k);
+    }
+    std::vector<int> keep;
+    for (int i = 0; i < n; ++i)
+      if (seen[i]) keep.push_back(i);
+    return keep;
+  }
+
+  int n_ = 0;
   Eigen::MatrixXd Am_;
   Eigen::VectorXd Bm_, Km_;
   Eigen::VectorXcd lam_, res_;
