@@ -35,6 +35,8 @@ EFFECTS = [
     ("jitter +-50 us", {}, {}, {"jitter": {"amplitude": "50 us"}}),
     ("jitter +-200 us", {}, {}, {"jitter": {"amplitude": "200 us"}}),
     ("valve 20 % slower", {"valve.natural_frequency": "204 rad/s"}, {}, {}),
+    ("valve delay 0 (not 0.5 ms)", {"valve.delay": "0 ms"}, {}, {}),
+    ("valve delay 0.7 ms (not 0.5 ms)", {"valve.delay": "0.7 ms"}, {}, {}),
 ]
 ALL = ("all of them (jitter 50 us)", {}, {}, {})
 for _, f, b, r in EFFECTS[1:11]:

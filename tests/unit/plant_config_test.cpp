@@ -286,7 +286,7 @@ TEST(PlantConfigTest, FlowCoefficientFromValveDatasheet) {
 
 // The valve's electrical side: a current or a voltage with its opening, both or neither.
 TEST(PlantConfigTest, ValveRatedSignalReadsWithItsUnit) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   const PlantParams<double> none = PlantFromJson(j, "plant.json", "").params;
   EXPECT_EQ(none.valve.signal_unit, SignalUnit::kNone);
   EXPECT_EQ(none.valve.rated_signal, 0.0);
@@ -310,7 +310,7 @@ TEST(PlantConfigTest, ValveRatedSignalReadsWithItsUnit) {
 }
 
 TEST(PlantConfigTest, BadValveRatedSignalsNameTheKey) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   j["valve"]["rated_signal"] = "10 mA";
   std::string e = PlantError(j);
   EXPECT_TRUE(Contains(e, "plant.json: key 'valve.rated_signal': given without "
@@ -337,7 +337,7 @@ TEST(PlantConfigTest, BadValveRatedSignalsNameTheKey) {
 
 // The datasheet's flow at the rated signal: its opening is the valve's.
 TEST(PlantConfigTest, DatasheetFlowAtTheRatedSignal) {
-  Json j = LoadJsonFile(HYDTUNE_SOURCE_DIR "/models/paper_rig.json");
+  Json j = LoadJsonFile(hydtune::test::Source("/models/paper_rig.json"));
   j["flow_coefficient"] = {{"rated_flow", "40 L/min"}, {"rated_pressure_drop", "35 bar"},
                            {"rated_opening", "4 mm"}};
   const double explicit_c = PlantFromJson(j, "plant.json", "").params.flow_coefficient;
