@@ -10,7 +10,8 @@
  * the loop). The watchdog: a cycle whose command is written after the next wake-up time has
  * missed its deadline; N misses in a row (--max-misses, default 5; 0 = never) command the safe
  * spool and stop the loop (exit 4). After a late wake-up the loop skips the periods it lost
- * instead of running them back to back.
+ * instead of running them back to back; the simulated rig runs through them under the command
+ * it holds, as a real one would.
  *
  * The rig sits behind two functions, rig_read (measurement source) and rig_write (command sink):
  * by default a simulated three-way rig (the paper's plant, RK4 at 4 sub-steps per sample);
@@ -189,10 +190,12 @@ static void* loop_thread(void* arg) {
         l->tripped = 1;
         break;
       }
-      /* Skip the periods already lost: the next wake-up is in the future. */
+      /* Skip the periods already lost: the next wake-up is in the future. The rig does not
+       * wait for a late controller: it moves on under the command it holds. */
       while (ns_between(&next, &now) > period) {
         add_ns(&next, period);
         ++k;
+        rig_advance(&rig, dt);
       }
     } else {
       run = 0;

@@ -89,7 +89,9 @@ HYDTUNE_API void hydtune_runtime_start(hydtune_runtime* runtime, const hydtune_m
 HYDTUNE_API void hydtune_runtime_reset(hydtune_runtime* runtime);
 
 /* One sample at time t [s]; reference: x^d [m] (absolute length) and its derivatives 1..5
- * [m/s^k]. A NULL measurement or reference is a non-finite one (HYDTUNE_FAULT_NONFINITE). */
+ * [m/s^k]. A NULL measurement or reference is a non-finite one (HYDTUNE_FAULT_NONFINITE).
+ * Pass the sample's real time: after a late wake-up (periods skipped) the law predicts over the
+ * interval since the previous call's t (up to 50 periods), not over one period. */
 HYDTUNE_API hydtune_command hydtune_runtime_step(hydtune_runtime* runtime, double t,
                                                  const hydtune_measurement* m,
                                                  const double reference[6]);

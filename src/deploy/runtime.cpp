@@ -177,7 +177,7 @@ void Runtime::Reset() noexcept {
   law_->Reset();
   last_u_ = null_;
   primed_ = false;
-  have_x_ = frozen_ = false;
+  have_x_ = frozen_ = have_t_ = false;
   same_x_ = 0;
 }
 
@@ -194,11 +194,18 @@ std::string FaultNames(unsigned faults) {
   return out;
 }
 
-unsigned Runtime::SensorFaults(const RigMeasurement& m) noexcept {
+double Runtime::Elapsed(double t) const noexcept {
+  if (!have_t_ || !std::isfinite(t)) return dt_;
+  const double e = t - last_t_;
+  if (!(e > 0.0) || std::fabs(e - dt_) <= 1e-6 * dt_) return dt_;
+  return std::fmin(e, kMaxElapsedPeriods * dt_);
+}
+
+unsigned Runtime::SensorFaults(const RigMeasurement& m, double elapsed) noexcept {
   unsigned f = kFaultNone;
   if (o_.min_supply_fraction > 0.0 && m.ps < o_.min_supply_fraction * model_.supply_pressure)
     f |= kFaultSupplyLoss;
-  if (have_x_ && max_step_ > 0.0 && std::fabs(m.x - last_x_) > max_step_) {
+  if (have_x_ && max_step_ > 0.0 && std::fabs(m.x - last_x_) > max_step_ * (elapsed / dt_)) {
     f |= kFaultPositionJump;  // not accepted: the next sample is compared with the last good x
   } else {
     const bool open = std::fabs(m.xv - null_) > spool_open_;
@@ -251,8 +258,10 @@ unsigned Runtime::Check(const RigMeasurement& m, const SignalSample& ref) const 
 
 Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref) noexcept {
   Command c;
+  const double elapsed = Elapsed(t);
+  if (std::isfinite(t)) last_t_ = t, have_t_ = true;
   c.faults = Check(m, ref);
-  if (!c.faults) c.faults |= SensorFaults(m);
+  if (!c.faults) c.faults |= SensorFaults(m, elapsed);
   double u = safe_u_;
   bool stepped = false, replaced = false;
   if (!c.faults) {
@@ -261,7 +270,7 @@ Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref
     u = law_->Step(t,
                    four_way ? Measurement{m.x, nan, nan, m.ps, m.xv, nan, m.pa, m.pb}
                             : Measurement{m.x, nan, m.pc, m.ps, m.xv, nan},
-                   ref, dt_);
+                   ref, elapsed);
     stepped = true;
     if (!std::isfinite(u)) {
       c.faults |= kFaultBadCommand;
@@ -274,7 +283,7 @@ Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref
   // Rate-limited from the last command: after Reset the safe null, after Start the measured
   // spool (bumpless either way).
   if (o_.rate_limit > 0.0) {
-    const double du = o_.rate_limit * dt_;
+    const double du = o_.rate_limit * elapsed;
     u = std::fmin(std::fmax(u, last_u_ - du), last_u_ + du);
   }
   if (stepped && (replaced || u != law_u)) law_->CommandApplied(u);

@@ -92,6 +92,9 @@ class Runtime {
   // under the model's static pressure) and the law's state is not advanced. The law gets NaN
   // velocities; when the rate limit changes its (saturated) command, the law is told the one
   // applied (Controller::CommandApplied), so that its observer predicts with it.
+  // t [s]: the sample's time. The interval since the previous Step's t is the one the law,
+  // the rate limit and the position-jump check use (Elapsed): a late sample after lost
+  // periods predicts, limits and compares over the time that actually passed.
   Command Step(double t, const RigMeasurement& m, const SignalSample& reference) noexcept;
   // One sample from a set-point [m] (absolute length, held until the next sample): the
   // prefilter's state at t gives the reference and its derivatives for Step, then the filter
@@ -136,8 +139,13 @@ class Runtime {
   void LoadLaw(const std::string& file, ObjectReader& root, const std::string& use);
   void SetFaultThresholds(const RuntimeOptions& o);
 
-  // The sensor-fault checks of the latest sample (updates the history they need).
-  unsigned SensorFaults(const RigMeasurement& m) noexcept;
+  // The sensor-fault checks of the latest sample over `elapsed` [s] (updates their history).
+  unsigned SensorFaults(const RigMeasurement& m, double elapsed) noexcept;
+  // The interval since the previous Step's t [s]: the sample period on the first Step, when t
+  // does not advance or is not finite, or within 1 ppm of the period (a timestamp's rounding);
+  // else t - t_prev, at most kMaxElapsedPeriods periods.
+  double Elapsed(double t) const noexcept;
+  static constexpr double kMaxElapsedPeriods = 50.0;
 
   std::unique_ptr<Controller> law_;
   PlantParams<double> model_;
@@ -145,6 +153,8 @@ class Runtime {
   double dt_ = 1e-3, null_ = 0.0, last_u_ = 0.0;
   double max_step_ = 0.0, spool_open_ = 0.0;  // resolved fault thresholds [m]
   double last_x_ = 0.0;                        // the latest accepted x [m]
+  double last_t_ = 0.0;                        // the previous Step's t [s]
+  bool have_t_ = false;
   bool have_x_ = false, frozen_ = false;
   int same_x_ = 0;                             // samples with x unchanged and the spool open
   // Prefilter state: the gaps d_i = z_{i-1} - z_i between the lag stages z_1..z_n (z_0 the

@@ -81,9 +81,12 @@ if(TARGET hydtune_python)
 endif()
 
 # The real-time loop example (examples/rt_loop.c): 10 s at the controller's 1 kHz on the
-# simulated rig. The watchdog trips at 50 misses in a row here (a machine shared with builds
-# misses single deadlines; a hung loop misses them all).
-add_test(NAME deploy_rt_loop COMMAND hydtune_rt_loop ${CTL} --seconds 10 --max-misses 50)
+# simulated rig, with worked example 1's tuned file. It passes on the load settling, not on the
+# deadlines: the watchdog trips only at 50 misses in a row (a machine shared with builds misses
+# single deadlines; a hung loop misses them all).
+add_test(NAME deploy_rt_loop
+         COMMAND hydtune_rt_loop ${PROJECT_SOURCE_DIR}/experiments/tuned/tune_backstepping.controller.json
+                 --seconds 10 --max-misses 50)
 set_tests_properties(deploy_rt_loop PROPERTIES LABELS slow)
 if(TARGET hydtune_python)
   add_test(NAME deploy_bode_example

@@ -162,10 +162,78 @@ TEST(Deploy, RateLimitBoundsTheCommandStep) {
 PlantParams<double> PaperRig() {
   return LoadPlantFile(hydtune::test::Source("/models/paper_rig.json")).params;
 }
-
 // At rest at x (the static pressure, the null spool), as the sensors would report it.
 RigMeasurement AtRest(const PlantParams<double>& p, double x) {
   return Rig(Equilibrium(p, x, p.supply_pressure), p.supply_pressure);
+}
+
+// t is the sample's real time: the interval since the previous Step reaches the rate limit
+// (and the law); a timestamp rounded in its last bits is the nominal period, bit for bit.
+TEST(Deploy, ALateSampleLimitsOverTheIntervalThatPassed) {
+  RuntimeOptions o;
+  o.rate_limit = 0.1;  // 1e-4 m per 1 ms sample
+  const auto p = PaperRig();
+  SignalSample ref{};
+  ref[0] = p.retracted_length + 0.2;
+  const RigMeasurement m{p.retracted_length + 0.15, 5.48e6, p.supply_pressure, 0.0};
+  Runtime rt = Runtime::Load(WriteControllerFile(), "pd_baseline", o);
+  const double u0 = rt.Step(0.0, m, ref).u;
+  const double u1 = rt.Step(4e-3, m, ref).u;  // three periods lost
+  EXPECT_NEAR(u1 - u0, 4e-4, 1e-12);
+  const double u2 = rt.Step(4e-3, m, ref).u;  // t does not advance: one nominal period
+  EXPECT_NEAR(u2 - u1, 1e-4, 1e-12);
+  Runtime a = Runtime::Load(WriteControllerFile()), b = Runtime::Load(WriteControllerFile());
+  const RigMeasurement rest = AtRest(p, p.retracted_length + 0.1);
+  for (int k = 0; k < 50; ++k) {
+    const double ua = a.StepSetpoint(k * 1e-3, rest, p.retracted_length + 0.11).u;
+    const double ub = b.StepSetpoint(k * 1e-3 * (1 + 1e-10), rest, p.retracted_length + 0.11).u;
+    ASSERT_EQ(ua, ub) << "sample " << k;
+  }
+}
+
+// A loop that loses periods on a 6 Hz, 5 mm sine (every 97th sample wakes 4 ms late; the plant
+// runs on under the held command, as a rig does). Told the interval that passed (the sample's
+// real t), the observer law predicts over it: the error stays near the loop's without lost
+// periods. Told one period (t counting the samples run), the law's model falls 3 ms behind the
+// plant at every late sample (measured: 0.30 mm clean, 0.34 told, 1.56 untold).
+struct LostPeriodsRun {
+  long faults = 0;
+  double rms = 0.0;  // tracking error over the last second [m]
+};
+LostPeriodsRun RunLosingPeriods(long every, bool tell_time) {
+  const auto p = PaperRig();
+  Runtime rt = Runtime::Load(WriteControllerFile());
+  const double dt = rt.sample_period(), x0 = p.retracted_length + 0.10;
+  const auto ref = MakeSine(0.005, 6.0, 0.0, x0);
+  State<double> y = Equilibrium(p, x0, p.supply_pressure);
+  const auto supply = MakeConstant(p.supply_pressure);
+  auto plant = MakeIntegrator(IntegratorConfig{}, p, *supply);
+  LostPeriodsRun r;
+  double sum = 0.0;
+  long n = 0, told = 0;
+  for (long k = 0; k < 2000; ++k, ++told) {
+    const double t = k * dt;
+    const Command c = rt.Step(tell_time ? t : told * dt, Rig(y, p.supply_pressure), ref->Eval(t));
+    r.faults += c.faults != kFaultNone;
+    const long periods = (k % every == every - 1) ? 4 : 1;
+    plant->Advance(t, t + periods * dt, c.u, y);
+    k += periods - 1;
+    const double e = y[kX] - ref->Value(t + periods * dt);
+    if (t >= 1.0) sum += e * e, ++n;
+  }
+  r.rms = std::sqrt(sum / n);
+  return r;
+}
+
+TEST(Deploy, LostPeriodsKeepTheLoopTracking) {
+  const LostPeriodsRun clean = RunLosingPeriods(1L << 30, true);
+  const LostPeriodsRun told = RunLosingPeriods(97, true), untold = RunLosingPeriods(97, false);
+  std::printf("6 Hz sine RMS: no lost periods %.3e m; 4 ms late every 97th: %.3e m (told the "
+              "time), %.3e m (one period assumed)\n", clean.rms, told.rms, untold.rms);
+  EXPECT_EQ(clean.faults, 0);
+  EXPECT_EQ(told.faults, 0);
+  EXPECT_LT(told.rms, 1.5 * clean.rms);
+  EXPECT_GT(untold.rms, 3.0 * clean.rms);
 }
 
 TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
