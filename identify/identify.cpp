@@ -9,6 +9,7 @@
 #include "core/errors.h"
 #include "io/json_reader.h"
 #include "io/units.h"
+#include "identify/log_check.h"
 #include "identify/valve_fit.h"
 
 namespace hydtune {
@@ -199,6 +200,18 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
   ConsistencyWarnings(lim, id->validation.ok, &d);
 }
 
+// A non-finite equation-error residual is a named numerical failure (its rows met a value the
+// model cannot take), never a "nan" cost passed on to the output-error fit.
+void RequireFinite(const EquationErrorResult& ee, const std::vector<FitRecord>& records) {
+  const bool p = std::isfinite(ee.pressure_residual_rms), l = std::isfinite(ee.load_residual_rms);
+  if (p && l) return;
+  throw NumericalError(std::string("identify: the equation-error stage failed: the residual of ") +
+                           (p ? "the load equation (6)" : "the pressure equation (1)-(3)") +
+                           " is not finite over the logs; check the logs' units (--columns) "
+                           "and the guess",
+                       records.empty() || records[0].t.empty() ? 0.0 : records[0].t[0]);
+}
+
 }  // namespace
 
 std::vector<ParamId> ParseFreeParams(const std::vector<std::string>& keys,
@@ -259,6 +272,10 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
   for (std::size_t i = 0; i < free.size(); ++i)
     HYDTUNE_CHECK(std::find(free.begin() + i + 1, free.end(), free[i]) == free.end(),
                   "IdentifyOptions::free holds a parameter twice");
+  // A log that cavitates, exceeds the supply, hits an end stop or limit-cycles is named as such
+  // (log_check.h) before a fit fails on it.
+  for (const LogData& log : logs) CheckLogConditions(log, guess);
+  if (validation) CheckLogConditions(*validation, guess);
   Identification id;
   const RecordCut cut = CutRecords(logs, guess, validation ? 0.0 : options.holdout_fraction);
   id.logs = cut.logs;
@@ -277,6 +294,7 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
     ee.plant = *options.start;  // --free auto's refit: from the step before, not the guess
   } else {
     ee = EquationErrorFit(cut.records, guess, free, options.equation_error);
+    RequireFinite(ee, cut.records);
     id.notes.insert(id.notes.end(), ee.notes.begin(), ee.notes.end());
     report("equation error", ee.pressure_residual_rms);
   }

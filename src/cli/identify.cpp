@@ -33,6 +33,7 @@ struct IdentifyArgs {
   std::vector<std::string> logs, free, priors;  // priors: "mass=5%"
   double segment_s = 0.1;
   int substeps = 2;
+  int max_iterations = OutputErrorOptions{}.max_iterations;
   bool no_plots = false, skip_bad_rows = false, no_report = false;
   std::uint64_t seed = 1;
 };
@@ -216,9 +217,13 @@ IdentifyOptions Options(const IdentifyArgs& a, const PlantConfig& guess, bool fr
   o.seed = a.seed;
   o.output_error.segment_s = a.segment_s;
   o.output_error.substeps = a.substeps;
+  o.output_error.max_iterations = a.max_iterations;
   o.progress = [](const FitProgress& p) {
-    std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %.6g\n", p.elapsed_s, p.stage.c_str(),
-                 p.iteration, p.cost);
+    // A cost that is not finite is never printed as "nan": the stage then fails by name.
+    char cost[32] = "not finite";
+    if (std::isfinite(p.cost)) std::snprintf(cost, sizeof cost, "%.6g", p.cost);
+    std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %s\n", p.elapsed_s, p.stage.c_str(),
+                 p.iteration, cost);
   };
   o.output_error.interrupt = sigint;
   return o;
@@ -338,6 +343,11 @@ Action AddIdentify(CLI::App& app) {
       ->capture_default_str();
   s->add_option("--substeps", args->substeps, "RK4 steps per sample interval in the fit")
       ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  s->add_option("--max-iterations", args->max_iterations,
+                "iteration limit of each solver stage (Ceres max_num_iterations): the "
+                "output-error and valve fits' passes and their refits")
+      ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   s->add_option("--out", args->out, "identified plant file (JSON)")->required();
   s->add_option("--name", args->name,
