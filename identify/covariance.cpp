@@ -101,19 +101,16 @@ CombinedCovariance CombineCovariance(const std::vector<ParamId>& free,
   return c;
 }
 
-std::vector<ParamEstimate> Estimates(const PlantParams<double>& guess,
-                                     const PlantParams<double>& equation_error,
-                                     const PlantParams<double>& identified,
+std::vector<ParamEstimate> Estimates(FittedValues g, FittedValues e, FittedValues f,
                                      const std::vector<ParamId>& free,
                                      const CombinedCovariance& covariance) {
-  PlantParams<double> g = guess, e = equation_error, f = identified;
   std::vector<ParamEstimate> out;
-  for (const ParamInfo& info : ParamsOf(guess.configuration)) {
+  for (const ParamInfo& info : ParamsOf(g.plant.configuration)) {
     ParamEstimate pe;
     pe.key = info.key;
-    pe.guess = ParamRef(g, info.id);
-    pe.equation_error = ParamRef(e, info.id);
-    pe.value = ParamRef(f, info.id);
+    pe.guess = ParamRef(g.plant, g.bias, info.id);
+    pe.equation_error = ParamRef(e.plant, e.bias, info.id);
+    pe.value = ParamRef(f.plant, f.bias, info.id);
     const auto it = std::find(free.begin(), free.end(), info.id);
     pe.free = it != free.end();
     if (pe.free) {

@@ -36,11 +36,15 @@ CombinedCovariance CombineCovariance(const std::vector<ParamId>& free,
                                      const OutputErrorResult& fit,
                                      const OutputErrorResult* valve_fit);
 
+// A plant and its sensors' biases: what identification fits.
+struct FittedValues {
+  PlantParams<double> plant;
+  SensorBias<double> bias;
+};
+
 // Every identifiable parameter of the guess's configuration, free or not, in AllParams() order.
-std::vector<ParamEstimate> Estimates(const PlantParams<double>& guess,
-                                     const PlantParams<double>& equation_error,
-                                     const PlantParams<double>& identified,
-                                     const std::vector<ParamId>& free,
+std::vector<ParamEstimate> Estimates(FittedValues guess, FittedValues equation_error,
+                                     FittedValues identified, const std::vector<ParamId>& free,
                                      const CombinedCovariance& covariance);
 
 }  // namespace hydtune

@@ -48,17 +48,35 @@ LogData SliceForReplay(const LogData& log, std::size_t begin) {
 // three RK4 runs (command held as Replay holds it) give the exact sensitivities. The dither
 // makes x_v' large (0.06 m/s) and an SG derivative of noisy x_v cannot follow it; a wrong x_v'
 // leaves a lasting x offset in the open-loop replay (5 % NRMSE instead of 0.3 %).
+// The spool from t_k to t_k+1 with the commands held and delayed by valve.delay, as Replay
+// drives it (before the log's first command takes effect, that first command).
+std::array<double, 2> SpoolStep(const LogData& log, const PlantParams<double>& p, std::size_t k,
+                                std::array<double, 2> y) {
+  const std::vector<double>& t = log.t;
+  const double delay = p.valve.delay;
+  double ta = t[k];
+  while (ta < t[k + 1]) {
+    const auto it = std::upper_bound(t.begin(), t.end(), ta - delay + 1e-12);
+    const std::size_t j = it == t.begin() ? 0 : static_cast<std::size_t>(it - t.begin()) - 1;
+    const double next = j + 1 < t.size() ? t[j + 1] + delay : t[k + 1];
+    const double tb = next > ta && next < t[k + 1] ? next : t[k + 1];
+    const double u = log.u[j];
+    auto f = [&](double, const std::array<double, 2>& s) {
+      return std::array<double, 2>{s[1], SpoolAcceleration(p, s[0], s[1], u)};
+    };
+    y = Rk4Integrate(f, ta, tb, y, 10);
+    ta = tb;
+  }
+  return y;
+}
+
 std::array<double, 2> SpoolInitialState(const LogData& log, const PlantParams<double>& p,
                                         std::size_t n) {
   auto run = [&](double xv0, double xvd0) {
     std::vector<double> out = {xv0};
     std::array<double, 2> y = {xv0, xvd0};
     for (std::size_t k = 0; k + 1 < n; ++k) {
-      const double u = log.u[k];
-      auto f = [&](double, const std::array<double, 2>& s) {
-        return std::array<double, 2>{s[1], SpoolAcceleration(p, s[0], s[1], u)};
-      };
-      y = Rk4Integrate(f, log.t[k], log.t[k + 1], y, 10);
+      y = SpoolStep(log, p, k, y);
       out.push_back(y[0]);
     }
     return out;
@@ -90,7 +108,7 @@ void EstimateInitialState(const LogData& log, const PlantParams<double>& plant,
   const OutputErrorResult r0 = OutputErrorFit({head}, plant, {}, so);
   slice->v.assign(slice->rows(), 0.0);
   slice->v[0] = r0.first_states[0][1];
-  if (log.xv_dot.empty() && plant.valve.delay == 0.0) {
+  if (log.xv_dot.empty()) {
     const auto sp = SpoolInitialState(*slice, plant, std::min<std::size_t>(n0, 30));
     slice->xv_dot.assign(slice->rows(), 0.0);
     slice->xv[0] = sp[0];

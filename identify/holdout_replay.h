@@ -31,8 +31,9 @@ struct Validation {
 };
 
 // Replays `log` from row `begin` on with `plant`. The initial velocity (and, without a logged
-// x_v' and with no valve delay, the spool state) come from short fits with the plant fixed,
-// using `options`' shooting settings. Sets ok, error and replay; Interrupted passes through.
+// x_v', the spool state, from the commands held and delayed by valve.delay; the slice's first
+// command stands for the ones before it) come from short fits with the plant fixed, using
+// `options`' shooting settings. Sets ok, error and replay; Interrupted passes through.
 Validation ReplayHoldout(const LogData& log, std::size_t begin, const PlantParams<double>& plant,
                          const OutputErrorOptions& options);
 

@@ -21,8 +21,8 @@ namespace {
 // Every fixed parameter is score-tested in the fit of its channels; with the valve pair fixed,
 // a valve fit of the shooting states alone tests it (valve_check).
 void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& start,
-             const std::vector<ParamId>& free, const OutputErrorOptions& options,
-             Identification* id) {
+             const SensorBias<double>& start_bias, const std::vector<ParamId>& free,
+             const OutputErrorOptions& options, Identification* id) {
   std::vector<ParamId> piston_free, valve_free, piston_fixed, valve_fixed;
   for (const ParamInfo& p : ParamsOf(start.configuration)) {
     const bool is_free = std::find(free.begin(), free.end(), p.id) != free.end();
@@ -37,9 +37,10 @@ void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& s
   // residuals (Ljung-Box p = 0.95 on the example) and the scores need no long bandwidth; 0.3 s
   // there hid a 10 % slow valve on a 12 s log (z -3.1).
   valve.score_bandwidth_s = 0.02;
-  id->fit = OutputErrorFit(records, start, piston_free, piston);
+  id->fit = OutputErrorFit(records, start, piston_free, piston, start_bias);
   if (!id->fit.converged) id->notes.push_back("output-error fit: " + id->fit.termination);
   id->plant = id->fit.plant;
+  id->bias = id->fit.bias;
   if (valve_free.empty()) {
     if (!valve_fixed.empty()) id->valve_check = ValveFit(records, id->fit.plant, {}, valve);
     return;
@@ -52,22 +53,32 @@ void RunFits(const std::vector<FitRecord>& records, const PlantParams<double>& s
 
 // Sigmas, correlation and the table of estimates.
 void Summarize(const PlantParams<double>& guess, const PlantParams<double>& equation_error,
-               const std::vector<ParamId>& free, Identification* id) {
+               const SensorBias<double>& start_bias, const std::vector<ParamId>& free,
+               Identification* id) {
   const CombinedCovariance c =
       CombineCovariance(free, id->fit, id->valve_fitted ? &id->valve_fit : nullptr);
   id->covariance = c.covariance;
   id->covariance_white = c.covariance_white;
   id->correlation = c.correlation;
   if (!c.ok) id->notes.push_back("covariance could not be computed (rank-deficient Jacobian)");
-  id->params = Estimates(guess, equation_error, id->plant, free, c);
+  id->params = Estimates({guess, {}}, {equation_error, start_bias}, {id->plant, id->bias}, free, c);
   for (ParamId p : free) id->free_keys.push_back(AllParams()[static_cast<int>(p)].key);
 }
 
-// The separate validation log, or the held-out tail of the last fitted log.
+// `log` as the identified sensors would have read it without their biases.
+LogData Unbiased(const LogData& log, const SensorBias<double>& bias) {
+  LogData out = log;
+  for (double& p : out.pc) p -= bias.pc;
+  for (double& p : out.ps) p -= bias.ps;
+  return out;
+}
+
+// The separate validation log, or the held-out tail of the last fitted log, with the identified
+// sensor biases taken off its p_c and p_s.
 void Validate(const std::vector<LogData>& logs, const std::optional<LogData>& validation,
               std::size_t holdout_begin, const IdentifyOptions& options,
               const OutputErrorOptions& shooting, Identification* id) {
-  const LogData& log = validation ? *validation : logs.back();
+  const LogData log = Unbiased(validation ? *validation : logs.back(), id->bias);
   id->validation = ReplayHoldout(log, validation ? 0 : holdout_begin, id->plant, shooting);
   if (validation) {
     id->validation.source = validation->path;
@@ -91,10 +102,16 @@ std::string Figure(double v) { return ShortNumber(3, v); }
 void DiagnoseChannels(const OutputErrorResult& vf, bool has_valve, Identification* id) {
   Diagnostics& d = id->diagnostics;
   const OutputErrorResult& f = id->fit;
+  // A right model leaves the sensor noise and the response to the supply's noise, which drives
+  // the piston fit: the ratio is against both.
   auto channel = [&](const std::string& name, const ChannelStats& st) {
-    const double n = st.noise_estimate;
-    d.noise.push_back({name, st.rms, n, n > 0.0 ? st.rms / n : 0.0});
+    const double n = std::hypot(st.noise_estimate, st.supply_response);
+    d.noise.push_back(
+        {name, st.rms, n, st.noise_estimate, st.supply_response, n > 0.0 ? st.rms / n : 0.0});
     d.whiteness.push_back(LjungBox(name, st.acf, st.samples));
+    if (name != "xv")
+      d.expected_autocorrelation_factor =
+          std::max(d.expected_autocorrelation_factor, 1.0 + 2.0 * st.expected_acf_sum);
   };
   channel("x", f.x);
   if (d.four_way) {
@@ -120,13 +137,14 @@ void DiagnoseChannels(const OutputErrorResult& vf, bool has_valve, Identificatio
 }
 
 // The score tests (d.scores, both fits'), their p-values (one-sided for a parameter at 0 that may
-// not go below it) and significance, largest statistic first, and the significant ones' keys.
+// not go below it; two-sided for the null offset and the sensor biases, which may) and significance, largest statistic first, and the significant ones' keys.
 void DiagnoseScores(const ConsistencyLimits& lim, Diagnostics* diagnostics) {
   Diagnostics& d = *diagnostics;
   for (ScoreTest& s : d.scores) {
     s.p_value = std::erfc(std::abs(s.z) / std::sqrt(2.0));
     const auto info = FindParam(s.key);
-    const bool at_floor = s.value == 0.0 && info && !info->strictly_positive;
+    const bool at_floor =
+        s.value == 0.0 && info && !info->strictly_positive && !info->may_be_negative;
     if (at_floor && s.step < 0.0) s.p_value = 1.0;
     s.significant = s.statistic > 0.0 && std::abs(s.z) > CriticalZ(lim.score_level, s.clusters) &&
                     s.p_value < 1.0;
@@ -148,10 +166,10 @@ void ConsistencyWarnings(const ConsistencyLimits& lim, bool validation_ok,
                   " times the measurement noise (at most " + Figure(lim.max_noise_ratio) +
                   " for a right model): the model does not explain the " + n.channel + " data.");
   }
-  if (d.autocorrelation_factor > lim.max_autocorrelation_factor)
+  if (d.autocorrelation_factor > d.autocorrelation_limit)
     w.push_back("The residuals are strongly autocorrelated (factor " +
                 Figure(d.autocorrelation_factor) + ", at most " +
-                Figure(lim.max_autocorrelation_factor) +
+                Figure(d.autocorrelation_limit) +
                 " for a right model): a systematic error is left in them.");
   if (std::isfinite(d.validation_nrmse) && std::isfinite(d.validation_noise_floor) &&
       d.validation_nrmse > lim.max_validation_ratio * d.validation_noise_floor)
@@ -194,6 +212,10 @@ void Diagnose(const ConsistencyLimits& lim, Identification* id) {
   d.autocorrelation_factor = id->fit.correlation_factor;
   d.four_way = id->plant.configuration == Configuration::kFourWay;
   DiagnoseChannels(vf, has_valve, id);
+  // The supply's noise colours even a right model's residuals: the limit is twice the factor
+  // that its simulated residual has, when that is above half the calibrated limit.
+  d.autocorrelation_limit =
+      std::max(lim.max_autocorrelation_factor, 2.0 * d.expected_autocorrelation_factor);
   d.scores = id->fit.scores;
   if (has_valve) d.scores.insert(d.scores.end(), vf.scores.begin(), vf.scores.end());
   DiagnoseScores(lim, &d);
@@ -290,8 +312,10 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
   };
   report("read logs", 0.0);
   EquationErrorResult ee;
+  SensorBias<double> start_bias;  // 0, but in --free auto's refits
   if (options.start) {
     ee.plant = *options.start;  // --free auto's refit: from the step before, not the guess
+    start_bias = options.start_bias;
   } else {
     ee = EquationErrorFit(cut.records, guess, free, options.equation_error);
     RequireFinite(ee, cut.records);
@@ -301,8 +325,9 @@ Identification Identify(const PlantParams<double>& guess, const std::vector<LogD
 
   OutputErrorOptions shooting = options.output_error;
   shooting.progress = options.progress;
-  RunFits(cut.records, ee.plant, free, shooting, &id);
-  Summarize(guess, ee.plant, free, &id);
+  shooting.supply_noise_seed = options.seed;
+  RunFits(cut.records, ee.plant, start_bias, free, shooting, &id);
+  Summarize(guess, ee.plant, start_bias, free, &id);
   report("validation replay (CVODE)", 0.0);
   Validate(logs, validation, cut.holdout_begin, options, shooting, &id);
   Diagnose(options.limits, &id);
@@ -329,10 +354,12 @@ std::optional<Identification> RefitWith(const AutoData& data, const ScoreTest& s
   const ParamInfo info = *FindParam(s.key);
   next.free.push_back(info.id);
   PlantParams<double> start = prev.plant;
-  const double v = ParamRef(start, info.id) + s.step;
-  ParamRef(start, info.id) =
-      std::max(v, info.strictly_positive ? 0.5 * ParamRef(start, info.id) : 0.0);
+  SensorBias<double> bias = prev.bias;
+  double& p = ParamRef(start, bias, info.id);
+  const double v = p + s.step;
+  p = info.may_be_negative ? v : std::max(v, info.strictly_positive ? 0.5 * p : 0.0);
   next.start = start;
+  next.start_bias = bias;
   Identification trial = Identify(data.guess, data.logs, data.validation, next);
   const std::size_t k = trial.free_keys.size() - 1;
   double worst = 0.0;
@@ -344,7 +371,8 @@ std::optional<Identification> RefitWith(const AutoData& data, const ScoreTest& s
       with = trial.free_keys[j];
     }
   }
-  const double value = ParamRef(trial.plant, info.id);
+  SensorBias<double> trial_bias = trial.bias;
+  const double value = ParamRef(trial.plant, trial_bias, info.id);
   const double sigma = std::sqrt(trial.covariance(k, k));
   if (worst > 0.99)
     *why = s.key + ": correlated " + Figure(worst) + " with " + with +

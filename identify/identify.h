@@ -43,6 +43,7 @@ struct IdentifyOptions {
   // Start the output-error fit here instead of at the equation-error fit of the guess (the
   // table's "eq. error" column then shows it); --free auto's refits.
   std::optional<PlantParams<double>> start;
+  SensorBias<double> start_bias;   // with `start`: the sensor biases to start from
   double holdout_fraction = 0.25;  // of the last log, held out when there is no validation log
   EquationErrorOptions equation_error;
   OutputErrorOptions output_error;  // its progress callback is set from `progress`
@@ -51,6 +52,7 @@ struct IdentifyOptions {
 
 struct Identification {
   PlantParams<double> plant;           // the guess with every fitted value
+  SensorBias<double> bias;             // the p_c and p_s sensors' biases (0 unless free)
   std::vector<ParamEstimate> params;   // every identifiable parameter, free or not
   std::vector<std::string> free_keys;  // the free parameters, in IdentifyOptions::free order
   Eigen::MatrixXd covariance, covariance_white, correlation;  // of free_keys, in that order

@@ -12,8 +12,9 @@
 //   kStage, kTooShort, kFailed          progress stage and error messages
 //   Measured(record, c)                 channel c's samples
 //   Rate(start, mean of channel 0)      [rad/s]: scales the rate states
+//   kPcChannel                          the channel a p_c sensor bias adds to (-1: none)
 //   InDomain(y, base)                   false outside the model's domain or on divergence
-//   Step(P, base, substeps, record, k, y)   the state from t_k to t_k+1
+//   Step(P, drive, base, substeps, record, k, y)   the state from t_k to t_k+1 (Drive)
 #pragma once
 
 #include <algorithm>
@@ -22,7 +23,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -42,10 +45,22 @@ struct Segment {
   std::size_t state;               // index of its shooting state
 };
 
+// What a step needs besides the plant: the sensor biases (the measured p_s that drives the piston
+// is the true one plus its bias), and whether the valve delay is free, in which case the held
+// command's switching instants t_j + delay carry its derivative even where they coincide with a
+// sample (a zero-length piece: the right derivative at a delay of 0).
+template <class T>
+struct Drive {
+  const SensorBias<T>& bias;
+  bool delay_free = false;
+};
+
 // Settings every segment reads at evaluation time (the channel weights change between passes).
 template <class Model>
 struct Shared {
   PlantParams<double> base;
+  SensorBias<double> bias;  // the sensor biases where they are not free
+  bool delay_free = false;  // Drive::delay_free
   std::vector<ParamId> free;
   std::vector<double> scale;                   // parameter = scale * theta
   std::array<double, Model::kChannels> sigma;  // channel noise sigmas [SI]
@@ -107,9 +122,11 @@ class ShootingResidual {
   template <class T>
   bool Eval(T const* const* p, T* r, bool robust, std::size_t* out_of_domain = nullptr) const {
     PlantParams<T> P = sh_->base.template Cast<T>();
+    SensorBias<T> B{T(sh_->bias.pc), T(sh_->bias.ps)};
     const int off = seg_.has_next ? 2 : 1;
     for (std::size_t i = 0; i < sh_->free.size(); ++i)
-      ParamRef(P, sh_->free[i]) = T(sh_->scale[i]) * p[off + i][0];
+      ParamRef(P, B, sh_->free[i]) = T(sh_->scale[i]) * p[off + i][0];
+    const Drive<T> drive{B, sh_->delay_free};
     const auto& ss = sh_->state_scale;
     std::array<T, kStates> y;
     for (int i = 0; i < kStates; ++i) y[i] = p[0][i] * ss[i];
@@ -124,11 +141,12 @@ class ShootingResidual {
       }
       if (k == seg_.end) break;
       for (int c = 0; c < kChannels; ++c) {
-        const T e = y[Model::kMeasuredState[c]] - Model::Measured(*rec_, c)[k];
+        T e = y[Model::kMeasuredState[c]] - Model::Measured(*rec_, c)[k];
+        if (c == Model::kPcChannel) e += B.pc;  // the sensor reads the true p_c + its bias
         r[ri++] = Robust(T(e / sh_->sigma[c]), huber);
       }
       if (k == last) break;
-      y = Model::Step(P, sh_->base, sh_->substeps, *rec_, k, y);
+      y = Model::Step(P, drive, sh_->base, sh_->substeps, *rec_, k, y);
     }
     if (seg_.has_next)
       for (int i = 0; i < kStates; ++i) r[ri++] = (y[i] - p[1][i] * ss[i]) / T(sh_->cont[i]);
@@ -206,23 +224,30 @@ struct Fit {
   Fit& operator=(const Fit&) = delete;
 };
 
-// Returns theta at the start: 1, or 0 for a parameter that starts at 0 (then scaled by its
+// A parameter's scale: |its start value|, or its typical value when it starts at 0.
+inline double ParamScale(ParamId id, double v) {
+  return v != 0.0 ? std::abs(v) : AllParams()[static_cast<int>(id)].typical;
+}
+
+// Returns theta at the start: +-1, or 0 for a parameter that starts at 0 (then scaled by its
 // typical value).
 template <class Model>
 std::vector<double> InitParameters(const PlantParams<double>& start,
+                                   const SensorBias<double>& start_bias,
                                    const std::vector<ParamId>& free,
                                    const OutputErrorOptions& options, Fit<Model>* fit) {
   Shared<Model>& sh = fit->shared;
   sh.base = start;
+  sh.bias = start_bias;
   sh.free = free;
   sh.huber = options.huber_scale;
   sh.substeps = options.substeps;
+  sh.delay_free = std::find(free.begin(), free.end(), ParamId::kValveDelay) != free.end();
   std::vector<double> theta(free.size(), 0.0);
   for (std::size_t i = 0; i < free.size(); ++i) {
-    const ParamInfo& info = AllParams()[static_cast<int>(free[i])];
-    const double v = ParamRef(sh.base, free[i]);
-    sh.scale.push_back(v > 0.0 ? v : info.typical);
-    theta[i] = v > 0.0 ? 1.0 : 0.0;
+    const double v = ParamRef(sh.base, sh.bias, free[i]);
+    sh.scale.push_back(ParamScale(free[i], v));
+    theta[i] = v / sh.scale.back();
   }
   return theta;
 }
@@ -327,6 +352,7 @@ void BuildProblem(const std::vector<FitRecord>& records, Fit<Model>* fit,
   }
   for (std::size_t i = 0; i < fit->theta.size(); ++i) {
     const ParamInfo& info = AllParams()[static_cast<int>(fit->shared.free[i])];
+    if (info.may_be_negative) continue;  // the null offset and the sensor biases
     fit->problem.SetParameterLowerBound(fit->theta[i], 0, info.strictly_positive ? 1e-3 : 0.0);
   }
   out->segments = fit->segs.size();
@@ -378,6 +404,51 @@ void MeasureChannels(const std::vector<FitRecord>& records, const Fit<Model>& fi
     st->samples = n;
     st->rms = n ? fit.shared.sigma[c] * std::sqrt(s2[c] / n) : 0.0;
     Autocorrelation(seqs[c], st);
+  }
+}
+
+// What the supply's measurement noise leaves in each channel's residuals with a right model: the
+// fitted model (the solution's parameters and shooting states) driven by the records' p_s plus
+// a fresh draw of that noise (sigma_ps, Gaussian, seeded), less the same model driven by p_s as
+// measured, per sample over the segments that evaluate: its RMS (supply_response), and the
+// positive-run autocorrelation sum of that response plus white noise at the channel's
+// measurement noise (expected_acf_sum), i.e. of the residual a right model would leave. Nothing
+// without p_s noise (a log without a ps column drives the nominal supply).
+template <class Model>
+void SupplyNoiseResponse(const std::vector<FitRecord>& records, const Fit<Model>& fit,
+                         double sigma_ps, std::uint64_t seed, OutputErrorResult* out) {
+  if (!(sigma_ps > 0.0)) return;
+  constexpr int kC = Model::kChannels;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<FitRecord> noisy = records;
+  for (FitRecord& r : noisy)
+    for (double& p : r.ps) p += sigma_ps * normal(rng);
+  const auto channels = Channels<Model>(out);
+  std::array<std::vector<std::vector<double>>, kC> sim;
+  std::array<double, kC> s2{};
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < fit.segs.size(); ++i) {
+    const Segment& sg = fit.segs[i];
+    const ShootingResidual<Model> a(&records[sg.record], sg, &fit.shared);
+    const ShootingResidual<Model> b(&noisy[sg.record], sg, &fit.shared);
+    std::vector<double> ra(a.num_residuals()), rb(ra.size());
+    std::vector<const double*> pp(fit.blocks[i].begin(), fit.blocks[i].end());
+    if (!a.Eval(pp.data(), ra.data(), false) || !b.Eval(pp.data(), rb.data(), false)) continue;
+    for (int c = 0; c < kC; ++c) sim[c].emplace_back();
+    for (std::size_t k = 0; k < kC * (sg.end - sg.begin); k += kC, ++n) {
+      for (int c = 0; c < kC; ++c) {
+        const double d = (rb[k + c] - ra[k + c]) * fit.shared.sigma[c];
+        s2[c] += d * d;
+        sim[c].back().push_back(d + channels[c]->noise_estimate * normal(rng));
+      }
+    }
+  }
+  for (int c = 0; c < kC; ++c) {
+    ChannelStats expected;
+    Autocorrelation(sim[c], &expected);
+    channels[c]->supply_response = n ? std::sqrt(s2[c] / n) : 0.0;
+    channels[c]->expected_acf_sum = expected.acf_sum;
   }
 }
 
@@ -447,9 +518,10 @@ void Conclude(const std::vector<FitRecord>& records, const ceres::Solver::Summar
   out->termination = TerminationText(summary);
   out->converged = summary.termination_type == ceres::CONVERGENCE;
   out->plant = sh.base;
+  out->bias = sh.bias;
   const std::size_t n = fit->theta.size();
   for (std::size_t i = 0; i < n; ++i)
-    ParamRef(out->plant, sh.free[i]) = sh.scale[i] * *fit->theta[i];
+    ParamRef(out->plant, out->bias, sh.free[i]) = sh.scale[i] * *fit->theta[i];
   const double dof = static_cast<double>(out->residuals) -
                      static_cast<double>(out->shooting_parameters + n);
   out->residual_variance = dof > 0.0 ? 2.0 * out->final_cost / dof : 1.0;
@@ -471,13 +543,15 @@ void Conclude(const std::vector<FitRecord>& records, const ceres::Solver::Summar
 // NumericalError if Ceres fails; InputError if no record is long enough.
 template <class Model>
 OutputErrorResult ShootingFit(const std::vector<FitRecord>& records,
-                              const PlantParams<double>& start, const std::vector<ParamId>& free,
+                              const PlantParams<double>& start,
+                              const SensorBias<double>& start_bias,
+                              const std::vector<ParamId>& free,
                               const OutputErrorOptions& options, Fit<Model>* fit) {
   QuietSolverLogging();
   const auto t_start = std::chrono::steady_clock::now();
   OutputErrorResult out;
   out.free = free;
-  const std::vector<double> theta = InitParameters(start, free, options, fit);
+  const std::vector<double> theta = InitParameters(start, start_bias, free, options, fit);
   PlaceParameters(theta, InitSegments(records, start, options.segment_s, fit), fit);
   BuildProblem(records, fit, &out);
   const ceres::Solver::Summary summary = SolveTwoPasses(records, options, t_start, fit, &out);

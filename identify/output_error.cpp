@@ -46,6 +46,7 @@ struct PistonLayout {
   static constexpr std::array<int, 2> kMeasuredState = {0, 2};
   static constexpr std::array<double, 2> kSigmaFloor = {1e-9, 1.0}, kRmsFloor = {1e-12, 1e-6};
   static constexpr const char* kChannelNames = "x, pc";
+  static constexpr int kPcChannel = 1;
 };
 // Four-way: states (x, x', p_a, p_b), channels x, p_a and p_b.
 template <>
@@ -57,6 +58,7 @@ struct PistonLayout<Configuration::kFourWay> {
   static constexpr std::array<double, 3> kSigmaFloor = {1e-9, 1.0, 1.0},
                                          kRmsFloor = {1e-12, 1e-6, 1e-6};
   static constexpr const char* kChannelNames = "x, pa, pb";
+  static constexpr int kPcChannel = -1;  // p_a, p_b: no sensor bias in the fit
 };
 
 // The piston of either configuration, driven by the measured x_v and p_s.
@@ -93,6 +95,7 @@ struct PistonModel : PistonLayout<C> {
   }
   template <class T>
   static std::array<T, Layout::kStates> Step(const PlantParams<T>& P,
+                                             const shooting::Drive<T>& drive,
                                              const PlantParams<double>& base, int substeps,
                                              const FitRecord& rec, std::size_t k,
                                              const std::array<T, Layout::kStates>& y) {
@@ -100,11 +103,11 @@ struct PistonModel : PistonLayout<C> {
     // The measured spool and supply drive eqs. (1)-(3) and (6) (four-way: (F1)-(F6)).
     // Interpolated by a cubic through samples k-1..k+2: linear interpolation of a 40-70 Hz
     // dither leaves a systematic ~1 um spool error at mid-interval, which biased beta by 0.4 %
-    // on noise-free data.
+    // on noise-free data. The supply that drives is the measured one less its sensor's bias.
     const Cubic cu(rec.t, k);
     auto f = [&](double t, const std::array<T, Layout::kStates>& s) {
       const T xv = T(cu(rec.xv, t));
-      const T ps = T(cu(rec.ps, t));
+      const T ps = T(cu(rec.ps, t)) - drive.bias.ps;
       if constexpr (kFourWay)
         return std::array<T, 4>{
             s[1], LoadAcceleration(P, s[0], s[1], FourWayForce(P, s[2], s[3])),
@@ -120,14 +123,17 @@ struct PistonModel : PistonLayout<C> {
 
 template <Configuration C>
 OutputErrorResult PistonFit(const std::vector<FitRecord>& records,
-                            const PlantParams<double>& start, const std::vector<ParamId>& free,
-                            const OutputErrorOptions& options) {
+                            const PlantParams<double>& start, const SensorBias<double>& bias,
+                            const std::vector<ParamId>& free, const OutputErrorOptions& options) {
   using Model = PistonModel<C>;
   shooting::Fit<Model> fit;
-  OutputErrorResult out = shooting::ShootingFit(records, start, free, options, &fit);
+  OutputErrorResult out = shooting::ShootingFit(records, start, bias, free, options, &fit);
   out.scores = shooting::ScoreTests(
       records, fit, options.score_candidates, options.score_bandwidth_s);
   for (ScoreTest& s : out.scores) s.channel = Model::kChannelNames;
+  DifferenceNoise ps_noise;
+  for (const FitRecord& r : records) ps_noise.Add(r.ps);
+  shooting::SupplyNoiseResponse(records, fit, ps_noise.Sigma(), options.supply_noise_seed, &out);
   const auto& ss = fit.shared.state_scale;
   for (std::size_t i = 0; i < fit.segs.size(); ++i) {
     if (i == 0 || fit.segs[i].record != fit.segs[i - 1].record) {
@@ -145,10 +151,11 @@ OutputErrorResult PistonFit(const std::vector<FitRecord>& records,
 OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
                                  const PlantParams<double>& start,
                                  const std::vector<ParamId>& free,
-                                 const OutputErrorOptions& options) {
+                                 const OutputErrorOptions& options,
+                                 const SensorBias<double>& start_bias) {
   if (start.configuration == Configuration::kFourWay)
-    return PistonFit<Configuration::kFourWay>(records, start, free, options);
-  return PistonFit<Configuration::kThreeWay>(records, start, free, options);
+    return PistonFit<Configuration::kFourWay>(records, start, start_bias, free, options);
+  return PistonFit<Configuration::kThreeWay>(records, start, start_bias, free, options);
 }
 
 }  // namespace hydtune

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -45,6 +46,9 @@ struct OutputErrorOptions {
   // channels (the valve pair in the valve fit, the others in the piston fit).
   std::vector<ParamId> score_candidates;
   double score_bandwidth_s = 0.3;  // their Newey-West bandwidth [s] (score_test.h)
+  // Seeds the fresh draw of the supply's noise whose response the piston fit reports
+  // (ChannelStats::supply_response; multiple_shooting.h's SupplyNoiseResponse).
+  std::uint64_t supply_noise_seed = 1;
   ProgressFn progress;            // may be empty
   // Set asynchronously (SIGINT): the solver aborts at its next iteration and the fit throws
   // Interrupted, so no result is written.
@@ -62,6 +66,7 @@ struct FitSample {
 
 struct OutputErrorResult {
   PlantParams<double> plant;
+  SensorBias<double> bias;  // the sensor biases, fitted or as started
   std::vector<ParamId> free;
   // Of the free parameters [SI]: the segment-cluster sandwich (robust to correlated residuals
   // within a segment), and ceres::Covariance x residual variance (white-residual assumption).
@@ -86,9 +91,11 @@ struct OutputErrorResult {
 
 // NumericalError if the fit cannot start (the start leaves the model's domain) or fails.
 // `free` must not hold valve parameters (see valve_fit.h).
+// `start_bias`: the sensor biases the fit starts from (or holds, when not free).
 OutputErrorResult OutputErrorFit(const std::vector<FitRecord>& records,
                                  const PlantParams<double>& start,
                                  const std::vector<ParamId>& free,
-                                 const OutputErrorOptions& options);
+                                 const OutputErrorOptions& options,
+                                 const SensorBias<double>& start_bias = {});
 
 }  // namespace hydtune

@@ -44,15 +44,15 @@ std::vector<ScoreTest> ScoreTests(const std::vector<FitRecord>& records, const F
   Fit<Model> ext;
   ext.shared = fit.shared;
   ext.segs = fit.segs;
-  for (ParamId c : candidates) {
-    const ParamInfo& info = AllParams()[static_cast<int>(c)];
-    const double v = ParamRef(ext.shared.base, c);
-    ext.shared.free.push_back(c);
-    ext.shared.scale.push_back(v > 0.0 ? v : info.typical);
-  }
   std::vector<double> theta;
   for (double* th : fit.theta) theta.push_back(*th);
-  for (ParamId c : candidates) theta.push_back(ParamRef(ext.shared.base, c) > 0.0 ? 1.0 : 0.0);
+  for (ParamId c : candidates) {
+    const double v = ParamRef(ext.shared.base, ext.shared.bias, c);
+    ext.shared.free.push_back(c);
+    ext.shared.scale.push_back(ParamScale(c, v));
+    theta.push_back(v / ext.shared.scale.back());
+    if (c == ParamId::kValveDelay) ext.shared.delay_free = true;
+  }
   States<Model> states;
   for (const double* s : fit.states) {
     std::array<double, Model::kStates> st;
@@ -87,7 +87,7 @@ std::vector<ScoreTest> ScoreTests(const std::vector<FitRecord>& records, const F
     return {};
   for (std::size_t i = 0; i < out.size(); ++i) {
     out[i].key = AllParams()[static_cast<int>(candidates[i])].key;
-    out[i].value = ParamRef(ext.shared.base, candidates[i]);
+    out[i].value = ParamRef(ext.shared.base, ext.shared.bias, candidates[i]);
   }
   return out;
 }

@@ -51,8 +51,13 @@ void PrintDiagnostics(const Identification& r) {
   std::printf("\ndiagnostics: %s\n", d.consistent ? "consistent with the noise"
                                                    : "NOT consistent with the noise");
   for (const NoiseRatio& n : d.noise)
-    std::printf("  %-3s residual RMS %.4g, noise %.4g: ratio %.3f\n", n.channel.c_str(),
-                n.residual_rms, n.noise_sigma, n.ratio);
+    std::printf("  %-3s residual RMS %.4g, noise %.4g (sensor %.4g, supply noise response %.4g): "
+                "ratio %.3f\n",
+                n.channel.c_str(), n.residual_rms, n.noise_sigma, n.sensor_noise,
+                n.supply_response, n.ratio);
+  std::printf("  autocorrelation factor %.3f (right model %.3f, limit %.3g)\n",
+              d.autocorrelation_factor, d.expected_autocorrelation_factor,
+              d.autocorrelation_limit);
   for (const WhitenessTest& w : d.whiteness)
     std::printf("  %-3s Ljung-Box Q(%d) = %.4g, p = %.3g\n", w.channel.c_str(), w.lags,
                 w.statistic, w.p_value);

@@ -346,8 +346,9 @@ report::Table ChecksTable(const Diagnostics& d, const ConsistencyLimits& lim) {
          Finite(n.ratio) + " (" + Finite(n.residual_rms) + " / " + Finite(n.noise_sigma) + ")",
          "&le; " + report::Num(lim.max_noise_ratio), Verdict(n.ratio <= lim.max_noise_ratio)});
   t.rows.push_back({"autocorrelation factor (N / N_eff)", report::Num(d.autocorrelation_factor),
-                    "&le; " + report::Num(lim.max_autocorrelation_factor),
-                    Verdict(d.autocorrelation_factor <= lim.max_autocorrelation_factor)});
+                    "&le; " + report::Num(d.autocorrelation_limit) + " (right model " +
+                        report::Num(d.expected_autocorrelation_factor) + ")",
+                    Verdict(d.autocorrelation_factor <= d.autocorrelation_limit)});
   if (std::isfinite(d.validation_nrmse) && std::isfinite(d.validation_noise_floor)) {
     const double mv = lim.max_validation_ratio;
     t.rows.push_back({"validation x NRMSE [%] / noise floor [%]",

@@ -33,6 +33,13 @@ struct ChannelStats {
   double acf_sum = 0.0;         // sum of positive-run autocorrelations (Geyer), lags >= 1
   std::vector<double> acf;      // the residual autocorrelation at lags 0..50 (acf[0] = 1)
   std::size_t samples = 0;
+  // What the supply's measurement noise leaves in this channel's residuals with a right model
+  // (identify/multiple_shooting.h, SupplyNoiseResponse): the RMS of the fitted model's response
+  // to a fresh draw of the p_s noise [SI], and the positive-run autocorrelation sum of that
+  // response plus white sensor noise (the residual a right model would leave). 0 without p_s
+  // noise and in the valve fit.
+  double supply_response = 0.0;
+  double expected_acf_sum = 0.0;
 };
 
 // One fixed parameter's score test (score_test.h). Units: the parameter's SI unit.
@@ -63,8 +70,12 @@ struct WhitenessTest {
 struct NoiseRatio {
   std::string channel;
   double residual_rms = 0.0;  // output-error residual RMS [SI]
-  double noise_sigma = 0.0;   // the measurement noise estimated from the data [SI]
-  double ratio = 0.0;         // residual_rms / noise_sigma
+  // What a right model leaves: the sensor noise estimated from the data and the response to
+  // the supply's measurement noise, sqrt(sensor_noise^2 + supply_response^2) [SI].
+  double noise_sigma = 0.0;
+  double sensor_noise = 0.0;     // the channel's measurement noise (DifferenceNoise) [SI]
+  double supply_response = 0.0;  // ChannelStats::supply_response [SI]
+  double ratio = 0.0;            // residual_rms / noise_sigma
 };
 
 // Thresholds of `consistent`, calibrated on right-model logs (docs/identification.md, "When the
@@ -81,6 +92,11 @@ struct Diagnostics {
   bool consistent = true;
   double residual_variance = 0.0;       // sum r^2 / (N - n), r in noise units
   double autocorrelation_factor = 0.0;  // N / N_eff = 1 + 2 sum rho_k, worst channel
+  // The factor a right model would leave, from its simulated residual (sensor noise plus the
+  // supply-noise response, ChannelStats::expected_acf_sum, worst channel), and the limit the
+  // factor is held to: max(ConsistencyLimits::max_autocorrelation_factor, 2 x that).
+  double expected_autocorrelation_factor = 1.0;
+  double autocorrelation_limit = 0.0;
   std::vector<NoiseRatio> noise;        // x, pc (or pa, pb) and, with a valve fit, xv
   std::vector<WhitenessTest> whiteness;
   // Validation x and pc NRMSE [%], and what a perfect model would get from the noise alone:

@@ -1,5 +1,6 @@
 #include "core/replay.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <stdexcept>
@@ -20,6 +21,29 @@ std::pair<double, double> Fit(const std::vector<double>& sim, const std::vector<
   }
   const double rms = std::sqrt(se / meas.size());
   return {rms, sv > 0.0 ? 100.0 * std::sqrt(se / sv) : (se > 0.0 ? INFINITY : 0.0)};
+}
+
+// y from t_k to t_k+1 under the plant's pure command delay (valve.delay): the command of row j
+// acts from t_j + delay to t_j+1 + delay, held, as simulated; before the log's first command
+// takes effect, that first command is assumed. Without a delay, one call with row k's command.
+template <class State>
+void AdvanceDelayed(const LogData& log, const PlantParams<double>& plant, PlantIntegrator& integ,
+                    std::size_t k, State& y) {
+  const std::vector<double>& t = log.t;
+  const double delay = plant.valve.delay;
+  if (!(delay > 0.0)) {
+    integ.Advance(t[k], t[k + 1], SaturateCommand(plant, log.u[k]), y);
+    return;
+  }
+  double ta = t[k];
+  while (ta < t[k + 1]) {
+    const auto it = std::upper_bound(t.begin(), t.end(), ta - delay + 1e-12);
+    const std::size_t j = it == t.begin() ? 0 : static_cast<std::size_t>(it - t.begin()) - 1;
+    const double next = j + 1 < t.size() ? t[j + 1] + delay : t[k + 1];
+    const double tb = next > ta && next < t[k + 1] ? next : t[k + 1];
+    integ.Advance(ta, tb, SaturateCommand(plant, log.u[j]), y);
+    ta = tb;
+  }
 }
 
 ReplayResult ReplayFourWay(const LogData& log, const PlantParams<double>& plant,
@@ -48,7 +72,7 @@ ReplayResult ReplayFourWay(const LogData& log, const PlantParams<double>& plant,
     xs.push_back(y[kFwX]);
     pas.push_back(y[kPa]);
     pbs.push_back(y[kPb]);
-    if (k + 1 < log.rows()) integ->Advance(log.t[k], log.t[k + 1], u, y);
+    if (k + 1 < log.rows()) AdvanceDelayed(log, plant, *integ, k, y);
   }
   const auto [xr, xn] = Fit(xs, log.x);
   const auto [ar, an] = Fit(pas, log.pa);
@@ -81,7 +105,7 @@ ReplayResult Replay(const LogData& log, const PlantParams<double>& plant,
     tr.u_raw.push_back(log.u[k]);
     xs.push_back(y[kX]);
     pcs.push_back(y[kPc]);
-    if (k + 1 < log.rows()) integ->Advance(log.t[k], log.t[k + 1], u, y);
+    if (k + 1 < log.rows()) AdvanceDelayed(log, plant, *integ, k, y);
   }
   const auto [xr, xn] = Fit(xs, log.x);
   const auto [pr, pn] = Fit(pcs, log.pc);

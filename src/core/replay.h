@@ -1,5 +1,6 @@
-// Model validation against a log: the plant driven by the log's command (held row to row) and
-// its supply pressure, from the log's first measured state.
+// Model validation against a log: the plant driven by the log's command (held row to row, and
+// delayed by the plant's valve.delay as simulated) and its supply pressure, from the log's first
+// measured state.
 #pragma once
 
 #include <cmath>

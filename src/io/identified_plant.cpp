@@ -1,5 +1,6 @@
 #include "io/identified_plant.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "io/sha256.h"
@@ -10,9 +11,15 @@ namespace {
 // A number, or null where it is not finite (JSON has no NaN).
 Json FiniteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
+// A sensor's bias ("sensors.pc.bias"), not a plant parameter: written to identification.sensors,
+// so that identification.parameters and .correlation, which tune and check draw plants from,
+// hold plant fields only.
+bool IsSensorKey(const std::string& key) { return key.rfind("sensors.", 0) == 0; }
+
 Json ParametersJson(const IdentificationRecord& id) {
   Json params = Json::object();
   for (const ParamEstimate& pe : id.params) {
+    if (IsSensorKey(pe.key)) continue;
     Json p = {{"value", pe.value}, {"free", pe.free}, {"guess", pe.guess}};
     if (pe.free) {
       p["std"] = FiniteOrNull(pe.std);
@@ -26,15 +33,42 @@ Json ParametersJson(const IdentificationRecord& id) {
   return params;
 }
 
+// The plant parameters' block of the correlation (the marginal of the joint one: the sensor
+// biases' rows and columns left out).
 Json CorrelationJson(const IdentificationRecord& id) {
-  Json matrix = Json::array();
+  Json matrix = Json::array(), names = Json::array();
   for (Eigen::Index i = 0; i < id.correlation.rows(); ++i) {
+    if (IsSensorKey(id.free_keys[i])) continue;
+    names.push_back(id.free_keys[i]);
     Json row = Json::array();
     for (Eigen::Index j = 0; j < id.correlation.cols(); ++j)
-      row.push_back(FiniteOrNull(id.correlation(i, j)));
+      if (!IsSensorKey(id.free_keys[j])) row.push_back(FiniteOrNull(id.correlation(i, j)));
     matrix.push_back(row);
   }
-  return {{"parameters", id.free_keys}, {"matrix", matrix}};
+  return {{"parameters", names}, {"matrix", matrix}};
+}
+
+// identification.sensors: each fitted bias as {"bias", "std", "std_white_residuals", "guess",
+// "correlation": {free parameter: r}} under its channel ("pc", "ps"); null when none is free.
+Json SensorsJson(const IdentificationRecord& id) {
+  Json out = Json::object();
+  for (const ParamEstimate& pe : id.params) {
+    if (!IsSensorKey(pe.key) || !pe.free) continue;
+    Json corr = Json::object();
+    const auto me = std::find(id.free_keys.begin(), id.free_keys.end(), pe.key);
+    const Eigen::Index i = me - id.free_keys.begin();
+    for (std::size_t j = 0; me != id.free_keys.end() && j < id.free_keys.size(); ++j)
+      if (static_cast<Eigen::Index>(j) != i && i < id.correlation.rows())
+        corr[id.free_keys[j]] = FiniteOrNull(id.correlation(i, static_cast<Eigen::Index>(j)));
+    const std::string channel = pe.key.substr(8, pe.key.find('.', 8) - 8);  // "pc", "ps"
+    out[channel] = {{"bias", pe.value},
+                    {"std", FiniteOrNull(pe.std)},
+                    {"std_white_residuals", FiniteOrNull(pe.std_white)},
+                    {"guess", pe.guess},
+                    {"unit", "Pa"},
+                    {"correlation", corr}};
+  }
+  return out.empty() ? Json(nullptr) : out;
 }
 
 // The piston fit's costs, residual statistics (x and p_c, or x, p_a and p_b) and sigma
@@ -126,6 +160,8 @@ Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
   for (const NoiseRatio& n : d.noise)
     noise[n.channel] = {{"residual_rms", n.residual_rms},
                         {"noise_sigma", n.noise_sigma},
+                        {"sensor_noise_sigma", n.sensor_noise},
+                        {"supply_noise_response", n.supply_response},
                         {"ratio", FiniteOrNull(n.ratio)}};
   for (const WhitenessTest& w : d.whiteness)
     white[w.channel] = {{"test", "Ljung-Box"},
@@ -141,6 +177,8 @@ Json DiagnosticsJson(const Diagnostics& d, const ConsistencyLimits& lim) {
   Json out = {{"consistent", d.consistent},
               {"residual_variance", d.residual_variance},
               {"autocorrelation_factor", d.autocorrelation_factor},
+              {"expected_autocorrelation_factor", d.expected_autocorrelation_factor},
+              {"autocorrelation_limit", d.autocorrelation_limit},
               {"noise", noise},
               {"whiteness", white},
               {"validation_nrmse", FiniteOrNull(d.validation_nrmse)},
@@ -205,6 +243,7 @@ Json IdentificationJson(const IdentificationRecord& id) {
   j["hydtune_version"] = HYDTUNE_VERSION;
   j["parameters"] = ParametersJson(id);
   j["correlation"] = CorrelationJson(id);
+  if (Json sensors = SensorsJson(id); !sensors.is_null()) j["sensors"] = sensors;
   const bool four_way = id.plant.configuration == Configuration::kFourWay;
   FitJson(id.fit, id.method.sigma_method, four_way, &j);
   j["method"] = MethodJson(id.fit, id.method);

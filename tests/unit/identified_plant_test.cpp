@@ -46,7 +46,7 @@ IdentificationRecord Record(const PlantParams<double>& plant, const std::string&
   r.logs = {{log, 1000, 750, 1, 0}};
   r.notes = {"a note"};
   r.diagnostics.consistent = false;
-  r.diagnostics.noise = {{"x", 5e-6, 4e-6, 1.25}};
+  r.diagnostics.noise = {{"x", 5e-6, 4e-6, 3e-6, 2.6458e-6, 1.25}};
   r.diagnostics.scores = {{"mass", "x, pc", 30.0, 3.0, 0.5, 6.0, 36.0, 1e-9, 4.0, 40, true}};
   r.diagnostics.suggested_free = {"mass"};
   r.diagnostics.warnings = {"The model is not consistent with the data."};
@@ -117,6 +117,32 @@ TEST(IdentifiedPlant, WrittenFileReadsBackAsAPlantFile) {
   ASSERT_TRUE(back.covariance.has_value()) << back.no_covariance_reason;
   EXPECT_EQ(back.covariance->names.size(), 3u);  // the two fitted and the prior on mass
   EXPECT_EQ(back.identification.at("priors").at("mass").get<std::string>(), "5 %");
+}
+
+// A fitted sensor bias goes to identification.sensors with its sigma and correlations, and out
+// of the plant's parameters and correlation (which tune and check draw plants from): the file
+// reads back with a covariance of the plant parameters only.
+TEST(IdentifiedPlant, SensorBiasesInTheirOwnBlock) {
+  const PlantConfig guess = Guess();
+  const std::string path = ::testing::TempDir() + "/identified_bias.json";
+  IdentificationRecord r = Record(guess.params, kSource + "/models/paper_rig.json");
+  r.params[1].std = 3e-6;
+  r.params.push_back({"sensors.pc.bias", true, 0.0, 0.0, 5e4, 2e3, 1e3});
+  r.free_keys.push_back("sensors.pc.bias");
+  r.correlation = Eigen::MatrixXd{{1.0, -0.4, 0.3}, {-0.4, 1.0, 0.9}, {0.3, 0.9, 1.0}};
+  WriteIdentifiedPlant(path, guess, r, "my_rig", Json::object());
+  const Json id = LoadJsonFile(path).at("identification");
+  const Json& pc = id.at("sensors").at("pc");
+  EXPECT_EQ(pc.at("bias").get<double>(), 5e4);
+  EXPECT_EQ(pc.at("std").get<double>(), 2e3);
+  EXPECT_EQ(pc.at("correlation").at("flow_coefficient").get<double>(), 0.9);
+  EXPECT_FALSE(id.at("sensors").contains("ps"));  // not fitted: not written
+  EXPECT_FALSE(id.at("parameters").contains("sensors.pc.bias"));
+  EXPECT_EQ(id.at("correlation").at("parameters").size(), 2u);
+  EXPECT_EQ(id.at("correlation").at("matrix")[1][0].get<double>(), -0.4);
+  const PlantConfig back = LoadPlantFile(path);
+  ASSERT_TRUE(back.covariance.has_value()) << back.no_covariance_reason;
+  EXPECT_EQ(back.covariance->names.size(), 2u);
 }
 
 TEST(IdentifiedPlant, PlantFileJsonKeepsEveryFrequencyExactly) {

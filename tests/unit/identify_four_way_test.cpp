@@ -146,12 +146,17 @@ TEST(IdentifyFourWay, RecoversBetaFlowCoefficientAndFriction) {
   ASSERT_TRUE(id.validation.ok) << id.validation.error;
   EXPECT_LT(id.validation.replay.fit.x_nrmse_percent, 2.0);
   EXPECT_TRUE(std::isfinite(id.validation.pa_noise_floor_percent));
-  // Score tests ran over the four-way parameters: no dead_volume or leakage (three-way only).
+  // Score tests ran over the four-way parameters: no dead_volume or leakage (three-way only),
+  // nor the p_c sensor's bias (the chambers have their own sensors); the supply's bias is one.
+  bool ps_bias = false;
   for (const ScoreTest& s : id.diagnostics.scores) {
     EXPECT_NE(s.key, "dead_volume");
     EXPECT_NE(s.key, "leakage");
-    EXPECT_EQ(s.channel, s.key.rfind("valve.", 0) == 0 ? "xv" : "x, pa, pb");
+    EXPECT_NE(s.key, "sensors.pc.bias");
+    ps_bias = ps_bias || s.key == "sensors.ps.bias";
+    EXPECT_EQ(s.channel, FindParam(s.key)->valve ? "xv" : "x, pa, pb") << s.key;
   }
+  EXPECT_TRUE(ps_bias);
   const Json j = IdentificationJson(Record(id, o, ""));
   EXPECT_TRUE(j["residual_rms"].contains("pa_Pa"));
   EXPECT_TRUE(j["residual_rms"].contains("pb_Pa"));

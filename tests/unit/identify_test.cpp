@@ -144,6 +144,55 @@ TEST(OutputErrorTest, NoiseFreeConvergesToTruth) {
   EXPECT_TRUE(r.covariance_ok);
 }
 
+// The valve's null offset and the p_c and p_s sensors' biases as free parameters: on noise-free
+// data from a plant with a 5 um null offset, logged through sensors reading p_c 50 kPa high and
+// p_s 30 kPa low, they come back from 0 with the default set (the biases are signed: no bound).
+TEST(OutputErrorTest, NoiseFreeRecoversNullOffsetAndSensorBiases) {
+  PlantParams<double> truth = TruePlant();
+  truth.valve.null_offset = 5e-6;
+  FitRecord rec = SimulatedRecord(truth, 3.0);
+  for (double& p : rec.pc) p += 5e4;
+  for (double& p : rec.ps) p -= 3e4;
+  PlantParams<double> start = truth;
+  start.valve.null_offset = 0.0;
+  start.bulk_modulus *= 1.2;
+  start.flow_coefficient *= 0.9;
+  std::vector<ParamId> free = kDefaultFree;
+  free.insert(free.end(), {ParamId::kNullOffset, ParamId::kPcBias, ParamId::kPsBias});
+  const OutputErrorResult r = OutputErrorFit({rec}, start, free, {});
+  EXPECT_TRUE(r.converged) << r.termination;
+  EXPECT_NEAR(r.plant.valve.null_offset, 5e-6, 0.05e-6);
+  EXPECT_NEAR(r.bias.pc, 5e4, 2e3);
+  EXPECT_NEAR(r.bias.ps, -3e4, 3e3);
+  EXPECT_NEAR(r.plant.bulk_modulus / truth.bulk_modulus, 1.0, 5e-3);
+  EXPECT_NEAR(r.plant.flow_coefficient / truth.flow_coefficient, 1.0, 2e-3);
+  // Held at 0, the biases leave the fit far from the data.
+  std::vector<ParamId> no_bias = kDefaultFree;
+  no_bias.push_back(ParamId::kNullOffset);
+  const OutputErrorResult wrong = OutputErrorFit({rec}, start, no_bias, {});
+  EXPECT_GT(wrong.pc.rms, 20.0 * r.pc.rms);
+}
+
+// The supply's measurement noise in the model of the data: with 10 kPa of noise on the logged
+// p_s only (the plant driven by the true supply, every other channel exact), the residuals of a
+// right model are that noise's response, and the fit's simulated response to a fresh draw of it
+// (ChannelStats::supply_response) predicts their RMS; on a log with no p_s noise it is nil.
+TEST(OutputErrorTest, SupplyNoiseResponsePredictsTheResiduals) {
+  const PlantParams<double> truth = TruePlant();
+  FitRecord rec = SimulatedRecord(truth, 3.0);
+  const OutputErrorResult clean = OutputErrorFit({rec}, truth, kDefaultFree, {});
+  EXPECT_LT(clean.pc.supply_response, 1.0);  // [Pa]: the smooth supply has no noise
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 1e4);
+  for (double& p : rec.ps) p += noise(rng);
+  const OutputErrorResult r = OutputErrorFit({rec}, truth, kDefaultFree, {});
+  ASSERT_TRUE(r.converged) << r.termination;
+  EXPECT_GT(r.pc.rms, 1e3);  // the supply noise shows in p_c
+  EXPECT_NEAR(r.pc.supply_response / r.pc.rms, 1.0, 0.25);
+  EXPECT_NEAR(r.x.supply_response / r.x.rms, 1.0, 0.35);
+  EXPECT_GT(r.pc.expected_acf_sum, 0.5);  // the response is coloured, unlike sensor noise
+}
+
 // A fit Ceres cannot start (a 20 Hz log: RK4 at 2 substeps over 50 ms diverges) is a
 // NumericalError in hydtune's words with the log time where the model left its domain, and
 // nothing of Ceres or glog reaches stderr (it printed "WARNING: Logging before

@@ -3,6 +3,7 @@
 // 1 um of white noise, as the rig's spool sensor.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -107,6 +108,68 @@ TEST(ValveFitTest, HonoursTheCommandDelay) {
   const OutputErrorResult ignored = ValveFit({log}, Start(255.0, 0.6, 0.0), kValvePair, {});
   EXPECT_GT(std::fabs(ignored.plant.valve.natural_frequency / kTrueFrequency - 1.0), 0.1);
   EXPECT_GT(ignored.x.rms, 5.0 * kNoise);
+}
+
+// 4 s at 1 kHz as SpoolLog, with a delay of any length: over each sample the spool sees the
+// commands held since t_j + delay, integrated piece by piece.
+FitRecord SpoolLogDelayed(const PlantParams<double>& p, double delay, unsigned seed) {
+  FitRecord r = SpoolLog(p, 0, seed);  // its t, u and noise draws; x_v recomputed below
+  std::mt19937 rng(seed + 100);
+  std::normal_distribution<double> noise(0.0, kNoise);
+  std::array<double, 2> y = {0.0, 0.0};
+  const double dt = 1e-3;
+  for (std::size_t k = 0; k < r.t.size(); ++k) {
+    r.xv[k] = y[0] + noise(rng);
+    double ta = r.t[k];
+    const double t1 = ta + dt;
+    while (ta < t1 - 1e-15) {
+      const double shifted = (ta - delay) / dt + 1e-9;
+      const long j = std::max(0L, static_cast<long>(std::floor(shifted)));
+      const double tb = std::min(t1, (j + 1) * dt + delay);
+      const double u = r.u[std::min<std::size_t>(j, r.u.size() - 1)];
+      auto f = [&](double, const std::array<double, 2>& s) {
+        return std::array<double, 2>{s[1], SpoolAcceleration(p, s[0], s[1], u)};
+      };
+      y = Rk4Integrate(f, ta, tb, y, 10);
+      ta = tb;
+    }
+  }
+  return r;
+}
+
+// valve.delay free: a 1.4 ms delay (not a whole number of samples) comes back from a start of
+// 0, where the held command's switching instants carry the delay's right derivative, within
+// 0.5 % and 4 sigma, with the valve pair.
+TEST(ValveFitTest, FitsASubSampleDelayFromZero) {
+  const double delay = 1.4e-3;
+  const FitRecord log = SpoolLogDelayed(TrueValve(delay), delay, 3);
+  const std::vector<ParamId> free = {ParamId::kValveFrequency, ParamId::kValveDamping,
+                                     ParamId::kValveDelay};
+  const OutputErrorResult r = ValveFit({log}, Start(255.0, 0.6, 0.0), free, {});
+  ASSERT_TRUE(r.converged) << r.termination;
+  ASSERT_TRUE(r.covariance_ok);
+  EXPECT_NEAR(r.plant.valve.delay / delay, 1.0, 5e-3);
+  EXPECT_LT(std::fabs(r.plant.valve.delay - delay), 4.0 * std::sqrt(r.covariance(2, 2)));
+  EXPECT_NEAR(r.plant.valve.natural_frequency / kTrueFrequency, 1.0, 3e-3);
+  EXPECT_NEAR(r.x.rms / kNoise, 1.0, 0.05);
+}
+
+// The score test of a fixed delay of 0 on that log points to it (a large positive step), and
+// on a log without a delay it does not.
+TEST(ValveFitTest, ScoreTestOfTheDelay) {
+  OutputErrorOptions o;
+  o.score_candidates = {ParamId::kValveDelay};
+  o.score_bandwidth_s = 0.02;
+  const double delay = 1.4e-3;
+  const FitRecord late = SpoolLogDelayed(TrueValve(delay), delay, 4);
+  const OutputErrorResult r = ValveFit({late}, Start(255.0, 0.6, 0.0), kValvePair, o);
+  ASSERT_EQ(r.scores.size(), 1u);
+  EXPECT_GT(r.scores[0].step, 0.0);
+  EXPECT_GT(r.scores[0].z, 10.0);
+  const FitRecord on_time = SpoolLogDelayed(TrueValve(0.0), 0.0, 4);
+  const OutputErrorResult r0 = ValveFit({on_time}, Start(255.0, 0.6, 0.0), kValvePair, o);
+  ASSERT_EQ(r0.scores.size(), 1u);
+  EXPECT_LT(std::fabs(r0.scores[0].z), 3.5);
 }
 
 }  // namespace
