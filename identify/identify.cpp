@@ -109,7 +109,11 @@ void DiagnoseChannels(const OutputErrorResult& vf, bool has_valve, Identificatio
     d.noise.push_back(
         {name, st.rms, n, st.noise_estimate, st.supply_response, n > 0.0 ? st.rms / n : 0.0});
     d.whiteness.push_back(LjungBox(name, st.acf, st.samples));
-    if (name != "xv")
+    // The pressures only: x's response is an integrated, slow walk that the segments' shooting
+    // states absorb in the fit, so its simulated factor over-states a right model's (13.3
+    // against a measured 6.0 on the designed excite log; x's response RMS 1.4 x its residual
+    // with x_v noise, tests/unit/identify_test.cpp); a pressure's is within the segment.
+    if (name != "xv" && name != "x")
       d.expected_autocorrelation_factor =
           std::max(d.expected_autocorrelation_factor, 1.0 + 2.0 * st.expected_acf_sum);
   };
@@ -137,7 +141,8 @@ void DiagnoseChannels(const OutputErrorResult& vf, bool has_valve, Identificatio
 }
 
 // The score tests (d.scores, both fits'), their p-values (one-sided for a parameter at 0 that may
-// not go below it; two-sided for the null offset and the sensor biases, which may) and significance, largest statistic first, and the significant ones' keys.
+// not go below it; two-sided for the null offset and the sensor biases, which may) and
+// significance, largest statistic first, and the significant ones' keys.
 void DiagnoseScores(const ConsistencyLimits& lim, Diagnostics* diagnostics) {
   Diagnostics& d = *diagnostics;
   for (ScoreTest& s : d.scores) {

@@ -93,8 +93,8 @@ struct Diagnostics {
   double residual_variance = 0.0;       // sum r^2 / (N - n), r in noise units
   double autocorrelation_factor = 0.0;  // N / N_eff = 1 + 2 sum rho_k, worst channel
   // The factor a right model would leave, from its simulated residual (sensor noise plus the
-  // supply-noise response, ChannelStats::expected_acf_sum, worst channel), and the limit the
-  // factor is held to: max(ConsistencyLimits::max_autocorrelation_factor, 2 x that).
+  // supply-noise response, ChannelStats::expected_acf_sum, worst pressure channel), and the
+  // limit the factor is held to: max(ConsistencyLimits::max_autocorrelation_factor, 2 x that).
   double expected_autocorrelation_factor = 1.0;
   double autocorrelation_limit = 0.0;
   std::vector<NoiseRatio> noise;        // x, pc (or pa, pb) and, with a valve fit, xv

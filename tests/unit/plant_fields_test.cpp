@@ -300,9 +300,18 @@ TEST(PlantFields, EveryBoundIsEnforcedNamingTheDottedKey) {
 
 TEST(PlantFields, IdentifyFreesFieldsByTheirPlantFileKeys) {
   PlantParams<double> p = DistinctPlant();
+  SensorBias<double> b;
   for (const ParamInfo& info : AllParams()) {
+    if (info.sensor != Sensor::kNone) {  // a sensor's bias: a parameter of the measurement
+      EXPECT_FALSE(FindField(info.key)) << info.key;
+      EXPECT_EQ(&ParamRef(p, b, info.id), info.sensor == Sensor::kPc ? &b.pc : &b.ps);
+      EXPECT_TRUE(info.may_be_negative) << info.key;
+      continue;
+    }
     const auto f = FindField(info.key);
     ASSERT_TRUE(f) << info.key;
+    EXPECT_EQ(&ParamRef(p, b, info.id), &ParamRef(p, info.id)) << info.key;
+    EXPECT_EQ(info.may_be_negative, f->bound == Bound::kFinite) << info.key;
     EXPECT_EQ(&ParamRef(p, info.id), ScalarField(p, info.key)) << info.key;
     EXPECT_EQ(info.strictly_positive, f->bound == Bound::kPositive) << info.key;
     // tune varies every three-way one; leakage_internal is four-way only (no tune there yet).
