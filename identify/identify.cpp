@@ -388,6 +388,13 @@ std::optional<Identification> RefitWith(const AutoData& data, const ScoreTest& s
   return trial;
 }
 
+// On a four-way plant the valve's null offset passes a flow between the chambers as the internal
+// leakage does (correlated 0.998 on the four-way case's log), and its one-step refit left less
+// misfit than the leakage that was the truth: --free auto does not add it there (--free can).
+bool NotAnAutoCandidate(const PlantParams<double>& plant, const std::string& key) {
+  return plant.configuration == Configuration::kFourWay && key == "valve.null_offset";
+}
+
 // One step of --free auto: the largest significant scores not refused before are refitted (up
 // to o.auto_trials of them, the score being a one-step linearisation) and the one that leaves
 // the least misfit in noise units, sum over channels of (residual RMS / noise)^2, is returned.
@@ -403,6 +410,7 @@ std::optional<Identification> AutoTrials(const AutoData& data, const Identificat
     if (tried >= o.auto_trials) break;
     if (!s.significant || std::find(refused->begin(), refused->end(), s.key) != refused->end())
       continue;
+    if (NotAnAutoCandidate(prev.plant, s.key)) continue;
     ++tried;
     std::string why;
     std::optional<Identification> trial = RefitWith(data, s, prev, o, &why);
