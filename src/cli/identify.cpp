@@ -33,6 +33,7 @@ struct IdentifyArgs {
   std::vector<std::string> logs, free, priors;  // priors: "mass=5%"
   double segment_s = 0.1;
   int substeps = 2;
+  int max_iterations = OutputErrorOptions{}.max_iterations;
   bool no_plots = false, skip_bad_rows = false, no_report = false;
   std::uint64_t seed = 1;
 };
@@ -50,8 +51,13 @@ void PrintDiagnostics(const Identification& r) {
   std::printf("\ndiagnostics: %s\n", d.consistent ? "consistent with the noise"
                                                    : "NOT consistent with the noise");
   for (const NoiseRatio& n : d.noise)
-    std::printf("  %-3s residual RMS %.4g, noise %.4g: ratio %.3f\n", n.channel.c_str(),
-                n.residual_rms, n.noise_sigma, n.ratio);
+    std::printf("  %-3s residual RMS %.4g, noise %.4g (sensor %.4g, supply noise response %.4g): "
+                "ratio %.3f\n",
+                n.channel.c_str(), n.residual_rms, n.noise_sigma, n.sensor_noise,
+                n.supply_response, n.ratio);
+  std::printf("  autocorrelation factor %.3f (right model %.3f, limit %.3g)\n",
+              d.autocorrelation_factor, d.expected_autocorrelation_factor,
+              d.autocorrelation_limit);
   for (const WhitenessTest& w : d.whiteness)
     std::printf("  %-3s Ljung-Box Q(%d) = %.4g, p = %.3g\n", w.channel.c_str(), w.lags,
                 w.statistic, w.p_value);
@@ -207,9 +213,13 @@ IdentifyOptions Options(const IdentifyArgs& a, const PlantConfig& guess, bool fr
   o.seed = a.seed;
   o.output_error.segment_s = a.segment_s;
   o.output_error.substeps = a.substeps;
+  o.output_error.max_iterations = a.max_iterations;
   o.progress = [](const FitProgress& p) {
-    std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %.6g\n", p.elapsed_s, p.stage.c_str(),
-                 p.iteration, p.cost);
+    // A cost that is not finite is never printed as "nan": the stage then fails by name.
+    char cost[32] = "not finite";
+    if (std::isfinite(p.cost)) std::snprintf(cost, sizeof cost, "%.6g", p.cost);
+    std::fprintf(stderr, "[%8.2f s] %-28s iter %3d  cost %s\n", p.elapsed_s, p.stage.c_str(),
+                 p.iteration, cost);
   };
   o.output_error.interrupt = sigint;
   return o;
@@ -323,6 +333,11 @@ Action AddIdentify(CLI::App& app) {
       ->capture_default_str();
   s->add_option("--substeps", args->substeps, "RK4 steps per sample interval in the fit")
       ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  s->add_option("--max-iterations", args->max_iterations,
+                "iteration limit of each solver stage (Ceres max_num_iterations): the "
+                "output-error and valve fits' passes and their refits")
+      ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   s->add_option("--out", args->out, "identified plant file (JSON)")->required();
   s->add_option("--name", args->name,
