@@ -84,7 +84,7 @@ void CheckChamber(const LogData& log, const PlantParams<double>& p, const std::v
                     column + " is below " + Num(std::min(0.0, p.tank_pressure)) +
                         " Pa gauge by more than " + Num(kNoiseSigmas) + " noise sigmas (" +
                         Num(s) + " Pa each), lowest " + Num(pc[r->worst]) + " Pa at t = " +
-                        Num(log.t[r->worst]) + " s (" + Duration(log, *r) + ")"});
+                        Num(log.t[r->worst]) + " s (" + Duration(log, *r) + ")", ""});
   }
   const double sp = log.ps.empty() ? 0.0 : NoiseOf(log.ps);
   const double margin = kNoiseSigmas * std::hypot(s, sp);
@@ -96,7 +96,7 @@ void CheckChamber(const LogData& log, const PlantParams<double>& p, const std::v
                         " by more than " + Num(margin) + " Pa (" + Num(kNoiseSigmas) +
                         " sigmas of their noise), highest " + Num(pc[r->worst]) +
                         " Pa against " + Num(supply(r->worst)) + " Pa at t = " +
-                        Num(log.t[r->worst]) + " s (" + Duration(log, *r) + ")"});
+                        Num(log.t[r->worst]) + " s (" + Duration(log, *r) + ")", ""});
   }
 }
 
@@ -109,12 +109,12 @@ void CheckStroke(const LogData& log, const PlantParams<double>& p,
     out->push_back({"hits the retracted end stop", "x", log.t[r->begin],
                     "x - L = " + Num(ext(r->worst)) + " m at t = " + Num(log.t[r->worst]) +
                         " s, within " + Num(tol) + " m (4 noise sigmas) of the cushion " +
-                        Num(p.end_stops.cushion) + " m or past it (" + Duration(log, *r) + ")"});
+                        Num(p.end_stops.cushion) + " m or past it (" + Duration(log, *r) + ")", ""});
   if (const auto r = FirstRun(log.rows(), [&](std::size_t k) { return ext(k) - hi; }))
     out->push_back({"hits the extended end stop", "x", log.t[r->begin],
                     "x - L = " + Num(ext(r->worst)) + " m at t = " + Num(log.t[r->worst]) +
                         " s, within " + Num(tol) + " m (4 noise sigmas) of the stroke " +
-                        Num(p.stroke) + " m or past it (" + Duration(log, *r) + ")"});
+                        Num(p.stroke) + " m or past it (" + Duration(log, *r) + ")", ""});
 }
 
 // The times at which the command reaches one spool limit after the other.
@@ -149,7 +149,7 @@ void CheckLimitCycle(const LogData& log, const PlantParams<double>& p,
                   "the command swings between the spool limits (+-" + Num(p.valve.spool_limit) +
                       " m) " + std::to_string(sw.size() - first) + " times from t = " +
                       Num(sw[first]) + " s to the end, about " + Num(0.5 / half) +
-                      " Hz: the loop oscillates on the valve's saturation"});
+                      " Hz: the loop oscillates on the valve's saturation", ""});
 }
 
 }  // namespace
