@@ -109,7 +109,8 @@ void CheckStroke(const LogData& log, const PlantParams<double>& p,
     out->push_back({"hits the retracted end stop", "x", log.t[r->begin],
                     "x - L = " + Num(ext(r->worst)) + " m at t = " + Num(log.t[r->worst]) +
                         " s, within " + Num(tol) + " m (4 noise sigmas) of the cushion " +
-                        Num(p.end_stops.cushion) + " m or past it (" + Duration(log, *r) + ")", ""});
+                        Num(p.end_stops.cushion) + " m or past it (" + Duration(log, *r) + ")",
+                    ""});
   if (const auto r = FirstRun(log.rows(), [&](std::size_t k) { return ext(k) - hi; }))
     out->push_back({"hits the extended end stop", "x", log.t[r->begin],
                     "x - L = " + Num(ext(r->worst)) + " m at t = " + Num(log.t[r->worst]) +
