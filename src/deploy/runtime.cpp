@@ -194,24 +194,26 @@ std::string FaultNames(unsigned faults) {
   return out;
 }
 
-double Runtime::Elapsed(double t) const noexcept {
-  if (!have_t_ || !std::isfinite(t)) return dt_;
-  const double e = t - last_t_;
+double Runtime::Interval(double t0, double t, double max_periods) const noexcept {
+  if (!std::isfinite(t)) return dt_;
+  const double e = t - t0;
   if (!(e > 0.0) || std::fabs(e - dt_) <= 1e-6 * dt_) return dt_;
-  return std::fmin(e, kMaxElapsedPeriods * dt_);
+  return std::fmin(e, max_periods * dt_);
 }
 
-unsigned Runtime::SensorFaults(const RigMeasurement& m, double elapsed) noexcept {
+unsigned Runtime::SensorFaults(const RigMeasurement& m, double t) noexcept {
   unsigned f = kFaultNone;
   if (o_.min_supply_fraction > 0.0 && m.ps < o_.min_supply_fraction * model_.supply_pressure)
     f |= kFaultSupplyLoss;
-  if (have_x_ && max_step_ > 0.0 && std::fabs(m.x - last_x_) > max_step_ * (elapsed / dt_)) {
+  const double since = have_x_ ? Interval(last_x_t_, t, HUGE_VAL) : dt_;
+  if (have_x_ && max_step_ > 0.0 && std::fabs(m.x - last_x_) > max_step_ * (since / dt_)) {
     f |= kFaultPositionJump;  // not accepted: the next sample is compared with the last good x
   } else {
     const bool open = std::fabs(m.xv - null_) > spool_open_;
     same_x_ = (have_x_ && m.x == last_x_ && open) ? same_x_ + 1 : 0;
     if (o_.frozen_samples > 0 && same_x_ >= o_.frozen_samples) frozen_ = true;
     last_x_ = m.x;
+    last_x_t_ = t;
     have_x_ = true;
   }
   if (frozen_) f |= kFaultFrozenPosition;
@@ -258,10 +260,10 @@ unsigned Runtime::Check(const RigMeasurement& m, const SignalSample& ref) const 
 
 Command Runtime::Step(double t, const RigMeasurement& m, const SignalSample& ref) noexcept {
   Command c;
-  const double elapsed = Elapsed(t);
+  const double elapsed = have_t_ ? Interval(last_t_, t, kMaxElapsedPeriods) : dt_;
   if (std::isfinite(t)) last_t_ = t, have_t_ = true;
   c.faults = Check(m, ref);
-  if (!c.faults) c.faults |= SensorFaults(m, elapsed);
+  if (!c.faults) c.faults |= SensorFaults(m, t);
   double u = safe_u_;
   bool stepped = false, replaced = false;
   if (!c.faults) {

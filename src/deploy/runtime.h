@@ -93,8 +93,9 @@ class Runtime {
   // velocities; when the rate limit changes its (saturated) command, the law is told the one
   // applied (Controller::CommandApplied), so that its observer predicts with it.
   // t [s]: the sample's time. The interval since the previous Step's t is the one the law,
-  // the rate limit and the position-jump check use (Elapsed): a late sample after lost
-  // periods predicts, limits and compares over the time that actually passed.
+  // the rate limit use, and the position-jump check allows for the time since the latest
+  // accepted x: a late sample after lost periods predicts, limits and compares over the time
+  // that actually passed.
   Command Step(double t, const RigMeasurement& m, const SignalSample& reference) noexcept;
   // One sample from a set-point [m] (absolute length, held until the next sample): the
   // prefilter's state at t gives the reference and its derivatives for Step, then the filter
@@ -139,13 +140,15 @@ class Runtime {
   void LoadLaw(const std::string& file, ObjectReader& root, const std::string& use);
   void SetFaultThresholds(const RuntimeOptions& o);
 
-  // The sensor-fault checks of the latest sample over `elapsed` [s] (updates their history).
-  unsigned SensorFaults(const RigMeasurement& m, double elapsed) noexcept;
-  // The interval since the previous Step's t [s]: the sample period on the first Step, when t
-  // does not advance or is not finite, or within 1 ppm of the period (a timestamp's rounding);
-  // else t - t_prev, at most kMaxElapsedPeriods periods.
-  double Elapsed(double t) const noexcept;
-  static constexpr double kMaxElapsedPeriods = 50.0;
+  // The sensor-fault checks of the sample at t (updates their history). The position-jump
+  // bound grows with the time since the last accepted x, so that a stall of the loop while the
+  // load moves is not a jump that latches.
+  unsigned SensorFaults(const RigMeasurement& m, double t) noexcept;
+  // The interval from t0 to t [s]: the sample period when t does not advance past t0 or is not
+  // finite, or within 1 ppm of the period (a timestamp's rounding); else t - t0, at most
+  // `max_periods` periods.
+  double Interval(double t0, double t, double max_periods) const noexcept;
+  static constexpr double kMaxElapsedPeriods = 50.0;  // the law's interval after a stall
 
   std::unique_ptr<Controller> law_;
   PlantParams<double> model_;
@@ -154,6 +157,7 @@ class Runtime {
   double max_step_ = 0.0, spool_open_ = 0.0;  // resolved fault thresholds [m]
   double last_x_ = 0.0;                        // the latest accepted x [m]
   double last_t_ = 0.0;                        // the previous Step's t [s]
+  double last_x_t_ = 0.0;                      // t of the latest accepted x [s]
   bool have_t_ = false;
   bool have_x_ = false, frozen_ = false;
   int same_x_ = 0;                             // samples with x unchanged and the spool open

@@ -200,9 +200,10 @@ struct LostPeriodsRun {
   long faults = 0;
   double rms = 0.0;  // tracking error over the last second [m]
 };
-LostPeriodsRun RunLosingPeriods(long every, bool tell_time) {
+LostPeriodsRun RunLosingPeriods(long every, long lost, bool tell_time,
+                                const RuntimeOptions& o = {}) {
   const auto p = PaperRig();
-  Runtime rt = Runtime::Load(WriteControllerFile());
+  Runtime rt = Runtime::Load(WriteControllerFile(), "controller", o);
   const double dt = rt.sample_period(), x0 = p.retracted_length + 0.10;
   const auto ref = MakeSine(0.005, 6.0, 0.0, x0);
   State<double> y = Equilibrium(p, x0, p.supply_pressure);
@@ -215,7 +216,7 @@ LostPeriodsRun RunLosingPeriods(long every, bool tell_time) {
     const double t = k * dt;
     const Command c = rt.Step(tell_time ? t : told * dt, Rig(y, p.supply_pressure), ref->Eval(t));
     r.faults += c.faults != kFaultNone;
-    const long periods = (k % every == every - 1) ? 4 : 1;
+    const long periods = (k % every == every - 1) ? lost : 1;
     plant->Advance(t, t + periods * dt, c.u, y);
     k += periods - 1;
     const double e = y[kX] - ref->Value(t + periods * dt);
@@ -226,14 +227,29 @@ LostPeriodsRun RunLosingPeriods(long every, bool tell_time) {
 }
 
 TEST(Deploy, LostPeriodsKeepTheLoopTracking) {
-  const LostPeriodsRun clean = RunLosingPeriods(1L << 30, true);
-  const LostPeriodsRun told = RunLosingPeriods(97, true), untold = RunLosingPeriods(97, false);
+  const LostPeriodsRun clean = RunLosingPeriods(1L << 30, 1, true);
+  const LostPeriodsRun told = RunLosingPeriods(97, 4, true), untold = RunLosingPeriods(97, 4, false);
   std::printf("6 Hz sine RMS: no lost periods %.3e m; 4 ms late every 97th: %.3e m (told the "
               "time), %.3e m (one period assumed)\n", clean.rms, told.rms, untold.rms);
   EXPECT_EQ(clean.faults, 0);
   EXPECT_EQ(told.faults, 0);
   EXPECT_LT(told.rms, 1.5 * clean.rms);
   EXPECT_GT(untold.rms, 3.0 * clean.rms);
+}
+
+// The position-jump bound allows for the time since the last accepted x. With a tight bound
+// (0.5 mm per period; the 6 Hz, 5 mm sine moves at most 0.19 mm per period) a sample 4 ms late
+// moved 0.76 mm: told the time, no fault; told one period, it is a jump, and since every later
+// sample is compared with the last accepted x, the fault persists until the sine comes back.
+TEST(Deploy, ALateSampleIsNoPositionJump) {
+  RuntimeOptions o;
+  o.max_position_step = 5e-4;
+  const LostPeriodsRun told = RunLosingPeriods(97, 4, true, o);
+  const LostPeriodsRun untold = RunLosingPeriods(97, 4, false, o);
+  std::printf("faulted samples with a 0.5 mm jump bound: %ld told the time, %ld told one "
+              "period\n", told.faults, untold.faults);
+  EXPECT_EQ(told.faults, 0);
+  EXPECT_GT(untold.faults, 0);
 }
 
 TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
