@@ -1,7 +1,7 @@
 /* A real-time control loop on hydtune's C ABI (hydtune_runtime.h), as a rig program runs it.
  *
  *   hydtune_rt_loop [CONTROLLER.json] [--seconds S] [--fifo PRIO] [--mlockall]
- *                   [--max-misses N] [--csv FILE]
+ *                   [--max-misses N] [--csv FILE] [--lockstep]
  *
  * A periodic thread at the controller's rate (1 / hydtune_runtime_sample_period) wakes on an
  * absolute CLOCK_MONOTONIC deadline (clock_nanosleep TIMER_ABSTIME: no drift, no accumulated
@@ -11,7 +11,10 @@
  * missed its deadline; N misses in a row (--max-misses, default 5; 0 = never) command the safe
  * spool and stop the loop (exit 4). After a late wake-up the loop skips the periods it lost
  * instead of running them back to back; the simulated rig runs through them under the command
- * it holds, as a real one would.
+ * it holds, as a real one would. --lockstep keeps the simulated rig and the runtime's t one
+ * period per cycle whatever the wake-up (the wall-clock schedule still skips): the closed loop is then the same on a
+ * loaded machine as on an idle one, while late wake-ups are still measured and counted (the
+ * CTest runs so; a stall of the loop on a shared machine is not a property of the program).
  *
  * The rig sits behind two functions, rig_read (measurement source) and rig_write (command sink):
  * by default a simulated three-way rig (the paper's plant, RK4 at 4 sub-steps per sample);
@@ -113,7 +116,7 @@ static void rig_write(void* ctx, double u, double dt) {
 typedef struct {
   const char* controller;
   double seconds;
-  int fifo, lock, max_misses;
+  int fifo, lock, max_misses, lockstep;
   const char* csv;
 } options;
 
@@ -194,6 +197,7 @@ static void* loop_thread(void* arg) {
        * wait for a late controller: it moves on under the command it holds. */
       while (ns_between(&next, &now) > period) {
         add_ns(&next, period);
+        if (l->o.lockstep) continue; /* the wall clock skips; t and the rig do not */
         ++k;
         rig_advance(&rig, dt);
       }
@@ -231,7 +235,7 @@ static void report(const char* what, long* v, long n, long bucket) {
 static int parse(int argc, char** argv, options* o) {
   o->controller = NULL;
   o->seconds = 10.0;
-  o->fifo = 0, o->lock = 0, o->max_misses = 5;
+  o->fifo = 0, o->lock = 0, o->max_misses = 5, o->lockstep = 0;
   o->csv = NULL;
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
@@ -239,6 +243,7 @@ static int parse(int argc, char** argv, options* o) {
     if (!strcmp(a, "--seconds") && more) o->seconds = atof(argv[++i]);
     else if (!strcmp(a, "--fifo") && more) o->fifo = atoi(argv[++i]);
     else if (!strcmp(a, "--mlockall")) o->lock = 1;
+    else if (!strcmp(a, "--lockstep")) o->lockstep = 1;
     else if (!strcmp(a, "--max-misses") && more) o->max_misses = atoi(argv[++i]);
     else if (!strcmp(a, "--csv") && more) o->csv = argv[++i];
     else if (a[0] != '-' && !o->controller) o->controller = a;
@@ -275,7 +280,7 @@ int main(int argc, char** argv) {
   memset(&l, 0, sizeof l);
   if (parse(argc, argv, &l.o) != 0) {
     fprintf(stderr, "usage: %s CONTROLLER.json [--seconds S] [--fifo PRIO] [--mlockall] "
-                    "[--max-misses N] [--csv FILE]\n", argv[0]);
+                    "[--max-misses N] [--csv FILE] [--lockstep]\n", argv[0]);
     return 2;
   }
   l.rt = hydtune_runtime_load(l.o.controller, "controller", error, sizeof error);

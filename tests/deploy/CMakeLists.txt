@@ -81,12 +81,13 @@ if(TARGET hydtune_python)
 endif()
 
 # The real-time loop example (examples/rt_loop.c): 10 s at the controller's 1 kHz on the
-# simulated rig, with worked example 1's tuned file. It passes on the load settling, not on the
-# deadlines: the watchdog trips only at 50 misses in a row (a machine shared with builds misses
-# single deadlines; a hung loop misses them all).
+# simulated rig, with worked example 1's tuned file, in lockstep (the rig and t advance one
+# period per cycle, so a stall of this shared machine does not run the rig open loop). It passes
+# on the load settling, not on the deadlines: the watchdog trips only at 50 misses in a row (a
+# machine shared with builds misses single deadlines; a hung loop misses them all).
 add_test(NAME deploy_rt_loop
          COMMAND hydtune_rt_loop ${PROJECT_SOURCE_DIR}/experiments/tuned/tune_backstepping.controller.json
-                 --seconds 10 --max-misses 50)
+                 --seconds 10 --max-misses 50 --lockstep)
 set_tests_properties(deploy_rt_loop PROPERTIES LABELS slow)
 if(TARGET hydtune_python)
   add_test(NAME deploy_bode_example
