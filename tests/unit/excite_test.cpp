@@ -166,7 +166,7 @@ TEST(Excitation, PlayedFileGivesTheDesignsPrediction) {
 // relative step of 1e-3 forward and central differences gave sigmas 2x apart on this design.
 TEST(Excitation, BacksteppingSensitivitiesAgreeForwardAndCentral) {
   tune::ExciteSetup s = PdSetup();
-  const Json ref = {{"file", hydtune::test::Source("/experiments/tuned/tune_identified.controller.json")},
+  const Json ref = {{"file", hydtune::test::Source("/experiments/examples/excite/rig_controller.json")},
                     {"use", "controller"}};
   s.controller = ControllerConfigFromJson(ObjectReader(ref, "ctl", ""), s.plant, ".");
   s.sensors = RigSensors();
