@@ -5,6 +5,7 @@
 #include <string>
 #include <utility>
 
+#include "core/signals.h"
 #include "core/simulate.h"
 
 namespace hydtune {
@@ -37,6 +38,9 @@ struct RunMetrics {
 
 struct StepSpec {
   double time, initial, final_value;  // raw step (absolute lengths)
+  // Its prefilter (w/(s+w))^order, for the report's description of the reference.
+  double bandwidth = kSmoothStepBandwidth;  // w [rad/s]
+  int order = kSmoothStepOrder;
 };
 
 RunMetrics ComputeMetrics(const std::string& name, const RunTrace& tr,

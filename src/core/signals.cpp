@@ -486,6 +486,27 @@ std::unique_ptr<Signal> MakeSine(double a, double f, double ph, double off) {
 std::unique_ptr<Signal> MakeSmoothStep(double t0, double a, double w, int order) {
   return std::make_unique<SmoothStep>(t0, a, w, order);
 }
+namespace {
+double ErlangCdf(double wt, int order) {
+  double term = 1.0, sum = 1.0;
+  for (int k = 1; k < order; ++k) sum += (term *= wt / k);
+  return 1.0 - std::exp(-wt) * sum;
+}
+// The wt at which the step response reaches `level` (bisection; the CDF rises monotonically).
+double ErlangQuantile(double level, int order) {
+  double lo = 0.0, hi = 10.0 * order + 50.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (ErlangCdf(mid, order) < level ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
+
+double SmoothStepRiseTime(double w, int order) {
+  return (ErlangQuantile(0.9, order) - ErlangQuantile(0.1, order)) / w;
+}
+
 std::unique_ptr<Signal> MakeHeld(std::vector<double> t, std::vector<double> v) {
   return std::make_unique<Held>(std::move(t), std::move(v));
 }

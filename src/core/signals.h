@@ -44,6 +44,9 @@ inline constexpr double kSmoothStepBandwidth = 50.0;  // w [rad/s]
 inline constexpr int kSmoothStepOrder = 7, kSmoothStepMinOrder = 6, kSmoothStepMaxOrder = 12;
 std::unique_ptr<Signal> MakeSmoothStep(double t0, double amplitude, double bandwidth_rad_s,
                                        int order);
+// The prefilter's step response 1 - exp(-w t) sum_{k<order} (w t)^k / k! (an Erlang
+// distribution): the time from its 10 % to its 90 % [s] (order 7 at 50 rad/s: 0.133 s).
+double SmoothStepRiseTime(double bandwidth_rad_s, int order);
 // Values held from each t[i] to t[i+1] (zero-order hold, as a logged p_s); derivatives are 0.
 std::unique_ptr<Signal> MakeHeld(std::vector<double> t, std::vector<double> values);
 std::unique_ptr<Signal> MakeSum(std::vector<std::unique_ptr<Signal>> terms);

@@ -90,6 +90,9 @@ void ReadReference(ObjectReader& o, bool dither_beside, const std::string& base_
     st.time = peek.NonNegative("time", Dimension::kTime, 0.0);
     st.initial = peek.Number("offset", Dimension::kLength, 0.0);
     st.final_value = st.initial + peek.Number("amplitude", Dimension::kLength);
+    st.bandwidth = peek.Positive("bandwidth", Dimension::kFrequency, kSmoothStepBandwidth);
+    st.order = static_cast<int>(
+        peek.Integer("order", kSmoothStepOrder, kSmoothStepMinOrder, kSmoothStepMaxOrder));
     p.step_ext = st;
   }
   p.reference_ext = SignalFromJson(o, Dimension::kLength, base_dir);
@@ -189,7 +192,8 @@ RunSettings Resolve(const PendingSettings& p, const PlantParams<double>& plant, 
   terms.push_back(MakeConstant(L));
   s.reference = MakeSum(std::move(terms));
   if (p.step_ext)
-    step = StepSpec{p.step_ext->time, L + p.step_ext->initial, L + p.step_ext->final_value};
+    step = StepSpec{p.step_ext->time, L + p.step_ext->initial, L + p.step_ext->final_value,
+                    p.step_ext->bandwidth, p.step_ext->order};
   if (s.metrics_window && s.metrics_window->second > s.duration + 1e-12)
     r.Fail("metrics_window", "window ends after the run's duration");
   if (!(s.jitter.amplitude < 0.5 / s.sample_rate))

@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "io/replace_file.h"
@@ -15,14 +16,16 @@ extern char** environ;
 
 namespace hydtune {
 
-int RunProgram(const std::vector<std::string>& argv) {
+int RunProgram(const std::vector<std::string>& argv, const std::string& stderr_file) {
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO,
+                                   stderr_file.empty() ? "/dev/null" : stderr_file.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid;
   const int rc = posix_spawnp(&pid, args[0], &fa, nullptr, args.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
@@ -41,20 +44,49 @@ std::string GnuplotQuote(const std::string& s) {
   return o + "'";
 }
 
+std::string SummarizeGnuplotError(const std::string& err) {
+  // gnuplot's message is its last line that is neither blank nor the echoed script line nor
+  // the caret under it: "\"x.gp\" line 12: all points y value undefined!".
+  std::istringstream in(err);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    const auto b = line.find_first_not_of(" \t^");
+    if (b == std::string::npos) continue;
+    if (line.find("line ") != std::string::npos && line.find(':') != std::string::npos)
+      last = line.substr(line.find(':', line.find("line ")) + 1);
+    else if (last.empty() || line.rfind("warning", b) == b)
+      last = line.substr(b);
+  }
+  const auto b = last.find_first_not_of(" ");
+  last = b == std::string::npos ? "" : last.substr(b);
+  while (!last.empty() && (last.back() == '!' || last.back() == ' ')) last.pop_back();
+  if (last.find("undefined") != std::string::npos || last.find("no valid points") != std::string::npos)
+    return "no finite points to draw (" + last + ")";
+  if (last.size() > 160) last = last.substr(0, 157) + "...";
+  return last.empty() ? "no message" : last;
+}
+
 std::optional<std::string> RunGnuplot(const std::string& script_text, const std::string& tmp_svg,
                                       const std::string& svg) {
   const std::string script = svg + ".tmp." + std::to_string(getpid()) + ".gp";
+  const std::string err_file = script + ".err";
   {
     std::ofstream f(script);
     f << script_text;
     if (!f) return "plot skipped: cannot write " + script;
   }
-  const int rc = RunProgram({"gnuplot", script});
+  const int rc = RunProgram({"gnuplot", script}, err_file);
   std::remove(script.c_str());
+  std::string err;
+  {
+    std::ifstream f(err_file);
+    err.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  std::remove(err_file.c_str());
   if (rc != 0) {
     std::remove(tmp_svg.c_str());
     return rc < 0 ? "plot skipped: gnuplot is not installed (apt-get install gnuplot-nox)"
-                  : "plot skipped: gnuplot failed on " + svg;
+                  : "plot skipped: gnuplot failed on " + svg + ": " + SummarizeGnuplotError(err);
   }
   if (ReplaceFile(tmp_svg, svg) != 0) {
     std::remove(tmp_svg.c_str());
@@ -121,13 +153,14 @@ std::optional<std::string> PlotRun(const RunTrace& tr, const PlantParams<double>
     << "set output " << GnuplotQuote(tmp_svg) << "\n"
     << "set datafile separator ','\n"
     << "set multiplot layout 3,1 title " << GnuplotQuote(title) << "\n"
-    << "set grid\nset key top right\n"
+    << "set grid\nset key below horizontal\n"
     << "set ylabel 'extension x - L [mm]'\n"
     << "set arrow 1 from " << w0 << ", graph 0 to " << w0 << ", graph 1 nohead dt 2 lw 1.5 lc rgb 'red'\n"
     << "set arrow 2 from " << w1 << ", graph 0 to " << w1 << ", graph 1 nohead dt 2 lw 1.5 lc rgb 'red'\n"
     << "plot " << GnuplotQuote(csv) << " every ::1 using 1:(($" << col("ref") << "-" << L
     << ")*1e3) with lines lw 2 title 'reference', '' every ::1 using 1:(($" << col("x") << "-"
-    << L << ")*1e3) with lines title 'x (red: metrics window)'\n"
+    << L << ")*1e3) with lines lc rgb '#009e73' title 'x', NaN with lines dt 2 lw 1.5 lc rgb 'red' "
+    << "title 'metrics window " << w0 << " - " << w1 << " s (red dashed)'\n"
     << "unset arrow\n"
     << "set ylabel 'error x - x_ref [mm]'\nset xrange [" << w0 << ":" << w1 << "]\n"
     << "plot " << GnuplotQuote(csv) << " every ::1 using 1:(($" << col("x") << "-$" << col("ref")

@@ -37,7 +37,11 @@ std::optional<std::string> RunGnuplot(const std::string& script_text, const std:
 std::string GnuplotQuote(const std::string& s);
 
 // Runs a program with arguments, no shell; returns its exit status (-1 if it cannot start).
-int RunProgram(const std::vector<std::string>& argv);
+// Its stderr goes to `stderr_file` (created or truncated), or nowhere when that is empty.
+int RunProgram(const std::vector<std::string>& argv, const std::string& stderr_file = "");
+// gnuplot's error text summarised to one line: its own message without the echoed script line
+// ("no finite points to draw (...)" when every point was undefined).
+std::string SummarizeGnuplotError(const std::string& err);
 
 // Stacked panels sharing a layout (one figure), for analyze's Bode, margin and pole plots.
 // Data go inline (gnuplot datablocks); `extra` holds raw gnuplot `set` lines for one panel

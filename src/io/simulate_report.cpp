@@ -1,6 +1,7 @@
 #include "io/simulate_report.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 
 #include "io/report.h"
@@ -22,9 +23,35 @@ std::string Percent(const Json& v) {
   return v.is_number() ? report::Num(100.0 * v.get<double>(), "%.2f") : Value(v);
 }
 
-std::vector<report::Table> RunTables(const Json& runs) {
+const RunConfig* FindRun(const ExperimentConfig& e, const std::string& name) {
+  for (const RunConfig& r : e.runs)
+    if (r.name == name) return &r;
+  return nullptr;
+}
+
+// Residual motion (half the peak-to-peak of x over the window) means something only while the
+// reference holds still: for a moving reference it is the reference's own motion.
+std::string ResidualMotion(const Json& run, const RunConfig* rc) {
+  const bool holding = rc && rc->settings.reference && rc->settings.reference->IsConstant();
+  if (holding) return Value(run.value("residual_motion_m", Json()));
+  return report::Styled("n", "&ndash; <small>(moving reference)</small>");
+}
+
+// A step reference as the plant sees it: the raw step through its prefilter, with the
+// prefilter's own 10-90 % rise, computed from the step's parameters.
+std::string StepReference(const StepSpec& st) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "step %.4g mm at %.4g s through (%g/(s+%g))^%d: 10&ndash;90 %% rise %.3g s",
+                1e3 * (st.final_value - st.initial), st.time, st.bandwidth, st.bandwidth,
+                st.order, SmoothStepRiseTime(st.bandwidth, st.order));
+  return buf;
+}
+
+std::vector<report::Table> RunTables(const Json& runs, const ExperimentConfig& e) {
   report::Table t;
-  t.caption = "Runs (metrics over each run's metrics window; SI units as in metrics.json)";
+  t.caption = "Runs (metrics over each run's metrics window; SI units as in metrics.json; "
+              "residual motion only where the reference holds still)";
   t.header = {"run", "controller", "window [s]", "RMS error [m]", "max error [m]",
               "saturation [%]", "residual motion [m]", "early RMS error [m]"};
   const bool lag = AnyHas(runs, "phase_lag_deg"), amp = AnyHas(runs, "amplitude_ratio");
@@ -33,6 +60,7 @@ std::vector<report::Table> RunTables(const Json& runs) {
   if (lag) t.header.push_back("phase lag [deg]");
   if (amp) t.header.push_back("amplitude ratio");
   if (force) t.header.push_back("force RMS error [N]");
+  if (step) t.header.push_back("reference (as the plant sees it)");
   report::Table st, at;
   st.caption = "Step response (against the raw step's final value)";
   st.header = {"run", "rise time [s]", "overshoot [%]", "settling time [s]", "settled",
@@ -43,15 +71,17 @@ std::vector<report::Table> RunTables(const Json& runs) {
   for (const auto& r : runs) {
     const Json& w = r.value("metrics_window_s", Json::array());
     const std::string name = Escape(r.value("name", ""));
+    const RunConfig* rc = FindRun(e, r.value("name", ""));
     std::vector<std::string> row = {
         name, Escape(r.value("controller", "")),
         w.size() == 2 ? Value(w[0], "%g") + " &ndash; " + Value(w[1], "%g") : "-",
         Value(r.value("rms_error_m", Json())), Value(r.value("max_error_m", Json())),
         Percent(r.value("saturation_fraction", Json())),
-        Value(r.value("residual_motion_m", Json())), Value(r.value("early_rms_error_m", Json()))};
+        ResidualMotion(r, rc), Value(r.value("early_rms_error_m", Json()))};
     if (lag) row.push_back(Value(r.value("phase_lag_deg", Json())));
     if (amp) row.push_back(Value(r.value("amplitude_ratio", Json())));
     if (force) row.push_back(Value(r.value("force_rms_error_N", Json())));
+    if (step) row.push_back(rc && rc->step ? StepReference(*rc->step) : "-");
     t.rows.push_back(std::move(row));
     if (r.contains("step")) {
       const Json& sj = r["step"];
@@ -117,7 +147,7 @@ std::string WriteSimulateReport(const std::string& out_dir, const ExperimentConf
   if (!e.description.empty()) page.Paragraph(Escape(e.description));
   std::vector<std::string> sources = {metrics_path};
   page.Heading("Runs");
-  for (const report::Table& t : RunTables(runs)) page.Add(t);
+  for (const report::Table& t : RunTables(runs, e)) page.Add(t);
   if (m.contains("claims")) {
     int ok = 0;
     const report::Table t = ClaimsTable(m["claims"], &ok);
@@ -127,9 +157,10 @@ std::string WriteSimulateReport(const std::string& out_dir, const ExperimentConf
     page.Add(t);
   }
   page.Heading("Plots");
-  page.Paragraph("Each run: the extension against the reference (red: the metrics window), the "
-                 "error over the metrics window, and the chamber pressure with the spool and "
-                 "the saturated command.");
+  page.Paragraph("Each run: the extension against the reference (red dashed lines: the start "
+                 "and end of the metrics window), the error over the metrics window, and the "
+                 "chamber pressure with the spool and the saturated command (legends below "
+                 "each panel).");
   for (const auto& r : runs) {
     const std::string name = r.value("name", "");
     const std::string svg = out_dir + "/" + name + ".svg";
