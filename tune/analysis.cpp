@@ -48,14 +48,14 @@ std::vector<double> AnalysisFrequencies(double sample_rate, const std::vector<do
   return f;
 }
 
-std::complex<double> ClosedLoopAt(const RestLinearization& lin, double frequency_hz) {
+std::complex<double> ClosedLoopAt(const RestLinearization& lin, double frequency_hz, int orders) {
   const int n = lin.n;
   const double w = 2.0 * std::numbers::pi * frequency_hz;
   Eigen::MatrixXcd M = -Square(lin.a, n).cast<C>();
   M.diagonal().array() += std::polar(1.0, w * lin.dt);
   Eigen::VectorXcd b = Eigen::VectorXcd::Zero(n);
   C jw_k = 1.0;
-  for (int k = 0; k < kSignalOrder; ++k, jw_k *= C(0.0, w))
+  for (int k = 0; k < std::min(orders, kSignalOrder); ++k, jw_k *= C(0.0, w))
     for (int i = 0; i < n; ++i) b[i] += jw_k * lin.b[static_cast<std::size_t>(i * kSignalOrder + k)];
   return lin.scale[0] * M.partialPivLu().solve(b)[0];
 }

@@ -28,6 +28,9 @@ AnalysisPoint AnalyzeAtRest(const PlantParams<double>& plant, const Controller& 
                             const std::string& plant_name, const std::vector<double>& hz);
 
 // T at one frequency [Hz] (complex, m/m), for tests.
-std::complex<double> ClosedLoopAt(const RestLinearization& lin, double frequency_hz);
+// `orders`: how many of the reference's terms [x^d, x^d', ...] drive the loop (1: the position
+// alone, as a sampled set-point with no derivative feedforward).
+std::complex<double> ClosedLoopAt(const RestLinearization& lin, double frequency_hz,
+                                  int orders = kSignalOrder);
 
 }  // namespace hydtune::tune

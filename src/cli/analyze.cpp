@@ -99,7 +99,7 @@ void PlotMargins(const std::string& dir, const std::vector<tune::AnalysisPoint>&
   std::vector<std::string> plants;
   for (const auto& p : pts)
     if (std::find(plants.begin(), plants.end(), p.plant) == plants.end()) plants.push_back(p.plant);
-  PlotPanel gm{"extension x - L [m]", "gain margin [dB]", false, {}, {}},
+  PlotPanel gm{"extension x - L [m]", "gain margin (factor, log scale)", false, {}, {}},
       pm{"extension x - L [m]", "phase margin [deg]", false, {}, {}},
       dm{"extension x - L [m]", "delay margin [ms]", false, {}, {}};
   for (const std::string& name : plants) {
@@ -109,7 +109,7 @@ void PlotMargins(const std::string& dir, const std::vector<tune::AnalysisPoint>&
       const auto& r = p.lin.report;
       if (!(r.spectral_radius < 1.0)) continue;  // no margins
       g.x.push_back(p.extension_m);
-      g.y.push_back(20.0 * std::log10(r.gain_margin));
+      g.y.push_back(r.gain_margin);
       ph.x.push_back(p.extension_m);
       ph.y.push_back(r.phase_margin_deg);
       d.x.push_back(p.extension_m);
@@ -121,17 +121,50 @@ void PlotMargins(const std::string& dir, const std::vector<tune::AnalysisPoint>&
   }
   // Threshold lines must lie inside the range: gnuplot does not clip arrows.
   dm.extra.push_back("set yrange [0:" + std::to_string(1.5e3 / sample_rate) + "<*]");
-  gm.extra.push_back("set yrange [0:9<*]");
+  // The gain margin as the factor the tables give, on a log axis from 1 (no margin); the
+  // phase margin from 0, so that a few degrees' spread does not fill the panel.
+  gm.extra.push_back("set logscale y");
+  gm.extra.push_back("set yrange [1:3<*]");
+  gm.extra.push_back("set ytics (1, 1.5, 2, 3, 5, 10, 20, 50, 100, 200, 500, 1000)");
+  pm.extra.push_back("set yrange [0:60<*]");
   dm.extra.push_back("set arrow from graph 0, first " + std::to_string(1e3 / sample_rate) +
                      " to graph 1, first " + std::to_string(1e3 / sample_rate) +
                      " nohead dt 2 lc rgb 'red'");
   gm.extra.push_back(
-      "set arrow from graph 0, first 6.02 to graph 1, first 6.02 nohead dt 2 lc rgb 'red'");
+      "set arrow from graph 0, first 2 to graph 1, first 2 nohead dt 2 lc rgb 'red'");
   const std::string svg = dir + "/margins.svg";
   warn(svg, PlotPanels(svg,
                        what + ": margins at rest (unstable points omitted; red: GM 2, one "
                               "sample)",
                        {gm, pm, dm}));
+}
+
+// Each pole's decay rate -ln|z| / T against its frequency |arg z| / (2 pi T), log scale: the
+// poles near z = 1 that the z-plane draws on top of each other (|z| 0.9978 is 2.2 1/s at
+// 1 kHz), with the slowest labelled.
+PlotPanel DecayPanel(const std::vector<tune::AnalysisPoint>& pts) {
+  PlotPanel d{"pole frequency |arg z| / (2 pi T) [Hz]", "decay rate -ln|z| / T [1/s] (log scale)",
+              false, {}, {"set logscale y", "set key outside right top"}};
+  double slowest = INFINITY, at_hz = 0.0, at_abs = 0.0;
+  for (const auto& p : pts) {
+    if (!p.error().empty()) continue;
+    PlotLine l{p.lin.report.name, {}, {}, "points"};
+    for (const auto& q : p.poles) {
+      const double r = std::abs(q), rate = -std::log(r) / p.lin.dt;
+      if (!std::isfinite(rate) || rate <= 0.0) continue;
+      l.x.push_back(std::fabs(std::arg(q)) / (2.0 * std::numbers::pi * p.lin.dt));
+      l.y.push_back(rate);
+      if (rate < slowest) slowest = rate, at_hz = l.x.back(), at_abs = r;
+    }
+    d.lines.push_back(l);
+  }
+  if (std::isfinite(slowest))
+    d.extra.push_back("set label 1 " +
+                      GnuplotQuote("slowest: |z| " + Num(at_abs, "%.5f") + ", " +
+                                   Num(slowest, "%.3g") + " 1/s") +
+                      " at " + std::to_string(at_hz) + ", " + std::to_string(slowest) +
+                      " point pt 6 ps 2 lc rgb 'red' offset 1.5,-1");
+  return d;
 }
 
 // Poles in the z-plane with the unit circle.
@@ -163,7 +196,55 @@ void PlotPoles(const std::string& dir, const std::vector<tune::AnalysisPoint>& p
   z.extra.push_back("set xrange [" + std::to_string(x0) + ":" + std::to_string(x1) + "]");
   z.extra.push_back("set yrange [" + std::to_string(-y1) + ":" + std::to_string(y1) + "]");
   const std::string svg = dir + "/poles.svg";
-  warn(svg, PlotPanels(svg, what + ": closed-loop poles (dashed: unit circle)", {z}, 800, 800));
+  warn(svg, PlotPanels(svg, what + ": closed-loop poles (dashed: unit circle); below, each "
+                                   "pole's decay rate, where poles near z = 1 separate",
+                       {z, DecayPanel(pts)}, 800, 1400));
+}
+
+// What the closed loop's highest peak is, from the computed numbers: where it lies against the
+// Nyquist frequency and the valve's natural frequency, how much of it the reference's
+// derivative feedforward makes (the same loop driven by the sampled position alone), and the
+// nearest closed-loop pole. "" when no stable point peaks above +3 dB.
+std::string ClosedLoopPeakNote(const std::vector<tune::AnalysisPoint>& pts, double sample_rate,
+                               double valve_rad_s) {
+  const tune::AnalysisPoint* at = nullptr;
+  const tune::ResponsePoint* peak = nullptr;
+  for (const auto& p : pts) {
+    if (!p.error().empty() || !(p.lin.report.spectral_radius < 1.0)) continue;
+    for (const auto& r : p.closed_loop)
+      if (!peak || r.magnitude_db > peak->magnitude_db) peak = &r, at = &p;
+  }
+  if (!peak || !(peak->magnitude_db > 3.0)) return "";
+  const double f = peak->frequency_hz, nyq = 0.5 * sample_rate;
+  const double valve_hz = valve_rad_s / (2.0 * std::numbers::pi);
+  const double pos_db = 20.0 * std::log10(std::abs(tune::ClosedLoopAt(at->lin, f, 1)));
+  double pole_hz = NAN, pole_zeta = NAN;
+  for (const auto& q : at->poles) {
+    const std::complex<double> s = std::log(q) / at->lin.dt;
+    const double hz = std::fabs(s.imag()) / (2.0 * std::numbers::pi);
+    if (std::isfinite(hz) && (std::isnan(pole_hz) || std::fabs(hz - f) < std::fabs(pole_hz - f)))
+      pole_hz = hz, pole_zeta = -s.real() / std::abs(s);
+  }
+  char buf[900];
+  std::snprintf(buf, sizeof buf,
+                "The highest closed-loop peak: %+.1f dB at %.4g Hz (point '%s'), %.2f of the "
+                "Nyquist frequency %.4g Hz and %.3g times the valve's natural frequency %.3g Hz; "
+                "the nearest closed-loop pole lies at %.4g Hz (damping %.2f). Driven by the "
+                "sampled position alone (no feedforward of the reference's derivatives) the loop "
+                "gives %+.1f dB there",
+                peak->magnitude_db, f, at->lin.report.name.c_str(), f / nyq, nyq, f / valve_hz,
+                valve_hz, pole_hz, pole_zeta, pos_db);
+  std::string out = buf;
+  if (peak->magnitude_db - pos_db >= 6.0)
+    out += ": the peak is made by the law's feedforward of the reference's derivatives, taken "
+           "as (j omega)^k up to the 5th, which grows towards the Nyquist frequency. A reference "
+           "smooth enough for the law (C^5) carries next to nothing there, so a real reference "
+           "hardly excites it";
+  else
+    out += ": the feedback loop itself peaks there (the mode of the nearest pole)";
+  if (f > 2.0 * valve_hz || f < 0.5 * valve_hz)
+    out += "; it is not the valve's resonance (" + Num(valve_hz, "%.3g") + " Hz)";
+  return out + ".";
 }
 
 // The four plots, each with whether it was drawn (for the report).
@@ -233,7 +314,9 @@ void WriteOutputs(const AnalyzeArgs& a, const ControllerInputs& in,
               a.no_report ? "" : ", report.html");
   if (!a.no_report) {
     WriteAnalyzeReport(a.out, what + " at " + Num(in.sample_rate, "%g") + " Hz on " + in.plant.name,
-                       plots, inputs);
+                       plots, inputs,
+                       ClosedLoopPeakNote(pts, in.sample_rate,
+                                          in.plant.params.valve.natural_frequency));
   }
 }
 

@@ -67,7 +67,7 @@ report::Table MarginsTable(const Json& a) {
 
 void WriteAnalyzeReport(const std::string& dir, const std::string& what,
                         const std::vector<ReportPlot>& plots,
-                        const std::vector<std::string>& inputs) {
+                        const std::vector<std::string>& inputs, const std::string& peak_note) {
   const std::string json = dir + "/analysis.json";
   const Json a = LoadJsonFile(json, 256u << 20);
   report::Page page("hydtune analyze");
@@ -80,14 +80,16 @@ void WriteAnalyzeReport(const std::string& dir, const std::string& what,
   static const char* kCaptions[] = {
       "Loop at the valve command: Bode magnitude and phase",
       "Closed loop x / x_ref (dotted: each point's -3 dB bandwidth)",
-      ("Gain, phase and delay margins against the extension (red: the floors GM 2 and one "
-       "sample)"),
-      "Closed-loop poles in the z-plane (dashed: the unit circle)"};
+      ("Gain margin (a factor, as in the table), phase and delay margins against the "
+       "extension (red: the floors GM 2 and one sample)"),
+      ("Closed-loop poles in the z-plane (dashed: the unit circle), and each pole's decay rate "
+       "against its frequency (the slowest labelled)")};
   page.Heading("Plots");
   std::vector<std::string> sources = {json};
   for (std::size_t i = 0; i < plots.size(); ++i) {
     page.Plot(plots[i].svg, plots[i].written, i < 4 ? kCaptions[i] : "",
               plots[i].missing_reason);
+    if (i == 1 && !peak_note.empty()) page.Note(Escape(peak_note));
     if (plots[i].written) sources.push_back(plots[i].svg);
   }
   for (const auto& p : a.value("points", Json::array()))

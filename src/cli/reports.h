@@ -67,7 +67,8 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
 // controller file and block.
 void WriteAnalyzeReport(const std::string& dir, const std::string& what,
                         const std::vector<ReportPlot>& plots,
-                        const std::vector<std::string>& inputs);
+                        const std::vector<std::string>& inputs, const std::string& peak_note);
+// `peak_note`: what the closed loop's highest peak is (plain text; "" for none).
 
 // excite: the reference and the dither of EXCITE.csv (read back) against time, two panels.
 std::optional<std::string> PlotExcitation(const std::string& csv, const std::string& svg);
