@@ -11,6 +11,7 @@
 #include "io/controller_reader.h"
 #include "io/sha256.h"
 #include "tune/optimize.h"
+#include "tune/slow_mode.h"
 
 namespace hydtune::tune {
 namespace {
@@ -335,6 +336,22 @@ std::string MonteCarloDiagnosis(const TuneConfig& c, const TunedController& t) {
                "failing plants' parameters to the corners or scenarios";
 }
 
+// A decay-rate floor missed at a rest point: the slowest mode there, named and tested against
+// the gains (tune/slow_mode.h); otherwise where a floor no gain meets points.
+static std::string DecayFloorDiagnosis(const TuneConfig& c, const ControllerSpec& spec,
+                                       const Evaluation& e) {
+  bool decay_missed = false;
+  for (const auto& p : e.stability)
+    decay_missed = decay_missed || (p.kind == MarginKind::kRest && p.error.empty() &&
+                                    p.radius_margin < 0.0 && p.spectral_radius < 1.0);
+  if (decay_missed && !e.gains.empty())
+    if (const auto m = SlowestRestMode(c, spec, e.gains); m && m->gain_independent)
+      return "The decay-rate floor: " + DescribeSlowMode(*m, spec.stability.min_decay_rate) +
+             "; a scenario limit may need more budget or wider bounds";
+  return "A margin or decay-rate floor that no gain meets points at the sample rate or the "
+         "requirement; a scenario limit may need more budget or wider bounds";
+}
+
 std::string FailedSearchDiagnosis(const TuneConfig& c, const TunedController& t) {
   if (t.best) return "";
   if (t.monte_carlo && t.monte_carlo->ran) return MonteCarloDiagnosis(c, t);
@@ -354,9 +371,8 @@ std::string FailedSearchDiagnosis(const TuneConfig& c, const TunedController& t)
   return "no feasible " + t.spec.base.type + " gains in " + std::to_string(t.evaluations) +
          " evaluations (least violation " + std::to_string(lv.violation) + ", at " + gains +
          "). Most violated: " +
-         (why.empty() ? "nothing (interrupted before a feasible point)" : why) +
-         ". A margin or decay-rate floor that no gain meets points at the sample rate or the "
-         "requirement; a scenario limit may need more budget or wider bounds";
+         (why.empty() ? "nothing (interrupted before a feasible point)" : why) + ". " +
+         DecayFloorDiagnosis(c, t.spec, e);
 }
 
 namespace {

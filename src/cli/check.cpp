@@ -132,7 +132,9 @@ void PrintSamples(const tune::CheckRun& run) {
                   s.residual_motion_m.p95, s.residual_motion_m.max);
     std::printf("  %-18s %-28s %-24s %-28s %5.1f%%%s\n", s.name.c_str(), a, b, c,
                 100.0 * s.pass_fraction,
-                s.failed ? (" (" + std::to_string(s.failed) + " not simulated)").c_str() : "");
+                s.failed ? (" (" + std::to_string(s.failed) + " failed: a numerical error stopped the run)")
+                                   .c_str()
+                             : "");
   }
   std::printf("  %-18s %-28s %-24s %-28s %6s\n", "point", "decay 1/s med/p5/min",
               "GM med/p5/min", "DM [ms] med/p5/min", "pass");

@@ -261,8 +261,12 @@ Written WriteOutputs(const OptimizeArgs& a, const OutputPaths& out, const tune::
   if (c.pareto) WriteSweep(a, out, c, r, w);
   WriteConvergence(a, out, c, r, w);
   if (!a.no_report) {
+    // The main controller's slowest mode at rest, for its decay rates in the report.
+    const tune::TunedController& t = r.controller;
+    const tune::Evaluation& e = t.best ? *t.best : t.least_violating;
     WriteOptimizeReport(out.report, a.out, out.conv_csv, w.convergence,
-                        c.pareto ? out.pareto_csv : "", w.pareto, {a.tune, c.plant_file});
+                        c.pareto ? out.pareto_csv : "", w.pareto, {a.tune, c.plant_file},
+                        e.gains.empty() ? std::nullopt : tune::SlowestRestMode(c, t.spec, e.gains));
     w.files.push_back(out.report);
   }
   return w;

@@ -34,18 +34,47 @@ std::vector<PlotLine> ConvergenceLines(const report::Csv& c) {
   return lines;
 }
 
+namespace {
+
+// Tick labels at 1, 2 and 5 times each power of ten from below `lo` to above `hi`, so that a
+// log axis over less than two decades still reads (gnuplot's own: one label per decade).
+std::string LogTics(double lo, double hi) {
+  std::string t = "set ytics (";
+  int n = 0;
+  for (double d = std::pow(10.0, std::floor(std::log10(lo))); d <= hi * 10.0; d *= 10.0)
+    for (double m : {1.0, 2.0, 5.0}) {
+      const double v = m * d;
+      if (v < lo / 2.5 || v > hi * 2.5) continue;
+      t += (n++ ? ", " : "") + report::Num(v, "%g");
+    }
+  return t + ")";
+}
+
+}  // namespace
+
 std::optional<std::string> PlotConvergence(const std::string& csv, const std::string& svg,
                                            const std::string& title) {
   PlotPanel p{"evaluation (of each search)", "best feasible cost (log scale)", false,
               ConvergenceLines(report::ReadCsv(csv)), {}};
   bool any = false, positive = true;
+  double lo = INFINITY, hi = 0.0;
   for (const auto& l : p.lines)
     for (double y : l.y) {
       any = true;
       positive = positive && y > 0.0;
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
     }
-  if (any && positive) p.extra.push_back("set logscale y");
-  else p.ylabel = "best feasible cost";
+  // A search with no feasible gains has no cost to draw: say so, rather than let gnuplot fail.
+  if (!any)
+    return "plot skipped: no search found feasible gains, so there is no best feasible cost "
+           "to draw (" + svg + ")";
+  if (positive) {
+    p.extra.push_back("set logscale y");
+    p.extra.push_back(LogTics(lo, hi));
+  } else {
+    p.ylabel = "best feasible cost";
+  }
   p.extra.push_back("set key outside right top");
   return PlotPanels(svg, title, {p}, 900, 460);
 }
@@ -128,14 +157,29 @@ report::Table ScenarioTable(const Json& j) {
 // Which of a point's requirements are within 2 % of their floor, on the optimizer's own scales
 // (StabilityPoints: absolute for the spectral radius and the damping, relative for the gain and
 // delay margins): the constraints that hold the gains where they are.
+// The decay rate is judged as the margins are, relative to its floor (the radius margin is
+// absolute: at 1 kHz every radius above 0.98 was within 2 % of any floor). A point whose
+// slowest pole is the gain-independent mode of `slow` is marked as that, not as active.
 constexpr double kActive = 0.02;
-std::string ActiveTerms(const Json& mg, const Json& p) {
-  if (!p.value("pass", false)) return report::Styled("bad", "violated");
-  std::vector<std::string> terms;
+std::string ActiveTerms(const Json& mg, const Json& p, const std::optional<tune::SlowMode>& slow) {
   auto num = [](const Json& o, const char* k) {
     return o.contains(k) && o[k].is_number() ? o[k].get<double>() : NAN;
   };
-  if (num(p, "radius_margin") <= kActive) terms.push_back("spectral radius");
+  std::string mode;
+  if (slow && slow->gain_independent)
+    for (const auto& [name, rate] : slow->rest_rates)
+      if (name == p.value("name", "") &&
+          std::fabs(num(p, "decay_rate_per_s") - rate) <= 1e-6 * std::fabs(rate) + 1e-9)
+        mode = report::Styled("n", "decay rate set by the gain-independent " +
+                                       std::string(slow->pressure_sum_share >= 0.9
+                                                       ? "pressure-sum mode"
+                                                       : "slowest mode") +
+                                       " (no gain moves it)");
+  if (!p.value("pass", false))
+    return report::Styled("bad", "violated") + (mode.empty() ? "" : "<br>" + mode);
+  std::vector<std::string> terms;
+  if (mode.empty() && num(p, "decay_rate_per_s") / num(mg, "min_decay_rate_per_s") - 1.0 <= kActive)
+    terms.push_back("decay rate");
   const std::string crit = mg.value("criterion", "");
   if (crit != "margins" && num(p, "damping_margin") <= kActive) terms.push_back("damping");
   if (crit != "damping") {
@@ -144,13 +188,14 @@ std::string ActiveTerms(const Json& mg, const Json& p) {
     if (gm / gf - 1.0 <= kActive) terms.push_back("gain margin");
     if (dm / df - 1.0 <= kActive) terms.push_back("delay margin");
   }
-  if (terms.empty()) return "no";
+  if (terms.empty()) return mode.empty() ? "no" : mode;
   std::string s = "<b>yes</b>: ";
   for (std::size_t i = 0; i < terms.size(); ++i) s += (i ? ", " : "") + terms[i];
   return s;
 }
 
-void MarginSection(report::Page& page, const std::string& block, const Json& b) {
+void MarginSection(report::Page& page, const std::string& block, const Json& b,
+                   const std::optional<tune::SlowMode>& slow = std::nullopt) {
   const Json& mg = b.value("margin", Json::object());
   if (mg.empty()) return;
   std::string floors = "criterion <code>" + Escape(mg.value("criterion", "")) +
@@ -178,7 +223,8 @@ void MarginSection(report::Page& page, const std::string& block, const Json& b) 
                       Value(p.value("delay_margin_s", Json())),
                       Value(p.value("crossover_rad_s", Json())),
                       Value(p.value("modulus_margin", Json())),
-                      report::Styled(pass ? "ok" : "bad", pass ? "yes" : "NO"), ActiveTerms(mg, p)});
+                      report::Styled(pass ? "ok" : "bad", pass ? "yes" : "NO"),
+                      ActiveTerms(mg, p, slow)});
   }
   page.Add(t);
 }
@@ -257,7 +303,8 @@ report::Table ParetoTable(const Json& pareto) {
 void WriteOptimizeReport(const std::string& path, const std::string& controller_file,
                          const std::string& convergence_csv, const ReportPlot& convergence,
                          const std::string& pareto_csv, const ReportPlot& pareto,
-                         const std::vector<std::string>& inputs) {
+                         const std::vector<std::string>& inputs,
+                         const std::optional<tune::SlowMode>& slow_mode) {
   const Json j = LoadJsonFile(controller_file, 256u << 20);
   report::Page page("hydtune optimize: " + j.value("name", std::string()));
   const Json& prov = j.value("provenance", Json::object());
@@ -296,7 +343,12 @@ void WriteOptimizeReport(const std::string& path, const std::string& controller_
                  "requirement within 2 % of its floor on the optimizer's scale (absolute for "
                  "the spectral radius and the damping, relative for the gain and delay "
                  "margins): the constraints that hold the gains where they are.");
-  MarginSection(page, "controller", j);
+  if (slow_mode && slow_mode->gain_independent)
+    page.Note("Decay rate: " +
+              Escape(tune::DescribeSlowMode(
+                  *slow_mode, j.value("margin", Json::object()).value("min_decay_rate_per_s", 0.0))) +
+              ".");
+  MarginSection(page, "controller", j, slow_mode);
   if (j.contains("baseline")) MarginSection(page, "baseline", j["baseline"]);
   if (j.contains("pd_baseline")) MarginSection(page, "pd_baseline", j["pd_baseline"]);
 

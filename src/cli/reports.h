@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "tune/slow_mode.h"
+
 namespace hydtune {
 struct Identification;
 struct IdentificationRecord;
@@ -39,7 +41,8 @@ std::optional<std::string> PlotConvergence(const std::string& csv, const std::st
 void WriteOptimizeReport(const std::string& report, const std::string& controller_file,
                          const std::string& convergence_csv, const ReportPlot& convergence,
                          const std::string& pareto_csv, const ReportPlot& pareto,
-                         const std::vector<std::string>& inputs);
+                         const std::vector<std::string>& inputs,
+                         const std::optional<tune::SlowMode>& slow_mode = std::nullopt);
 
 // identify: `<stem>_fit.csv` (log,record,t,x_measured,x_simulated,pc_measured,pc_simulated: the
 // output-error fit at its solution, every sample of the segments, the model simulated from each
@@ -65,10 +68,10 @@ void WriteIdentifyReport(const std::string& path, const std::string& identified,
 
 // analyze: DIR/report.html from DIR/analysis.json and the four plots. `what` names the
 // controller file and block.
+// `peak_note`: what the closed loop's highest peak is (plain text; "" for none).
 void WriteAnalyzeReport(const std::string& dir, const std::string& what,
                         const std::vector<ReportPlot>& plots,
                         const std::vector<std::string>& inputs, const std::string& peak_note);
-// `peak_note`: what the closed loop's highest peak is (plain text; "" for none).
 
 // excite: the reference and the dither of EXCITE.csv (read back) against time, two panels.
 std::optional<std::string> PlotExcitation(const std::string& csv, const std::string& svg);
