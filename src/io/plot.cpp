@@ -212,7 +212,7 @@ std::optional<std::string> PlotPanels(const std::string& svg, const std::string&
     // An empty panel still takes its place in the layout.
     g << (plot.empty() ? "plot NaN notitle" : plot) << "\n"
       << "unset arrow\nunset label\nunset object\nset size noratio\nunset xrange\n"
-         "set autoscale\n";
+         "unset logscale y\nset ytics auto\nset autoscale\n";
   }
   g << "unset multiplot\nset output\n";
   return RunGnuplot(g.str(), tmp_svg, svg);

@@ -95,10 +95,85 @@ has_tables() {
 
 count() { grep -o "$2" "$1" | wc -l; }
 
+# The SVG in file $1 whose text has $2 (fixed string), to stdout.
+svg_with() { awk -v k="$2" 'BEGIN{RS="</svg>"} index($0, k){print; exit}' "$1"; }
+
+# What a reader misread, checked in file $1 (the written report or the parsed DOM):
+#   simulate  the legend names x alone and the metrics window on its own entry; residual motion
+#             is not given for a moving (sine) reference
+#   analyze   the gain margin plotted as a factor, never in dB; the phase-margin axis from 0; the
+#             closed-loop peak explained (against Nyquist and the valve); the slowest pole labelled
+#   optimize  the convergence plot's log axis has at least 4 tick labels; the tiny critically
+#             lapped four-way tune (a decay floor no gain meets) names the pressure-sum mode,
+#             says no gain moves it and suggests a floor, marks it per point, and says why its
+#             convergence plot is missing
+fixed_items() {
+  local f=$1
+  case "$kind" in
+    simulate)
+      grep -q "x (red: metrics window)" "$f" && fail "$f: the legend still says 'x (red: metrics window)'"
+      grep -Eq '<text>metrics window [0-9.]+ - [0-9.]+ s \(red dashed\)</text>' "$f" ||
+        fail "$f: no legend entry for the metrics window"
+      grep -q '<text>x</text>' "$f" || fail "$f: no legend entry 'x'"
+      grep -q "(moving reference)" "$f" || fail "$f: residual motion given for a sine run"
+      [ "$(count "$f" '<text>reference</text>')" -ge 1 ] || fail "$f: no reference legend" ;;
+    analyze)
+      grep -q "gain margin \[dB\]" "$f" && fail "$f: the gain margin is still plotted in dB"
+      grep -q "gain margin (factor, log scale)" "$f" || fail "$f: the gain margin axis is not a factor"
+      # y tick labels are right-aligned: " 0" on the phase- and delay-margin axes (the gain
+      # margin's starts at 1).
+      [ "$(svg_with "$f" "gain margin (factor, log scale)" | grep -A1 'text-anchor="end"' |
+        grep -Ec '>[[:space:]]*0[[:space:]]*<')" -ge 2 ] ||
+        fail "$f: the phase-margin axis does not start at 0"
+      grep -q "The highest closed-loop peak: " "$f" || fail "$f: the closed-loop peak is not explained"
+      grep -q "of the Nyquist frequency" "$f" || fail "$f: the peak note does not compare with Nyquist"
+      grep -q "natural frequency" "$f" || fail "$f: the peak note does not compare with the valve"
+      grep -q "slowest: |z| 0\.[0-9]" "$f" || fail "$f: the slowest pole is not labelled" ;;
+    optimize)
+      local n
+      n=$(svg_with "$f" "best feasible cost (log scale)" |
+        grep -A1 'text-anchor="end"' | grep -Ec '>[[:space:]]*[0-9][0-9.e+-]*[[:space:]]*<')
+      [ "$n" -ge 4 ] || fail "$f: the convergence plot's log axis has $n tick labels, expected >= 4" ;;
+  esac
+}
+
+# optimize: a decay-rate floor no gain meets (tests/data/four_way_lapped_tune.json, about 20
+# evaluations, none simulated).
+decay_floor() {
+  local f=$1
+  grep -q "is the pressure sum p_a + p_b" "$f" || fail "$f: the slow mode is not named the pressure sum"
+  grep -q "so no gain moves it" "$f" || fail "$f: it does not say that no gain moves the mode"
+  grep -Eq 'a (&quot;|")min_decay_rate(&quot;|") of [0-9.]+ 1/s or lower' "$f" ||
+    fail "$f: no floor suggested"
+  grep -q "points at the sample rate or the" "$f" && fail "$f: still the old vague message"
+  grep -q "gain-independent pressure-sum mode (no gain moves it)" "$f" ||
+    fail "$f: the mode is not marked at its points"
+  grep -q "plot skipped: no search found feasible gains" "$f" ||
+    fail "$f: the missing convergence plot does not say why"
+  return 0
+}
+make_decay_floor_report() {
+  # No feasible gains: optimize writes its files and exits non-zero (not 2: the input is good).
+  local rc=0
+  "$bin" optimize "$src/tests/data/four_way_lapped_tune.json" --out lapped/ctl.json --threads 2 \
+    --quiet >/dev/null 2>lapped.err || rc=$?
+  [ "$rc" -ne 0 ] && [ "$rc" -ne 2 ] && [ "$rc" -lt 128 ] ||
+    fail "optimize on the lapped tune exited $rc: $(tail -2 lapped.err)"
+  report=lapped/ctl_report.html
+}
+
 if [ "$mode" = static ]; then
   make_report with_plots
   self_contained "$report"
   has_tables "$report"
+  fixed_items "$report"
+  if [ "$kind" = optimize ]; then
+    saved=$report
+    make_decay_floor_report
+    self_contained "$report"
+    decay_floor "$report"
+    report=$saved
+  fi
   n=$(count "$report" '<svg')
   if command -v gnuplot >/dev/null; then
     [ "$n" -ge "$plots" ] || fail "$report inlines $n SVGs, expected at least $plots"
@@ -131,6 +206,14 @@ grep -q '<table' dom.html || fail "the parsed DOM has no table"
 has_tables dom.html
 [ "$(count dom.html '<svg')" -ge "$plots" ] || fail "the parsed DOM has fewer than $plots SVGs"
 grep -q '<script' dom.html && fail "the parsed DOM has a script"
+fixed_items dom.html
+if [ "$kind" = optimize ]; then
+  make_decay_floor_report
+  timeout 180 "$browser" "${flags[@]}" --dump-dom "file://$tmp/$report" > dom_lapped.html \
+    2>> browser.log || fail "chromium --dump-dom failed on $report: $(tail -3 browser.log)"
+  decay_floor dom_lapped.html
+  report=out/ctl_report.html
+fi
 timeout 180 "$browser" "${flags[@]}" --screenshot="$tmp/shot.png" --window-size=1200,3000 \
   "$url" 2>> browser.log >/dev/null || fail "chromium --screenshot failed: $(tail -3 browser.log)"
 [ -f shot.png ] || fail "no screenshot written"
