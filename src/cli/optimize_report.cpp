@@ -154,11 +154,10 @@ report::Table ScenarioTable(const Json& j) {
   return t;
 }
 
-// Which of a point's requirements are within 2 % of their floor, on the optimizer's own scales
-// (StabilityPoints: absolute for the spectral radius and the damping, relative for the gain and
-// delay margins): the constraints that hold the gains where they are.
-// The decay rate is judged as the margins are, relative to its floor (the radius margin is
-// absolute: at 1 kHz every radius above 0.98 was within 2 % of any floor). A point whose
+// Which of a point's requirements are within 2 % of their floor: the constraints that hold the
+// gains where they are. Relative for the decay rate and the gain and delay margins, absolute for
+// the damping (the optimizer's radius margin is absolute: at 1 kHz every radius above 0.98 was
+// within 2 % of any floor, so the decay rate is judged against its own floor). A point whose
 // slowest pole is the gain-independent mode of `slow` is marked as that, not as active.
 constexpr double kActive = 0.02;
 std::string ActiveTerms(const Json& mg, const Json& p, const std::optional<tune::SlowMode>& slow) {
@@ -340,9 +339,10 @@ void WriteOptimizeReport(const std::string& path, const std::string& controller_
 
   page.Heading("Stability margins");
   page.Paragraph("Every stability point of each block's gains at its floors. <i>Active</i>: a "
-                 "requirement within 2 % of its floor on the optimizer's scale (absolute for "
-                 "the spectral radius and the damping, relative for the gain and delay "
-                 "margins): the constraints that hold the gains where they are.");
+                 "requirement within 2 % of its floor (relative for the decay rate and the "
+                 "gain and delay margins, absolute for the damping): the constraints that hold "
+                 "the gains where they are. A decay rate set by a mode no gain moves is marked "
+                 "as that, not as active.");
   if (slow_mode && slow_mode->gain_independent)
     page.Note("Decay rate: " +
               Escape(tune::DescribeSlowMode(
