@@ -67,7 +67,7 @@ std::optional<SlowMode> SlowestRestMode(const TuneConfig& c, const ControllerSpe
       const auto p = FindPole(lin);
       if (!p) continue;
       const double rate = Rate(p->z, lin.dt);
-      if (!out) out = SlowMode{name, std::abs(p->z), rate, rate};
+      if (!out) out = SlowMode{name, std::abs(p->z), rate, rate, 0.0, 0.0, false, {}};
       out->fastest_decay_rate = std::max(out->fastest_decay_rate, rate);
       out->rest_rates.emplace_back(name, rate);
       if (rate > out->decay_rate) continue;

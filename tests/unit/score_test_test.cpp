@@ -52,7 +52,11 @@ ScoreTest ScoreOfB(double true_b, double scale = 1.0) {
             new TwoRegressors{xs[i], zs[i], ys[i], scale}),
         nullptr, &a, &b));
   std::vector<ScoreTest> out;
-  if (!ScoreCore(problem, {&a, &b}, ids, 1, {scale}, 5, &out)) return ScoreTest{"singular"};
+  if (!ScoreCore(problem, {&a, &b}, ids, 1, {scale}, 5, &out)) {
+    ScoreTest singular;
+    singular.key = "singular";
+    return singular;
+  }
   return out.at(0);
 }
 
