@@ -10,15 +10,17 @@ browser=$(command -v chromium || command -v chromium-browser) ||
   { echo "report_screenshots: chromium is not installed (scripts/install-deps.sh)"; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-cd "$tmp"
-"$bin" simulate "$src/experiments/fig2_sine_6hz.json" --out sim >/dev/null
-"$bin" analyze "$src/experiments/tuned/tune_backstepping_ideal.controller.json" --out ana >/dev/null
-mkdir -p opt id
-"$bin" optimize "$src/tests/data/pareto_tune.json" --out opt/ctl.json --threads 2 --quiet >/dev/null
-"$bin" simulate "$src/experiments/examples/identify/rig_log.json" --out rig --no-plots \
+# Run from the source folder with relative inputs, so the reports name the files as a user's
+# would (experiments/..., not this machine's absolute path); the outputs go to $tmp.
+cd "$src"
+"$bin" simulate experiments/fig2_sine_6hz.json --out "$tmp/sim" >/dev/null
+"$bin" analyze experiments/tuned/tune_backstepping_ideal.controller.json --out "$tmp/ana" >/dev/null
+mkdir -p "$tmp/opt" "$tmp/id"
+"$bin" optimize tests/data/pareto_tune.json --out "$tmp/opt/ctl.json" --threads 2 --quiet >/dev/null
+"$bin" simulate experiments/examples/identify/rig_log.json --out "$tmp/rig" --no-plots \
   --no-report >/dev/null
-"$bin" identify --model "$src/experiments/examples/identify/guess.json" \
-  --log rig/pd_measured.csv --out id/identified.json >/dev/null 2>&1
+"$bin" identify --model experiments/examples/identify/guess.json \
+  --log "$tmp/rig/pd_measured.csv" --out "$tmp/id/identified.json" >/dev/null 2>&1
 for pair in simulate:sim/report.html analyze:ana/report.html optimize:opt/ctl_report.html \
             identify:id/identified_report.html; do
   kind=${pair%%:*}
