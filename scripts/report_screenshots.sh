@@ -19,8 +19,8 @@ mkdir -p "$tmp/opt" "$tmp/id"
 "$bin" optimize tests/data/pareto_tune.json --out "$tmp/opt/ctl.json" --threads 2 --quiet >/dev/null
 "$bin" simulate experiments/examples/identify/rig_log.json --out "$tmp/rig" --no-plots \
   --no-report >/dev/null
-"$bin" identify --model experiments/examples/identify/guess.json \
-  --log "$tmp/rig/pd_measured.csv" --out "$tmp/id/identified.json" >/dev/null 2>&1
+(cd "$tmp" && "$bin" identify --model "$src/experiments/examples/identify/guess.json" \
+  --log rig/pd_measured.csv --out id/identified.json >/dev/null 2>&1)
 for pair in simulate:sim/report.html analyze:ana/report.html optimize:opt/ctl_report.html \
             identify:id/identified_report.html; do
   kind=${pair%%:*}
