@@ -4,9 +4,8 @@
 #include "core/errors.h"
 
 namespace hydtune {
-std::unique_ptr<Controller> MakeController(const ControllerConfig& c) {
-  HYDTUNE_CHECK(c.computation_delay == 0 || c.computation_delay == 1,
-                "computation_delay must be 0 or 1");
+namespace {
+std::unique_ptr<Controller> MakeLaw(const ControllerConfig& c) {
   const int delay = c.computation_delay;
   if (c.type == "pd") return MakePd(c.pd, delay);
   if (c.type == "pd_ff") return MakePdFf(c.pd_ff, delay);
@@ -16,6 +15,13 @@ std::unique_ptr<Controller> MakeController(const ControllerConfig& c) {
     return MakeAdaptiveBackstepping(c.backstepping, c.adaptive, delay);
   HYDTUNE_CHECK(false, "unknown controller type " + c.type);
   return nullptr;
+}
+}  // namespace
+
+std::unique_ptr<Controller> MakeController(const ControllerConfig& c) {
+  HYDTUNE_CHECK(c.computation_delay == 0 || c.computation_delay == 1,
+                "computation_delay must be 0 or 1");
+  return MakeDeadbandCompensated(MakeLaw(c), c.deadband_compensation);
 }
 
 std::vector<std::string> GainNames(const std::string& type) {

@@ -10,6 +10,7 @@
 
 #include "core/backstepping.h"
 #include "core/controller.h"
+#include "core/deadband_compensation.h"
 #include "core/pd_ff.h"
 #include "core/signals.h"
 
@@ -26,6 +27,9 @@ struct ControllerConfig {
   // (every type; CommandHold in controller.h).
   int computation_delay = 0;
   PdFfConfig pd_ff;  // "pd_ff" (gains, the law's model); last, so positional initialisers hold
+  // The valve's command deadband compensated on the way out (every type; eq. C1 in
+  // core/deadband_compensation.h); off by default.
+  DeadbandCompensation deadband_compensation;
 };
 
 std::unique_ptr<Controller> MakeController(const ControllerConfig& c);

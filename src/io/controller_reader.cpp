@@ -175,6 +175,18 @@ int ReadComputationDelay(ObjectReader& r) {
   return static_cast<int>(r.Integer("computation_delay", 0, 0, 1));
 }
 
+// "deadband_compensation": {"positive": "20 um", "negative": "10 um"}, any controller type: the
+// valve's command deadband (eq. V1) compensated on the way out (eq. C1); absent: off.
+DeadbandCompensation ReadDeadbandCompensation(ObjectReader& r) {
+  DeadbandCompensation d;
+  if (!r.Has("deadband_compensation")) return d;
+  ObjectReader o = r.Object("deadband_compensation");
+  d.positive = o.NonNegative("positive", Dimension::kLength, 0.0);
+  d.negative = o.NonNegative("negative", Dimension::kLength, 0.0);
+  o.Finish();
+  return d;
+}
+
 // A channel's keys over `base` (a four-way chamber channel starts from the pc channel's).
 ChannelConfig ChannelFromJson(ObjectReader r, Dimension dim, ChannelConfig base = {}) {
   ChannelConfig c = base;
@@ -213,28 +225,39 @@ SensorsConfig SensorsFromJson(ObjectReader r) {
 }
 
 
+// The block `use` of the controller file f (already resolved against the referring file).
+static ControllerConfig ControllerFromFile(const std::string& f, const std::string& use,
+                                           const PlantParams<double>& plant) {
+  const Json j = LoadJsonFile(f);
+  if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
+    throw InputError(f + ": key 'schema': expected \"hydtune.controller/1\"");
+  ObjectReader root(j, f, "");
+  ObjectReader block =
+      use == "controller" ? root.Object("controller") : root.Object(use).Object("controller");
+  if (block.json().contains("file"))  // no chains: a self-reference would recurse forever
+    block.Fail("file", "a controller file's block must hold gains, not another file");
+  const auto slash = f.find_last_of('/');
+  return ControllerConfigFromJson(block, plant,
+                                  slash == std::string::npos ? "." : f.substr(0, slash));
+}
+
 ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<double>& plant,
                                           const std::string& base_dir) {
   // {"file": "CONTROLLER.json", "use": "controller" | "baseline" | "pd_baseline"}: a tuned
-  // controller file
-  // (hydtune.controller/1) in place of inline gains; its block carries the law's own model.
+  // controller file (hydtune.controller/1) in place of inline gains; its block carries the
+  // law's own model. A "deadband_compensation" beside "file" replaces the block's, so a run
+  // tries one on a tuned file without editing it.
   if (r.Has("file")) {
     std::string f = r.String("file");
     if (!f.empty() && f[0] != '/') f = base_dir + "/" + f;
     const std::string use =
         r.Choice("use", {"controller", "baseline", "pd_baseline"}, "controller");
+    const bool replace_compensation = r.Has("deadband_compensation");
+    const DeadbandCompensation compensation = ReadDeadbandCompensation(r);
     r.Finish();
-    const Json j = LoadJsonFile(f);
-    if (!j.is_object() || j.value("schema", "") != "hydtune.controller/1")
-      throw InputError(f + ": key 'schema': expected \"hydtune.controller/1\"");
-    ObjectReader root(j, f, "");
-    ObjectReader block =
-        use == "controller" ? root.Object("controller") : root.Object(use).Object("controller");
-    if (block.json().contains("file"))  // no chains: a self-reference would recurse forever
-      block.Fail("file", "a controller file's block must hold gains, not another file");
-    const auto slash = f.find_last_of('/');
-    return ControllerConfigFromJson(block, plant,
-                                    slash == std::string::npos ? "." : f.substr(0, slash));
+    ControllerConfig c = ControllerFromFile(f, use, plant);
+    if (replace_compensation) c.deadband_compensation = compensation;
+    return c;
   }
   if (!r.Has("type"))
     r.Fail("type",
@@ -254,6 +277,7 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
     ReadBackstepping(r, type, plant, base_dir, c);
   }
   c.computation_delay = ReadComputationDelay(r);
+  c.deadband_compensation = ReadDeadbandCompensation(r);
   r.Finish();
   return c;
 }
@@ -311,6 +335,9 @@ Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model)
   j["type"] = c.type;
   // Output-feedback options only where set, so files without them keep their bytes.
   if (c.computation_delay != 0) j["computation_delay"] = c.computation_delay;
+  if (c.deadband_compensation.on())
+    j["deadband_compensation"] = {{"positive", c.deadband_compensation.positive},
+                                  {"negative", c.deadband_compensation.negative}};
   if (c.type == "pd") {
     if (c.pd.velocity == PdVelocity::kFilter) j["velocity"] = "filter";
     WriteGains(c, j);

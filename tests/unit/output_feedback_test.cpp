@@ -196,7 +196,7 @@ TEST(OutputFeedback, PdVelocityFilterIsTustinWithTheDocumentedPhaseLag) {
 TEST(OutputFeedback, PdFilterStateRoundTripsThroughInternalState) {
   PdGains g{0.2, 1e-3};
   g.velocity = PdVelocity::kFilter;
-  auto a = MakeController(ControllerConfig{"pd", g, nullptr, {}, {}, 1, {}});
+  auto a = MakeController(ControllerConfig{"pd", g, nullptr, {}, {}, 1, {}, {}});
   a->Reset();
   SignalSample ref{};
   ref[0] = 1.5;

@@ -1,0 +1,64 @@
+#!/usr/bin/env python3
+"""Deadband compensation against the valve's deadband, on both controllers of a controller file.
+
+Usage: scripts/deadband_compensation_table.py HYDTUNE CONTROLLER.json OUT_DIR
+
+The experiment of scripts/rig_effects_table.py (the paper rig, 0.5 ms valve delay, rig sensors,
+a hold at mid-stroke from 1 mm off and the 6 Hz, 10 mm sine, 2 s) with a valve deadband and
+a "deadband_compensation" beside the file's reference (both controllers alike). Prints the
+Markdown table of docs/rig-effects.md#deadband-compensation.
+"""
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+spec = importlib.util.spec_from_file_location("rig", os.path.join(HERE, "rig_effects_table.py"))
+rig = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(rig)
+
+DB = {"valve.deadband_positive": 20e-6, "valve.deadband_negative": 10e-6}
+CASES = [("+20/-10 um, none", DB, None),
+         ("+20/-10 um, +20/-10 um (exact)", DB, ("20 um", "10 um")),
+         ("+20/-10 um, +10/-5 um (half)", DB, ("10 um", "5 um")),
+         ("+20/-10 um, +30/-15 um (1.5x)", DB, ("30 um", "15 um")),
+         ("none, +20/-10 um (all of it too much)", {}, ("20 um", "10 um")),
+         ("none, +4/-2 um", {}, ("4 um", "2 um")),
+         ("every rig effect (jitter 50 us), none", "all", None),
+         ("every rig effect (jitter 50 us), +20/-10 um", "all", ("20 um", "10 um"))]
+
+
+def main():
+    if len(sys.argv) < 4:
+        sys.exit(__doc__)
+    hydtune, controller, out = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3]
+    os.makedirs(out, exist_ok=True)
+    print("| valve deadband, compensation | sine RMS: backstepping / baseline [mm] | "
+          "hold offset [um] | hold half p-p [um] |")
+    print("|---|---|---|---|")
+    for i, (name, fields, comp) in enumerate(CASES):
+        f, b, r = (rig.ALL[1], rig.ALL[2], rig.ALL[3]) if fields == "all" else (fields, {}, {})
+        e = rig.experiment(f"dbc{i}", f, b, r, controller, 2.0)
+        if comp:
+            for run in e["runs"]:
+                run["controller"]["deadband_compensation"] = {"positive": comp[0],
+                                                              "negative": comp[1]}
+        path = os.path.join(out, f"dbc{i}.json")
+        json.dump(e, open(path, "w"), indent=1)
+        d = os.path.join(out, f"dbc{i}")
+        res = subprocess.run([hydtune, "simulate", path, "--no-plots", "--no-report", "--out", d],
+                             capture_output=True, text=True)
+        if res.returncode != 0:
+            print(f"| {name} | simulate exit {res.returncode}: {res.stderr.strip()[:120]} |")
+            continue
+        s = {k: rig.stats(os.path.join(d, k + ".csv")) for k in
+             ("controller_sine", "baseline_sine", "controller_hold", "baseline_hold")}
+        print(f"| {name} | {s['controller_sine'][0]*1e3:.4f} / {s['baseline_sine'][0]*1e3:.4f} | "
+              f"{s['controller_hold'][1]*1e6:.2f} / {s['baseline_hold'][1]*1e6:.2f} | "
+              f"{s['controller_hold'][2]*1e6:.2f} / {s['baseline_hold'][2]*1e6:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
