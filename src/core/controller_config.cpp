@@ -21,7 +21,7 @@ std::unique_ptr<Controller> MakeLaw(const ControllerConfig& c) {
 std::unique_ptr<Controller> MakeController(const ControllerConfig& c) {
   HYDTUNE_CHECK(c.computation_delay == 0 || c.computation_delay == 1,
                 "computation_delay must be 0 or 1");
-  return MakeDeadbandCompensated(MakeLaw(c), c.deadband_compensation);
+  return MakeValveCompensated(MakeLaw(c), c.valve_compensation);
 }
 
 std::vector<std::string> GainNames(const std::string& type) {

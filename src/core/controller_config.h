@@ -27,9 +27,9 @@ struct ControllerConfig {
   // (every type; CommandHold in controller.h).
   int computation_delay = 0;
   PdFfConfig pd_ff;  // "pd_ff" (gains, the law's model); last, so positional initialisers hold
-  // The valve's command deadband compensated on the way out (every type; eq. C1 in
-  // core/deadband_compensation.h); off by default.
-  DeadbandCompensation deadband_compensation;
+  // The valve's command deadband and backlash compensated on the way out (every type; eqs. C1,
+  // C2 in core/deadband_compensation.h); off by default.
+  ValveCompensation valve_compensation;
 };
 
 std::unique_ptr<Controller> MakeController(const ControllerConfig& c);

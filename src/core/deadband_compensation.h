@@ -1,16 +1,18 @@
-// Deadband compensation of the valve command, as a valve amplifier's overlap compensation does:
-// the command leaves the controller shifted by the deadband of the side it points to,
-//   u_out = u + d_+  (u > 0),   u_out = u - d_-  (u < 0),   u_out = 0  (u = 0),   eq. (C1)
-// so that the valve's deadband, eq. (V1) (models/hydtune/plant.h ValveDeadband), gives back
-// DB(u_out) = u when the compensated deadband is the valve's. A compensation larger than the
-// valve's deadband jumps the spool by the difference at every sign change of u; a smaller one
-// leaves the difference as a deadband.
+// Compensation of the valve's command deadband and backlash, as a valve amplifier's overlap
+// compensation does. The command the law computes, u, is what the spool's input should be; the
+// command that leaves, u_out, is chosen so that the valve's input maps, deadband (eq. V1) then
+// backlash (eq. V2) in models/hydtune/plant.h, give u back:
+//   backlash b:   v = u + b/2 (u > y),  u - b/2 (u < y),  the previous v (u = y)      eq. (C2)
+//                 with y the play's output (the previous u), which then becomes u;
+//   deadband d±:  u_out = v + d_+ (v > 0),  v - d_- (v < 0),  0 (v = 0)               eq. (C1)
+// A compensation larger than the valve's jumps the spool's input by the difference at each
+// sign change (deadband) or reversal (backlash) of u; a smaller one leaves the difference.
 //
-// It wraps any controller: the inner one computes u as for a valve without deadband and is
-// told (CommandApplied) the spool input DB_c(u_applied) under the compensated deadband. For the
-// sampled-data check (FreezeForLinearization) the wrapper passes u through: the check
-// linearises the compensated loop as the loop without deadband, which it is when the
-// compensation matches the valve (the deadband itself is not smooth and is not linearised).
+// It wraps any controller: the inner one computes u as for a valve without deadband or play and
+// is told (CommandApplied) the spool input the applied command gives under the compensated maps.
+// For the sampled-data check (FreezeForLinearization) the wrapper passes u through: the check
+// linearises the compensated loop as the loop without deadband and play, which it is when the
+// compensation matches the valve (neither map is smooth, and neither is linearised).
 #pragma once
 
 #include <memory>
@@ -19,21 +21,22 @@
 
 namespace hydtune {
 
-struct DeadbandCompensation {
-  double positive = 0.0;  // d_+ [m], >= 0
-  double negative = 0.0;  // d_- [m], >= 0
-  bool on() const { return positive > 0.0 || negative > 0.0; }
+struct ValveCompensation {
+  double deadband_positive = 0.0;  // d_+ [m], >= 0
+  double deadband_negative = 0.0;  // d_- [m], >= 0
+  double backlash = 0.0;           // b [m], >= 0 (the play's total width)
+  bool on() const { return deadband_positive > 0.0 || deadband_negative > 0.0 || backlash > 0.0; }
 };
 
 // eq. (C1).
-inline double CompensateDeadband(const DeadbandCompensation& d, double u) {
-  if (u > 0.0) return u + d.positive;
-  if (u < 0.0) return u - d.negative;
+inline double CompensateDeadband(const ValveCompensation& d, double v) {
+  if (v > 0.0) return v + d.deadband_positive;
+  if (v < 0.0) return v - d.deadband_negative;
   return 0.0;
 }
 
-// The controller `inner` with its command compensated (eq. C1).
-std::unique_ptr<Controller> MakeDeadbandCompensated(std::unique_ptr<Controller> inner,
-                                                    const DeadbandCompensation& d);
+// The controller `inner` with its command compensated (eqs. C2, C1); `inner` itself when off.
+std::unique_ptr<Controller> MakeValveCompensated(std::unique_ptr<Controller> inner,
+                                                 const ValveCompensation& d);
 
 }  // namespace hydtune

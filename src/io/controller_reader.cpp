@@ -175,15 +175,19 @@ int ReadComputationDelay(ObjectReader& r) {
   return static_cast<int>(r.Integer("computation_delay", 0, 0, 1));
 }
 
-// "deadband_compensation": {"positive": "20 um", "negative": "10 um"}, any controller type: the
-// valve's command deadband (eq. V1) compensated on the way out (eq. C1); absent: off.
-DeadbandCompensation ReadDeadbandCompensation(ObjectReader& r) {
-  DeadbandCompensation d;
-  if (!r.Has("deadband_compensation")) return d;
-  ObjectReader o = r.Object("deadband_compensation");
-  d.positive = o.NonNegative("positive", Dimension::kLength, 0.0);
-  d.negative = o.NonNegative("negative", Dimension::kLength, 0.0);
-  o.Finish();
+// "deadband_compensation": {"positive": "20 um", "negative": "10 um"} and
+// "backlash_compensation": "25 um", any controller type: the valve's command deadband (eq. V1)
+// and backlash (eq. V2) compensated on the way out (eqs. C1, C2); absent: off. `given`: whether
+// r has either key.
+ValveCompensation ReadValveCompensation(ObjectReader& r, bool* given = nullptr) {
+  ValveCompensation d;
+  if (given) *given = r.Has("deadband_compensation") || r.Has("backlash_compensation");
+  if (auto o = r.OptionalObject("deadband_compensation")) {
+    d.deadband_positive = o->NonNegative("positive", Dimension::kLength, 0.0);
+    d.deadband_negative = o->NonNegative("negative", Dimension::kLength, 0.0);
+    o->Finish();
+  }
+  d.backlash = r.NonNegative("backlash_compensation", Dimension::kLength, 0.0);
   return d;
 }
 
@@ -245,18 +249,18 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
                                           const std::string& base_dir) {
   // {"file": "CONTROLLER.json", "use": "controller" | "baseline" | "pd_baseline"}: a tuned
   // controller file (hydtune.controller/1) in place of inline gains; its block carries the
-  // law's own model. A "deadband_compensation" beside "file" replaces the block's, so a run
-  // tries one on a tuned file without editing it.
+  // law's own model. A "deadband_compensation" or "backlash_compensation" beside "file"
+  // replaces the block's compensation (both keys), so a run tries one on a tuned file.
   if (r.Has("file")) {
     std::string f = r.String("file");
     if (!f.empty() && f[0] != '/') f = base_dir + "/" + f;
     const std::string use =
         r.Choice("use", {"controller", "baseline", "pd_baseline"}, "controller");
-    const bool replace_compensation = r.Has("deadband_compensation");
-    const DeadbandCompensation compensation = ReadDeadbandCompensation(r);
+    bool replace_compensation = false;
+    const ValveCompensation compensation = ReadValveCompensation(r, &replace_compensation);
     r.Finish();
     ControllerConfig c = ControllerFromFile(f, use, plant);
-    if (replace_compensation) c.deadband_compensation = compensation;
+    if (replace_compensation) c.valve_compensation = compensation;
     return c;
   }
   if (!r.Has("type"))
@@ -277,7 +281,7 @@ ControllerConfig ControllerConfigFromJson(ObjectReader r, const PlantParams<doub
     ReadBackstepping(r, type, plant, base_dir, c);
   }
   c.computation_delay = ReadComputationDelay(r);
-  c.deadband_compensation = ReadDeadbandCompensation(r);
+  c.valve_compensation = ReadValveCompensation(r);
   r.Finish();
   return c;
 }
@@ -335,9 +339,11 @@ Json ControllerConfigToJson(const ControllerConfig& c, const PlantConfig& model)
   j["type"] = c.type;
   // Output-feedback options only where set, so files without them keep their bytes.
   if (c.computation_delay != 0) j["computation_delay"] = c.computation_delay;
-  if (c.deadband_compensation.on())
-    j["deadband_compensation"] = {{"positive", c.deadband_compensation.positive},
-                                  {"negative", c.deadband_compensation.negative}};
+  const ValveCompensation& vc = c.valve_compensation;
+  if (vc.deadband_positive > 0.0 || vc.deadband_negative > 0.0)
+    j["deadband_compensation"] = {{"positive", vc.deadband_positive},
+                                  {"negative", vc.deadband_negative}};
+  if (vc.backlash > 0.0) j["backlash_compensation"] = vc.backlash;
   if (c.type == "pd") {
     if (c.pd.velocity == PdVelocity::kFilter) j["velocity"] = "filter";
     WriteGains(c, j);

@@ -1,7 +1,7 @@
-// Deadband compensation (core/deadband_compensation.h, eq. C1): the valve's deadband (eq. V1)
-// gives back the command it compensates; the wrapper tells the inner controller the spool input
-// the applied command gives, passes the command through for the linearisation, and is no
-// wrapper at all when off.
+// Valve compensation (core/deadband_compensation.h, eqs. C1, C2): the valve's deadband (eq. V1)
+// and play (eq. V2) give back the command they compensate; the wrapper tells the inner
+// controller the spool input the applied command gives, passes the command through for the
+// linearisation, and is no wrapper at all when off.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -25,7 +25,7 @@ class Fixed final : public Controller {
 };
 
 TEST(DeadbandCompensation, TheValvesDeadbandGivesBackTheCommand) {
-  const DeadbandCompensation d{20e-6, 10e-6};
+  const ValveCompensation d{20e-6, 10e-6, 0.0};
   ValveParams<double> v;
   v.deadband_positive = 20e-6;
   v.deadband_negative = 10e-6;
@@ -38,7 +38,7 @@ TEST(DeadbandCompensation, TheValvesDeadbandGivesBackTheCommand) {
 TEST(DeadbandCompensation, TheInnerControllerHearsTheSpoolInput) {
   auto inner = std::make_unique<Fixed>(3e-6);
   Fixed* raw = inner.get();
-  auto c = MakeDeadbandCompensated(std::move(inner), DeadbandCompensation{20e-6, 10e-6});
+  auto c = MakeValveCompensated(std::move(inner), ValveCompensation{20e-6, 10e-6, 0.0});
   EXPECT_EQ(c->type(), "fixed");
   const Measurement m{};
   EXPECT_DOUBLE_EQ(c->Step(0.0, m, SignalSample{}, 1e-3), 23e-6);
@@ -53,10 +53,33 @@ TEST(DeadbandCompensation, TheInnerControllerHearsTheSpoolInput) {
   EXPECT_EQ(c->Clone()->Step(0.0, m, SignalSample{}, 1e-3), 3e-6);  // the mode survives Clone
 }
 
+// Commands that reverse every few samples, through the compensation and then the valve's
+// deadband and play as the simulator applies them (rig_effects.h ValveInput): the spool's input
+// is the law's command, sample for sample.
+TEST(DeadbandCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
+  auto inner = std::make_unique<Fixed>(0.0);
+  Fixed* raw = inner.get();
+  auto c = MakeValveCompensated(std::move(inner), ValveCompensation{20e-6, 10e-6, 25e-6});
+  ValveParams<double> v;
+  v.deadband_positive = 20e-6;
+  v.deadband_negative = 10e-6;
+  v.backlash = 25e-6;
+  double play = 0.0;
+  const double u[] = {3e-6, 8e-6, 8e-6, 2e-6, -5e-6, -1e-6, 40e-6, 39e-6, -2e-3, 0.0, 1e-7};
+  for (double uk : u) {
+    raw->u_ = uk;
+    const double out = c->Step(0.0, Measurement{}, SignalSample{}, 1e-3);
+    play = ValveBacklash(v, ValveDeadband(v, out), play);
+    EXPECT_NEAR(play, uk, 1e-15) << uk;
+    c->CommandApplied(out);
+    EXPECT_NEAR(raw->told, uk, 1e-15) << uk;
+  }
+}
+
 TEST(DeadbandCompensation, OffIsNoWrapper) {
   auto inner = std::make_unique<Fixed>(3e-6);
   Controller* raw = inner.get();
-  EXPECT_EQ(MakeDeadbandCompensated(std::move(inner), DeadbandCompensation{}).get(), raw);
+  EXPECT_EQ(MakeValveCompensated(std::move(inner), ValveCompensation{}).get(), raw);
 }
 
 }  // namespace
