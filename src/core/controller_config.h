@@ -10,7 +10,7 @@
 
 #include "core/backstepping.h"
 #include "core/controller.h"
-#include "core/deadband_compensation.h"
+#include "core/valve_compensation.h"
 #include "core/pd_ff.h"
 #include "core/signals.h"
 
@@ -28,7 +28,7 @@ struct ControllerConfig {
   int computation_delay = 0;
   PdFfConfig pd_ff;  // "pd_ff" (gains, the law's model); last, so positional initialisers hold
   // The valve's command deadband and backlash compensated on the way out (every type; eqs. C1,
-  // C2 in core/deadband_compensation.h); off by default.
+  // C2 in core/valve_compensation.h); off by default.
   ValveCompensation valve_compensation;
 };
 

@@ -1,4 +1,4 @@
-#include "core/deadband_compensation.h"
+#include "core/valve_compensation.h"
 
 #include <utility>
 

@@ -1,4 +1,4 @@
-// Valve compensation (core/deadband_compensation.h, eqs. C1, C2): the valve's deadband (eq. V1)
+// Valve compensation (core/valve_compensation.h, eqs. C1, C2): the valve's deadband (eq. V1)
 // and play (eq. V2) give back the command they compensate; the wrapper tells the inner
 // controller the spool input the applied command gives, passes the command through for the
 // linearisation, and is no wrapper at all when off.
@@ -6,7 +6,7 @@
 
 #include <memory>
 
-#include "core/deadband_compensation.h"
+#include "core/valve_compensation.h"
 #include "hydtune/plant.h"
 
 namespace hydtune {
@@ -24,7 +24,7 @@ class Fixed final : public Controller {
   double u_, told = -1.0;
 };
 
-TEST(DeadbandCompensation, TheValvesDeadbandGivesBackTheCommand) {
+TEST(ValveCompensation, TheValvesDeadbandGivesBackTheCommand) {
   const ValveCompensation d{20e-6, 10e-6, 0.0};
   ValveParams<double> v;
   v.deadband_positive = 20e-6;
@@ -35,7 +35,7 @@ TEST(DeadbandCompensation, TheValvesDeadbandGivesBackTheCommand) {
   EXPECT_DOUBLE_EQ(CompensateDeadband(d, -1e-6), -11e-6);
 }
 
-TEST(DeadbandCompensation, TheInnerControllerHearsTheSpoolInput) {
+TEST(ValveCompensation, TheInnerControllerHearsTheSpoolInput) {
   auto inner = std::make_unique<Fixed>(3e-6);
   Fixed* raw = inner.get();
   auto c = MakeValveCompensated(std::move(inner), ValveCompensation{20e-6, 10e-6, 0.0});
@@ -56,7 +56,7 @@ TEST(DeadbandCompensation, TheInnerControllerHearsTheSpoolInput) {
 // Commands that reverse every few samples, through the compensation and then the valve's
 // deadband and play as the simulator applies them (rig_effects.h ValveInput): the spool's input
 // is the law's command, sample for sample.
-TEST(DeadbandCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
+TEST(ValveCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
   auto inner = std::make_unique<Fixed>(0.0);
   Fixed* raw = inner.get();
   auto c = MakeValveCompensated(std::move(inner), ValveCompensation{20e-6, 10e-6, 25e-6});
@@ -76,7 +76,7 @@ TEST(DeadbandCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
   }
 }
 
-TEST(DeadbandCompensation, OffIsNoWrapper) {
+TEST(ValveCompensation, OffIsNoWrapper) {
   auto inner = std::make_unique<Fixed>(3e-6);
   Controller* raw = inner.get();
   EXPECT_EQ(MakeValveCompensated(std::move(inner), ValveCompensation{}).get(), raw);
