@@ -12,6 +12,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/errors.h"
+#include "core/valve_compensation.h"
 #include "hydtune/four_way.h"
 #include "io/controller_reader.h"
 #include "io/plant_config.h"
@@ -98,6 +99,8 @@ void Runtime::LoadLaw(const std::string& file, ObjectReader& root, const std::st
   if (has_plant) model = PlantFromReference(root.Raw("plant"), dir, file, "plant").params;
   model.valve.spool_limit = root.Object("saturation").Positive("spool_limit", Dimension::kLength);
   const ControllerConfig k = ControllerConfigFromJson(block.Object("controller"), model, dir);
+  compensated_positive_ = k.valve_compensation.deadband_positive;
+  compensated_negative_ = k.valve_compensation.deadband_negative;
   if (const PlantParams<double>* law = LawModel(k)) {
     const double limit = model.valve.spool_limit;
     if (has_plant && law->configuration != model.configuration)
@@ -126,6 +129,8 @@ void Runtime::SetFaultThresholds(const RuntimeOptions& o) {
   null_ = m.configuration == Configuration::kFourWay
               ? FourWayNullSpool(m, FourWayStaticPressures(m, ps)[0], ps)
               : NullSpool(m, StaticPressure(m, ps), ps);
+  const ValveCompensation deadband{compensated_positive_, compensated_negative_, 0.0};
+  null_command_ = deadband.on() ? CompensateDeadband(deadband, null_) : null_;
   const double v_max = m.flow_coefficient * m.valve.spool_limit *
                        std::sqrt(std::max(m.supply_pressure - m.tank_pressure, 0.0)) /
                        std::min(m.piston_area, m.annulus_area);
@@ -146,7 +151,7 @@ Runtime Runtime::Load(const std::string& file, const std::string& use,
   r.BuildPrefilter(options.prefilter_bandwidth, options.prefilter_order);
   r.LoadLaw(file, root, use);
   r.SetFaultThresholds(options);
-  r.safe_u_ = ReadSafeState(root, r.model_, r.null_, &r.safe_null_);
+  r.safe_u_ = ReadSafeState(root, r.model_, r.null_command_, &r.safe_null_);
   r.ReadValveSignal(root);
   r.Reset();
   return r;
@@ -175,7 +180,7 @@ double Runtime::CommandSignal(double u) const noexcept {
 
 void Runtime::Reset() noexcept {
   law_->Reset();
-  last_u_ = null_;
+  last_u_ = null_command_;
   primed_ = false;
   have_x_ = frozen_ = have_t_ = false;
   same_x_ = 0;

@@ -154,6 +154,10 @@ class Runtime {
   PlantParams<double> model_;
   RuntimeOptions o_;
   double dt_ = 1e-3, null_ = 0.0, last_u_ = 0.0;
+  // The command that puts the spool at null_: null_ through the law's deadband compensation
+  // (eq. C1; the backlash's direction is unknown at a fault, so not through C2).
+  double null_command_ = 0.0;
+  double compensated_positive_ = 0.0, compensated_negative_ = 0.0;  // the law's d+, d- [m]
   double max_step_ = 0.0, spool_open_ = 0.0;  // resolved fault thresholds [m]
   double last_x_ = 0.0;                        // the latest accepted x [m]
   double last_t_ = 0.0;                        // the previous Step's t [s]
@@ -174,8 +178,9 @@ class Runtime {
 
  public:
   // The spool null [m]: the open-loop spool position that holds the load at rest under the
-  // model's static pressure. On a rig it drifts (leakage, friction, the model's error).
-  double null_command() const { return null_; }
+  // model's static pressure, as a command (through the law's deadband compensation, eq. C1,
+  // when its file has one). On a rig it drifts (leakage, friction, the model's error).
+  double null_command() const { return null_command_; }
   // The controller file's "safe_state": {"mode": "null"} (the default: hold at the spool null,
   // which drifts) or {"mode": "spool", "spool": <length>} (a fail-safe spool command, e.g. a
   // retract, within the spool limit). true: the null.

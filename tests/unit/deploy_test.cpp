@@ -252,6 +252,25 @@ TEST(Deploy, ALateSampleIsNoPositionJump) {
   EXPECT_GT(untold.faults, 0);
 }
 
+// A law with deadband compensation: the safe null is the command that puts the spool at the
+// null through the compensated deadband (eq. C1), and the law's commands are compensated.
+TEST(Deploy, TheSafeNullGoesThroughTheDeadbandCompensation) {
+  const std::string plain = WriteControllerFile();
+  Json j = LoadJsonFile(plain);
+  j["controller"]["deadband_compensation"] = {{"positive", 20e-6}, {"negative", 10e-6}};
+  const std::string file = plain + ".compensated.json";
+  WriteFileAtomic(file, DumpJson(j));
+  Runtime a = Runtime::Load(plain), b = Runtime::Load(file);
+  ASSERT_GT(a.null_command(), 0.0);
+  EXPECT_DOUBLE_EQ(b.null_command(), a.null_command() + 20e-6);
+  EXPECT_DOUBLE_EQ(b.safe_command(), b.null_command());
+  const auto p = PaperRig();
+  const RigMeasurement rest = AtRest(p, p.retracted_length + 0.1);
+  const double ua = a.StepSetpoint(0.0, rest, p.retracted_length + 0.1).u;
+  const double ub = b.StepSetpoint(0.0, rest, p.retracted_length + 0.1).u;
+  EXPECT_DOUBLE_EQ(ub, ua > 0.0 ? ua + 20e-6 : ua - 10e-6);
+}
+
 TEST(Deploy, SetpointStepGivesTheSmoothStepReferenceAtEverySample) {
   const std::string file = WriteControllerFile();
   const auto p = PaperRig();
