@@ -89,6 +89,17 @@ def stats(path, col_ref="ref"):
     return rms, sum(e) / len(e), 0.5 * (max(x) - min(x)), sat
 
 
+def simulate_stats(hydtune, path, out_dir, name):
+    """Runs the experiment at `path`; the stats of its four runs, or None (a table row says why)."""
+    res = subprocess.run([hydtune, "simulate", path, "--no-plots", "--no-report", "--out", out_dir],
+                         capture_output=True, text=True)
+    if res.returncode != 0:
+        print(f"| {name} | simulate exit {res.returncode}: {res.stderr.strip()[:120]} |")
+        return None
+    return {k: stats(os.path.join(out_dir, k + ".csv")) for k in
+            ("controller_sine", "baseline_sine", "controller_hold", "baseline_hold")}
+
+
 def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
@@ -102,14 +113,9 @@ def main():
         path = os.path.join(out, f"effect{i:02d}.json")
         json.dump(experiment(f"effect{i:02d}", f, b, r, controller, duration), open(path, "w"),
                   indent=1)
-        d = os.path.join(out, f"effect{i:02d}")
-        res = subprocess.run([hydtune, "simulate", path, "--no-plots", "--no-report", "--out", d],
-                             capture_output=True, text=True)
-        if res.returncode != 0:
-            print(f"| {name} | simulate exit {res.returncode}: {res.stderr.strip()[:120]} |")
+        s = simulate_stats(hydtune, path, os.path.join(out, f"effect{i:02d}"), name)
+        if s is None:
             continue
-        s = {k: stats(os.path.join(d, k + ".csv")) for k in
-             ("controller_sine", "baseline_sine", "controller_hold", "baseline_hold")}
         sat = max(s["controller_sine"][3], s["controller_hold"][3]) * 100
         satb = max(s["baseline_sine"][3], s["baseline_hold"][3]) * 100
         print(f"| {name} | {s['controller_sine'][0]*1e3:.4f} / {s['baseline_sine'][0]*1e3:.4f} | "

@@ -11,7 +11,6 @@ controllers alike). Prints the Markdown table of docs/rig-effects.md#valve-compe
 import importlib.util
 import json
 import os
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -64,14 +63,9 @@ def main():
                 run["controller"].update(compensation(comp))
         path = os.path.join(out, f"dbc{i}.json")
         json.dump(e, open(path, "w"), indent=1)
-        d = os.path.join(out, f"dbc{i}")
-        res = subprocess.run([hydtune, "simulate", path, "--no-plots", "--no-report", "--out", d],
-                             capture_output=True, text=True)
-        if res.returncode != 0:
-            print(f"| {name} | simulate exit {res.returncode}: {res.stderr.strip()[:120]} |")
+        s = rig.simulate_stats(hydtune, path, os.path.join(out, f"dbc{i}"), name)
+        if s is None:
             continue
-        s = {k: rig.stats(os.path.join(d, k + ".csv")) for k in
-             ("controller_sine", "baseline_sine", "controller_hold", "baseline_hold")}
         print(f"| {name} | {s['controller_sine'][0]*1e3:.4f} / {s['baseline_sine'][0]*1e3:.4f} | "
               f"{s['controller_hold'][1]*1e6:.2f} / {s['baseline_hold'][1]*1e6:.2f} | "
               f"{s['controller_hold'][2]*1e6:.2f} / {s['baseline_hold'][2]*1e6:.2f} |")

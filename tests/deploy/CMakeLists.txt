@@ -96,23 +96,21 @@ if(TARGET hydtune_python)
   set_tests_properties(deploy_bode_example PROPERTIES LABELS quick)
 endif()
 
-# The safe state (the file's "safe_state"): each fault bit injected, both choices.
-add_executable(hydtune_safe_state_test safe_state_test.cpp)
-target_link_libraries(hydtune_safe_state_test PRIVATE hydtune_io hydtune::runtime
-                      GTest::gtest_main)
-target_compile_definitions(hydtune_safe_state_test PRIVATE
-                           HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_test(NAME deploy_safe_state COMMAND hydtune_safe_state_test)
-set_tests_properties(deploy_safe_state PROPERTIES LABELS quick)
+# A GoogleTest program of this folder, linked with `libs` and the runtime, as CTest `name`
+# (quick).
+function(hydtune_deploy_gtest name source)
+  add_executable(hydtune_${name}_test ${source})
+  target_link_libraries(hydtune_${name}_test PRIVATE ${ARGN} hydtune::runtime GTest::gtest_main)
+  target_compile_definitions(hydtune_${name}_test PRIVATE
+                             HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME deploy_${name} COMMAND hydtune_${name}_test)
+  set_tests_properties(deploy_${name} PROPERTIES LABELS quick)
+endfunction()
 
+# The safe state (the file's "safe_state"): each fault bit injected, both choices.
+hydtune_deploy_gtest(safe_state safe_state_test.cpp hydtune_io)
 # The command in the valve's signal units (the file's "valve_signal"), C ABI and C++.
-add_executable(hydtune_valve_signal_test valve_signal_test.cpp)
-target_link_libraries(hydtune_valve_signal_test PRIVATE hydtune_deploy hydtune::runtime
-                      GTest::gtest_main)
-target_compile_definitions(hydtune_valve_signal_test PRIVATE
-                           HYDTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_test(NAME deploy_valve_signal COMMAND hydtune_valve_signal_test)
-set_tests_properties(deploy_valve_signal PROPERTIES LABELS quick)
+hydtune_deploy_gtest(valve_signal valve_signal_test.cpp hydtune_deploy)
 
 # Every test here has one tier label too (tests/tiers.cmake).
 hydtune_check_tiers()
