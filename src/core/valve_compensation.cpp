@@ -2,26 +2,25 @@
 
 #include <utility>
 
+#include "hydtune/plant.h"
+
 namespace hydtune {
 namespace {
 
-// The compensated valve maps, eq. (V1) then (V2) with the compensation's d± and b: the spool
-// input a command u_out gives when the play's output was y.
-double SpoolInput(const ValveCompensation& d, double u_out, double y) {
-  double v = u_out;
-  if (u_out > d.deadband_positive) v = u_out - d.deadband_positive;
-  else if (u_out < -d.deadband_negative) v = u_out + d.deadband_negative;
-  else v = 0.0;
-  const double half = 0.5 * d.backlash;
-  if (v > y + half) return v - half;
-  if (v < y - half) return v + half;
-  return y;
+// The compensated valve maps as a valve's parameters, for eqs. (V1) and (V2) themselves
+// (ValveDeadband, ValveBacklash in models/hydtune/plant.h).
+ValveParams<double> CompensatedValve(const ValveCompensation& d) {
+  ValveParams<double> v;
+  v.deadband_positive = d.deadband_positive;
+  v.deadband_negative = d.deadband_negative;
+  v.backlash = d.backlash;
+  return v;
 }
 
 class ValveCompensated final : public Controller {
  public:
   ValveCompensated(std::unique_ptr<Controller> inner, const ValveCompensation& d)
-      : inner_(std::move(inner)), d_(d) {}
+      : inner_(std::move(inner)), d_(d), valve_(CompensatedValve(d)) {}
   std::string type() const override { return inner_->type(); }
   void Reset() override {
     inner_->Reset();
@@ -53,13 +52,15 @@ class ValveCompensated final : public Controller {
   }
   void CommandApplied(double u_out) override {
     if (frozen_) return inner_->CommandApplied(u_out);
-    y_ = SpoolInput(d_, u_out, y_before_);
+    // The spool input the applied command gives when the play's output was y_before_.
+    y_ = ValveBacklash(valve_, ValveDeadband(valve_, u_out), y_before_);
     inner_->CommandApplied(y_);
   }
 
  private:
   std::unique_ptr<Controller> inner_;
   ValveCompensation d_;
+  ValveParams<double> valve_;  // d_ as the valve's maps
   bool frozen_ = false;
   double y_ = 0.0;         // the compensated play's output: the spool input [m]
   double y_before_ = 0.0;  // y_ before the latest Step
