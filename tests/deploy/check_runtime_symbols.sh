@@ -21,7 +21,9 @@ fi
 for f in hydtune_runtime_load hydtune_runtime_free hydtune_runtime_start hydtune_runtime_reset \
          hydtune_runtime_step hydtune_runtime_step_setpoint hydtune_runtime_sample_period \
          hydtune_version; do
-  echo "$exported" | grep -qx "$f" || { echo "FAIL: $so does not export $f"; fail=1; }
+  # A here-string, not `echo | grep -q`: under pipefail that fails when grep quits (on its
+  # match) before echo has written its last line, as it did once on a loaded machine.
+  grep -qx "$f" <<< "$exported" || { echo "FAIL: $so does not export $f"; fail=1; }
 done
 if nm -u "$a" 2>/dev/null | grep -E 'CVode|ARKStep|N_V[A-Z]|SUN[A-Z]|ceres|nlopt'; then  # case-sensitive: ASan's __asan_version is no N_V
   echo "FAIL: $a references a solver symbol (above)"; fail=1

@@ -17,6 +17,7 @@ for f in usr/bin/hydtune usr/bin/hydtune-optimize usr/bin/hydtune-identify \
          usr/include/hydtune/cxx/deploy/runtime.h; do
   grep -q "\./$f\$\|\./$f " "$tmp/files" || { echo "FAIL: $f not in $deb"; exit 1; }
 done
-dpkg-deb --fsys-tarfile "$deb" | tar -xO ./usr/lib/pkgconfig/hydtune-runtime.pc | grep -qx 'prefix=/usr' ||
+pc=$(dpkg-deb --fsys-tarfile "$deb" | tar -xO ./usr/lib/pkgconfig/hydtune-runtime.pc)
+grep -qx 'prefix=/usr' <<< "$pc" ||  # not a pipe into grep -q: under pipefail an early quit fails it
   { echo "FAIL: the .pc's prefix is not /usr"; exit 1; }
 echo "deb_test: ok ($(basename "$deb"))"

@@ -42,8 +42,8 @@ cmake --build "$tmp/rig" > "$tmp/rig_build.log" || { cat "$tmp/rig_build.log"; e
 # The C++ runtime (hydtune::deploy) gives the C ABI's last command, to the last digit.
 "$tmp/rig/rig_cxx" "$ctl" | tee "$tmp/rig_cxx.out"
 cmp "$tmp/rig_c.out" "$tmp/rig_cxx.out" || { echo "FAIL: rig_cxx and rig_c differ"; exit 1; }
-ldd "$tmp/rig/rig_cxx" | grep -q hydtune && { echo "FAIL: rig_cxx loads the .so"; exit 1; }
-ldd "$tmp/rig/rig_static" | grep -q hydtune && { echo "FAIL: rig_static loads the .so"; exit 1; }
+grep -q hydtune <<< "$(ldd "$tmp/rig/rig_cxx")" && { echo "FAIL: rig_cxx loads the .so"; exit 1; }
+grep -q hydtune <<< "$(ldd "$tmp/rig/rig_static")" && { echo "FAIL: rig_static loads the .so"; exit 1; }
 py=$P/lib/python3/dist-packages
 if [ -d "$py/hydtune" ]; then
   echo "== the Python package from P"
