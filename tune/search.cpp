@@ -26,6 +26,12 @@ struct CutGroup {
 };
 using CutSet = std::vector<CutGroup>;  // one group per draw the plants came from
 
+std::vector<double> Log10(const std::vector<double>& g) {
+  std::vector<double> x;
+  for (double v : g) x.push_back(std::log10(v));
+  return x;
+}
+
 // Objective and constraint share one evaluation per point: NLopt asks for both at the same x.
 class Evaluator {
  public:
@@ -38,6 +44,20 @@ class Evaluator {
     if (has_last_ && lx == last_x_) return last_;
     std::vector<double> g;
     for (double v : lx) g.push_back(std::pow(10.0, v));
+    return Record(lx, g);
+  }
+  // The gains themselves (not through log10 and back): a tune with no stage judges its start.
+  const Evaluation& AtGains(const std::vector<double>& g) { return Record(Log10(g), g); }
+  void SetStage(const std::string& s, long done_before) {
+    stage_ = s;
+    done_before_ = done_before;
+    stage_evals_ = 0;
+  }
+  long stage_evals() const { return stage_evals_; }
+  std::exception_ptr error;
+
+ private:
+  const Evaluation& Record(const std::vector<double>& lx, const std::vector<double>& g) {
     last_ = EvaluateCandidate(c_, s_, g, o_.threads);
     if (cuts_ && !cuts_->empty() && last_.feasible) ApplyCuts(g);
     last_x_ = lx;
@@ -57,15 +77,7 @@ class Evaluator {
     if (o_.progress) o_.progress(Report());
     return last_;
   }
-  void SetStage(const std::string& s, long done_before) {
-    stage_ = s;
-    done_before_ = done_before;
-    stage_evals_ = 0;
-  }
-  long stage_evals() const { return stage_evals_; }
-  std::exception_ptr error;
 
- private:
   // A corner-feasible candidate must pass every cut plant too: the constraint is the worst of
   // theirs as well; the objective stays the tune's cost.
   void ApplyCuts(const std::vector<double>& g) {
@@ -273,12 +285,6 @@ StageResult RunGrid(const StageSpec& st, const ControllerSpec& spec, Evaluator& 
   return r;
 }
 
-std::vector<double> Log10(const std::vector<double>& g) {
-  std::vector<double> x;
-  for (double v : g) x.push_back(std::log10(v));
-  return x;
-}
-
 // One controller's stages. `warm` (the Pareto sweep): a stricter floor's search, whose best
 // feasible gains, if any, are the start and the incumbent (feasible under a looser floor, at the
 // same cost: only a better feasible point replaces them); without any, the search is the one a
@@ -320,6 +326,13 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
     else
       out.stages.push_back(RunStage(*st, spec, ev, c, x, c.maxtime - elapsed,
                                     out.stopped_by_maxtime, o.interrupt));
+    done += ev.stage_evals();
+  }
+  // No stage at all ("global" and "local" both "none"): the start gains, evaluated once, are
+  // the result (a tune that only judges given gains, as check does).
+  if (out.evaluations == 0 && !out.best && !out.interrupted && !out.stopped_by_maxtime) {
+    ev.SetStage(label + " start", done);
+    ev.AtGains(warm && warm->best ? warm->best->gains : StartGains(spec));
     done += ev.stage_evals();
   }
   if (o.interrupt && o.interrupt->load()) out.interrupted = true;
