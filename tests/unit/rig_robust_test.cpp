@@ -155,8 +155,10 @@ TEST(RigRobust, JitterAsPositionNoiseKeepsTheSine) {
   const double trusting = JitterRms(b, false);
   b.observer->x_noise = 1e-5;  // 0.377 m/s * 200 us / sqrt(3) is 44 um at the sine's peak speed
   const double told = JitterRms(b, false);
-  EXPECT_GT(trusting, 1e-3) << "the effect must show with x trusted as the sensor";
-  EXPECT_LT(told, 0.1e-3);
+  // The effect must show with x trusted as the sensor: with the gains before the valve-delay
+  // corners (k1 4.1e6) the loop saturated (RMS > 1 mm); with the committed ones it is 4x or more.
+  EXPECT_GT(trusting, 4.0 * told) << trusting << " vs " << told;
+  EXPECT_LT(told, 0.06e-3);
 }
 
 TEST(RigRobust, ObserverOffsetsOffKeepTheSixStateFilter) {
