@@ -332,7 +332,7 @@ TunedController Tune(const TuneConfig& c, const ControllerSpec& spec, const Tune
   // the result (a tune that only judges given gains, as check does).
   if (out.evaluations == 0 && !out.best && !out.interrupted && !out.stopped_by_maxtime) {
     ev.SetStage(label + " start", done);
-    ev.AtGains(warm && warm->best ? warm->best->gains : StartGains(spec));
+    ev.AtGains(StartGains(spec));  // (a warm start has its best already: not this branch)
     done += ev.stage_evals();
   }
   if (o.interrupt && o.interrupt->load()) out.interrupted = true;
