@@ -129,8 +129,8 @@ void Runtime::SetFaultThresholds(const RuntimeOptions& o) {
   null_ = m.configuration == Configuration::kFourWay
               ? FourWayNullSpool(m, FourWayStaticPressures(m, ps)[0], ps)
               : NullSpool(m, StaticPressure(m, ps), ps);
-  const ValveCompensation deadband{compensated_positive_, compensated_negative_, 0.0};
-  null_command_ = deadband.on() ? CompensateDeadband(deadband, null_) : null_;
+  // (Without a deadband compensation eq. C1 is the identity.)
+  null_command_ = CompensateDeadband({compensated_positive_, compensated_negative_, 0.0}, null_);
   const double v_max = m.flow_coefficient * m.valve.spool_limit *
                        std::sqrt(std::max(m.supply_pressure - m.tank_pressure, 0.0)) /
                        std::min(m.piston_area, m.annulus_area);

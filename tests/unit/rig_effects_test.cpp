@@ -30,6 +30,8 @@
 namespace hydtune {
 namespace {
 
+using testing::FixedCommand;  // an open-loop command held from t = 0
+
 using testing::Contains;
 using testing::FailureOf;
 
@@ -53,19 +55,6 @@ RunSettings Hold(const PlantParams<double>& p, double duration = 0.3) {
   s.initial_four_way = FourWayEquilibrium(p, x0, p.supply_pressure);
   return s;
 }
-
-// An open-loop command `u` [m] held from t = 0.
-class Constant final : public Controller {
- public:
-  explicit Constant(double u) : u_(u) {}
-  std::string type() const override { return "constant"; }
-  void Reset() override {}
-  double Step(double, const Measurement&, const SignalSample&, double) override { return u_; }
-  std::unique_ptr<Controller> Clone() const override { return std::make_unique<Constant>(*this); }
-
- private:
-  double u_;
-};
 
 // Records the t and dt each step is told.
 class Clock final : public Controller {
@@ -207,7 +196,7 @@ TEST(RigEffects, NoEffectLeavesARunBitIdentical) {
 TEST(RigEffects, DeadbandInTheSimulationIsTheCommandLessTheBand) {
   PlantParams<double> p = Paper();
   const RunSettings s = Hold(p, 0.1);
-  Constant wide(40e-6), narrow(30e-6);
+  FixedCommand wide(40e-6), narrow(30e-6);
   const RunTrace plain = SimulateRun(p, narrow, s);
   p.valve.deadband_positive = 10e-6;
   const RunTrace banded = SimulateRun(p, wide, s);
@@ -217,7 +206,7 @@ TEST(RigEffects, DeadbandInTheSimulationIsTheCommandLessTheBand) {
     ASSERT_NEAR(banded.at(i, x), plain.at(i, x), 1e-12) << i;
   }
   // Inside the band the spool goes to 0 whatever the command.
-  Constant inside(8e-6);
+  FixedCommand inside(8e-6);
   const RunTrace held = SimulateRun(p, inside, s);
   EXPECT_NEAR(held.at(held.rows() - 1, xv), 0.0, 1e-9);
 }
@@ -226,7 +215,7 @@ TEST(RigEffects, BacklashInTheSimulationHoldsTheSpoolInsideThePlay) {
   PlantParams<double> p = Paper();
   p.valve.backlash = 40e-6;
   RunSettings s = Hold(p, 0.2);
-  Constant small(15e-6), large(60e-6);
+  FixedCommand small(15e-6), large(60e-6);
   // 15 um is inside the +-20 um play from 0: the spool's input stays 0.
   const RunTrace held = SimulateRun(p, small, s);
   EXPECT_NEAR(held.at(held.rows() - 1, held.Column("xv")), 0.0, 1e-9);
@@ -240,7 +229,8 @@ TEST(RigEffects, SimulatedSagMatchesTheDroopTimesTheDeliveredFlow) {
   p.supply_time_constant = 0.02;
   RunSettings s = Hold(p, 0.4);
   s.initial = Equilibrium(p, p.retracted_length + 0.03, p.supply_pressure);
-  Constant open(0.3e-3);  // extending steadily at about 0.1 m/s, spool past the underlap
+  // Extending steadily at about 0.1 m/s, the spool past the underlap.
+  FixedCommand open(0.3e-3);
   const RunTrace r = SimulateRun(p, open, s);
   const std::size_t last = r.rows() - 1;
   const State<double> y{r.at(last, r.Column("x")), r.at(last, r.Column("v")),

@@ -41,4 +41,21 @@ class NanAfter final : public Controller {
   double t_;
 };
 
+// A controller whose command is `u` [m] whatever it measures (an open-loop command held from
+// t = 0, or one a test sets per step), and that records the command it was last told was
+// applied (CommandApplied; -1 before any).
+class FixedCommand final : public Controller {
+ public:
+  explicit FixedCommand(double command) : u(command) {}
+  std::string type() const override { return "fixed"; }
+  void Reset() override {}
+  double Step(double, const Measurement&, const SignalSample&, double) override { return u; }
+  std::unique_ptr<Controller> Clone() const override {
+    return std::make_unique<FixedCommand>(*this);
+  }
+  void CommandApplied(double applied) override { told = applied; }
+  double u;
+  double told = -1.0;
+};
+
 }  // namespace hydtune::testing

@@ -8,21 +8,12 @@
 
 #include "core/valve_compensation.h"
 #include "hydtune/plant.h"
+#include "test_util.h"
 
 namespace hydtune {
 namespace {
 
-// A controller that returns a fixed command and records what it is told.
-class Fixed final : public Controller {
- public:
-  explicit Fixed(double u) : u_(u) {}
-  std::string type() const override { return "fixed"; }
-  void Reset() override {}
-  double Step(double, const Measurement&, const SignalSample&, double) override { return u_; }
-  std::unique_ptr<Controller> Clone() const override { return std::make_unique<Fixed>(*this); }
-  void CommandApplied(double u) override { told = u; }
-  double u_, told = -1.0;
-};
+using testing::FixedCommand;  // a fixed command; records what it is told was applied
 
 TEST(ValveCompensation, TheValvesDeadbandGivesBackTheCommand) {
   const ValveCompensation d{20e-6, 10e-6, 0.0};
@@ -36,8 +27,8 @@ TEST(ValveCompensation, TheValvesDeadbandGivesBackTheCommand) {
 }
 
 TEST(ValveCompensation, TheInnerControllerHearsTheSpoolInput) {
-  auto inner = std::make_unique<Fixed>(3e-6);
-  Fixed* raw = inner.get();
+  auto inner = std::make_unique<FixedCommand>(3e-6);
+  FixedCommand* raw = inner.get();
   auto c = MakeValveCompensated(std::move(inner), ValveCompensation{20e-6, 10e-6, 0.0});
   EXPECT_EQ(c->type(), "fixed");
   const Measurement m{};
@@ -57,8 +48,8 @@ TEST(ValveCompensation, TheInnerControllerHearsTheSpoolInput) {
 // deadband and play as the simulator applies them (rig_effects.h ValveInput): the spool's input
 // is the law's command, sample for sample.
 TEST(ValveCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
-  auto inner = std::make_unique<Fixed>(0.0);
-  Fixed* raw = inner.get();
+  auto inner = std::make_unique<FixedCommand>(0.0);
+  FixedCommand* raw = inner.get();
   auto c = MakeValveCompensated(std::move(inner), ValveCompensation{20e-6, 10e-6, 25e-6});
   ValveParams<double> v;
   v.deadband_positive = 20e-6;
@@ -67,7 +58,7 @@ TEST(ValveCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
   double play = 0.0;
   const double u[] = {3e-6, 8e-6, 8e-6, 2e-6, -5e-6, -1e-6, 40e-6, 39e-6, -2e-3, 0.0, 1e-7};
   for (double uk : u) {
-    raw->u_ = uk;
+    raw->u = uk;
     const double out = c->Step(0.0, Measurement{}, SignalSample{}, 1e-3);
     play = ValveBacklash(v, ValveDeadband(v, out), play);
     EXPECT_NEAR(play, uk, 1e-15) << uk;
@@ -77,7 +68,7 @@ TEST(ValveCompensation, TheValvesPlayAndDeadbandGiveBackTheCommand) {
 }
 
 TEST(ValveCompensation, OffIsNoWrapper) {
-  auto inner = std::make_unique<Fixed>(3e-6);
+  auto inner = std::make_unique<FixedCommand>(3e-6);
   Controller* raw = inner.get();
   EXPECT_EQ(MakeValveCompensated(std::move(inner), ValveCompensation{}).get(), raw);
 }
